@@ -1,3 +1,7 @@
 add_executable(bench_gravity bench_gravity.cpp)
 target_link_libraries(bench_gravity PRIVATE hopnav::dynamics benchmark::benchmark TBB::tbb hopnav_warnings)
 target_compile_definitions(bench_gravity PRIVATE HOPNAV_SHAPES_DIR="${HOPNAV_SHAPES_DIR}")
+
+add_executable(bench_hop bench_hop.cpp)
+target_link_libraries(bench_hop PRIVATE hopnav::dynamics hopnav::raycast benchmark::benchmark TBB::tbb hopnav_warnings)
+target_compile_definitions(bench_hop PRIVATE HOPNAV_SHAPES_DIR="${HOPNAV_SHAPES_DIR}")

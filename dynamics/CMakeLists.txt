@@ -1,8 +1,10 @@
 add_library(hopnav_dynamics STATIC
   src/cached_field.cpp
   src/cached_field_io.cpp
+  src/exterior_expansion.cpp
   src/gravity_kernel.cpp
   src/gravity_mesh.cpp
+  src/hop.cpp
   src/gravity_kernel_avx2.cpp
   src/polyhedral_gravity.cpp
   src/propagate.cpp)

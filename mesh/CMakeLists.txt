@@ -18,6 +18,7 @@ add_library(hopnav_mesh STATIC
   src/point_orientation.cpp
   src/remesh.cpp
   src/repair.cpp
+  src/surface_sampling.cpp
   src/validate.cpp)
 add_library(hopnav::mesh ALIAS hopnav_mesh)
 target_include_directories(hopnav_mesh PUBLIC

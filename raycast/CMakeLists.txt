@@ -1,4 +1,5 @@
 add_library(hopnav_raycast STATIC
+  src/clearance_grid.cpp
   src/scene.cpp)
 add_library(hopnav::raycast ALIAS hopnav_raycast)
 target_include_directories(hopnav_raycast PUBLIC

@@ -63,5 +63,6 @@ Command add_convert(CLI::App& root);
 Command add_generate(CLI::App& root);
 Command add_gravity(CLI::App& root);
 Command add_propagate(CLI::App& root);
+Command add_simulate(CLI::App& root);
 
 }  // namespace hopnav::app

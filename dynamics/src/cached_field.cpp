@@ -12,6 +12,7 @@
 #include "hopnav/mesh/error.hpp"
 #include "hopnav/mesh/random.hpp"
 #include "hopnav/raycast/scene.hpp"
+#include "exterior_expansion.hpp"
 #include "polynomial.hpp"
 
 namespace hopnav::dynamics {
@@ -72,25 +73,37 @@ CachedField::CachedField(const PolyhedralGravity& exact, const CachedFieldOption
   const double r_eq = std::cbrt(3.0 * exact.volume() / (4.0 * std::numbers::pi));
   const double altitude = options.altitude_m >= 0.0 ? options.altitude_m : r_eq;
   const double surface_cell = options.surface_cell_m > 0.0 ? options.surface_cell_m : r_eq / 40.0;
-  const double max_cell = options.max_cell_m > 0.0 ? options.max_cell_m : r_eq / 10.0;
+  const Eigen::Vector3d com = exact.centroid();
+  const double reach = (body.vertices.rowwise() - com.transpose()).rowwise().norm().maxCoeff();
+  const double outer = options.outer_radius_m >= 0.0 ? options.outer_radius_m : 4.0 * reach;
+  if (!(options.far_ratio > 0.0)) throw InputError("cached field", "far ratio must be positive");
+  const double near_cap = options.max_cell_m > 0.0 ? options.max_cell_m : r_eq / 10.0;
+  // The largest cell sits at the outer edge of the tables.
+  const double max_cell = std::max({surface_cell, near_cap, options.far_ratio * std::max(outer, reach + altitude)});
   if (!(options.grading > 0.0)) throw InputError("cached field", "grading must be positive");
   if (options.fit_degree < 2 || options.fit_degree > 8) throw InputError("cached field", "fit degree must be in 2..8");
   if (options.fit_levels < 0 || options.fit_levels > 4) throw InputError("cached field", "fit levels must be in 0..4");
   if (options.fit_samples < 8) throw InputError("cached field", "at least 8 fit samples are needed");
+  if (options.far_degree < 0 || options.far_degree > 11 || !(options.far_radius_ratio >= 1.5)) {
+    throw InputError("cached field", "far degree must be in 0..11 and far radius ratio at least 1.5");
+  }
   // Hermite cells span levels 0 (root, max_cell) .. hermite_depth (surface_cell); fitted cells may
   // split fit_levels more times; the lattice step is the smallest fitted cell.
   const int hermite_depth = std::max(0, static_cast<int>(std::lround(std::log2(max_cell / surface_cell))));
   depth_ = hermite_depth + options.fit_levels;
-  if (depth_ > 16) throw InputError("cached field", "max_cell_m / surface_cell_m is too large");
+  if (depth_ > 16) throw InputError("cached field", "outer_radius_m / surface_cell_m is too large");
   cell_ = surface_cell / static_cast<double>(1 << options.fit_levels);
   root_ = surface_cell * static_cast<double>(1 << hermite_depth);
   stats_.surface_cell_m = surface_cell;
   stats_.altitude_m = altitude;
+  stats_.outer_radius_m = outer;
   digest_ = mesh::mesh_digest(body);
 
   const mesh::Box3 box = mesh::bounding_box(body.vertices);
-  origin_ = box.min - Eigen::Vector3d::Constant(altitude + root_);
-  const Eigen::Vector3d span = box.extent() + Eigen::Vector3d::Constant(2.0 * (altitude + root_));
+  const Eigen::Vector3d lo_corner = box.min.cwiseMin(com - Eigen::Vector3d::Constant(outer));
+  const Eigen::Vector3d hi_corner = box.max.cwiseMax(com + Eigen::Vector3d::Constant(outer));
+  origin_ = lo_corner - Eigen::Vector3d::Constant(altitude + root_);
+  const Eigen::Vector3d span = (hi_corner - lo_corner) + Eigen::Vector3d::Constant(2.0 * (altitude + root_));
   for (int a = 0; a < 3; ++a) dims_[static_cast<std::size_t>(a)] = static_cast<std::int32_t>(std::ceil(span(a) / root_));
   const std::int64_t lattice_max = static_cast<std::int64_t>(std::max({dims_[0], dims_[1], dims_[2]})) << depth_;
   if (lattice_max >= (std::int64_t{1} << 21)) throw InputError("cached field", "too many cells: raise surface_cell_m");
@@ -116,8 +129,11 @@ CachedField::CachedField(const PolyhedralGravity& exact, const CachedFieldOption
         return kInside;
       }
       const double lower = std::abs(sd) - half_diagonal;
-      if (sd > 0.0 && lower > altitude) return kOutside;
-      const double target = std::max(surface_cell, options.grading * std::max(lower, 0.0));
+      const double from_centre = std::max((com - centre).norm() - half_diagonal, 0.0);
+      if (sd > 0.0 && lower > altitude && from_centre > outer) return kOutside;
+      // Inside the flight region cells stay within max_cell; beyond it they grow with distance.
+      const double cap = lower > altitude ? std::max(near_cap, options.far_ratio * from_centre) : near_cap;
+      const double target = std::max(surface_cell, std::min(options.grading * std::max(lower, 0.0), cap));
       if (size > target * (1.0 + 1e-9) && level < hermite_depth) {
         const auto first = static_cast<std::int32_t>(t.entries.size());
         t.entries.resize(t.entries.size() + 8);
@@ -462,6 +478,14 @@ CachedField::CachedField(const PolyhedralGravity& exact, const CachedFieldOption
   stats_.fitted_cells = fit_base;
   stats_.fit_seconds = seconds_since(fit_start);
 
+  // 5. The multipole series beyond the tables.
+  if (options.far_degree > 0) {
+    const detail::ExteriorExpansion far = detail::fit_exterior_expansion(exact, options.far_radius_ratio * reach, options.far_degree,
+                                                                         std::max(400, 12 * (options.far_degree + 1) * (options.far_degree + 1)));
+    far_centre_ = far.centre;
+    far_radius_ = far.radius_m;
+    far_coefficients_ = far.coefficients;
+  }
   stats_.bytes = static_cast<std::int64_t>(sizeof(std::int32_t) * (roots_.size() + tree_.size() + hermite_nodes_.size()) +
                                            sizeof(double) * (hermite_uxyz_.size() + nodes_.size() + fits_.size()));
   stats_.build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -608,7 +632,17 @@ void CachedField::potential_acceleration(const Eigen::Vector3d& x, double& poten
   Eigen::Vector3d t;
   double size = 0.0;
   if (!locate(x, code, t, size)) {
-    exact_->potential_acceleration(x, potential, acceleration);
+    if (code == kInside) {
+      // A trial stage inside the body (see the class comment): a point mass.
+      const Eigen::Vector3d d = x - exact_->centroid();
+      const double r = std::max(d.norm(), cell_);
+      potential = exact_->gm() / r;
+      acceleration = -(exact_->gm() / (r * r * r)) * d;
+    } else if (!far_coefficients_.empty() && (x - far_centre_).norm() >= far_radius_) {
+      far_field(x, potential, acceleration);
+    } else {
+      exact_->potential_acceleration(x, potential, acceleration);
+    }
     return;
   }
   if (is_fit(code)) {
@@ -618,24 +652,15 @@ void CachedField::potential_acceleration(const Eigen::Vector3d& x, double& poten
   }
 }
 
+void CachedField::far_field(const Eigen::Vector3d& x, double& u, Eigen::Vector3d& g) const {
+  detail::evaluate_exterior(far_centre_, far_radius_, options_.far_degree, far_coefficients_.data(), x, u, g);
+}
+
 bool CachedField::covers(const Eigen::Vector3d& x) const {
   std::int32_t code = 0;
   Eigen::Vector3d origin;
   double size = 0.0;
   return locate(x, code, origin, size);
-}
-
-}  // namespace hopnav::dynamics
-
-namespace hopnav::dynamics {
-
-int CachedField::cell_kind(const Eigen::Vector3d& x, double* size) const {
-  std::int32_t code = 0;
-  Eigen::Vector3d origin;
-  double edge = 0.0;
-  if (!locate(x, code, origin, edge)) return 0;
-  if (size) *size = edge;
-  return is_fit(code) ? 2 : 1;
 }
 
 }  // namespace hopnav::dynamics

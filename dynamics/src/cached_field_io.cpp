@@ -9,7 +9,7 @@ namespace hopnav::dynamics {
 
 namespace {
 constexpr const char* kFormat = "hopnav-cached-field";
-constexpr std::int64_t kFormatVersion = 1;
+constexpr std::int64_t kFormatVersion = 2;
 
 template <class T>
 std::vector<std::uint64_t> rows_of(const std::vector<T>& v, std::size_t width) {
@@ -32,7 +32,9 @@ void CachedField::save(mesh::H5File& file, const std::string& group) const {
   file.set_attribute(group, "fit_degree", static_cast<std::int64_t>(options_.fit_degree));
   file.set_attribute(group, "altitude_m", stats_.altitude_m);
   file.set_attribute(group, "surface_cell_m", stats_.surface_cell_m);
+  file.set_attribute(group, "far_ratio", options_.far_ratio);
   file.set_attribute(group, "max_cell_m", options_.max_cell_m);
+  file.set_attribute(group, "outer_radius_m", stats_.outer_radius_m);
   file.set_attribute(group, "grading", options_.grading);
   file.set_attribute(group, "fit_samples", static_cast<std::int64_t>(options_.fit_samples));
   file.set_attribute(group, "fit_tolerance", options_.fit_tolerance);
@@ -46,6 +48,10 @@ void CachedField::save(mesh::H5File& file, const std::string& group) const {
   file.write(group + "/hermite_uxyz", hermite_uxyz_.data(), rows_of(hermite_uxyz_, 8));
   file.write(group + "/nodes", nodes_.data(), rows_of(nodes_, 8));
   file.write(group + "/fits", fits_.data(), rows_of(fits_, static_cast<std::size_t>(std::max(fit_terms_, 1))));
+  file.set_attribute(group, "far_degree", static_cast<std::int64_t>(options_.far_degree));
+  file.set_attribute(group, "far_radius_m", far_radius_);
+  file.set_attribute(group, "far_centre_m", std::vector<double>{far_centre_(0), far_centre_(1), far_centre_(2)});
+  if (!far_coefficients_.empty()) file.write(group + "/far_coefficients", far_coefficients_.data(), {far_coefficients_.size()});
 }
 
 CachedField CachedField::load(const mesh::H5File& file, const PolyhedralGravity& exact, const std::string& group) {
@@ -77,7 +83,10 @@ CachedField CachedField::load(const mesh::H5File& file, const PolyhedralGravity&
   f.options_.fit_degree = static_cast<int>(file.int_attribute(group, "fit_degree").value_or(-1));
   f.options_.altitude_m = file.double_attribute(group, "altitude_m").value_or(-1.0);
   f.options_.surface_cell_m = file.double_attribute(group, "surface_cell_m").value_or(-1.0);
+  f.options_.far_ratio = file.double_attribute(group, "far_ratio").value_or(0.0);
   f.options_.max_cell_m = file.double_attribute(group, "max_cell_m").value_or(-1.0);
+  f.options_.outer_radius_m = file.double_attribute(group, "outer_radius_m").value_or(0.0);
+  f.stats_.outer_radius_m = f.options_.outer_radius_m;
   f.options_.grading = file.double_attribute(group, "grading").value_or(0.0);
   f.options_.fit_samples = static_cast<int>(file.int_attribute(group, "fit_samples").value_or(0));
   f.options_.fit_tolerance = file.double_attribute(group, "fit_tolerance").value_or(0.0);
@@ -98,6 +107,20 @@ CachedField CachedField::load(const mesh::H5File& file, const PolyhedralGravity&
   f.nodes_ = file.read_doubles(group + "/nodes");
   f.fits_ = file.read_doubles(group + "/fits");
   f.fit_terms_ = (f.options_.fit_degree + 1) * (f.options_.fit_degree + 2) * (f.options_.fit_degree + 3) / 6;
+  f.options_.far_degree = static_cast<int>(file.int_attribute(group, "far_degree").value_or(-1));
+  f.far_radius_ = file.double_attribute(group, "far_radius_m").value_or(0.0);
+  const auto far_centre = file.doubles_attribute(group, "far_centre_m");
+  if (f.options_.far_degree < 0 || f.options_.far_degree > 11 || !far_centre || far_centre->size() != 3) {
+    fail(group + ": corrupt multipole attributes");
+  }
+  f.far_centre_ = Eigen::Vector3d((*far_centre)[0], (*far_centre)[1], (*far_centre)[2]);
+  if (f.options_.far_degree > 0) {
+    f.far_coefficients_ = file.read_doubles(group + "/far_coefficients");
+    const int L = f.options_.far_degree;
+    if (f.far_coefficients_.size() != static_cast<std::size_t>((L + 1) * (L + 2) * (L + 3) / 6) || !(f.far_radius_ > 0.0)) {
+      fail(group + ": corrupt multipole coefficients");
+    }
+  }
   // Validate every index so that a corrupt file cannot make a query read out of bounds.
   const auto roots = static_cast<std::int64_t>(f.dims_[0]) * f.dims_[1] * f.dims_[2];
   const auto hermite = static_cast<std::int64_t>(f.hermite_nodes_.size() / 8);

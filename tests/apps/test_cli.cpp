@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -45,7 +47,7 @@ TEST(Cli, VersionAndHelp) {
   const Result v = hopnav_run("--version");
   EXPECT_EQ(v.code, 0);
   EXPECT_NE(v.out.find("hopnav 0."), std::string::npos);
-  for (const char* cmd : {"info", "convert", "generate", "gravity", "propagate"}) {
+  for (const char* cmd : {"info", "convert", "generate", "gravity", "propagate", "simulate"}) {
     const Result h = hopnav_run(std::string(cmd) + " --help");
     EXPECT_EQ(h.code, 0) << cmd;
     EXPECT_NE(h.out.find("--threads"), std::string::npos) << cmd;
@@ -170,4 +172,48 @@ TEST(Cli, PropagateWritesTheTrajectory) {
   const Result inside = hopnav_run("propagate " + body + " --density 2000 --state 0,0,0,0,0,0 --duration 10 --dt-out 1 --out " + out);
   EXPECT_EQ(inside.code, 1);
   EXPECT_NE(inside.err.find("inside the body"), std::string::npos) << inside.err;
+}
+
+TEST(Cli, SimulateWritesSummaryAndPaths) {
+  TempDir dir;
+  const std::string body = (dir / "sphere.obj").string();
+  ASSERT_EQ(hopnav_run("generate --kind sphere --radius 100 --faces 2000 --out " + body).code, 0);
+  const std::string summary = (dir / "summary.csv").string(), paths = (dir / "paths.csv").string();
+  const std::string args = "simulate " + body + " --density 2000 --period-hours 6 --from 0,0,101 --hop 30,0.03 --runs 5 --seed 4";
+  const Result r = hopnav_run(args + " --summary " + summary + " --out " + paths);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("5 hops:"), std::string::npos) << r.err;
+  std::ifstream in(summary);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "run,outcome,rest_x,rest_y,rest_z,rest_facet,time_s,bounces");
+  int rows = 0;
+  while (std::getline(in, line)) {
+    ++rows;
+    std::replace(line.begin(), line.end(), ',', ' ');
+    std::istringstream s(line);
+    int run = -1, facet = -1, bounces = -1;
+    std::string outcome;
+    double x, y, z, t;
+    s >> run >> outcome >> x >> y >> z >> facet >> t >> bounces;
+    EXPECT_EQ(outcome, "settled");
+    EXPECT_NEAR(std::sqrt(x * x + y * y + z * z), 100.0, 0.5);  // on the (faceted) sphere
+    EXPECT_GE(facet, 0);
+    EXPECT_GT(t, 0.0);
+    EXPECT_GE(bounces, 1);
+  }
+  EXPECT_EQ(rows, 5);
+  const std::string first = slurp(paths);
+  EXPECT_EQ(first.rfind("run,t,x,y,z\n", 0), 0u);
+  // Same seed, one thread: the same bytes.
+  ASSERT_EQ(hopnav_run(args + " --threads 1 --out " + paths).code, 0);
+  EXPECT_EQ(slurp(paths), first);
+  const std::string ply = (dir / "paths.ply").string();
+  ASSERT_EQ(hopnav_run(args + " --out " + ply).code, 0);
+  EXPECT_NE(slurp(ply).find("element edge"), std::string::npos);
+  const Result far = hopnav_run("simulate " + body + " --density 2000 --period-hours 6 --from 0,0,900 --hop 0,0.03 --summary " + summary);
+  EXPECT_EQ(far.code, 1);
+  EXPECT_NE(far.err.find("--from"), std::string::npos) << far.err;
+  const Result bad = hopnav_run("simulate " + body + " --density 2000 --period-hours 6 --from 0,0,101 --hop 0 --summary " + summary);
+  EXPECT_EQ(bad.code, 1);
 }

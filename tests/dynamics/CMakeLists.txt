@@ -1,9 +1,13 @@
 add_executable(dynamics_tests
   test_cached_field.cpp
+  test_hop.cpp
   test_polyhedral_gravity.cpp
   test_propagate.cpp)
-target_link_libraries(dynamics_tests PRIVATE hopnav::dynamics hopnav_test_support)
-gtest_discover_tests(dynamics_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS dynamics)
+target_link_libraries(dynamics_tests PRIVATE hopnav::dynamics hopnav_test_support TBB::tbb)
+# One process for the whole binary: the q32 Itokawa cached field (about 40 s to build) is shared
+# by the cached-field and hop tests (itokawa_q32.hpp).
+add_test(NAME dynamics_tests COMMAND dynamics_tests)
+set_tests_properties(dynamics_tests PROPERTIES LABELS dynamics)
 # The portable kernel too (the AVX2 one runs by default where the CPU has it).
 add_test(NAME dynamics_scalar_kernel
   COMMAND dynamics_tests --gtest_filter=PolyhedralGravity.*:Propagate.ErosOracleWithinOneMetreAndJacobiConserved)

@@ -13,6 +13,7 @@
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/mesh/random.hpp"
 #include "hopnav/raycast/scene.hpp"
+#include "itokawa_q32.hpp"
 #include "test_support.hpp"
 
 using namespace hopnav;
@@ -61,45 +62,11 @@ Errors compare(const CachedField& cached, const PolyhedralGravity& exact, const 
 
 }  // namespace
 
-/// The q32 Itokawa at 1900 kg/m³ and its cached field with default options, built once for all
-/// the tests that need it (the build is the slow part).
-class ItokawaField : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    const auto path = hopnav::test::shapes_dir() / "itokawa_gaskell_q32_12288f.obj";
-    if (!std::filesystem::exists(path)) return;
-    body_ = new mesh::TriMesh(mesh::load_mesh(path).mesh);
-    exact_ = new PolyhedralGravity(*body_, 1900.0);
-    CachedFieldOptions options;
-    if (const char* h = std::getenv("HOPNAV_CELL")) options.surface_cell_m = std::atof(h);
-    if (const char* v = std::getenv("HOPNAV_GRADING")) options.grading = std::atof(v);
-    if (const char* v = std::getenv("HOPNAV_SAMPLES")) options.fit_samples = std::atoi(v);
-    if (const char* v = std::getenv("HOPNAV_FIT_TOL")) options.fit_tolerance = std::atof(v);
-    cached_ = new CachedField(*exact_, options);
-    const CachedFieldStats& s = cached_->stats();
-    std::printf("cached field: %lld nodes, %lld Hermite cells, %lld fitted cells (%lld splits), %.1f MB, built in %.1f s "
-                "(tree %.1f, nodes %.1f, fits %.1f; kernel %s; surface cell %.2f m, altitude %.1f m)\n",
-                static_cast<long long>(s.nodes), static_cast<long long>(s.hermite_cells), static_cast<long long>(s.fitted_cells),
-                static_cast<long long>(s.split_fits), static_cast<double>(s.bytes) / 1e6, s.build_seconds, s.tree_seconds,
-                s.node_seconds, s.fit_seconds, PolyhedralGravity::kernel_name(), s.surface_cell_m, s.altitude_m);
-  }
-  static void TearDownTestSuite() {
-    delete cached_;
-    delete exact_;
-    delete body_;
-  }
-  void SetUp() override {
-    if (!cached_) GTEST_SKIP() << "shape data not found: itokawa_gaskell_q32_12288f.obj (set HOPNAV_SHAPES_DIR)";
-  }
-  static mesh::TriMesh* body_;
-  static PolyhedralGravity* exact_;
-  static CachedField* cached_;
-};
-mesh::TriMesh* ItokawaField::body_ = nullptr;
-PolyhedralGravity* ItokawaField::exact_ = nullptr;
-CachedField* ItokawaField::cached_ = nullptr;
-
-TEST_F(ItokawaField, AccuracyAgainstTheExactModel) {
+TEST(ItokawaField, AccuracyAgainstTheExactModel) {
+  HOPNAV_ITOKAWA_OR_SKIP(q);
+  const mesh::TriMesh* body_ = &q->body;
+  const PolyhedralGravity* exact_ = q->exact.get();
+  const CachedField* cached_ = q->cached.get();
   const raycast::Scene scene(*body_);
   const double top = cached_->stats().altitude_m;
   const Errors uniform = compare(*cached_, *exact_, region_points(scene, *body_, 0.1, top, 100000, 1));
@@ -112,15 +79,16 @@ TEST_F(ItokawaField, AccuracyAgainstTheExactModel) {
   std::printf("20k points 0.1-5 m above the surface: max rel %.3e, rms %.3e\n", near.max, near.rms);
   EXPECT_LE(near.max, 1e-3);
   EXPECT_LE(near.rms, 1e-4);
-  // Beyond the region and inside the body the exact model answers.
-  const Eigen::Vector3d far(2000.0, 0.0, 0.0);
+  // Beyond the tables the multipole series answers.
+  const Eigen::Vector3d far(1.05 * cached_->stats().outer_radius_m + 300.0, 0.0, 0.0);
   EXPECT_FALSE(cached_->covers(far));
-  EXPECT_EQ(cached_->acceleration(far), exact_->acceleration(far));
+  EXPECT_LT((cached_->acceleration(far) - exact_->acceleration(far)).norm(), 1e-5 * exact_->acceleration(far).norm());
 }
 
-// Part of the same test binary run as the accuracy test would rebuild the field (each ctest entry
-// is its own process), so free flight is checked in the same fixture test.
-TEST_F(ItokawaField, FreeFlightMatchesTheExactModelAndConservesEnergy) {
+TEST(ItokawaField, FreeFlightMatchesTheExactModelAndConservesEnergy) {
+  HOPNAV_ITOKAWA_OR_SKIP(q);
+  const PolyhedralGravity* exact_ = q->exact.get();
+  const CachedField* cached_ = q->cached.get();
   // A ballistic arc like a long hop: from about 30 m above the top of the body, up and back down,
   // for 1000 s (no contact), in the rotating frame.
   const Rotation spin = Rotation::from_period(12.1324 * 3600.0);
@@ -154,7 +122,7 @@ TEST(CachedField, SavesAndLoadsIdentically) {
   const PolyhedralGravity exact(body, 1900.0);
   CachedFieldOptions options;
   options.surface_cell_m = 16.0;
-  options.max_cell_m = 32.0;
+  options.outer_radius_m = 0.0;
   options.altitude_m = 60.0;
   options.fit_levels = 0;
   const CachedField built(exact, options);
@@ -179,6 +147,10 @@ TEST(CachedField, SavesAndLoadsIdentically) {
     ASSERT_EQ(u1, u2);
     ASSERT_EQ(g1, g2);
   }
+  for (int i = 0; i < 200; ++i) {  // the multipole series far out
+    const Eigen::Vector3d x = rng.uniform(1000.0, 5000.0) * Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()).normalized();
+    ASSERT_EQ(built.acceleration(x), loaded.acceleration(x));
+  }
   // Another density, or another mesh: refused, never rebuilt.
   const PolyhedralGravity denser(body, 2500.0);
   EXPECT_THROW(CachedField::load(file, denser), InputError);
@@ -187,6 +159,37 @@ TEST(CachedField, SavesAndLoadsIdentically) {
   const PolyhedralGravity shifted(moved, 1900.0);
   EXPECT_THROW(CachedField::load(file, shifted), InputError);
   EXPECT_THROW(CachedField::load(file, exact, "/nothing/here"), InputError);
+}
+
+TEST(CachedField, MultipoleSeriesBeyondTheTablesAndPointMassInside) {
+  HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell_q8_768f.obj");
+  const mesh::TriMesh body = mesh::load_mesh(path).mesh;
+  const PolyhedralGravity exact(body, 1900.0);
+  CachedFieldOptions options;
+  options.surface_cell_m = 16.0;
+  options.altitude_m = 40.0;
+  options.fit_levels = 0;
+  const CachedField field(exact, options);
+  const double reach = (body.vertices.rowwise() - exact.centroid().transpose()).rowwise().norm().maxCoeff();
+  mesh::Rng rng(12);
+  double worst = 0.0;
+  for (int i = 0; i < 2000; ++i) {
+    const Eigen::Vector3d dir = Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()).normalized();
+    const Eigen::Vector3d x = exact.centroid() + reach * std::exp(rng.uniform(std::log(3.0), std::log(300.0))) * dir;
+    ASSERT_FALSE(field.covers(x));
+    worst = std::max(worst, (field.acceleration(x) - exact.acceleration(x)).norm() / exact.acceleration(x).norm());
+  }
+  std::printf("multipole series (degree %d) from 3 to 300 x the reach: max relative g error %.3e\n", options.far_degree, worst);
+  EXPECT_LT(worst, 1e-5);
+  // Between the tables and the series the exact model answers.
+  const Eigen::Vector3d between = exact.centroid() + 2.0 * reach * Eigen::Vector3d::UnitZ();
+  EXPECT_EQ(field.acceleration(between), exact.acceleration(between));
+  // Deep inside: a point mass, finite and pointing at the centre.
+  const Eigen::Vector3d inside = exact.centroid() + Eigen::Vector3d(30.0, 0.0, 0.0);
+  ASSERT_TRUE(exact.inside(inside));
+  const Eigen::Vector3d g = field.acceleration(inside);
+  EXPECT_NEAR(g.normalized().dot(-Eigen::Vector3d::UnitX()), 1.0, 1e-12);
+  EXPECT_NEAR(g.norm(), exact.gm() / 900.0, 1e-12 * g.norm());
 }
 
 TEST(CachedField, CorruptFilesAreInputErrors) {
@@ -199,7 +202,7 @@ TEST(CachedField, CorruptFilesAreInputErrors) {
   const PolyhedralGravity exact(body, 1900.0);
   CachedFieldOptions options;
   options.surface_cell_m = 16.0;
-  options.max_cell_m = 32.0;
+  options.outer_radius_m = 0.0;
   options.altitude_m = 40.0;
   options.fit_levels = 0;
   const CachedField built(exact, options);

@@ -6,6 +6,7 @@ add_executable(mesh_tests
   test_point_cloud.cpp
   test_random.cpp
   test_remesh.cpp
+  test_surface_sampling.cpp
   test_validate_repair.cpp)
 target_link_libraries(mesh_tests PRIVATE hopnav::mesh hopnav_test_support)
 gtest_discover_tests(mesh_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS mesh)

@@ -7,6 +7,7 @@
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/mesh/mass_properties.hpp"
 #include "hopnav/mesh/point_cloud.hpp"
+#include "hopnav/mesh/surface_sampling.hpp"
 #include "hopnav/mesh/random.hpp"
 #include "hopnav/mesh/validate.hpp"
 #include "test_support.hpp"
@@ -19,25 +20,9 @@ namespace {
 
 /// Area-weighted uniform samples on the surface with isotropic Gaussian noise (sigma per axis).
 Points sample_surface(const TriMesh& m, Eigen::Index count, double sigma, std::uint64_t seed) {
-  Eigen::MatrixX3d normals;
-  Eigen::VectorXd areas;
-  face_normals_and_areas(m, normals, areas);
-  std::vector<double> cumulative(static_cast<std::size_t>(areas.size()));
-  double total = 0;
-  for (Eigen::Index f = 0; f < areas.size(); ++f) cumulative[static_cast<std::size_t>(f)] = total += areas(f);
-  Rng rng(seed);
-  Points p(count, 3);
-  for (Eigen::Index i = 0; i < count; ++i) {
-    const double pick = rng.uniform() * total;
-    const auto f = static_cast<Eigen::Index>(std::lower_bound(cumulative.begin(), cumulative.end(), pick) - cumulative.begin());
-    double u = rng.uniform(), v = rng.uniform();
-    if (u + v > 1) {
-      u = 1 - u;
-      v = 1 - v;
-    }
-    const Eigen::RowVector3d a = m.vertices.row(m.faces(f, 0)), b = m.vertices.row(m.faces(f, 1)), c = m.vertices.row(m.faces(f, 2));
-    p.row(i) = a + u * (b - a) + v * (c - a) + sigma * Eigen::RowVector3d(rng.normal(), rng.normal(), rng.normal());
-  }
+  Points p = hopnav::mesh::sample_surface(m, count, seed).points;
+  Rng rng(seed + 1);
+  for (Eigen::Index i = 0; i < count; ++i) p.row(i) += sigma * Eigen::RowVector3d(rng.normal(), rng.normal(), rng.normal());
   return p;
 }
 

@@ -16,12 +16,20 @@ struct CachedFieldOptions {
   /// Height of the flight region above the surface [m]; negative: the volume-equivalent radius.
   double altitude_m = -1.0;
   /// Edge of the Hermite cells next to the surface, and of the fitted cells the surface crosses
-  /// [m]; negative: volume-equivalent radius / 40.
+  /// [m]; negative: volume-equivalent radius / 40. The flight region's accuracy (max relative g
+  /// error ≤ 1e-3) is what the defaults were chosen for.
   double surface_cell_m = -1.0;
-  /// Largest cell edge [m] (rounded to surface_cell_m · 2^k); negative: volume-equivalent radius / 10.
-  double max_cell_m = -1.0;
-  /// Away from the surface a cell may grow to `grading` × its distance from the surface.
+  /// Away from the surface a cell may grow to `grading` × its distance from the surface, up to
+  /// `max_cell_m` (negative: volume-equivalent radius / 10) in the flight region and, beyond it,
+  /// up to `far_ratio` × its distance from the centre of mass (the field's own scale there).
   double grading = 1.0;
+  double max_cell_m = -1.0;
+  double far_ratio = 0.15;
+  /// Beyond the flight region the tables may continue, with cells growing with distance (relative
+  /// g error up to about 1e-3 there), out to this distance from the centre of mass [m], so that high hops
+  /// and escapes stay cheap; 0 (default): no extension, the exact model answers beyond the region;
+  /// negative: 4 × the largest vertex distance (the hop simulator's default escape radius).
+  double outer_radius_m = 0.0;
   /// Cells the surface crosses hold a harmonic polynomial of this degree, fitted to the exact
   /// field at `fit_samples` points outside the body in the cell.
   int fit_degree = 5;
@@ -34,6 +42,12 @@ struct CachedFieldOptions {
   /// directly at each sample; the rest of the body's field is smooth there and fitted from the
   /// cell's corners.
   double near_radius_cells = 4.0;
+  /// Beyond the tables and at least `far_radius_ratio` × the largest vertex distance from the
+  /// centre of mass, a multipole series of this degree (fitted to the exact field) answers instead
+  /// of the exact model: the series converges like (1/ratio)^(degree+1), about 5e-6 relative with
+  /// the defaults. 0: the exact model answers everywhere beyond the tables.
+  int far_degree = 10;
+  double far_radius_ratio = 3.0;
   std::uint64_t seed = 1;
 };
 
@@ -52,14 +66,20 @@ struct CachedFieldStats {
   double fit_seconds = 0.0;    ///< fitted cells
   double surface_cell_m = 0.0;
   double altitude_m = 0.0;
+  double outer_radius_m = 0.0;
 };
 
 /// U and g from an adaptive octree over the flight region (from the surface up to `altitude_m`):
 /// cells clear of the body interpolate U with C¹ tricubic Hermite from exact U, ∇U and mixed second
 /// derivatives at their corners, so g = ∇U of one smooth potential (energy is conserved); cells the
 /// surface crosses, where the exact field is not smooth across the body, hold a harmonic polynomial
-/// fitted to the exact field outside the body. Points outside the region, or inside the body, fall
-/// back to the exact model. Holds a reference to `exact`, which must outlive it.
+/// fitted to the exact field outside the body. Far beyond the tables a multipole series answers,
+/// between the tables and the series the exact model. The field is for flight outside the
+/// polyhedron it was built from (a hop's contact mesh should be its gravity mesh): inside, fitted
+/// cells continue the exterior fit, which is not the interior field (errors reach orders of
+/// magnitude 0.5 m down), and cells wholly inside answer with a point mass — cheap, finite values
+/// for the integrator's trial stages that cross the surface before a contact is localized, never
+/// used for an accepted state. Holds a reference to `exact`, which must outlive it.
 class CachedField final : public GravityField {
  public:
   /// Builds the field in parallel (TBB). Deterministic for given options, whatever the threads.
@@ -69,9 +89,6 @@ class CachedField final : public GravityField {
                               Eigen::Vector3d& acceleration) const override;
   /// True when x is answered from the tables (not by the exact fallback).
   [[nodiscard]] bool covers(const Eigen::Vector3d& x) const;
-  /// What answers at x, for diagnostics: 0 the exact fallback, 1 a Hermite cell, 2 a fitted cell;
-  /// `size` receives the cell edge [m].
-  [[nodiscard]] int cell_kind(const Eigen::Vector3d& x, double* size = nullptr) const;
 
   [[nodiscard]] const CachedFieldStats& stats() const { return stats_; }
   [[nodiscard]] const CachedFieldOptions& options() const { return options_; }
@@ -93,6 +110,7 @@ class CachedField final : public GravityField {
   /// U, Ux, Uy, Uz, Uxy, Uxz, Uyz of a Hermite cell's interpolant at local t ∈ [0, 1]³.
   void hermite_derivatives(std::int32_t cell, const Eigen::Vector3d& t, double size, double out[7]) const;
   void evaluate_fit(std::int32_t cell, const Eigen::Vector3d& local, double size, double& u, Eigen::Vector3d& g) const;
+  void far_field(const Eigen::Vector3d& x, double& u, Eigen::Vector3d& g) const;
 
   const PolyhedralGravity* exact_ = nullptr;
   CachedFieldOptions options_;
@@ -110,6 +128,10 @@ class CachedField final : public GravityField {
   std::vector<double> nodes_;           // 8 per node: U, gx, gy, gz, Txy, Txz, Tyz, inside flag
   std::vector<double> fits_;            // monomial coefficients per fitted cell
   int fit_terms_ = 0;
+  // Beyond the tables: the multipole series (coefficients empty when disabled).
+  Eigen::Vector3d far_centre_ = Eigen::Vector3d::Zero();
+  double far_radius_ = 0.0;
+  std::vector<double> far_coefficients_;
 };
 
 }  // namespace hopnav::dynamics

@@ -31,4 +31,17 @@ class GravityField {
   }
 };
 
+/// Uniform gravity g (constant vector) with U = g·x: for analytic checks (a flat plate).
+class UniformGravity final : public GravityField {
+ public:
+  explicit UniformGravity(const Eigen::Vector3d& g) : g_(g) {}
+  void potential_acceleration(const Eigen::Vector3d& x, double& potential, Eigen::Vector3d& acceleration) const override {
+    potential = g_.dot(x);
+    acceleration = g_;
+  }
+
+ private:
+  Eigen::Vector3d g_;
+};
+
 }  // namespace hopnav::dynamics

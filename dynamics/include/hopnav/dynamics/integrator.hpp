@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "hopnav/mesh/error.hpp"
 
@@ -15,6 +16,9 @@ namespace hopnav::dynamics {
 struct IntegratorOptions {
   double relative_tolerance = 1e-10;  ///< per component, relative to max(|y_old|, |y_new|)
   double absolute_tolerance = 1e-9;   ///< per component, in the state's units (m, m/s)
+  /// Per-component absolute tolerances (e.g. metres for positions, m/s for velocities); when
+  /// empty, `absolute_tolerance` applies to every component.
+  std::vector<double> absolute_tolerances;
   double initial_step = 0.0;          ///< [s]; 0 chooses one automatically
   double max_step = std::numeric_limits<double>::infinity();  ///< [s]
   double min_step = 1e-12;            ///< [s]; smaller steps are a failure
@@ -29,7 +33,11 @@ class DormandPrince54 {
  public:
   using Vector = Eigen::Matrix<double, N, 1>;
 
-  DormandPrince54(Rhs rhs, const IntegratorOptions& options) : rhs_(std::move(rhs)), options_(options) {}
+  DormandPrince54(Rhs rhs, const IntegratorOptions& options) : rhs_(std::move(rhs)), options_(options) {
+    if (!options_.absolute_tolerances.empty() && options_.absolute_tolerances.size() != static_cast<std::size_t>(N)) {
+      throw InputError("integrator", "absolute_tolerances must have one entry per state component");
+    }
+  }
 
   /// Starts (or restarts, e.g. after a bounce changed the velocity) at (t0, y0).
   void reset(double t0, const Vector& y0) {
@@ -122,7 +130,7 @@ class DormandPrince54 {
   [[nodiscard]] double error_norm() const {
     double sum = 0.0;
     for (int i = 0; i < N; ++i) {
-      const double scale = options_.absolute_tolerance +
+      const double scale = absolute_tolerance(i) +
                            options_.relative_tolerance * std::max(std::abs(y_(i)), std::abs(y_new_(i)));
       const double e = err_(i) / scale;
       sum += e * e;
@@ -143,9 +151,15 @@ class DormandPrince54 {
     r5_ = h * (d1 * k1_ + d3 * k3_ + d4 * k4_ + d5 * k5_ + d6 * k6_ + d7 * k7_);
   }
 
+  [[nodiscard]] double absolute_tolerance(int i) const {
+    return options_.absolute_tolerances.empty() ? options_.absolute_tolerance
+                                                : options_.absolute_tolerances[static_cast<std::size_t>(i)];
+  }
+
   /// Hairer's starting-step heuristic (HNW I, §II.4).
   double initial_step_size() {
-    const Vector sc = (options_.absolute_tolerance + options_.relative_tolerance * y_.array().abs()).matrix();
+    Vector sc;
+    for (int i = 0; i < N; ++i) sc(i) = absolute_tolerance(i) + options_.relative_tolerance * std::abs(y_(i));
     const double d0 = std::sqrt((y_.array() / sc.array()).square().mean());
     const double d1 = std::sqrt((k1_.array() / sc.array()).square().mean());
     double h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
