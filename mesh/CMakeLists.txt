@@ -4,6 +4,12 @@ set(HOPNAV_MESH_PARSER_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/src/tri_mesh.cpp
   CACHE INTERNAL "")
 
+# Internal CGAL glue (TriMesh <-> Surface_mesh) for the .cpp files of any module that uses CGAL;
+# never reachable from a public header.
+add_library(hopnav_mesh_cgal INTERFACE)
+target_include_directories(hopnav_mesh_cgal INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/detail>)
+target_link_libraries(hopnav_mesh_cgal INTERFACE CGAL::CGAL)
+
 add_library(hopnav_mesh STATIC
   ${HOPNAV_MESH_PARSER_SOURCES}
   src/assimp_io.cpp
@@ -27,7 +33,7 @@ target_include_directories(hopnav_mesh PUBLIC
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(hopnav_mesh
   PUBLIC Eigen3::Eigen
-  PRIVATE hopnav_warnings CGAL::CGAL TBB::tbb assimp::assimp hopnav_pcl hopnav_hdf5)
+  PRIVATE hopnav_warnings hopnav_mesh_cgal TBB::tbb assimp::assimp hopnav_pcl hopnav_hdf5)
 # CGAL uses TBB for its parallel algorithms only when told so.
 target_compile_definitions(hopnav_mesh PRIVATE CGAL_LINKED_WITH_TBB)
 

@@ -3,7 +3,7 @@
 #include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
 
-#include "cgal_mesh.hpp"
+#include "hopnav/mesh/detail/cgal_mesh.hpp"
 #include "hopnav/mesh/validate.hpp"
 
 namespace hopnav::mesh::detail {

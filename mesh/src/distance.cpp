@@ -2,7 +2,7 @@
 
 #include <CGAL/Polygon_mesh_processing/distance.h>
 
-#include "cgal_mesh.hpp"
+#include "hopnav/mesh/detail/cgal_mesh.hpp"
 #include "hopnav/mesh/error.hpp"
 
 namespace hopnav::mesh {

@@ -15,7 +15,7 @@
 
 #include <limits>
 
-#include "cgal_mesh.hpp"
+#include "hopnav/mesh/detail/cgal_mesh.hpp"
 #include "hopnav/mesh/error.hpp"
 #include "hopnav/mesh/random.hpp"
 #include "hopnav/mesh/validate.hpp"

@@ -15,7 +15,7 @@
 #include <sstream>
 #include <unordered_map>
 
-#include "cgal_mesh.hpp"
+#include "hopnav/mesh/detail/cgal_mesh.hpp"
 #include "hopnav/mesh/error.hpp"
 
 namespace hopnav::mesh {

@@ -1,5 +1,6 @@
 #pragma once
-// Private: conversions between TriMesh and CGAL's Surface_mesh. Include only from the few .cpp
+// Internal (not a public header): conversions between TriMesh and CGAL's Surface_mesh, shared by
+// the modules that use CGAL through the hopnav_mesh_cgal target. Include only from the few .cpp
 // files that need CGAL (they dominate build time).
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Surface_mesh.h>

@@ -1,0 +1,5 @@
+add_executable(surface_features_tests
+  test_sphere.cpp
+  test_itokawa.cpp)
+target_link_libraries(surface_features_tests PRIVATE hopnav::surface_features hopnav_test_support TBB::tbb)
+gtest_discover_tests(surface_features_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS surface_features)

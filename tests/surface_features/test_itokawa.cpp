@@ -1,0 +1,96 @@
+// Real-body checks on Itokawa: slope histogram, heat-method vs exact geodesics, spectral basis.
+#include <gtest/gtest.h>
+
+#include <chrono>
+
+#include "hopnav/dynamics/polyhedral_gravity.hpp"
+#include "hopnav/mesh/load.hpp"
+#include "hopnav/surface_features/geodesics.hpp"
+#include "hopnav/surface_features/spectral.hpp"
+#include "hopnav/surface_features/surface_fields.hpp"
+#include "test_support.hpp"
+
+using namespace hopnav;
+using namespace hopnav::surface_features;
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+}  // namespace
+
+TEST(Itokawa, SlopeHistogramIsSensible) {
+  HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell64q_49152f.ply");
+  const mesh::TriMesh body = mesh::load_mesh(path).mesh;
+  const dynamics::PolyhedralGravity field(body, 1900.0);
+  const auto t0 = std::chrono::steady_clock::now();
+  const SlopeFields f = compute_slope_fields(body, field, dynamics::Rotation::from_period(12.1324 * 3600.0));
+  std::printf("slope of %lld vertices in %.1f s (exact field)\n", static_cast<long long>(body.num_vertices()), seconds_since(t0));
+  int bins[10] = {};
+  for (Eigen::Index v = 0; v < f.slope_deg.size(); ++v) ++bins[std::min(9, static_cast<int>(f.slope_deg(v) / 10.0))];
+  for (int b = 0; b < 10; ++b) {
+    std::printf("  %2d-%2d deg: %5.1f %%\n", 10 * b, b == 9 ? 180 : 10 * b + 10, 100.0 * bins[b] / static_cast<double>(f.slope_deg.size()));
+  }
+  const double mean = f.slope_deg.mean();
+  std::printf("  mean %.1f deg, max %.1f deg\n", mean, f.slope_deg.maxCoeff());
+  // Itokawa is mostly gentle (mean slope in the literature: about 10-20 deg with rotation, e.g.
+  // Scheeres et al. 2006), with steep flanks on the head and body; almost nothing overhangs.
+  EXPECT_GT(mean, 5.0);
+  EXPECT_LT(mean, 30.0);
+  EXPECT_GT(bins[0] + bins[1] + bins[2], static_cast<int>(0.6 * static_cast<double>(f.slope_deg.size())));
+  EXPECT_LT(bins[9], static_cast<int>(0.01 * static_cast<double>(f.slope_deg.size())));
+  EXPECT_TRUE(f.geopotential.allFinite());
+  EXPECT_GT(f.geopotential.minCoeff(), 0.0);
+}
+
+TEST(Itokawa, HeatMethodMatchesExactGeodesics) {
+  HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell_q32_12288f.obj");
+  const mesh::TriMesh body = mesh::load_mesh(path).mesh;
+  auto t0 = std::chrono::steady_clock::now();
+  GeodesicSolver solver(body);
+  const double setup = seconds_since(t0);
+  double sum = 0.0, count = 0.0, worst_mean = 0.0;
+  for (std::int32_t source : {17, 2000, 4321}) {
+    t0 = std::chrono::steady_clock::now();
+    const Eigen::VectorXd heat = solver.distances_from(source);
+    const double heat_s = seconds_since(t0);
+    t0 = std::chrono::steady_clock::now();
+    const Eigen::VectorXd exact = exact_geodesic_distances(body, source);
+    const double exact_s = seconds_since(t0);
+    double s = 0.0, c = 0.0;
+    for (Eigen::Index v = 0; v < exact.size(); ++v) {
+      if (exact(v) < 5.0) continue;  // relative error is meaningless at the source
+      s += std::abs(heat(v) - exact(v)) / exact(v);
+      c += 1.0;
+    }
+    std::printf("source %d: mean relative error %.3f %% (heat %.3f s after %.2f s setup, exact %.2f s)\n", source, 100.0 * s / c,
+                heat_s, setup, exact_s);
+    worst_mean = std::max(worst_mean, s / c);
+    sum += s;
+    count += c;
+  }
+  EXPECT_LE(sum / count, 0.02);
+  EXPECT_LE(worst_mean, 0.03);
+}
+
+TEST(Itokawa, EigenfunctionsAreMassOrthonormal) {
+  HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell64q_49152f.ply");
+  const mesh::TriMesh body = mesh::load_mesh(path).mesh;
+  const auto t0 = std::chrono::steady_clock::now();
+  const SpectralBasis b = laplacian_eigenfunctions(body);
+  std::printf("64 eigenpairs of %lld vertices in %.1f s; lambda_1 = %.3e, lambda_63 = %.3e 1/m^2\n",
+              static_cast<long long>(body.num_vertices()), seconds_since(t0), b.eigenvalues(1), b.eigenvalues(63));
+  const LaplaceBeltrami lb = cotangent_laplacian(body);
+  const Eigen::MatrixXd gram = b.eigenfunctions.transpose() * lb.mass.asDiagonal() * b.eigenfunctions;
+  EXPECT_LT((gram - Eigen::MatrixXd::Identity(64, 64)).cwiseAbs().maxCoeff(), 1e-8);
+  EXPECT_NEAR(b.eigenvalues(0), 0.0, 1e-10);
+  EXPECT_GT(b.eigenvalues(1), 1e-7);  // one connected surface: a single zero eigenvalue
+  for (Eigen::Index k = 1; k < 64; ++k) EXPECT_GE(b.eigenvalues(k), b.eigenvalues(k - 1));
+  // Each eigenfunction satisfies L phi = lambda M phi.
+  for (int k : {1, 10, 63}) {
+    const Eigen::VectorXd r = lb.stiffness * b.eigenfunctions.col(k) - b.eigenvalues(k) * lb.mass.cwiseProduct(b.eigenfunctions.col(k));
+    EXPECT_LT(r.norm(), 1e-6 * b.eigenvalues(k) * lb.mass.cwiseProduct(b.eigenfunctions.col(k)).norm()) << k;
+  }
+}
