@@ -6,6 +6,7 @@
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/surface_features/geodesics.hpp"
+#include "hopnav/surface_features/multiscale.hpp"
 #include "hopnav/surface_features/spectral.hpp"
 #include "hopnav/surface_features/surface_fields.hpp"
 #include "test_support.hpp"
@@ -43,6 +44,25 @@ TEST(Itokawa, SlopeHistogramIsSensible) {
   EXPECT_LT(bins[9], static_cast<int>(0.01 * static_cast<double>(f.slope_deg.size())));
   EXPECT_TRUE(f.geopotential.allFinite());
   EXPECT_GT(f.geopotential.minCoeff(), 0.0);
+  // Multi-scale slope and roughness.
+  const MultiscaleOptions options;
+  const auto t1 = std::chrono::steady_clock::now();
+  const std::vector<mesh::Vertices> jets = jet_normals(body, f.normal, options);
+  const Roughness r = roughness(body, f.normal, options);
+  std::printf("multi-scale normals and roughness in %.1f s\n", seconds_since(t1));
+  for (std::size_t s = 0; s < jets.size(); ++s) {
+    const Eigen::VectorXd slope = slope_against(jets[s], f.g_eff);
+    const auto c = static_cast<Eigen::Index>(s);
+    std::printf("  scale %4.1f m (k = %3d): slope mean %.1f deg, max %.1f; normal spread mean %.2f deg; plane residual mean %.2e\n",
+                options.scales_m[s], neighbours_for_scale(body, options.scales_m[s], options.min_neighbours), slope.mean(),
+                slope.maxCoeff(), r.normal_spread_deg.col(c).mean(), r.plane_residual.col(c).mean());
+    EXPECT_TRUE(slope.allFinite());
+    EXPECT_NEAR(slope.mean(), mean, 5.0);  // the same terrain, seen at another scale
+    EXPECT_GE(r.plane_residual.col(c).minCoeff(), 0.0);
+    EXPECT_LE(r.plane_residual.col(c).maxCoeff(), 1.0 / 3.0 + 1e-6);
+  }
+  // Larger neighbourhoods see more of the terrain's tilt.
+  EXPECT_GT(r.normal_spread_deg.col(2).mean(), r.normal_spread_deg.col(0).mean());
 }
 
 TEST(Itokawa, HeatMethodMatchesExactGeodesics) {

@@ -6,6 +6,7 @@
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
 #include "hopnav/mesh/generate.hpp"
 #include "hopnav/surface_features/geodesics.hpp"
+#include "hopnav/surface_features/multiscale.hpp"
 #include "hopnav/surface_features/spectral.hpp"
 #include "hopnav/surface_features/surface_fields.hpp"
 
@@ -98,4 +99,29 @@ TEST(Sphere, LaplacianSpectrumIsLTimesLPlusOneOverRSquared) {
   // Total area and a constant first eigenfunction.
   EXPECT_NEAR(lb.mass.sum() / (4 * std::numbers::pi * kR * kR), 1.0, 2e-3);
   EXPECT_LT((b.eigenfunctions.col(0).array() - b.eigenfunctions(0, 0)).abs().maxCoeff(), 1e-6 * std::abs(b.eigenfunctions(0, 0)));
+}
+
+TEST(Sphere, JetNormalsAreRadialAndTheSurfaceIsSmooth) {
+  const mesh::Vertices area = area_weighted_vertex_normals(sphere());
+  const MultiscaleOptions options;  // 2, 5, 10 m
+  const std::vector<mesh::Vertices> jets = jet_normals(sphere(), area, options);
+  ASSERT_EQ(jets.size(), 3u);
+  const Roughness r = roughness(sphere(), area, options);
+  for (std::size_t s = 0; s < jets.size(); ++s) {
+    double worst = 0.0;
+    for (Eigen::Index v = 0; v < sphere().num_vertices(); ++v) {
+      const Eigen::RowVector3d radial = sphere().vertices.row(v).normalized();
+      worst = std::max(worst, std::acos(std::clamp(jets[s].row(v).dot(radial), -1.0, 1.0)) * 180.0 / std::numbers::pi);
+    }
+    const int k = neighbours_for_scale(sphere(), options.scales_m[s], options.min_neighbours);
+    std::printf("scale %.0f m (k = %d): jet normal off radial by at most %.4f deg; normal spread mean %.3f deg; plane residual max %.2e\n",
+                options.scales_m[s], k, worst, r.normal_spread_deg.col(static_cast<Eigen::Index>(s)).mean(),
+                r.plane_residual.col(static_cast<Eigen::Index>(s)).maxCoeff());
+    EXPECT_LT(worst, 0.05);
+    // On a sphere the only tilt within radius ρ is curvature: RMS angle about ρ / (R √2).
+    const double rho = std::sqrt(k / (static_cast<double>(sphere().num_vertices()) / (4 * std::numbers::pi * kR * kR)) / std::numbers::pi);
+    EXPECT_NEAR(r.normal_spread_deg.col(static_cast<Eigen::Index>(s)).mean(), rho / (kR * std::sqrt(2.0)) * 180.0 / std::numbers::pi,
+                0.25 * rho / kR * 180.0 / std::numbers::pi);
+    EXPECT_LT(r.plane_residual.col(static_cast<Eigen::Index>(s)).maxCoeff(), 1e-2);
+  }
 }
