@@ -1,8 +1,10 @@
 add_library(hopnav_surface_features STATIC
+  src/feature_map.cpp
   src/geodesics.cpp
   src/jet_normals.cpp
   src/roughness.cpp
   src/spectral.cpp
+  src/surface_data.cpp
   src/surface_fields.cpp)
 add_library(hopnav::surface_features ALIAS hopnav_surface_features)
 # CGAL's point-set processing runs in parallel only when told TBB is there.

@@ -1,4 +1,5 @@
 add_executable(surface_features_tests
+  test_feature_map.cpp
   test_sphere.cpp
   test_itokawa.cpp)
 target_link_libraries(surface_features_tests PRIVATE hopnav::surface_features hopnav_test_support TBB::tbb)

@@ -1,0 +1,60 @@
+#pragma once
+/// Feature maps φ(s): a state (any point on or within a few cm of the surface) to a feature vector
+/// for value-function learning.
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hopnav/surface_features/surface_data.hpp"
+
+namespace hopnav::raycast {
+class Scene;
+}
+
+namespace hopnav::surface_features {
+
+/// A goal or hazard region: a ball on the surface.
+struct Site {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  ///< [m, body frame], snapped to the surface
+  double radius_m = 1.0;
+};
+
+/// n×3 rows of points [m].
+using StateRows = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+
+/// A composable feature map, fixed at construction. The spec joins families with '+':
+///   xyz-monomials:k     the reference work's monomials of (x, y, z) up to degree k, (k+3 choose 3) − 1
+///   euclid-sites        per site: Euclidean distance d, exp(−d/ρ), [d ≤ ρ], 1/(1 + d/ρ) (ρ its radius)
+///   geodesic-sites      the same four on heat-method geodesic distance
+///   uv-monomials:k      monomials of the parametrization's (u, v) up to degree k (needs uv)
+///   laplacian:m         the first m non-constant Laplace–Beltrami eigenfunctions
+///   slope, slope-multiscale, roughness, geopotential   the per-vertex surface fields
+///   pca:n(SPEC)         the first n principal components of SPEC's features (over the vertices)
+/// Every feature is scaled to [0, 1] by its range over the body's vertices (and clamped), and a
+/// constant feature comes first. States are snapped to the closest surface point (Embree);
+/// per-vertex fields are interpolated barycentrically there.
+class FeatureMap {
+ public:
+  /// Throws InputError (source "features") for an unknown family, a bad argument, a family whose
+  /// data is missing (uv, too few eigenfunctions) or sites outside a few body sizes.
+  FeatureMap(const std::string& spec, const SurfaceData& data, const raycast::Scene& scene, const std::vector<Site>& sites = {});
+  ~FeatureMap();
+  FeatureMap(FeatureMap&&) noexcept;
+  FeatureMap& operator=(FeatureMap&&) noexcept;
+
+  /// N × size() features of N states (parallel).
+  [[nodiscard]] Eigen::MatrixXd evaluate(const StateRows& states) const;
+  /// Features at the body's vertices (what the normalization and PCA were fitted on).
+  [[nodiscard]] Eigen::MatrixXd at_vertices() const;
+  [[nodiscard]] Eigen::Index size() const;
+  [[nodiscard]] const std::vector<std::string>& names() const;
+  [[nodiscard]] const std::string& spec() const;
+
+ private:
+  struct Term;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace hopnav::surface_features

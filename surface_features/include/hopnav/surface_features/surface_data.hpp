@@ -1,0 +1,38 @@
+#pragma once
+/// Everything per vertex that feature maps are built from, computed once per body.
+#include <Eigen/Core>
+#include <vector>
+
+#include "hopnav/dynamics/gravity_field.hpp"
+#include "hopnav/dynamics/rotation.hpp"
+#include "hopnav/mesh/tri_mesh.hpp"
+#include "hopnav/surface_features/multiscale.hpp"
+#include "hopnav/surface_features/spectral.hpp"
+#include "hopnav/surface_features/surface_fields.hpp"
+
+namespace hopnav::surface_features {
+
+struct SurfaceDataOptions {
+  SlopeOptions slope;
+  MultiscaleOptions multiscale;
+  SpectralOptions spectral;
+};
+
+/// Per-vertex surface fields of one body (body frame, SI; angles in degrees).
+struct SurfaceData {
+  mesh::TriMesh mesh;
+  SlopeFields slope;                      ///< area-weighted normals, g_eff, geopotential, slope
+  std::vector<double> scales_m;           ///< the multi-scale radii
+  Eigen::MatrixXd slope_multiscale_deg;   ///< slope of the jet normals, one column per scale
+  Roughness roughness;                    ///< normal spread and plane residual per scale
+  SpectralBasis spectral;                 ///< Laplace–Beltrami eigenpairs
+  /// Per-vertex (u, v) in [0, 1]² from the surface parametrization; empty until computed.
+  Eigen::MatrixX2d uv;
+};
+
+/// Slope fields, multi-scale slope and roughness, and the spectral basis of `mesh` in `field`
+/// rotating with `rotation`.
+SurfaceData compute_surface_data(const mesh::TriMesh& mesh, const dynamics::GravityField& field,
+                                 const dynamics::Rotation& rotation, const SurfaceDataOptions& options = {});
+
+}  // namespace hopnav::surface_features

@@ -1,0 +1,353 @@
+#include "hopnav/surface_features/feature_map.hpp"
+
+#include <oneapi/tbb/parallel_for.h>
+
+#include <Eigen/Eigenvalues>
+#include <array>
+#include <charconv>
+#include <cmath>
+
+#include "hopnav/mesh/error.hpp"
+#include "hopnav/raycast/scene.hpp"
+#include "hopnav/surface_features/geodesics.hpp"
+
+namespace hopnav::surface_features {
+
+namespace {
+
+/// Where states sit on the surface: closest points, their faces and barycentric weights.
+struct Locations {
+  StateRows points;
+  Eigen::VectorXi faces;
+  Eigen::MatrixX3d bary;
+};
+
+Locations vertex_locations(const mesh::TriMesh& m) {
+  Locations l;
+  l.points = m.vertices;
+  l.faces = Eigen::VectorXi::Constant(m.num_vertices(), -1);
+  l.bary = Eigen::MatrixX3d::Zero(m.num_vertices(), 3);
+  for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
+    for (int c = 0; c < 3; ++c) {
+      const auto v = m.faces(f, c);
+      if (l.faces(v) < 0) {
+        l.faces(v) = static_cast<int>(f);
+        l.bary(v, c) = 1.0;
+      }
+    }
+  }
+  if ((l.faces.array() < 0).any()) throw InputError("features", "the mesh has vertices without faces");
+  return l;
+}
+
+std::vector<std::array<int, 3>> exponents_up_to(int degree, int dims) {
+  std::vector<std::array<int, 3>> e;
+  for (int d = 1; d <= degree; ++d) {
+    for (int a = d; a >= 0; --a) {
+      for (int b = d - a; b >= 0; --b) {
+        if (dims == 2 && d - a - b != 0) continue;
+        e.push_back({a, b, d - a - b});
+      }
+    }
+  }
+  return e;
+}
+
+int parse_int(const std::string& text, const std::string& term) {
+  int value = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec != std::errc() || end != text.data() + text.size() || value < 1) {
+    throw InputError("features", "'" + term + "': expected a positive integer after ':'");
+  }
+  return value;
+}
+
+/// Splits on '+' at parenthesis depth 0.
+std::vector<std::string> split_terms(const std::string& spec) {
+  std::vector<std::string> out;
+  int depth = 0;
+  std::string cur;
+  for (char c : spec) {
+    if (c == '(') ++depth;
+    if (c == ')') --depth;
+    if (depth < 0) throw InputError("features", "unbalanced ')' in '" + spec + "'");
+    if (c == '+' && depth == 0) {
+      out.push_back(cur);
+      cur.clear();
+    } else if (c != ' ') {
+      cur += c;
+    }
+  }
+  if (depth != 0) throw InputError("features", "unbalanced '(' in '" + spec + "'");
+  out.push_back(cur);
+  for (const auto& t : out) {
+    if (t.empty()) throw InputError("features", "empty term in '" + spec + "'");
+  }
+  return out;
+}
+
+}  // namespace
+
+struct FeatureMap::Term {
+  enum class Kind { vertex, xyz, euclid, pca } kind = Kind::vertex;
+  Eigen::MatrixXd vertex_values;                 // vertex: raw values per vertex
+  std::vector<std::array<int, 3>> exponents;     // xyz
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  double scale = 1.0;
+  std::vector<Site> sites;                       // euclid
+  std::unique_ptr<FeatureMap> inner;             // pca
+  Eigen::RowVectorXd mean;
+  Eigen::MatrixXd components;
+  Eigen::RowVectorXd lo, span;                   // normalization to [0, 1]
+  std::vector<std::string> names;
+
+  [[nodiscard]] Eigen::Index cols() const { return static_cast<Eigen::Index>(names.size()); }
+  [[nodiscard]] Eigen::MatrixXd raw(const Locations& l, const mesh::TriMesh& m) const;
+};
+
+struct FeatureMap::Impl {
+  std::string spec;
+  const SurfaceData* data = nullptr;
+  const raycast::Scene* scene = nullptr;
+  std::vector<Term> terms;
+  std::vector<std::string> names;
+  Locations vertices;
+
+  [[nodiscard]] Eigen::MatrixXd evaluate(const Locations& l) const {
+    Eigen::Index cols = 1;
+    for (const Term& t : terms) cols += t.cols();
+    Eigen::MatrixXd out(l.points.rows(), cols);
+    out.col(0).setOnes();
+    Eigen::Index c = 1;
+    for (const Term& t : terms) {
+      const Eigen::MatrixXd raw = t.raw(l, data->mesh);
+      out.middleCols(c, t.cols()) = ((raw.rowwise() - t.lo).array().rowwise() / t.span.array()).cwiseMax(0.0).cwiseMin(1.0).matrix();
+      c += t.cols();
+    }
+    return out;
+  }
+};
+
+Eigen::MatrixXd FeatureMap::Term::raw(const Locations& l, const mesh::TriMesh& m) const {
+  const Eigen::Index n = l.points.rows();
+  Eigen::MatrixXd out(n, cols());
+  switch (kind) {
+    case Kind::vertex:
+      tbb::parallel_for(Eigen::Index{0}, n, [&](Eigen::Index i) {
+        const auto f = l.faces(i);
+        out.row(i) = l.bary(i, 0) * vertex_values.row(m.faces(f, 0)) + l.bary(i, 1) * vertex_values.row(m.faces(f, 1)) +
+                     l.bary(i, 2) * vertex_values.row(m.faces(f, 2));
+      });
+      break;
+    case Kind::xyz:
+      tbb::parallel_for(Eigen::Index{0}, n, [&](Eigen::Index i) {
+        const Eigen::Vector3d p = (l.points.row(i).transpose() - centre) / scale;
+        for (std::size_t q = 0; q < exponents.size(); ++q) {
+          const auto& e = exponents[q];
+          out(i, static_cast<Eigen::Index>(q)) = std::pow(p(0), e[0]) * std::pow(p(1), e[1]) * std::pow(p(2), e[2]);
+        }
+      });
+      break;
+    case Kind::euclid:
+      tbb::parallel_for(Eigen::Index{0}, n, [&](Eigen::Index i) {
+        for (std::size_t s = 0; s < sites.size(); ++s) {
+          const double d = (l.points.row(i).transpose() - sites[s].centre).norm(), rho = sites[s].radius_m;
+          const auto c = static_cast<Eigen::Index>(4 * s);
+          out(i, c) = d;
+          out(i, c + 1) = std::exp(-d / rho);
+          out(i, c + 2) = d <= rho ? 1.0 : 0.0;
+          out(i, c + 3) = 1.0 / (1.0 + d / rho);
+        }
+      });
+      break;
+    case Kind::pca: {
+      const Eigen::MatrixXd f = inner->impl_->evaluate(l).rightCols(inner->size() - 1);
+      out = (f.rowwise() - mean) * components;
+      break;
+    }
+  }
+  return out;
+}
+
+namespace {
+
+/// The four distance features of each site from per-vertex distances (geodesic-sites).
+Eigen::MatrixXd site_features(const std::vector<Eigen::VectorXd>& distances, const std::vector<Site>& sites) {
+  const Eigen::Index n = distances.empty() ? 0 : distances[0].size();
+  Eigen::MatrixXd v(n, static_cast<Eigen::Index>(4 * sites.size()));
+  for (std::size_t s = 0; s < sites.size(); ++s) {
+    const Eigen::ArrayXd d = distances[s].array();
+    const double rho = sites[s].radius_m;
+    const auto c = static_cast<Eigen::Index>(4 * s);
+    v.col(c) = d.matrix();
+    v.col(c + 1) = (-d / rho).exp().matrix();
+    v.col(c + 2) = (d <= rho).cast<double>().matrix();
+    v.col(c + 3) = (1.0 / (1.0 + d / rho)).matrix();
+  }
+  return v;
+}
+
+std::vector<std::string> indexed(const std::string& base, Eigen::Index count) {
+  std::vector<std::string> out;
+  for (Eigen::Index k = 0; k < count; ++k) out.push_back(base + "[" + std::to_string(k) + "]");
+  return out;
+}
+
+std::vector<std::string> site_names(const std::string& base, std::size_t sites) {
+  std::vector<std::string> out;
+  for (std::size_t s = 0; s < sites; ++s) {
+    for (const char* kind : {"distance", "exp", "inside", "inverse"}) out.push_back(base + "[" + std::to_string(s) + "]." + kind);
+  }
+  return out;
+}
+
+}  // namespace
+
+FeatureMap::FeatureMap(const std::string& spec, const SurfaceData& data, const raycast::Scene& scene, const std::vector<Site>& sites)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& s = *impl_;
+  s.spec = spec;
+  s.data = &data;
+  s.scene = &scene;
+  s.vertices = vertex_locations(data.mesh);
+  s.names.push_back("constant");
+  const mesh::TriMesh& m = data.mesh;
+  const Eigen::Vector3d centre = m.vertices.colwise().mean().transpose();
+  const double reach = (m.vertices.rowwise() - centre.transpose()).rowwise().norm().maxCoeff();
+  for (const Site& site : sites) {
+    if (!site.centre.allFinite() || !(site.radius_m > 0.0) || (site.centre - centre).norm() > 3.0 * reach) {
+      throw InputError("features", "a site must be a finite point near the body with a positive radius");
+    }
+  }
+  std::unique_ptr<GeodesicSolver> geodesics;
+  for (const std::string& text : split_terms(spec)) {
+    const auto colon = text.find(':');
+    const std::string family = text.substr(0, colon);
+    const std::string arg = colon == std::string::npos ? "" : text.substr(colon + 1);
+    Term t;
+    auto needs_no_arg = [&] {
+      if (!arg.empty()) throw InputError("features", "'" + text + "' takes no argument");
+    };
+    if (family == "xyz-monomials") {
+      t.kind = Term::Kind::xyz;
+      t.exponents = exponents_up_to(parse_int(arg, text), 3);
+      t.centre = centre;
+      t.scale = reach;
+      for (const auto& e : t.exponents) t.names.push_back("x^" + std::to_string(e[0]) + " y^" + std::to_string(e[1]) + " z^" + std::to_string(e[2]));
+    } else if (family == "euclid-sites" || family == "geodesic-sites") {
+      needs_no_arg();
+      if (sites.empty()) throw InputError("features", "'" + text + "' needs goal or hazard sites");
+      if (family == "euclid-sites") {
+        t.kind = Term::Kind::euclid;
+        t.sites = sites;
+      } else {
+        if (!geodesics) geodesics = std::make_unique<GeodesicSolver>(m);
+        std::vector<Eigen::VectorXd> d;
+        for (const Site& site : sites) {
+          const auto c = scene.closest_point(site.centre);
+          Eigen::Index corner = 0;
+          c->barycentric.maxCoeff(&corner);
+          d.push_back(geodesics->distances_from(m.faces(c->face, corner)));
+        }
+        t.vertex_values = site_features(d, sites);
+      }
+      t.names = site_names(family == "euclid-sites" ? "euclid" : "geodesic", sites.size());
+    } else if (family == "uv-monomials") {
+      if (data.uv.rows() != m.num_vertices()) throw InputError("features", "'" + text + "' needs the surface parametrization (uv)");
+      const auto e = exponents_up_to(parse_int(arg, text), 2);
+      t.vertex_values.resize(m.num_vertices(), static_cast<Eigen::Index>(e.size()));
+      for (std::size_t q = 0; q < e.size(); ++q) {
+        t.vertex_values.col(static_cast<Eigen::Index>(q)) =
+            (data.uv.col(0).array().pow(e[q][0]) * data.uv.col(1).array().pow(e[q][1])).matrix();
+        t.names.push_back("u^" + std::to_string(e[q][0]) + " v^" + std::to_string(e[q][1]));
+      }
+    } else if (family == "laplacian") {
+      const int count = parse_int(arg, text);
+      if (count + 1 > data.spectral.eigenfunctions.cols()) {
+        throw InputError("features", "'" + text + "' needs " + std::to_string(count + 1) + " eigenfunctions; the body has " +
+                                         std::to_string(data.spectral.eigenfunctions.cols()));
+      }
+      t.vertex_values = data.spectral.eigenfunctions.middleCols(1, count);
+      t.names = indexed("laplacian", count);
+    } else if (family == "slope") {
+      needs_no_arg();
+      t.vertex_values = data.slope.slope_deg;
+      t.names = {"slope"};
+    } else if (family == "slope-multiscale") {
+      needs_no_arg();
+      t.vertex_values = data.slope_multiscale_deg;
+      for (double r : data.scales_m) t.names.push_back("slope@" + std::to_string(r) + "m");
+    } else if (family == "roughness") {
+      needs_no_arg();
+      t.vertex_values.resize(m.num_vertices(), 2 * data.roughness.normal_spread_deg.cols());
+      t.vertex_values << data.roughness.normal_spread_deg, data.roughness.plane_residual;
+      for (double r : data.scales_m) t.names.push_back("normal-spread@" + std::to_string(r) + "m");
+      for (double r : data.scales_m) t.names.push_back("plane-residual@" + std::to_string(r) + "m");
+    } else if (family == "geopotential") {
+      needs_no_arg();
+      t.vertex_values = data.slope.geopotential;
+      t.names = {"geopotential"};
+    } else if (family == "pca") {
+      const auto open = arg.find('(');
+      if (open == std::string::npos || arg.back() != ')') throw InputError("features", "'" + text + "': expected pca:N(SPEC)");
+      const int count = parse_int(arg.substr(0, open), text);
+      t.kind = Term::Kind::pca;
+      t.inner = std::make_unique<FeatureMap>(arg.substr(open + 1, arg.size() - open - 2), data, scene, sites);
+      const Eigen::MatrixXd f = t.inner->at_vertices().rightCols(t.inner->size() - 1);
+      if (count > f.cols()) throw InputError("features", "'" + text + "': more components than inner features");
+      // Area-weighted covariance over the surface (vertex masses), so dense patches do not dominate.
+      const Eigen::VectorXd w = cotangent_laplacian(m).mass;
+      const double total = w.sum();
+      t.mean = (w.transpose() * f) / total;
+      const Eigen::MatrixXd centred = f.rowwise() - t.mean;
+      const Eigen::MatrixXd cov = centred.transpose() * w.asDiagonal() * centred / total;
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(cov);
+      t.components = eig.eigenvectors().rightCols(count).rowwise().reverse();  // largest variance first
+      t.names = indexed("pca", count);
+    } else {
+      throw InputError("features", "unknown feature family '" + family + "' (see hopnav --help for the list)");
+    }
+    if (t.kind == Term::Kind::vertex && t.vertex_values.rows() != m.num_vertices()) {
+      throw InputError("features", "'" + text + "': the body file lacks this field");
+    }
+    // Normalization over the vertices.
+    const Eigen::MatrixXd raw = t.raw(s.vertices, m);
+    t.lo = raw.colwise().minCoeff();
+    t.span = raw.colwise().maxCoeff() - t.lo;
+    for (Eigen::Index c = 0; c < t.span.size(); ++c) {
+      if (!(t.span(c) > 0.0)) t.span(c) = 1.0;  // a feature constant over the body reads 0
+    }
+    for (const auto& name : t.names) s.names.push_back(name);
+    s.terms.push_back(std::move(t));
+  }
+}
+
+FeatureMap::~FeatureMap() = default;
+FeatureMap::FeatureMap(FeatureMap&&) noexcept = default;
+FeatureMap& FeatureMap::operator=(FeatureMap&&) noexcept = default;
+
+Eigen::MatrixXd FeatureMap::evaluate(const StateRows& states) const {
+  Locations l;
+  Eigen::VectorXd signed_distance;
+  impl_->scene->closest_points(states, l.points, signed_distance, l.faces);
+  const mesh::TriMesh& m = impl_->data->mesh;
+  l.bary.resize(states.rows(), 3);
+  tbb::parallel_for(Eigen::Index{0}, states.rows(), [&](Eigen::Index i) {
+    // Barycentrics of the closest point on its face (the batch query returns point and face).
+    const auto f = l.faces(i);
+    const Eigen::Vector3d a = m.vertices.row(m.faces(f, 0)).transpose(), b = m.vertices.row(m.faces(f, 1)).transpose(),
+                          c = m.vertices.row(m.faces(f, 2)).transpose(), p = l.points.row(i).transpose();
+    const Eigen::Vector3d n = (b - a).cross(c - a);
+    const double area2 = n.squaredNorm();
+    const double wb = (p - a).cross(c - a).dot(n) / area2, wc = (b - a).cross(p - a).dot(n) / area2;
+    l.bary.row(i) << 1.0 - wb - wc, wb, wc;
+  });
+  return impl_->evaluate(l);
+}
+
+Eigen::MatrixXd FeatureMap::at_vertices() const { return impl_->evaluate(impl_->vertices); }
+Eigen::Index FeatureMap::size() const { return static_cast<Eigen::Index>(impl_->names.size()); }
+const std::vector<std::string>& FeatureMap::names() const { return impl_->names; }
+const std::string& FeatureMap::spec() const { return impl_->spec; }
+
+}  // namespace hopnav::surface_features

@@ -1,0 +1,92 @@
+#include <gtest/gtest.h>
+
+#include <chrono>
+
+#include "hopnav/dynamics/polyhedral_gravity.hpp"
+#include "hopnav/mesh/error.hpp"
+#include "hopnav/mesh/load.hpp"
+#include "hopnav/mesh/surface_sampling.hpp"
+#include "hopnav/raycast/scene.hpp"
+#include "hopnav/surface_features/feature_map.hpp"
+#include "test_support.hpp"
+
+using namespace hopnav;
+using namespace hopnav::surface_features;
+
+namespace {
+
+struct Body {
+  SurfaceData data;
+  std::unique_ptr<raycast::Scene> scene;
+};
+
+const Body* itokawa_q32() {
+  static std::unique_ptr<Body> body = []() -> std::unique_ptr<Body> {
+    const auto path = hopnav::test::shapes_dir() / "itokawa_gaskell_q32_12288f.obj";
+    if (!std::filesystem::exists(path)) return nullptr;
+    auto b = std::make_unique<Body>();
+    const mesh::TriMesh m = mesh::load_mesh(path).mesh;
+    const dynamics::PolyhedralGravity field(m, 1900.0);
+    SurfaceDataOptions options;
+    options.spectral.count = 32;
+    b->data = compute_surface_data(m, field, dynamics::Rotation::from_period(12.1324 * 3600.0), options);
+    b->scene = std::make_unique<raycast::Scene>(m);
+    return b;
+  }();
+  return body.get();
+}
+
+}  // namespace
+
+TEST(FeatureMap, EveryFamilyIsInTheUnitIntervalWithAConstantFirst) {
+  const Body* b = itokawa_q32();
+  if (!b) GTEST_SKIP() << "shape data not found";
+  const std::vector<Site> sites = {{Eigen::Vector3d(-200, 0, 60), 15.0}, {Eigen::Vector3d(150, -20, 40), 10.0}};
+  const FeatureMap map("xyz-monomials:3+euclid-sites+geodesic-sites+laplacian:16+slope+slope-multiscale+roughness+geopotential+"
+                       "pca:4(xyz-monomials:2+slope-multiscale)",
+                       b->data, *b->scene, sites);
+  // 1 + 19 + 8 + 8 + 16 + 1 + 3 + 6 + 1 + 4
+  EXPECT_EQ(map.size(), 67);
+  EXPECT_EQ(static_cast<Eigen::Index>(map.names().size()), map.size());
+  EXPECT_EQ(map.names()[0], "constant");
+  const mesh::Vertices states = mesh::sample_surface(b->data.mesh, 500000, 4).points;
+  const auto t0 = std::chrono::steady_clock::now();
+  const Eigen::MatrixXd f = map.evaluate(states);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("500,000 states x %lld features in %.2f s\n", static_cast<long long>(map.size()), seconds);
+  ASSERT_EQ(f.rows(), 500000);
+  EXPECT_TRUE(f.allFinite());
+  EXPECT_GE(f.minCoeff(), 0.0);
+  EXPECT_LE(f.maxCoeff(), 1.0);
+  EXPECT_TRUE((f.col(0).array() == 1.0).all());
+  // Over the vertices each non-constant feature spans [0, 1] exactly.
+  const Eigen::MatrixXd v = map.at_vertices();
+  for (Eigen::Index c = 1; c < v.cols(); ++c) {
+    if (map.names()[static_cast<std::size_t>(c)].find("inside") != std::string::npos) continue;  // 0/1 already
+    EXPECT_NEAR(v.col(c).minCoeff(), 0.0, 1e-12) << map.names()[static_cast<std::size_t>(c)];
+    EXPECT_NEAR(v.col(c).maxCoeff(), 1.0, 1e-12) << map.names()[static_cast<std::size_t>(c)];
+  }
+  // A state a few cm off the surface reads like its surface point.
+  const Eigen::MatrixXd on = map.evaluate(states.topRows(100));
+  StateRows lifted = states.topRows(100);
+  lifted.col(2).array() += 0.03;
+  EXPECT_LT((map.evaluate(lifted) - on).cwiseAbs().maxCoeff(), 0.05);
+  // The geodesic "inside" indicator agrees with the Euclidean one at the site itself.
+  const StateRows at_site = sites[0].centre.transpose();
+  const Eigen::MatrixXd s = map.evaluate(at_site);
+  EXPECT_EQ(s(0, 1 + 19 + 2), 1.0);
+}
+
+TEST(FeatureMap, BadSpecsAreInputErrors) {
+  const Body* b = itokawa_q32();
+  if (!b) GTEST_SKIP() << "shape data not found";
+  for (const char* spec : {"xyz-monomials", "xyz-monomials:0", "wavelets:3", "slope+", "pca:3(slope", "laplacian:200",
+                           "uv-monomials:2", "euclid-sites", "slope:2"}) {
+    try {
+      const FeatureMap map(spec, b->data, *b->scene);
+      ADD_FAILURE() << spec << " was accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("features"), std::string::npos) << e.what();
+    }
+  }
+}
