@@ -1,4 +1,5 @@
 add_library(hopnav_surface_features STATIC
+  src/body_file.cpp
   src/feature_map.cpp
   src/geodesics.cpp
   src/jet_normals.cpp

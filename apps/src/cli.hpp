@@ -64,5 +64,6 @@ Command add_generate(CLI::App& root);
 Command add_gravity(CLI::App& root);
 Command add_propagate(CLI::App& root);
 Command add_simulate(CLI::App& root);
+Command add_preprocess(CLI::App& root);
 
 }  // namespace hopnav::app

@@ -1,15 +1,19 @@
 // hopnav info SHAPE: what a shape model is, what is wrong with it, and its mass properties.
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <sstream>
 
 #include "cli.hpp"
 #include "hopnav/mesh/error.hpp"
+#include "hopnav/mesh/file_io.hpp"
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/mesh/mass_properties.hpp"
 #include "hopnav/mesh/validate.hpp"
+#include "hopnav/surface_features/body_file.hpp"
 
 namespace hopnav::app {
 namespace {
@@ -121,11 +125,64 @@ void print_json(const InfoArgs& args, const mesh::LoadedMesh& loaded, const mesh
   std::cout << j.dump(2) << "\n";
 }
 
+/// A body file (hopnav preprocess): parameters, stages present, slope histogram.
+void print_body_file(const InfoArgs& args) {
+  const surface_features::BodyFile b = surface_features::load_body_file(args.shape);
+  const auto& p = b.parameters;
+  const auto& d = b.data;
+  int bins[10] = {};
+  for (Eigen::Index v = 0; v < d.slope.slope_deg.size(); ++v) ++bins[std::min(9, static_cast<int>(d.slope.slope_deg(v) / 10.0))];
+  const double n = static_cast<double>(std::max<Eigen::Index>(d.slope.slope_deg.size(), 1));
+  const mesh::MassProperties mp = mesh::mass_properties(d.mesh, p.density_kg_m3);
+  if (args.json) {
+    nlohmann::json j;
+    j["file"] = args.shape;
+    j["kind"] = "body";
+    j["source_file"] = p.source_file;
+    j["source_digest"] = p.source_digest;
+    j["density_kg_m3"] = p.density_kg_m3;
+    j["G"] = p.G;
+    j["period_s"] = p.period_s;
+    j["mass_kg"] = mp.mass_kg;
+    j["vertices"] = d.mesh.num_vertices();
+    j["faces"] = d.mesh.num_faces();
+    j["cached_field"] = b.has_cached_field;
+    j["eigenfunctions"] = d.spectral.eigenvalues.size();
+    j["scales_m"] = d.scales_m;
+    j["uv"] = d.uv.rows() > 0;
+    j["timings_s"] = b.timings;
+    std::vector<double> h;
+    for (int k : bins) h.push_back(k / n);
+    j["slope_histogram_10deg"] = h;
+    j["slope_mean_deg"] = d.slope.slope_deg.mean();
+    std::cout << j.dump(2) << "\n";
+    return;
+  }
+  std::ostringstream s;
+  s.precision(6);
+  s << "body file            " << args.shape << "\n"
+    << "source               " << p.source_file << " (digest " << p.source_digest << ")\n"
+    << "density              " << p.density_kg_m3 << " kg/m^3, G " << p.G << " m^3 kg^-1 s^-2, mass " << mp.mass_kg << " kg\n"
+    << "rotation period      " << p.period_s / 3600.0 << " h about (" << p.spin_axis.transpose() << ")\n"
+    << "mesh                 " << d.mesh.num_vertices() << " vertices, " << d.mesh.num_faces() << " faces\n"
+    << "stages               cached field " << yes_no(b.has_cached_field) << ", slope yes, multi-scale (" << d.scales_m.size()
+    << " scales) yes, eigenfunctions " << d.spectral.eigenvalues.size() << ", parametrization " << yes_no(d.uv.rows() > 0) << "\n";
+  s << "timings              ";
+  for (const auto& [stage, sec] : b.timings) s << stage << " " << sec << " s; ";
+  s << "\nslope (deg)          mean " << d.slope.slope_deg.mean() << ", max " << d.slope.slope_deg.maxCoeff() << "\n";
+  for (int k = 0; k < 10; ++k) {
+    char line[96];
+    std::snprintf(line, sizeof line, "  %3d-%-3d %5.1f %% ", 10 * k, k == 9 ? 180 : 10 * k + 10, 100.0 * bins[k] / n);
+    s << line << std::string(static_cast<std::size_t>(std::lround(60.0 * bins[k] / n)), '#') << "\n";
+  }
+  std::cout << s.str();
+}
+
 }  // namespace
 
 Command add_info(CLI::App& root) {
   auto args = std::make_shared<InfoArgs>();
-  CLI::App* app = root.add_subcommand("info", "Report a shape model's structure, problems and mass properties");
+  CLI::App* app = root.add_subcommand("info", "Report a shape model's structure, problems and mass properties, or summarize a body file (.h5)");
   app->add_option("shape", args->shape, "Shape model (OBJ, PLY, STL, OFF, glTF, PDS .tab, plate, TetGen, ICQ)")
       ->required();
   args->units.add_to(*app);
@@ -138,6 +195,10 @@ Command add_info(CLI::App& root) {
       ->check(CLI::PositiveNumber);
   return {app, [args] {
             ThreadLimit limit(args->threads.threads);
+            if (mesh::lower_extension(args->shape) == "h5" && surface_features::is_body_file(args->shape)) {
+              print_body_file(*args);
+              return;
+            }
             const mesh::LoadedMesh loaded = mesh::load_mesh(args->shape, args->units.load_options());
             status(args->shape + ": " + loaded.units.line());
             mesh::ValidationOptions options;

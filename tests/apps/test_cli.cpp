@@ -47,7 +47,7 @@ TEST(Cli, VersionAndHelp) {
   const Result v = hopnav_run("--version");
   EXPECT_EQ(v.code, 0);
   EXPECT_NE(v.out.find("hopnav 0."), std::string::npos);
-  for (const char* cmd : {"info", "convert", "generate", "gravity", "propagate", "simulate"}) {
+  for (const char* cmd : {"info", "convert", "generate", "gravity", "propagate", "simulate", "preprocess"}) {
     const Result h = hopnav_run(std::string(cmd) + " --help");
     EXPECT_EQ(h.code, 0) << cmd;
     EXPECT_NE(h.out.find("--threads"), std::string::npos) << cmd;
@@ -216,4 +216,36 @@ TEST(Cli, SimulateWritesSummaryAndPaths) {
   EXPECT_NE(far.err.find("--from"), std::string::npos) << far.err;
   const Result bad = hopnav_run("simulate " + body + " --density 2000 --period-hours 6 --from 0,0,101 --hop 0 --summary " + summary);
   EXPECT_EQ(bad.code, 1);
+}
+
+TEST(Cli, PreprocessWritesABodyFileThatInfoSummarizes) {
+  TempDir dir;
+  const std::string body = (dir / "ellipsoid.obj").string();
+  ASSERT_EQ(hopnav_run("generate --kind ellipsoid --faces 2000 --out " + body).code, 0);
+  const std::string out = (dir / "body.h5").string();
+  const Result r = hopnav_run("preprocess " + body + " --units m --density 2000 --period-hours 5 --eigenfunctions 16 --no-cached-field --out " + out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("[5/5] spectral"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("wrote " + out), std::string::npos) << r.err;
+  const Result info = hopnav_run("info " + out + " --json");
+  ASSERT_EQ(info.code, 0) << info.err;
+  const auto j = nlohmann::json::parse(info.out);
+  EXPECT_EQ(j["kind"], "body");
+  EXPECT_EQ(j["eigenfunctions"], 16);
+  EXPECT_FALSE(j["cached_field"].get<bool>());
+  double total = 0.0;
+  for (double h : j["slope_histogram_10deg"]) total += h;
+  EXPECT_NEAR(total, 1.0, 1e-12);
+  const Result text = hopnav_run("info " + out);
+  EXPECT_NE(text.out.find("slope (deg)"), std::string::npos) << text.out;
+  // A corrupt body file is refused with its name; an open mesh is refused before any work.
+  const auto junk = dir.write("junk.h5", "not hdf5");
+  const Result bad = hopnav_run("info " + junk.string());
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.err.find("junk.h5"), std::string::npos) << bad.err;
+  const auto open = dir.write("open.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\n");
+  const Result refused = hopnav_run("preprocess " + open.string() + " --units m --density 2000 --period-hours 5 --out " + out);
+  EXPECT_EQ(refused.code, 1);
+  EXPECT_NE(refused.err.find("open.obj"), std::string::npos) << refused.err;
+  EXPECT_EQ(hopnav_run("info " + out + " --json").code, 0);  // the earlier file is untouched
 }

@@ -1,6 +1,9 @@
 #pragma once
 /// Everything per vertex that feature maps are built from, computed once per body.
 #include <Eigen/Core>
+#include <functional>
+#include <map>
+#include <string>
 #include <vector>
 
 #include "hopnav/dynamics/gravity_field.hpp"
@@ -30,9 +33,16 @@ struct SurfaceData {
   Eigen::MatrixX2d uv;
 };
 
-/// Slope fields, multi-scale slope and roughness, and the spectral basis of `mesh` in `field`
-/// rotating with `rotation`.
+/// Stages of preprocessing, with the seconds each took.
+using StageTimings = std::map<std::string, double>;
+/// Called with a stage's name as it starts.
+using StageProgress = std::function<void(const std::string&)>;
+
+/// Slope fields ("slope"), multi-scale slope and roughness ("multiscale") and the spectral basis
+/// ("spectral") of `mesh` in `field` rotating with `rotation`; each stage's wall time is added to
+/// `timings` when given.
 SurfaceData compute_surface_data(const mesh::TriMesh& mesh, const dynamics::GravityField& field,
-                                 const dynamics::Rotation& rotation, const SurfaceDataOptions& options = {});
+                                 const dynamics::Rotation& rotation, const SurfaceDataOptions& options = {},
+                                 StageTimings* timings = nullptr, const StageProgress& progress = {});
 
 }  // namespace hopnav::surface_features

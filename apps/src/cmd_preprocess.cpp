@@ -1,0 +1,113 @@
+// hopnav preprocess SHAPE: everything later stages need about one body, in one HDF5 file.
+#include <chrono>
+#include <cstdio>
+
+#include "cli.hpp"
+#include "hopnav/dynamics/cached_field.hpp"
+#include "hopnav/dynamics/polyhedral_gravity.hpp"
+#include "hopnav/mesh/error.hpp"
+#include "hopnav/mesh/file_io.hpp"
+#include "hopnav/mesh/repair.hpp"
+#include "hopnav/mesh/validate.hpp"
+#include "hopnav/surface_features/body_file.hpp"
+
+namespace hopnav::app {
+namespace {
+
+struct PreprocessArgs {
+  std::string shape, out;
+  UnitsOption units;
+  ThreadsOption threads;
+  double density = 0.0, G = dynamics::kGravitationalConstant, period_hours = 0.0;
+  int eigenfunctions = 64;
+  bool repair = false, no_cached_field = false;
+};
+
+std::string seconds(double s) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.1f s", s);
+  return b;
+}
+
+}  // namespace
+
+Command add_preprocess(CLI::App& root) {
+  auto a = std::make_shared<PreprocessArgs>();
+  CLI::App* app = root.add_subcommand("preprocess", "Prepare a body file: gravity tables, slope, roughness, spectral basis");
+  app->add_option("shape", a->shape, "Shape model (a closed, outward body; see --repair)")->required();
+  app->add_option("--density", a->density, "Bulk density [kg/m^3]")->required()->check(CLI::PositiveNumber);
+  app->add_option("--G", a->G, "Gravitational constant [m^3 kg^-1 s^-2]")->default_val(dynamics::kGravitationalConstant)
+      ->check(CLI::PositiveNumber);
+  app->add_option("--period-hours", a->period_hours, "Rotation period about +z [h] (0: not rotating)")->required()
+      ->check(CLI::NonNegativeNumber);
+  app->add_option("--eigenfunctions", a->eigenfunctions, "Laplace-Beltrami eigenfunctions to store")->default_val(64)
+      ->check(CLI::Range(2, 2000));
+  app->add_flag("--repair", a->repair, "Repair the shape first (weld, stitch, fill small holes, orient outward)");
+  app->add_flag("--no-cached-field", a->no_cached_field, "Skip the cached gravity tables (later stages then use the exact model)");
+  app->add_option("--out", a->out, "Body file to write (HDF5, layout in docs/formats.md)")->required();
+  a->units.add_to(*app);
+  a->threads.add_to(*app);
+  return {app, [a] {
+            ThreadLimit limit(a->threads.threads);
+            const auto start = std::chrono::steady_clock::now();
+            auto since = [](std::chrono::steady_clock::time_point t) {
+              return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+            };
+            surface_features::StageTimings timings;
+            status("[1/5] load" + std::string(a->repair ? " and repair" : ""));
+            mesh::LoadedMesh loaded = mesh::load_mesh(a->shape, a->units.load_options());
+            status(a->shape + ": " + loaded.units.line());
+            for (const auto& note : loaded.notes) status(a->shape + ": " + note);
+            mesh::TriMesh body = std::move(loaded.mesh);
+            if (a->repair) {
+              mesh::RepairResult result;
+              try {
+                result = mesh::repair_mesh(body, {});
+              } catch (const InputError& e) {
+                throw InputError(a->shape, e.problem());
+              }
+              for (const auto& change : result.changes) status("repair: " + change);
+              body = std::move(result.mesh);
+            }
+            mesh::ValidationOptions vo;
+            vo.check_self_intersections = false;
+            mesh::require_usable(mesh::validate_mesh(body, vo), a->shape);
+            timings["load"] = since(start);
+            surface_features::BodyParameters p;
+            p.density_kg_m3 = a->density;
+            p.G = a->G;
+            p.period_s = a->period_hours * 3600.0;
+            p.source_file = a->shape;
+            p.source_digest = mesh::mesh_digest(body);
+            p.units_line = loaded.units.line();
+            const dynamics::PolyhedralGravity exact(body, a->density, a->G);
+            std::unique_ptr<dynamics::CachedField> cached;
+            if (!a->no_cached_field) {
+              status("[2/5] cached gravity field (" + std::to_string(body.num_faces()) + " faces) ...");
+              const auto t = std::chrono::steady_clock::now();
+              dynamics::CachedFieldOptions co;
+              co.outer_radius_m = -1.0;  // tables out to the hop simulator's escape radius
+              cached = std::make_unique<dynamics::CachedField>(exact, co);
+              timings["cached_field"] = since(t);
+              const auto& st = cached->stats();
+              status("      " + std::to_string(st.nodes) + " nodes, " + std::to_string(st.hermite_cells) + " Hermite and " +
+                     std::to_string(st.fitted_cells) + " fitted cells, " + std::to_string(st.bytes / 1000000) + " MB, " +
+                     seconds(timings["cached_field"]));
+            }
+            const dynamics::GravityField& field = cached ? static_cast<const dynamics::GravityField&>(*cached) : exact;
+            surface_features::SurfaceDataOptions so;
+            so.spectral.count = a->eigenfunctions;
+            int step = 3;
+            const surface_features::SurfaceData data = surface_features::compute_surface_data(
+                body, field, dynamics::Rotation::from_period(p.period_s), so, &timings, [&](const std::string& stage) {
+                  status("[" + std::to_string(std::min(step++, 5)) + "/5] " + stage + " ...");
+                });
+            timings["total"] = since(start);
+            surface_features::save_body_file(a->out, p, data, cached.get(), timings);
+            std::string line = "wrote " + a->out + ":";
+            for (const auto& [stage, s] : timings) line += " " + stage + " " + seconds(s) + ";";
+            status(line);
+          }};
+}
+
+}  // namespace hopnav::app

@@ -1,0 +1,52 @@
+#pragma once
+/// The per-body HDF5 file `hopnav preprocess` writes and every later stage reads. Layout in
+/// docs/formats.md.
+#include <Eigen/Core>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "hopnav/surface_features/surface_data.hpp"
+
+namespace hopnav::dynamics {
+class CachedField;
+class PolyhedralGravity;
+}  // namespace hopnav::dynamics
+
+namespace hopnav::surface_features {
+
+/// Physical parameters of a body (SI).
+struct BodyParameters {
+  double density_kg_m3 = 0.0;
+  double G = 0.0;                                  ///< [m³ kg⁻¹ s⁻²]
+  double period_s = 0.0;                           ///< rotation period (0: not rotating)
+  Eigen::Vector3d spin_axis = Eigen::Vector3d::UnitZ();  ///< body frame, unit
+  std::string source_file;                         ///< the shape model preprocessed
+  std::string source_digest;                       ///< mesh_digest of the (repaired) shape in metres
+  std::string units_line;                          ///< what the loader assumed about the input's units
+};
+
+/// Writes a complete body file atomically (temporary file, renamed when complete): parameters,
+/// mesh, the cached gravity field (if given), surface data, stage timings.
+void save_body_file(const std::filesystem::path& path, const BodyParameters& parameters, const SurfaceData& data,
+                    const dynamics::CachedField* cached, const StageTimings& timings);
+
+/// A body file read back (the cached field is loaded separately, against its exact model).
+struct BodyFile {
+  BodyParameters parameters;
+  SurfaceData data;
+  StageTimings timings;
+  bool has_cached_field = false;
+};
+
+/// Reads everything but the cached field. Throws InputError naming the file for a missing file,
+/// a file that is not a hopnav body file, an unsupported version or inconsistent datasets.
+BodyFile load_body_file(const std::filesystem::path& path);
+
+/// The cached field stored in a body file, validated against `exact` (same mesh, density, G).
+dynamics::CachedField load_cached_field(const std::filesystem::path& path, const dynamics::PolyhedralGravity& exact);
+
+/// True when the file looks like a hopnav body file (HDF5 with the format attribute).
+bool is_body_file(const std::filesystem::path& path);
+
+}  // namespace hopnav::surface_features

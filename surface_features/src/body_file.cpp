@@ -1,0 +1,148 @@
+#include "hopnav/surface_features/body_file.hpp"
+
+#include "hopnav/dynamics/cached_field.hpp"
+#include "hopnav/mesh/error.hpp"
+#include "hopnav/mesh/file_io.hpp"
+#include "hopnav/mesh/hdf5_file.hpp"
+#include "hopnav/mesh/version.hpp"
+
+namespace hopnav::surface_features {
+
+namespace {
+
+constexpr const char* kFormat = "hopnav-body";
+constexpr std::int64_t kVersion = 1;
+
+void write_matrix(mesh::H5File& f, const std::string& name, const Eigen::MatrixXd& m) {
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> r = m;
+  f.write(name, r.data(), {static_cast<std::uint64_t>(r.rows()), static_cast<std::uint64_t>(r.cols())});
+}
+
+Eigen::MatrixXd read_matrix(const mesh::H5File& f, const std::string& name, Eigen::Index rows, const std::string& file) {
+  std::vector<std::uint64_t> shape;
+  const std::vector<double> v = f.read_doubles(name, &shape);
+  const std::uint64_t cols = shape.size() == 2 ? shape[1] : 1;
+  if (shape.empty() || shape.size() > 2 || (rows >= 0 && shape[0] != static_cast<std::uint64_t>(rows))) {
+    throw InputError(file, name + " has the wrong shape");
+  }
+  Eigen::MatrixXd m(static_cast<Eigen::Index>(shape[0]), static_cast<Eigen::Index>(cols));
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    for (Eigen::Index j = 0; j < m.cols(); ++j) m(i, j) = v[static_cast<std::size_t>(i) * cols + static_cast<std::size_t>(j)];
+  }
+  if (!m.allFinite()) throw InputError(file, name + " holds non-finite values");
+  return m;
+}
+
+}  // namespace
+
+void save_body_file(const std::filesystem::path& path, const BodyParameters& p, const SurfaceData& d,
+                    const dynamics::CachedField* cached, const StageTimings& timings) {
+  mesh::AtomicFile out(path);
+  {
+    mesh::H5File f(out.temp_path(), mesh::H5File::Mode::create);
+    f.set_attribute("/", "format", std::string(kFormat));
+    f.set_attribute("/", "format_version", kVersion);
+    f.set_attribute("/", "hopnav_version", std::string(hopnav::kVersion));
+    f.create_group("/body");
+    f.set_attribute("/body", "density_kg_m3", p.density_kg_m3);
+    f.set_attribute("/body", "G", p.G);
+    f.set_attribute("/body", "period_s", p.period_s);
+    f.set_attribute("/body", "spin_axis", std::vector<double>{p.spin_axis(0), p.spin_axis(1), p.spin_axis(2)});
+    f.set_attribute("/body", "source_file", p.source_file);
+    f.set_attribute("/body", "source_digest", p.source_digest);
+    f.set_attribute("/body", "units", p.units_line);
+    f.write("/body/vertices", d.mesh.vertices.data(), {static_cast<std::uint64_t>(d.mesh.num_vertices()), 3});
+    f.write("/body/faces", d.mesh.faces.data(), {static_cast<std::uint64_t>(d.mesh.num_faces()), 3});
+    if (cached) cached->save(f, "/gravity/cached_field");
+    f.create_group("/surface");
+    write_matrix(f, "/surface/vertex_normals", d.slope.normal);
+    write_matrix(f, "/surface/g_eff", d.slope.g_eff);
+    write_matrix(f, "/surface/geopotential", d.slope.geopotential);
+    write_matrix(f, "/surface/slope_deg", d.slope.slope_deg);
+    write_matrix(f, "/surface/scales_m", Eigen::Map<const Eigen::VectorXd>(d.scales_m.data(), static_cast<Eigen::Index>(d.scales_m.size())));
+    write_matrix(f, "/surface/slope_multiscale_deg", d.slope_multiscale_deg);
+    write_matrix(f, "/surface/normal_spread_deg", d.roughness.normal_spread_deg);
+    write_matrix(f, "/surface/plane_residual", d.roughness.plane_residual);
+    if (d.spectral.eigenvalues.size() > 0) {
+      write_matrix(f, "/surface/laplacian_eigenvalues", d.spectral.eigenvalues);
+      write_matrix(f, "/surface/laplacian_eigenfunctions", d.spectral.eigenfunctions);
+    }
+    if (d.uv.rows() > 0) write_matrix(f, "/surface/uv", d.uv);
+    f.create_group("/timings");
+    for (const auto& [stage, seconds] : timings) f.set_attribute("/timings", stage, seconds);
+    f.flush();
+  }
+  out.commit();
+}
+
+bool is_body_file(const std::filesystem::path& path) {
+  try {
+    const mesh::H5File f(path, mesh::H5File::Mode::read);
+    return f.string_attribute("/", "format").value_or("") == kFormat;
+  } catch (const Error&) {
+    return false;
+  }
+}
+
+BodyFile load_body_file(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  const mesh::H5File f(path, mesh::H5File::Mode::read);
+  if (f.string_attribute("/", "format").value_or("") != kFormat) throw InputError(name, "not a hopnav body file (run hopnav preprocess)");
+  if (f.int_attribute("/", "format_version").value_or(0) != kVersion) throw InputError(name, "unsupported body-file version");
+  BodyFile b;
+  BodyParameters& p = b.parameters;
+  p.density_kg_m3 = f.double_attribute("/body", "density_kg_m3").value_or(-1.0);
+  p.G = f.double_attribute("/body", "G").value_or(-1.0);
+  p.period_s = f.double_attribute("/body", "period_s").value_or(-1.0);
+  const auto axis = f.doubles_attribute("/body", "spin_axis");
+  if (!(p.density_kg_m3 > 0.0) || !(p.G > 0.0) || !(p.period_s >= 0.0) || !axis || axis->size() != 3) {
+    throw InputError(name, "missing or invalid body parameters");
+  }
+  p.spin_axis = Eigen::Vector3d((*axis)[0], (*axis)[1], (*axis)[2]);
+  p.source_file = f.string_attribute("/body", "source_file").value_or("");
+  p.source_digest = f.string_attribute("/body", "source_digest").value_or("");
+  p.units_line = f.string_attribute("/body", "units").value_or("");
+  std::vector<std::uint64_t> vs, fs;
+  const std::vector<double> v = f.read_doubles("/body/vertices", &vs);
+  const std::vector<std::int32_t> fc = f.read_int32("/body/faces", &fs);
+  if (vs.size() != 2 || vs[1] != 3 || fs.size() != 2 || fs[1] != 3) throw InputError(name, "/body/vertices or /body/faces has the wrong shape");
+  SurfaceData& d = b.data;
+  d.mesh.vertices = Eigen::Map<const mesh::Vertices>(v.data(), static_cast<Eigen::Index>(vs[0]), 3);
+  d.mesh.faces = Eigen::Map<const mesh::Faces>(fc.data(), static_cast<Eigen::Index>(fs[0]), 3);
+  const Eigen::Index n = d.mesh.num_vertices();
+  if ((d.mesh.faces.array() < 0).any() || (d.mesh.faces.array() >= static_cast<std::int32_t>(n)).any() || !d.mesh.vertices.allFinite()) {
+    throw InputError(name, "/body/faces indexes outside /body/vertices, or a vertex is not finite");
+  }
+  if (mesh::mesh_digest(d.mesh) != p.source_digest) throw InputError(name, "the stored mesh does not match its digest (corrupt file)");
+  d.slope.normal = read_matrix(f, "/surface/vertex_normals", n, name);
+  d.slope.g_eff = read_matrix(f, "/surface/g_eff", n, name);
+  d.slope.geopotential = read_matrix(f, "/surface/geopotential", n, name).col(0);
+  d.slope.slope_deg = read_matrix(f, "/surface/slope_deg", n, name).col(0);
+  const Eigen::VectorXd scales = read_matrix(f, "/surface/scales_m", -1, name).col(0);
+  d.scales_m.assign(scales.data(), scales.data() + scales.size());
+  d.slope_multiscale_deg = read_matrix(f, "/surface/slope_multiscale_deg", n, name);
+  d.roughness.normal_spread_deg = read_matrix(f, "/surface/normal_spread_deg", n, name);
+  d.roughness.plane_residual = read_matrix(f, "/surface/plane_residual", n, name);
+  if (d.slope_multiscale_deg.cols() != scales.size() || d.roughness.normal_spread_deg.cols() != scales.size() ||
+      d.roughness.plane_residual.cols() != scales.size() || d.slope.normal.cols() != 3 || d.slope.g_eff.cols() != 3) {
+    throw InputError(name, "surface datasets disagree in their number of columns");
+  }
+  if (f.exists("/surface/laplacian_eigenvalues")) {
+    d.spectral.eigenvalues = read_matrix(f, "/surface/laplacian_eigenvalues", -1, name).col(0);
+    d.spectral.eigenfunctions = read_matrix(f, "/surface/laplacian_eigenfunctions", n, name);
+    if (d.spectral.eigenfunctions.cols() != d.spectral.eigenvalues.size()) throw InputError(name, "eigenvalues and eigenfunctions disagree");
+  }
+  if (f.exists("/surface/uv")) d.uv = read_matrix(f, "/surface/uv", n, name);
+  b.has_cached_field = f.exists("/gravity/cached_field");
+  for (const char* stage : {"load", "cached_field", "slope", "multiscale", "spectral", "parametrization", "total"}) {
+    if (const auto s = f.double_attribute("/timings", stage)) b.timings[stage] = *s;
+  }
+  return b;
+}
+
+dynamics::CachedField load_cached_field(const std::filesystem::path& path, const dynamics::PolyhedralGravity& exact) {
+  const mesh::H5File f(path, mesh::H5File::Mode::read);
+  return dynamics::CachedField::load(f, exact, "/gravity/cached_field");
+}
+
+}  // namespace hopnav::surface_features

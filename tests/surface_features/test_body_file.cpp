@@ -1,0 +1,62 @@
+#include <gtest/gtest.h>
+
+#include "hopnav/dynamics/cached_field.hpp"
+#include "hopnav/dynamics/polyhedral_gravity.hpp"
+#include "hopnav/mesh/error.hpp"
+#include "hopnav/mesh/hdf5_file.hpp"
+#include "hopnav/mesh/load.hpp"
+#include "hopnav/surface_features/body_file.hpp"
+#include "test_support.hpp"
+
+using namespace hopnav;
+using namespace hopnav::surface_features;
+
+TEST(BodyFile, RoundTripsAndRefusesTampering) {
+  HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell_q8_768f.obj");
+  const mesh::TriMesh m = mesh::load_mesh(path).mesh;
+  const dynamics::PolyhedralGravity exact(m, 1900.0);
+  dynamics::CachedFieldOptions co;
+  co.surface_cell_m = 16.0;
+  co.altitude_m = 40.0;
+  co.fit_levels = 0;
+  const dynamics::CachedField cached(exact, co);
+  SurfaceDataOptions so;
+  so.spectral.count = 12;
+  StageTimings timings;
+  const SurfaceData data = compute_surface_data(m, cached, dynamics::Rotation::from_period(12.1324 * 3600.0), so, &timings);
+  EXPECT_EQ(timings.size(), 3u);
+  BodyParameters p;
+  p.density_kg_m3 = 1900.0;
+  p.G = exact.gravitational_constant();
+  p.period_s = 12.1324 * 3600.0;
+  p.source_file = path.string();
+  p.source_digest = mesh::mesh_digest(m);
+  hopnav::test::TempDir dir;
+  const auto file = dir / "body.h5";
+  save_body_file(file, p, data, &cached, timings);
+  EXPECT_TRUE(is_body_file(file));
+  const BodyFile b = load_body_file(file);
+  EXPECT_TRUE(b.has_cached_field);
+  EXPECT_EQ(b.parameters.source_digest, p.source_digest);
+  EXPECT_EQ(b.data.mesh.vertices, m.vertices);
+  EXPECT_EQ(b.data.mesh.faces, m.faces);
+  EXPECT_EQ(b.data.slope.slope_deg, data.slope.slope_deg);
+  EXPECT_EQ(b.data.slope_multiscale_deg, data.slope_multiscale_deg);
+  EXPECT_EQ(b.data.roughness.plane_residual, data.roughness.plane_residual);
+  EXPECT_EQ(b.data.spectral.eigenfunctions, data.spectral.eigenfunctions);
+  EXPECT_EQ(b.timings.at("spectral"), timings.at("spectral"));
+  const dynamics::CachedField again = load_cached_field(file, exact);
+  const Eigen::Vector3d x(0.0, 0.0, 150.0);
+  EXPECT_EQ(again.acceleration(x), cached.acceleration(x));
+  // A file whose mesh was changed behind its digest is refused.
+  {
+    mesh::H5File f(file, mesh::H5File::Mode::readwrite);
+    std::vector<double> v = f.read_doubles("/body/vertices");
+    v[0] += 1.0;
+    f.remove("/body/vertices");
+    f.write("/body/vertices", v.data(), {v.size() / 3, 3});
+  }
+  EXPECT_THROW((void)load_body_file(file), InputError);
+  EXPECT_FALSE(is_body_file(dir.write("other.h5", "plain text")));
+  EXPECT_THROW((void)load_body_file(dir / "missing.h5"), InputError);
+}
