@@ -3,6 +3,7 @@ add_library(hopnav_surface_features STATIC
   src/feature_map.cpp
   src/geodesics.cpp
   src/jet_normals.cpp
+  src/parametrization.cpp
   src/roughness.cpp
   src/spectral.cpp
   src/surface_data.cpp
@@ -16,3 +17,5 @@ target_include_directories(hopnav_surface_features PUBLIC
 target_link_libraries(hopnav_surface_features
   PUBLIC hopnav::dynamics hopnav::raycast hopnav::mesh
   PRIVATE hopnav_warnings hopnav_mesh_cgal hopnav_pcl Spectra::Spectra TBB::tbb)
+# CGAL's parametrization solvers need its Eigen support switched on.
+set_source_files_properties(src/parametrization.cpp PROPERTIES COMPILE_DEFINITIONS CGAL_EIGEN3_ENABLED)

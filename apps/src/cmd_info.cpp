@@ -167,6 +167,12 @@ void print_body_file(const InfoArgs& args) {
     << "mesh                 " << d.mesh.num_vertices() << " vertices, " << d.mesh.num_faces() << " faces\n"
     << "stages               cached field " << yes_no(b.has_cached_field) << ", slope yes, multi-scale (" << d.scales_m.size()
     << " scales) yes, eigenfunctions " << d.spectral.eigenvalues.size() << ", parametrization " << yes_no(d.uv.rows() > 0) << "\n";
+  if (d.uv.rows() > 0) {
+    const auto& q = d.parametrization;
+    s << "parametrization      " << q.method << ", seam " << q.seam_edges << " edges, " << q.flipped << " flipped, angle error mean "
+      << q.angle_error_mean_deg << " deg, sigma1/sigma2 " << q.conformal_mean << ", mean |log2 area ratio| " << q.area_log2_mean
+      << ", fill " << q.fill << "\n";
+  }
   s << "timings              ";
   for (const auto& [stage, sec] : b.timings) s << stage << " " << sec << " s; ";
   s << "\nslope (deg)          mean " << d.slope.slope_deg.mean() << ", max " << d.slope.slope_deg.maxCoeff() << "\n";

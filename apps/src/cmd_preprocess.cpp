@@ -54,7 +54,7 @@ Command add_preprocess(CLI::App& root) {
               return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
             };
             surface_features::StageTimings timings;
-            status("[1/5] load" + std::string(a->repair ? " and repair" : ""));
+            status("[1/6] load" + std::string(a->repair ? " and repair" : ""));
             mesh::LoadedMesh loaded = mesh::load_mesh(a->shape, a->units.load_options());
             status(a->shape + ": " + loaded.units.line());
             for (const auto& note : loaded.notes) status(a->shape + ": " + note);
@@ -83,7 +83,7 @@ Command add_preprocess(CLI::App& root) {
             const dynamics::PolyhedralGravity exact(body, a->density, a->G);
             std::unique_ptr<dynamics::CachedField> cached;
             if (!a->no_cached_field) {
-              status("[2/5] cached gravity field (" + std::to_string(body.num_faces()) + " faces) ...");
+              status("[2/6] cached gravity field (" + std::to_string(body.num_faces()) + " faces) ...");
               const auto t = std::chrono::steady_clock::now();
               dynamics::CachedFieldOptions co;
               co.outer_radius_m = -1.0;  // tables out to the hop simulator's escape radius
@@ -100,7 +100,7 @@ Command add_preprocess(CLI::App& root) {
             int step = 3;
             const surface_features::SurfaceData data = surface_features::compute_surface_data(
                 body, field, dynamics::Rotation::from_period(p.period_s), so, &timings, [&](const std::string& stage) {
-                  status("[" + std::to_string(std::min(step++, 5)) + "/5] " + stage + " ...");
+                  status("[" + std::to_string(step++) + "/6] " + stage + " ...");
                 });
             timings["total"] = since(start);
             surface_features::save_body_file(a->out, p, data, cached.get(), timings);

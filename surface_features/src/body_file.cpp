@@ -67,7 +67,20 @@ void save_body_file(const std::filesystem::path& path, const BodyParameters& p, 
       write_matrix(f, "/surface/laplacian_eigenvalues", d.spectral.eigenvalues);
       write_matrix(f, "/surface/laplacian_eigenfunctions", d.spectral.eigenfunctions);
     }
-    if (d.uv.rows() > 0) write_matrix(f, "/surface/uv", d.uv);
+    if (d.uv.rows() > 0) {
+      const Parametrization& q = d.parametrization;
+      write_matrix(f, "/surface/uv", d.uv);
+      write_matrix(f, "/surface/corner_uv", q.corner_uv);
+      f.set_attribute("/surface/corner_uv", "method", q.method);
+      f.set_attribute("/surface/corner_uv", "seam_edges", static_cast<std::int64_t>(q.seam_edges));
+      f.set_attribute("/surface/corner_uv", "flipped", static_cast<std::int64_t>(q.flipped));
+      f.set_attribute("/surface/corner_uv", "overlap", q.overlap);
+      f.set_attribute("/surface/corner_uv", "angle_error_mean_deg", q.angle_error_mean_deg);
+      f.set_attribute("/surface/corner_uv", "angle_error_max_deg", q.angle_error_max_deg);
+      f.set_attribute("/surface/corner_uv", "conformal_mean", q.conformal_mean);
+      f.set_attribute("/surface/corner_uv", "area_log2_mean", q.area_log2_mean);
+      f.set_attribute("/surface/corner_uv", "fill", q.fill);
+    }
     f.create_group("/timings");
     for (const auto& [stage, seconds] : timings) f.set_attribute("/timings", stage, seconds);
     f.flush();
@@ -132,7 +145,22 @@ BodyFile load_body_file(const std::filesystem::path& path) {
     d.spectral.eigenfunctions = read_matrix(f, "/surface/laplacian_eigenfunctions", n, name);
     if (d.spectral.eigenfunctions.cols() != d.spectral.eigenvalues.size()) throw InputError(name, "eigenvalues and eigenfunctions disagree");
   }
-  if (f.exists("/surface/uv")) d.uv = read_matrix(f, "/surface/uv", n, name);
+  if (f.exists("/surface/uv")) {
+    d.uv = read_matrix(f, "/surface/uv", n, name);
+    Parametrization& q = d.parametrization;
+    q.corner_uv = read_matrix(f, "/surface/corner_uv", 3 * d.mesh.num_faces(), name);
+    if (d.uv.cols() != 2 || q.corner_uv.cols() != 2) throw InputError(name, "uv datasets must have two columns");
+    q.vertex_uv = d.uv;
+    q.method = f.string_attribute("/surface/corner_uv", "method").value_or("");
+    q.seam_edges = static_cast<int>(f.int_attribute("/surface/corner_uv", "seam_edges").value_or(0));
+    q.flipped = static_cast<int>(f.int_attribute("/surface/corner_uv", "flipped").value_or(0));
+    q.overlap = f.double_attribute("/surface/corner_uv", "overlap").value_or(0.0);
+    q.angle_error_mean_deg = f.double_attribute("/surface/corner_uv", "angle_error_mean_deg").value_or(0.0);
+    q.angle_error_max_deg = f.double_attribute("/surface/corner_uv", "angle_error_max_deg").value_or(0.0);
+    q.conformal_mean = f.double_attribute("/surface/corner_uv", "conformal_mean").value_or(0.0);
+    q.area_log2_mean = f.double_attribute("/surface/corner_uv", "area_log2_mean").value_or(0.0);
+    q.fill = f.double_attribute("/surface/corner_uv", "fill").value_or(0.0);
+  }
   b.has_cached_field = f.exists("/gravity/cached_field");
   for (const char* stage : {"load", "cached_field", "slope", "multiscale", "spectral", "parametrization", "total"}) {
     if (const auto s = f.double_attribute("/timings", stage)) b.timings[stage] = *s;

@@ -30,6 +30,12 @@ SurfaceData compute_surface_data(const mesh::TriMesh& mesh, const dynamics::Grav
   stage("spectral");
   d.spectral = laplacian_eigenfunctions(mesh, options.spectral);
   done("spectral");
+  if (options.parametrize) {
+    stage("parametrization");
+    d.parametrization = parametrize(mesh, options.parametrization);
+    d.uv = d.parametrization.vertex_uv;
+    done("parametrization");
+  }
   return d;
 }
 

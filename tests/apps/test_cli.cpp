@@ -225,7 +225,7 @@ TEST(Cli, PreprocessWritesABodyFileThatInfoSummarizes) {
   const std::string out = (dir / "body.h5").string();
   const Result r = hopnav_run("preprocess " + body + " --units m --density 2000 --period-hours 5 --eigenfunctions 16 --no-cached-field --out " + out);
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.err.find("[5/5] spectral"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("[6/6] parametrization"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("wrote " + out), std::string::npos) << r.err;
   const Result info = hopnav_run("info " + out + " --json");
   ASSERT_EQ(info.code, 0) << info.err;

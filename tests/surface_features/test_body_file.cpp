@@ -24,7 +24,7 @@ TEST(BodyFile, RoundTripsAndRefusesTampering) {
   so.spectral.count = 12;
   StageTimings timings;
   const SurfaceData data = compute_surface_data(m, cached, dynamics::Rotation::from_period(12.1324 * 3600.0), so, &timings);
-  EXPECT_EQ(timings.size(), 3u);
+  EXPECT_EQ(timings.size(), 4u);
   BodyParameters p;
   p.density_kg_m3 = 1900.0;
   p.G = exact.gravitational_constant();
@@ -45,6 +45,9 @@ TEST(BodyFile, RoundTripsAndRefusesTampering) {
   EXPECT_EQ(b.data.roughness.plane_residual, data.roughness.plane_residual);
   EXPECT_EQ(b.data.spectral.eigenfunctions, data.spectral.eigenfunctions);
   EXPECT_EQ(b.timings.at("spectral"), timings.at("spectral"));
+  EXPECT_EQ(b.data.uv, data.uv);
+  EXPECT_EQ(b.data.parametrization.corner_uv, data.parametrization.corner_uv);
+  EXPECT_EQ(b.data.parametrization.method, data.parametrization.method);
   const dynamics::CachedField again = load_cached_field(file, exact);
   const Eigen::Vector3d x(0.0, 0.0, 150.0);
   EXPECT_EQ(again.acceleration(x), cached.acceleration(x));

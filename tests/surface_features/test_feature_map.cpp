@@ -43,10 +43,10 @@ TEST(FeatureMap, EveryFamilyIsInTheUnitIntervalWithAConstantFirst) {
   if (!b) GTEST_SKIP() << "shape data not found";
   const std::vector<Site> sites = {{Eigen::Vector3d(-200, 0, 60), 15.0}, {Eigen::Vector3d(150, -20, 40), 10.0}};
   const FeatureMap map("xyz-monomials:3+euclid-sites+geodesic-sites+laplacian:16+slope+slope-multiscale+roughness+geopotential+"
-                       "pca:4(xyz-monomials:2+slope-multiscale)",
+                       "uv-monomials:2+pca:4(xyz-monomials:2+slope-multiscale)",
                        b->data, *b->scene, sites);
-  // 1 + 19 + 8 + 8 + 16 + 1 + 3 + 6 + 1 + 4
-  EXPECT_EQ(map.size(), 67);
+  // 1 + 19 + 8 + 8 + 16 + 1 + 3 + 6 + 1 + 5 + 4
+  EXPECT_EQ(map.size(), 72);
   EXPECT_EQ(static_cast<Eigen::Index>(map.names().size()), map.size());
   EXPECT_EQ(map.names()[0], "constant");
   const mesh::Vertices states = mesh::sample_surface(b->data.mesh, 500000, 4).points;
@@ -81,7 +81,7 @@ TEST(FeatureMap, BadSpecsAreInputErrors) {
   const Body* b = itokawa_q32();
   if (!b) GTEST_SKIP() << "shape data not found";
   for (const char* spec : {"xyz-monomials", "xyz-monomials:0", "wavelets:3", "slope+", "pca:3(slope", "laplacian:200",
-                           "uv-monomials:2", "euclid-sites", "slope:2"}) {
+                           "euclid-sites", "slope:2"}) {
     try {
       const FeatureMap map(spec, b->data, *b->scene);
       ADD_FAILURE() << spec << " was accepted";
@@ -89,4 +89,7 @@ TEST(FeatureMap, BadSpecsAreInputErrors) {
       EXPECT_NE(std::string(e.what()).find("features"), std::string::npos) << e.what();
     }
   }
+  SurfaceData no_uv = b->data;
+  no_uv.uv.resize(0, 2);
+  EXPECT_THROW(FeatureMap("uv-monomials:2", no_uv, *b->scene), InputError);
 }

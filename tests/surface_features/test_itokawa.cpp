@@ -7,6 +7,7 @@
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/surface_features/geodesics.hpp"
 #include "hopnav/surface_features/multiscale.hpp"
+#include "hopnav/surface_features/parametrization.hpp"
 #include "hopnav/surface_features/spectral.hpp"
 #include "hopnav/surface_features/surface_fields.hpp"
 #include "test_support.hpp"
@@ -113,4 +114,35 @@ TEST(Itokawa, EigenfunctionsAreMassOrthonormal) {
     const Eigen::VectorXd r = lb.stiffness * b.eigenfunctions.col(k) - b.eigenvalues(k) * lb.mass.cwiseProduct(b.eigenfunctions.col(k));
     EXPECT_LT(r.norm(), 1e-6 * b.eigenvalues(k) * lb.mass.cwiseProduct(b.eigenfunctions.col(k)).norm()) << k;
   }
+}
+
+TEST(Itokawa, ParametrizationHasNoFlippedTriangle) {
+  HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell64q_49152f.ply");
+  const mesh::TriMesh body = mesh::load_mesh(path).mesh;
+  const auto t0 = std::chrono::steady_clock::now();
+  const Parametrization p = parametrize(body);
+  std::printf("%s parametrization in %.1f s: seam %d edges, %d flipped, overlap %.1e; angle error mean %.2f max %.1f deg; "
+              "sigma1/sigma2 %.3f; mean |log2 area ratio| %.3f; fill %.2f\n",
+              p.method.c_str(), seconds_since(t0), p.seam_edges, p.flipped, p.overlap, p.angle_error_mean_deg, p.angle_error_max_deg,
+              p.conformal_mean, p.area_log2_mean, p.fill);
+  EXPECT_EQ(p.flipped, 0);
+  EXPECT_EQ(p.overlap, 0.0);
+  EXPECT_GE(p.corner_uv.minCoeff(), 0.0);
+  EXPECT_LE(p.corner_uv.maxCoeff(), 1.0);
+  EXPECT_EQ(p.corner_uv.rows(), 3 * body.num_faces());
+  EXPECT_LT(p.area_log2_mean, 1.0);  // ARAP: typical triangles within 2x of their share of area
+  // Off the seam every vertex has one uv whatever face it is seen from.
+  int multi = 0;
+  std::vector<Eigen::RowVector2d> first(static_cast<std::size_t>(body.num_vertices()), Eigen::RowVector2d(-1, -1));
+  std::vector<char> split(static_cast<std::size_t>(body.num_vertices()), 0);
+  for (Eigen::Index f = 0; f < body.num_faces(); ++f) {
+    for (int c = 0; c < 3; ++c) {
+      auto& seen = first[static_cast<std::size_t>(body.faces(f, c))];
+      if (seen(0) < 0) seen = p.corner_uv.row(3 * f + c);
+      else if ((seen - p.corner_uv.row(3 * f + c)).norm() > 1e-12) split[static_cast<std::size_t>(body.faces(f, c))] = 1;
+    }
+  }
+  for (char s : split) multi += s;
+  EXPECT_LE(multi, p.seam_edges + 1);
+  EXPECT_GT(multi, 0);
 }

@@ -4,9 +4,11 @@
 #include <numbers>
 
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
+#include "hopnav/mesh/error.hpp"
 #include "hopnav/mesh/generate.hpp"
 #include "hopnav/surface_features/geodesics.hpp"
 #include "hopnav/surface_features/multiscale.hpp"
+#include "hopnav/surface_features/parametrization.hpp"
 #include "hopnav/surface_features/spectral.hpp"
 #include "hopnav/surface_features/surface_fields.hpp"
 
@@ -124,4 +126,20 @@ TEST(Sphere, JetNormalsAreRadialAndTheSurfaceIsSmooth) {
                 0.25 * rho / kR * 180.0 / std::numbers::pi);
     EXPECT_LT(r.plane_residual.col(static_cast<Eigen::Index>(s)).maxCoeff(), 1e-2);
   }
+}
+
+TEST(Sphere, EveryParametrizationMethodIsValid) {
+  for (auto method : {ParametrizationMethod::arap, ParametrizationMethod::lscm, ParametrizationMethod::mean_value_square}) {
+    ParametrizationOptions options;
+    options.method = method;
+    options.fallback = false;
+    const Parametrization p = parametrize(sphere(), options);
+    std::printf("%s: %d flipped, angle error mean %.2f deg, sigma1/sigma2 %.3f, |log2 A| %.3f, fill %.2f\n", p.method.c_str(), p.flipped,
+                p.angle_error_mean_deg, p.conformal_mean, p.area_log2_mean, p.fill);
+    EXPECT_EQ(p.flipped, 0);
+    EXPECT_EQ(p.overlap, 0.0);
+  }
+  mesh::TriMesh open = sphere();
+  open.faces.conservativeResize(open.num_faces() - 1, 3);
+  EXPECT_THROW((void)parametrize(open), InputError);
 }

@@ -10,6 +10,7 @@
 #include "hopnav/dynamics/rotation.hpp"
 #include "hopnav/mesh/tri_mesh.hpp"
 #include "hopnav/surface_features/multiscale.hpp"
+#include "hopnav/surface_features/parametrization.hpp"
 #include "hopnav/surface_features/spectral.hpp"
 #include "hopnav/surface_features/surface_fields.hpp"
 
@@ -19,6 +20,8 @@ struct SurfaceDataOptions {
   SlopeOptions slope;
   MultiscaleOptions multiscale;
   SpectralOptions spectral;
+  ParametrizationOptions parametrization;
+  bool parametrize = true;  ///< compute the parametrization (stage "parametrization")
 };
 
 /// Per-vertex surface fields of one body (body frame, SI; angles in degrees).
@@ -29,8 +32,10 @@ struct SurfaceData {
   Eigen::MatrixXd slope_multiscale_deg;   ///< slope of the jet normals, one column per scale
   Roughness roughness;                    ///< normal spread and plane residual per scale
   SpectralBasis spectral;                 ///< Laplace–Beltrami eigenpairs
-  /// Per-vertex (u, v) in [0, 1]² from the surface parametrization; empty until computed.
+  /// Per-vertex (u, v) in [0, 1]² from the surface parametrization (empty when not computed).
   Eigen::MatrixX2d uv;
+  /// The parametrization itself: per-corner uv (the texture atlas) and its distortion figures.
+  Parametrization parametrization;
 };
 
 /// Stages of preprocessing, with the seconds each took.
@@ -38,8 +43,8 @@ using StageTimings = std::map<std::string, double>;
 /// Called with a stage's name as it starts.
 using StageProgress = std::function<void(const std::string&)>;
 
-/// Slope fields ("slope"), multi-scale slope and roughness ("multiscale") and the spectral basis
-/// ("spectral") of `mesh` in `field` rotating with `rotation`; each stage's wall time is added to
+/// Slope fields ("slope"), multi-scale slope and roughness ("multiscale"), the spectral basis
+/// ("spectral") and the parametrization ("parametrization") of `mesh` in `field` rotating with `rotation`; each stage's wall time is added to
 /// `timings` when given.
 SurfaceData compute_surface_data(const mesh::TriMesh& mesh, const dynamics::GravityField& field,
                                  const dynamics::Rotation& rotation, const SurfaceDataOptions& options = {},
