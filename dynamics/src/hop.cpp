@@ -6,6 +6,7 @@
 #include <limits>
 #include <optional>
 
+#include "hopnav/dynamics/equations_of_motion.hpp"
 #include "hopnav/mesh/error.hpp"
 #include "hopnav/mesh/mass_properties.hpp"
 #include "hopnav/mesh/random.hpp"
@@ -136,14 +137,7 @@ class Flight {
                               o.velocity_tolerance_m_s, o.velocity_tolerance_m_s, o.velocity_tolerance_m_s};
     const GravityField& field = sim_.field();
     const Rotation& spin = sim_.rotation();
-    auto rhs = [&](double, const State& y) {
-      const Eigen::Vector3d r = y.head<3>(), v = y.tail<3>();
-      State dy;
-      dy.head<3>() = v;
-      dy.tail<3>() = spin.acceleration(r, v, field.acceleration(r));
-      return dy;
-    };
-    DormandPrince54<decltype(rhs), 6> integrator(rhs, io);
+    DormandPrince54<RotatingFrameMotion, 6> integrator(RotatingFrameMotion{field, spin}, io);
     State y;
     y.head<3>() = start.position;
     y.tail<3>() = v0;

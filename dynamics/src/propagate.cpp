@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "hopnav/dynamics/equations_of_motion.hpp"
 #include "hopnav/mesh/error.hpp"
 
 namespace hopnav::dynamics {
@@ -12,14 +13,7 @@ TrajectoryRows propagate(const GravityField& field, const Rotation& rotation, co
   if (!(duration > 0.0) || !std::isfinite(duration)) throw InputError("--duration", "must be positive");
   if (!(dt_out > 0.0) || !std::isfinite(dt_out)) throw InputError("--dt-out", "must be positive");
   if (duration / dt_out > 1e8) throw InputError("--dt-out", "more than 1e8 output rows requested");
-  auto rhs = [&](double, const State& y) {
-    const Eigen::Vector3d r = y.head<3>(), v = y.tail<3>();
-    State dy;
-    dy.head<3>() = v;
-    dy.tail<3>() = rotation.acceleration(r, v, field.acceleration(r));
-    return dy;
-  };
-  DormandPrince54<decltype(rhs), 6> integrator(rhs, options);
+  DormandPrince54<RotatingFrameMotion, 6> integrator(RotatingFrameMotion{field, rotation}, options);
   integrator.reset(0.0, initial);
   const auto rows = static_cast<Eigen::Index>(std::floor(duration / dt_out + 1e-9)) + 1;
   const bool extra = std::abs(static_cast<double>(rows - 1) * dt_out - duration) > 1e-9 * duration;
