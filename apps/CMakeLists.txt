@@ -6,7 +6,8 @@ add_executable(hopnav
   src/cmd_gravity.cpp
   src/cmd_preprocess.cpp
   src/cmd_propagate.cpp
+  src/cmd_sample.cpp
   src/cmd_simulate.cpp
   src/cmd_info.cpp)
-target_link_libraries(hopnav PRIVATE hopnav::surface_features hopnav::dynamics hopnav::raycast hopnav::mesh hopnav_warnings CLI11::CLI11 spdlog::spdlog fmt::fmt
+target_link_libraries(hopnav PRIVATE hopnav::rl hopnav::surface_features hopnav::dynamics hopnav::raycast hopnav::mesh hopnav_warnings CLI11::CLI11 spdlog::spdlog fmt::fmt
   nlohmann_json::nlohmann_json TBB::tbb)

@@ -65,5 +65,6 @@ Command add_gravity(CLI::App& root);
 Command add_propagate(CLI::App& root);
 Command add_simulate(CLI::App& root);
 Command add_preprocess(CLI::App& root);
+Command add_sample(CLI::App& root);
 
 }  // namespace hopnav::app

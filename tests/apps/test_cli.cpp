@@ -47,7 +47,7 @@ TEST(Cli, VersionAndHelp) {
   const Result v = hopnav_run("--version");
   EXPECT_EQ(v.code, 0);
   EXPECT_NE(v.out.find("hopnav 0."), std::string::npos);
-  for (const char* cmd : {"info", "convert", "generate", "gravity", "propagate", "simulate", "preprocess"}) {
+  for (const char* cmd : {"info", "convert", "generate", "gravity", "propagate", "simulate", "preprocess", "sample"}) {
     const Result h = hopnav_run(std::string(cmd) + " --help");
     EXPECT_EQ(h.code, 0) << cmd;
     EXPECT_NE(h.out.find("--threads"), std::string::npos) << cmd;
@@ -248,4 +248,15 @@ TEST(Cli, PreprocessWritesABodyFileThatInfoSummarizes) {
   EXPECT_EQ(refused.code, 1);
   EXPECT_NE(refused.err.find("open.obj"), std::string::npos) << refused.err;
   EXPECT_EQ(hopnav_run("info " + out + " --json").code, 0);  // the earlier file is untouched
+  // A small dataset from that body (exact field: no cached tables in it), then the same again resumed.
+  const std::string samples = (dir / "samples.h5").string();
+  const Result sampled = hopnav_run("sample " + out + " --n 24 --chunk 8 --seed 2 --out " + samples);
+  ASSERT_EQ(sampled.code, 0) << sampled.err;
+  EXPECT_NE(sampled.err.find("wrote " + samples + ": 24 samples"), std::string::npos) << sampled.err;
+  EXPECT_NE(sampled.err.find("no cached gravity field"), std::string::npos) << sampled.err;
+  const Result again = hopnav_run("sample " + out + " --n 24 --chunk 8 --seed 2 --resume --threads 1 --out " + (dir / "again.h5").string());
+  ASSERT_EQ(again.code, 0) << again.err;
+  const Result not_body = hopnav_run("sample " + body + " --n 4 --out " + samples);
+  EXPECT_EQ(not_body.code, 1);
+  EXPECT_NE(not_body.err.find("ellipsoid.obj"), std::string::npos) << not_body.err;
 }

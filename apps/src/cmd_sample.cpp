@@ -1,0 +1,89 @@
+// hopnav sample BODY: a Monte Carlo hop dataset, chunk by chunk, resumable, deterministic.
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+
+#include "cli.hpp"
+#include "hopnav/dynamics/cached_field.hpp"
+#include "hopnav/dynamics/polyhedral_gravity.hpp"
+#include "hopnav/mesh/error.hpp"
+#include "hopnav/rl/hop_dataset.hpp"
+#include "hopnav/surface_features/body_file.hpp"
+
+namespace hopnav::app {
+namespace {
+
+struct SampleArgs {
+  std::string body, out;
+  ThreadsOption threads;
+  std::int64_t n = 0, chunk = 4096;
+  std::uint64_t seed = 1;
+  double flat_bias_deg = 0.0;
+  int headings = 8, speeds = 10;
+  bool resume = false, quiet = false;
+};
+
+}  // namespace
+
+Command add_sample(CLI::App& root) {
+  auto a = std::make_shared<SampleArgs>();
+  CLI::App* app = root.add_subcommand("sample", "Simulate a Monte Carlo hop dataset from a body file (resumable, deterministic)");
+  app->add_option("body", a->body, "Body file from hopnav preprocess")->required();
+  app->add_option("--n", a->n, "Number of samples")->required()->check(CLI::PositiveNumber);
+  app->add_option("--seed", a->seed, "Seed: sample i is a pure function of (seed, i)")->default_val(1);
+  app->add_option("--out", a->out, "Sample file (HDF5, layout in docs/formats.md)")->required();
+  app->add_option("--chunk", a->chunk, "Samples per chunk (unit of saving and resuming)")->default_val(4096)->check(CLI::PositiveNumber);
+  app->add_option("--flat-bias-deg", a->flat_bias_deg, "Weight start states by exp(-slope/B) (0: area-uniform)")->default_val(0.0)
+      ->check(CLI::NonNegativeNumber);
+  app->add_option("--headings", a->headings, "Hop directions in the action grid")->default_val(8)->check(CLI::Range(1, 360));
+  app->add_option("--speeds", a->speeds, "Hop speeds in the action grid (5-80 % of the surface escape speed)")->default_val(10)
+      ->check(CLI::Range(1, 1000));
+  app->add_flag("--resume", a->resume, "Keep the chunks an interrupted run finished and do the rest");
+  app->add_flag("--quiet", a->quiet, "No progress line");
+  a->threads.add_to(*app);
+  return {app, [a] {
+            ThreadLimit limit(a->threads.threads);
+            const surface_features::BodyFile body = surface_features::load_body_file(a->body);
+            const auto& p = body.parameters;
+            const dynamics::PolyhedralGravity exact(body.data.mesh, p.density_kg_m3, p.G);
+            std::unique_ptr<dynamics::CachedField> cached;
+            if (body.has_cached_field) {
+              cached = std::make_unique<dynamics::CachedField>(surface_features::load_cached_field(a->body, exact));
+            } else {
+              status(a->body + ": no cached gravity field: every step uses the exact model (slow; rerun preprocess)");
+            }
+            const dynamics::GravityField& field = cached ? static_cast<const dynamics::GravityField&>(*cached) : exact;
+            const dynamics::HopSimulator sim(body.data.mesh, field, dynamics::Rotation::from_period(p.period_s, p.spin_axis));
+            const rl::ActionGrid grid = rl::default_action_grid(body.data, a->headings, a->speeds);
+            char line[200];
+            std::snprintf(line, sizeof line, "%d headings x %d speeds from %.4f to %.4f m/s; %lld samples in chunks of %lld", grid.headings,
+                          grid.speeds, grid.v_min_m_s, grid.v_max_m_s, static_cast<long long>(a->n), static_cast<long long>(a->chunk));
+            status(line);
+            rl::SampleOptions options;
+            options.count = a->n;
+            options.seed = a->seed;
+            options.chunk = a->chunk;
+            options.flat_bias_deg = a->flat_bias_deg;
+            const bool show = !a->quiet && isatty(STDERR_FILENO);
+            const auto start = std::chrono::steady_clock::now();
+            std::int64_t first_done = -1;
+            auto progress = [&](std::int64_t done, std::int64_t total) {
+              if (first_done < 0) first_done = done;
+              if (!show) return;
+              const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+              const double rate = s > 0.0 ? static_cast<double>(done - first_done) / s : 0.0;
+              std::fprintf(stderr, "\r%lld / %lld samples, %.0f hops/s, ETA %.0f s   ", static_cast<long long>(done),
+                           static_cast<long long>(total), rate, rate > 0.0 ? static_cast<double>(total - done) / rate : 0.0);
+              if (done == total) std::fputc('\n', stderr);
+            };
+            rl::run_sampling(sim, body.data, grid, options, a->out, a->resume,
+                             {{"body_file", a->body}, {"body_source", p.source_file}}, progress);
+            const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+            std::snprintf(line, sizeof line, "wrote %s: %lld samples in %.1f s (%.0f hops/s)", a->out.c_str(), static_cast<long long>(a->n), s,
+                          static_cast<double>(a->n - std::max<std::int64_t>(first_done, 0)) / s);
+            status(line);
+          }};
+}
+
+}  // namespace hopnav::app

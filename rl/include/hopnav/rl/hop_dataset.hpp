@@ -1,0 +1,73 @@
+#pragma once
+/// Monte Carlo hop datasets: (state, action) → outcome samples for fitted Q-iteration.
+#include <Eigen/Core>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "hopnav/dynamics/hop.hpp"
+#include "hopnav/surface_features/surface_data.hpp"
+
+namespace hopnav::rl {
+
+/// The discrete actions: `headings` directions ψ = 360° k / headings from the launch frame's
+/// reference direction, times `speeds` speeds evenly spaced in [v_min, v_max] [m/s].
+/// Action a = heading + headings × speed index.
+struct ActionGrid {
+  int headings = 8;
+  int speeds = 10;
+  double v_min_m_s = 0.0;
+  double v_max_m_s = 0.0;
+  [[nodiscard]] int size() const { return headings * speeds; }
+  [[nodiscard]] double psi_deg(int a) const { return 360.0 * (a % headings) / headings; }
+  [[nodiscard]] double speed_m_s(int a) const {
+    return speeds == 1 ? v_max_m_s : v_min_m_s + (v_max_m_s - v_min_m_s) * (a / headings) / (speeds - 1);
+  }
+};
+
+/// Speeds from 5 % to 80 % of the body's mean surface escape speed √(2 U_eff) (from the vertex
+/// geopotential): slow hops that stay local up to fast ones that cross the body.
+ActionGrid default_action_grid(const surface_features::SurfaceData& data, int headings = 8, int speeds = 10);
+
+struct SampleOptions {
+  std::int64_t count = 0;
+  std::uint64_t seed = 1;
+  std::int64_t chunk = 4096;  ///< samples per chunk: the unit of parallel work, of saving and of resuming
+  /// Start states are area-uniform over the surface, times exp(−slope / flat_bias_deg) when this
+  /// is positive: the reference work drew rest states where rovers come to rest, on gentle ground.
+  double flat_bias_deg = 0.0;
+};
+
+/// Samples as structure of arrays, one row per sample; contacts flattened with offsets.
+struct HopSamples {
+  Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> start, end;  ///< [m], body frame
+  Eigen::VectorXi start_facet, end_facet, action, bounces;
+  Eigen::VectorXd psi_deg, speed_m_s, time_s;  ///< as flown (with control noise)
+  Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1> outcome;  ///< 0 settled, 1 escaped, 2 timeout
+  std::vector<std::int64_t> contact_offsets;  ///< size rows + 1: contacts of sample i are [o_i, o_{i+1})
+  Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> contacts;
+  [[nodiscard]] Eigen::Index rows() const { return start.rows(); }
+};
+
+/// Draws start states and actions and flies hops first .. first + count − 1 (parallel). Sample i
+/// is a pure function of (seed, i): the same whatever the threads or chunking.
+HopSamples simulate_samples(const dynamics::HopSimulator& sim, const surface_features::SurfaceData& data, const ActionGrid& grid,
+                            const SampleOptions& options, std::int64_t first, std::int64_t count);
+
+/// Progress: samples done, total.
+using SampleProgress = std::function<void(std::int64_t, std::int64_t)>;
+
+/// The whole run: chunks are written atomically into `out` + ".parts/" as they finish (a crash or
+/// kill keeps every finished chunk); with `resume` the chunks already there are kept, else the
+/// folder is cleared; when all are done they are merged into `out` (atomically) and the folder
+/// removed. `attributes` go onto the output file's root.
+void run_sampling(const dynamics::HopSimulator& sim, const surface_features::SurfaceData& data, const ActionGrid& grid,
+                  const SampleOptions& options, const std::filesystem::path& out, bool resume,
+                  const std::vector<std::pair<std::string, std::string>>& attributes, const SampleProgress& progress = {});
+
+/// Reads a sample file written by run_sampling (InputError naming the file when it is not one).
+HopSamples read_samples(const std::filesystem::path& path);
+
+}  // namespace hopnav::rl

@@ -1,0 +1,290 @@
+#include "hopnav/rl/hop_dataset.hpp"
+
+#include <oneapi/tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "hopnav/mesh/error.hpp"
+#include "hopnav/mesh/file_io.hpp"
+#include "hopnav/mesh/hdf5_file.hpp"
+#include "hopnav/mesh/random.hpp"
+#include "hopnav/mesh/version.hpp"
+
+namespace hopnav::rl {
+
+namespace {
+
+constexpr const char* kFormat = "hopnav-hop-samples";
+constexpr std::int64_t kVersion = 1;
+/// Stream tag separating the start-state draws from the hop's own (seed, i) stream.
+constexpr std::uint64_t kStartStream = 0x5374617274537461ULL;
+
+std::vector<double> cumulative_weights(const surface_features::SurfaceData& data, double flat_bias_deg) {
+  const mesh::TriMesh& m = data.mesh;
+  Eigen::MatrixX3d n;
+  Eigen::VectorXd area;
+  mesh::face_normals_and_areas(m, n, area);
+  std::vector<double> c(static_cast<std::size_t>(m.num_faces()));
+  double total = 0.0;
+  for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
+    double w = area(f);
+    if (flat_bias_deg > 0.0) {
+      const double slope = (data.slope.slope_deg(m.faces(f, 0)) + data.slope.slope_deg(m.faces(f, 1)) + data.slope.slope_deg(m.faces(f, 2))) / 3.0;
+      w *= std::exp(-slope / flat_bias_deg);
+    }
+    c[static_cast<std::size_t>(f)] = total += w;
+  }
+  return c;
+}
+
+std::string chunk_name(std::int64_t k) {
+  char b[32];
+  std::snprintf(b, sizeof b, "chunk_%08lld.h5", static_cast<long long>(k));
+  return b;
+}
+
+template <class M>
+void write_rows(mesh::H5File& f, const std::string& name, const M& m) {
+  f.write(name, m.data(), {static_cast<std::uint64_t>(m.rows()), static_cast<std::uint64_t>(m.cols())});
+}
+
+void write_samples(mesh::H5File& f, const HopSamples& s) {
+  write_rows(f, "/samples/start", s.start);
+  write_rows(f, "/samples/start_facet", s.start_facet);
+  write_rows(f, "/samples/action", s.action);
+  write_rows(f, "/samples/psi_deg", s.psi_deg);
+  write_rows(f, "/samples/speed_m_s", s.speed_m_s);
+  write_rows(f, "/samples/end", s.end);
+  write_rows(f, "/samples/end_facet", s.end_facet);
+  write_rows(f, "/samples/time_s", s.time_s);
+  write_rows(f, "/samples/bounces", s.bounces);
+  write_rows(f, "/samples/outcome", s.outcome);
+  f.write("/samples/contact_offsets", s.contact_offsets.data(), {s.contact_offsets.size()});
+  write_rows(f, "/samples/contacts", s.contacts);
+}
+
+template <class M, class T>
+void read_into(const mesh::H5File& f, const std::string& name, Eigen::Index rows, Eigen::Index cols, const std::vector<T>& v, M& out,
+               const std::string& file) {
+  if (static_cast<Eigen::Index>(v.size()) != rows * cols) throw InputError(file, name + " has the wrong size");
+  out.resize(rows, cols);
+  std::copy(v.begin(), v.end(), out.data());
+  (void)f;
+}
+
+HopSamples read_sample_file(const std::filesystem::path& path) {
+  const std::string file = path.string();
+  const mesh::H5File f(path, mesh::H5File::Mode::read);
+  if (f.string_attribute("/", "format").value_or("") != kFormat) throw InputError(file, "not a hopnav sample file");
+  if (f.int_attribute("/", "format_version").value_or(0) != kVersion) throw InputError(file, "unsupported sample-file version");
+  HopSamples s;
+  std::vector<std::uint64_t> shape;
+  const auto start = f.read_doubles("/samples/start", &shape);
+  if (shape.size() != 2 || shape[1] != 3) throw InputError(file, "/samples/start has the wrong shape");
+  const auto n = static_cast<Eigen::Index>(shape[0]);
+  read_into(f, "/samples/start", n, 3, start, s.start, file);
+  read_into(f, "/samples/end", n, 3, f.read_doubles("/samples/end"), s.end, file);
+  read_into(f, "/samples/start_facet", n, 1, f.read_int32("/samples/start_facet"), s.start_facet, file);
+  read_into(f, "/samples/end_facet", n, 1, f.read_int32("/samples/end_facet"), s.end_facet, file);
+  read_into(f, "/samples/action", n, 1, f.read_int32("/samples/action"), s.action, file);
+  read_into(f, "/samples/bounces", n, 1, f.read_int32("/samples/bounces"), s.bounces, file);
+  read_into(f, "/samples/psi_deg", n, 1, f.read_doubles("/samples/psi_deg"), s.psi_deg, file);
+  read_into(f, "/samples/speed_m_s", n, 1, f.read_doubles("/samples/speed_m_s"), s.speed_m_s, file);
+  read_into(f, "/samples/time_s", n, 1, f.read_doubles("/samples/time_s"), s.time_s, file);
+  read_into(f, "/samples/outcome", n, 1, f.read_uint8("/samples/outcome"), s.outcome, file);
+  s.contact_offsets = f.read_int64("/samples/contact_offsets");
+  std::vector<std::uint64_t> cshape;
+  const auto contacts = f.read_doubles("/samples/contacts", &cshape);
+  if (static_cast<Eigen::Index>(s.contact_offsets.size()) != n + 1 || s.contact_offsets.front() != 0 || cshape.size() != 2 ||
+      static_cast<std::int64_t>(cshape[0]) != s.contact_offsets.back() || !std::is_sorted(s.contact_offsets.begin(), s.contact_offsets.end())) {
+    throw InputError(file, "contact offsets and contacts disagree");
+  }
+  read_into(f, "/samples/contacts", static_cast<Eigen::Index>(cshape[0]), 3, contacts, s.contacts, file);
+  return s;
+}
+
+HopSamples concatenate(const std::vector<HopSamples>& parts) {
+  HopSamples out;
+  Eigen::Index n = 0, c = 0;
+  for (const auto& p : parts) {
+    n += p.rows();
+    c += p.contacts.rows();
+  }
+  out.start.resize(n, 3);
+  out.end.resize(n, 3);
+  out.start_facet.resize(n);
+  out.end_facet.resize(n);
+  out.action.resize(n);
+  out.bounces.resize(n);
+  out.psi_deg.resize(n);
+  out.speed_m_s.resize(n);
+  out.time_s.resize(n);
+  out.outcome.resize(n);
+  out.contacts.resize(c, 3);
+  out.contact_offsets.assign(1, 0);
+  Eigen::Index r = 0, k = 0;
+  for (const auto& p : parts) {
+    const Eigen::Index m = p.rows();
+    out.start.middleRows(r, m) = p.start;
+    out.end.middleRows(r, m) = p.end;
+    out.start_facet.segment(r, m) = p.start_facet;
+    out.end_facet.segment(r, m) = p.end_facet;
+    out.action.segment(r, m) = p.action;
+    out.bounces.segment(r, m) = p.bounces;
+    out.psi_deg.segment(r, m) = p.psi_deg;
+    out.speed_m_s.segment(r, m) = p.speed_m_s;
+    out.time_s.segment(r, m) = p.time_s;
+    out.outcome.segment(r, m) = p.outcome;
+    out.contacts.middleRows(k, p.contacts.rows()) = p.contacts;
+    for (std::size_t i = 1; i < p.contact_offsets.size(); ++i) out.contact_offsets.push_back(k + p.contact_offsets[i]);
+    r += m;
+    k += p.contacts.rows();
+  }
+  return out;
+}
+
+}  // namespace
+
+ActionGrid default_action_grid(const surface_features::SurfaceData& data, int headings, int speeds) {
+  if (headings < 1 || speeds < 1) throw InputError("actions", "headings and speeds must be positive");
+  if (data.slope.geopotential.size() == 0) throw InputError("actions", "the body has no geopotential");
+  ActionGrid g;
+  g.headings = headings;
+  g.speeds = speeds;
+  const double escape = std::sqrt(2.0 * data.slope.geopotential.mean());
+  g.v_min_m_s = 0.05 * escape;
+  g.v_max_m_s = 0.8 * escape;
+  return g;
+}
+
+HopSamples simulate_samples(const dynamics::HopSimulator& sim, const surface_features::SurfaceData& data, const ActionGrid& grid,
+                            const SampleOptions& options, std::int64_t first, std::int64_t count) {
+  const std::vector<double> cumulative = cumulative_weights(data, options.flat_bias_deg);
+  const mesh::TriMesh& m = data.mesh;
+  const auto n = static_cast<Eigen::Index>(count);
+  HopSamples s;
+  s.start.resize(n, 3);
+  s.end.resize(n, 3);
+  s.start_facet.resize(n);
+  s.end_facet.resize(n);
+  s.action.resize(n);
+  s.bounces.resize(n);
+  s.psi_deg.resize(n);
+  s.speed_m_s.resize(n);
+  s.time_s.resize(n);
+  s.outcome.resize(n);
+  std::vector<dynamics::HopResult> results(static_cast<std::size_t>(n));
+  tbb::parallel_for(Eigen::Index{0}, n, [&](Eigen::Index j) {
+    const auto i = static_cast<std::uint64_t>(first + j);
+    mesh::Rng rng(options.seed ^ kStartStream, i);
+    const double pick = rng.uniform() * cumulative.back();
+    const auto f = static_cast<Eigen::Index>(std::min<std::ptrdiff_t>(
+        std::lower_bound(cumulative.begin(), cumulative.end(), pick) - cumulative.begin(), static_cast<std::ptrdiff_t>(cumulative.size()) - 1));
+    double u = rng.uniform(), v = rng.uniform();
+    if (u + v > 1.0) {
+      u = 1.0 - u;
+      v = 1.0 - v;
+    }
+    const Eigen::Vector3d a = m.vertices.row(m.faces(f, 0)), b = m.vertices.row(m.faces(f, 1)), c = m.vertices.row(m.faces(f, 2));
+    const dynamics::RestPoint start = sim.rest_point_near(a + u * (b - a) + v * (c - a));
+    const int action = static_cast<int>(rng.below(static_cast<std::uint64_t>(grid.size())));
+    dynamics::HopResult r = sim.hop(start, grid.psi_deg(action), grid.speed_m_s(action), options.seed, i);
+    s.start.row(j) = start.surface.transpose();
+    s.start_facet(j) = start.facet;
+    s.action(j) = action;
+    s.psi_deg(j) = r.psi_deg;
+    s.speed_m_s(j) = r.speed_m_s;
+    s.end.row(j) = r.rest.surface.transpose();
+    s.end_facet(j) = r.rest.facet;
+    s.time_s(j) = r.time_s;
+    s.bounces(j) = r.bounces;
+    s.outcome(j) = static_cast<std::uint8_t>(r.outcome);
+    results[static_cast<std::size_t>(j)] = std::move(r);
+  });
+  s.contact_offsets.assign(1, 0);
+  for (const auto& r : results) s.contact_offsets.push_back(s.contact_offsets.back() + r.contacts.rows());
+  s.contacts.resize(s.contact_offsets.back(), 3);
+  for (std::size_t j = 0; j < results.size(); ++j) {
+    s.contacts.middleRows(s.contact_offsets[j], results[j].contacts.rows()) = results[j].contacts;
+  }
+  return s;
+}
+
+void run_sampling(const dynamics::HopSimulator& sim, const surface_features::SurfaceData& data, const ActionGrid& grid,
+                  const SampleOptions& options, const std::filesystem::path& out, bool resume,
+                  const std::vector<std::pair<std::string, std::string>>& attributes, const SampleProgress& progress) {
+  if (options.count < 1 || options.chunk < 1) throw InputError("--n", "sample and chunk counts must be positive");
+  const std::filesystem::path parts = out.string() + ".parts";
+  std::error_code ec;
+  if (!resume) std::filesystem::remove_all(parts, ec);
+  std::filesystem::create_directories(parts, ec);
+  if (ec) throw InputError(parts.string(), "cannot create the chunk folder: " + ec.message());
+  const std::int64_t chunks = (options.count + options.chunk - 1) / options.chunk;
+  const std::string run_key = std::to_string(options.seed) + "/" + std::to_string(options.count) + "/" + std::to_string(options.chunk) +
+                              "/" + mesh::mesh_digest(data.mesh);
+  std::vector<HopSamples> done(static_cast<std::size_t>(chunks));
+  std::vector<char> have(static_cast<std::size_t>(chunks), 0);
+  std::int64_t finished = 0;
+  for (std::int64_t k = 0; k < chunks && resume; ++k) {
+    const auto file = parts / chunk_name(k);
+    if (!std::filesystem::exists(file)) continue;
+    std::string key;
+    try {
+      const mesh::H5File f(file, mesh::H5File::Mode::read);
+      key = f.string_attribute("/", "run").value_or("");
+      if (key == run_key) done[static_cast<std::size_t>(k)] = read_sample_file(file);
+    } catch (const Error&) {
+      continue;  // unreadable (cut short by a crash): simulated again
+    }
+    if (key != run_key) {
+      throw InputError(file.string(), "belongs to another run (seed, count, chunk or body differ); start without --resume");
+    }
+    have[static_cast<std::size_t>(k)] = 1;
+    finished += done[static_cast<std::size_t>(k)].rows();
+  }
+  if (progress) progress(finished, options.count);
+  for (std::int64_t k = 0; k < chunks; ++k) {
+    if (have[static_cast<std::size_t>(k)]) continue;
+    const std::int64_t first = k * options.chunk, count = std::min(options.chunk, options.count - first);
+    HopSamples s = simulate_samples(sim, data, grid, options, first, count);
+    mesh::AtomicFile file(parts / chunk_name(k));
+    {
+      mesh::H5File f(file.temp_path(), mesh::H5File::Mode::create);
+      f.set_attribute("/", "format", std::string(kFormat));
+      f.set_attribute("/", "format_version", kVersion);
+      f.set_attribute("/", "run", run_key);
+      f.set_attribute("/", "first_sample", first);
+      write_samples(f, s);
+    }
+    file.commit();
+    finished += count;
+    done[static_cast<std::size_t>(k)] = std::move(s);
+    if (progress) progress(finished, options.count);
+  }
+  const HopSamples all = concatenate(done);
+  mesh::AtomicFile file(out);
+  {
+    mesh::H5File f(file.temp_path(), mesh::H5File::Mode::create);
+    f.set_attribute("/", "format", std::string(kFormat));
+    f.set_attribute("/", "format_version", kVersion);
+    f.set_attribute("/", "hopnav_version", std::string(hopnav::kVersion));
+    f.set_attribute("/", "seed", static_cast<std::int64_t>(options.seed));
+    f.set_attribute("/", "count", options.count);
+    f.set_attribute("/", "body_digest", mesh::mesh_digest(data.mesh));
+    f.set_attribute("/", "headings", static_cast<std::int64_t>(grid.headings));
+    f.set_attribute("/", "speeds", static_cast<std::int64_t>(grid.speeds));
+    f.set_attribute("/", "v_min_m_s", grid.v_min_m_s);
+    f.set_attribute("/", "v_max_m_s", grid.v_max_m_s);
+    f.set_attribute("/", "flat_bias_deg", options.flat_bias_deg);
+    for (const auto& [key, value] : attributes) f.set_attribute("/", key, value);
+    write_samples(f, all);
+  }
+  file.commit();
+  std::filesystem::remove_all(parts, ec);
+}
+
+HopSamples read_samples(const std::filesystem::path& path) { return read_sample_file(path); }
+
+}  // namespace hopnav::rl

@@ -1,0 +1,125 @@
+#include <gtest/gtest.h>
+#include <oneapi/tbb/global_control.h>
+
+#include "hopnav/dynamics/polyhedral_gravity.hpp"
+#include "hopnav/mesh/error.hpp"
+#include "hopnav/mesh/load.hpp"
+#include "hopnav/rl/hop_dataset.hpp"
+#include "test_support.hpp"
+
+using namespace hopnav;
+using namespace hopnav::rl;
+
+namespace {
+
+struct Q8Body {
+  mesh::TriMesh mesh;
+  std::unique_ptr<dynamics::PolyhedralGravity> field;
+  surface_features::SurfaceData data;
+  std::unique_ptr<dynamics::HopSimulator> sim;
+  ActionGrid grid;
+};
+
+const Q8Body* q8() {
+  static std::unique_ptr<Q8Body> s = []() -> std::unique_ptr<Q8Body> {
+    const auto path = hopnav::test::shapes_dir() / "itokawa_gaskell_q8_768f.obj";
+    if (!std::filesystem::exists(path)) return nullptr;
+    auto b = std::make_unique<Q8Body>();
+    b->mesh = mesh::load_mesh(path).mesh;
+    b->field = std::make_unique<dynamics::PolyhedralGravity>(b->mesh, 1900.0);
+    const auto spin = dynamics::Rotation::from_period(12.1324 * 3600.0);
+    surface_features::SurfaceDataOptions o;
+    o.spectral.count = 4;
+    o.parametrize = false;
+    b->data = surface_features::compute_surface_data(b->mesh, *b->field, spin, o);
+    dynamics::HopOptions hop;
+    hop.max_time_s = 3600.0;  // keeps the test short: long bound orbits time out
+    b->sim = std::make_unique<dynamics::HopSimulator>(b->mesh, *b->field, spin, hop);
+    b->grid = default_action_grid(b->data);
+    return b;
+  }();
+  return s.get();
+}
+
+void expect_same(const HopSamples& a, const HopSamples& b) {
+  ASSERT_EQ(a.rows(), b.rows());
+  EXPECT_EQ(a.start, b.start);
+  EXPECT_EQ(a.end, b.end);
+  EXPECT_EQ(a.action, b.action);
+  EXPECT_EQ(a.psi_deg, b.psi_deg);
+  EXPECT_EQ(a.speed_m_s, b.speed_m_s);
+  EXPECT_EQ(a.time_s, b.time_s);
+  EXPECT_EQ(a.bounces, b.bounces);
+  EXPECT_EQ(a.outcome, b.outcome);
+  EXPECT_EQ(a.start_facet, b.start_facet);
+  EXPECT_EQ(a.end_facet, b.end_facet);
+  EXPECT_EQ(a.contact_offsets, b.contact_offsets);
+  EXPECT_EQ(a.contacts, b.contacts);
+}
+
+}  // namespace
+
+TEST(HopDataset, SameSamplesWhateverTheThreadsAndChunks) {
+  const Q8Body* s = q8();
+  if (!s) GTEST_SKIP() << "shape data not found";
+  hopnav::test::TempDir dir;
+  SampleOptions o;
+  o.count = 96;
+  o.seed = 5;
+  o.chunk = 32;
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    run_sampling(*s->sim, s->data, s->grid, o, dir / "one.h5", false, {});
+  }
+  run_sampling(*s->sim, s->data, s->grid, o, dir / "two.h5", false, {});
+  o.chunk = 96;
+  run_sampling(*s->sim, s->data, s->grid, o, dir / "whole.h5", false, {});
+  const HopSamples one = read_samples(dir / "one.h5");
+  expect_same(one, read_samples(dir / "two.h5"));
+  expect_same(one, read_samples(dir / "whole.h5"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "one.h5.parts"));
+  // Sane content: actions cover the grid, starts on the surface, contacts indexed consistently.
+  EXPECT_GE(one.action.minCoeff(), 0);
+  EXPECT_LT(one.action.maxCoeff(), s->grid.size());
+  EXPECT_EQ(one.contact_offsets.back(), one.contacts.rows());
+  for (Eigen::Index i = 0; i < one.rows(); ++i) {
+    EXPECT_EQ(one.contact_offsets[static_cast<std::size_t>(i) + 1] - one.contact_offsets[static_cast<std::size_t>(i)], one.bounces(i));
+  }
+  EXPECT_GT((one.outcome.array() == 0).count(), one.rows() / 2);
+}
+
+TEST(HopDataset, AnInterruptedRunResumesToTheSameFile) {
+  const Q8Body* s = q8();
+  if (!s) GTEST_SKIP() << "shape data not found";
+  hopnav::test::TempDir dir;
+  SampleOptions o;
+  o.count = 80;
+  o.seed = 9;
+  o.chunk = 16;
+  run_sampling(*s->sim, s->data, s->grid, o, dir / "reference.h5", false, {});
+  // Crash after two chunks (the progress callback throws), then leave a cut-short chunk behind.
+  struct Crash {};
+  EXPECT_THROW(run_sampling(*s->sim, s->data, s->grid, o, dir / "run.h5", false, {},
+                            [](std::int64_t done, std::int64_t) {
+                              if (done >= 32) throw Crash{};
+                            }),
+               Crash);
+  EXPECT_FALSE(std::filesystem::exists(dir / "run.h5"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "run.h5.parts" / "chunk_00000001.h5"));
+  dir.write("run.h5.parts/chunk_00000003.h5", "half a chunk");
+  std::int64_t resumed_from = -1;
+  run_sampling(*s->sim, s->data, s->grid, o, dir / "run.h5", true, {}, [&](std::int64_t done, std::int64_t) {
+    if (resumed_from < 0) resumed_from = done;
+  });
+  EXPECT_EQ(resumed_from, 32);  // two finished chunks kept, the broken one redone
+  expect_same(read_samples(dir / "reference.h5"), read_samples(dir / "run.h5"));
+  // Chunks of another run are refused, not mixed in.
+  EXPECT_THROW(run_sampling(*s->sim, s->data, s->grid, o, dir / "other.h5", false, {},
+                            [](std::int64_t done, std::int64_t) {
+                              if (done >= 16) throw Crash{};
+                            }),
+               Crash);
+  o.seed = 10;
+  EXPECT_THROW(run_sampling(*s->sim, s->data, s->grid, o, dir / "other.h5", true, {}), InputError);
+  EXPECT_THROW((void)read_samples(dir.write("junk.h5", "x")), InputError);
+}
