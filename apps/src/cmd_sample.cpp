@@ -3,6 +3,13 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <filesystem>
+
+#ifdef HOPNAV_WITH_MPI
+#include <mpi.h>
+#endif
 
 #include "cli.hpp"
 #include "hopnav/dynamics/cached_field.hpp"
@@ -24,6 +31,49 @@ struct SampleArgs {
   bool resume = false, quiet = false;
 };
 
+/// MPI for the length of a command, only when a launcher (mpirun, srun) started this process: a
+/// plain `hopnav sample` never touches MPI.
+class MpiSession {
+ public:
+  MpiSession() {
+#ifdef HOPNAV_WITH_MPI
+    const bool launched = std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE") || std::getenv("PMIX_RANK");
+    if (!launched) return;
+    int provided = 0;
+    MPI_Init_thread(nullptr, nullptr, MPI_THREAD_FUNNELED, &provided);
+    active_ = true;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
+    MPI_Comm_size(MPI_COMM_WORLD, &size_);
+#endif
+  }
+  ~MpiSession() {
+#ifdef HOPNAV_WITH_MPI
+    if (active_) MPI_Finalize();
+#endif
+  }
+  MpiSession(const MpiSession&) = delete;
+  MpiSession& operator=(const MpiSession&) = delete;
+  [[nodiscard]] int rank() const { return rank_; }
+  [[nodiscard]] int size() const { return size_; }
+  void barrier() const {
+#ifdef HOPNAV_WITH_MPI
+    if (active_) MPI_Barrier(MPI_COMM_WORLD);
+#endif
+  }
+  /// A failing rank must not leave the others waiting at a barrier.
+  [[noreturn]] void abort(const std::string& message) const {
+    std::fprintf(stderr, "hopnav: error: %s\n", message.c_str());
+#ifdef HOPNAV_WITH_MPI
+    if (active_) MPI_Abort(MPI_COMM_WORLD, 1);
+#endif
+    std::exit(1);
+  }
+
+ private:
+  bool active_ = false;
+  int rank_ = 0, size_ = 1;
+};
+
 }  // namespace
 
 Command add_sample(CLI::App& root) {
@@ -43,7 +93,9 @@ Command add_sample(CLI::App& root) {
   app->add_flag("--quiet", a->quiet, "No progress line");
   a->threads.add_to(*app);
   return {app, [a] {
+            const MpiSession mpi;
             ThreadLimit limit(a->threads.threads);
+            if (mpi.size() > 1) status("rank " + std::to_string(mpi.rank()) + " of " + std::to_string(mpi.size()));
             const surface_features::BodyFile body = surface_features::load_body_file(a->body);
             const auto& p = body.parameters;
             const dynamics::PolyhedralGravity exact(body.data.mesh, p.density_kg_m3, p.G);
@@ -65,7 +117,7 @@ Command add_sample(CLI::App& root) {
             options.seed = a->seed;
             options.chunk = a->chunk;
             options.flat_bias_deg = a->flat_bias_deg;
-            const bool show = !a->quiet && isatty(STDERR_FILENO);
+            const bool show = !a->quiet && isatty(STDERR_FILENO) && mpi.rank() == 0;
             const auto start = std::chrono::steady_clock::now();
             std::int64_t first_done = -1;
             auto progress = [&](std::int64_t done, std::int64_t total) {
@@ -77,8 +129,26 @@ Command add_sample(CLI::App& root) {
                            static_cast<long long>(total), rate, rate > 0.0 ? static_cast<double>(total - done) / rate : 0.0);
               if (done == total) std::fputc('\n', stderr);
             };
-            rl::run_sampling(sim, body.data, grid, options, a->out, a->resume,
-                             {{"body_file", a->body}, {"body_source", p.source_file}}, progress);
+            const std::vector<std::pair<std::string, std::string>> attributes = {{"body_file", a->body}, {"body_source", p.source_file}};
+            if (mpi.size() == 1) {
+              rl::run_sampling(sim, body.data, grid, options, a->out, a->resume, attributes, progress);
+            } else {
+              // Ranks split the chunks; rank 0 clears a stale chunk folder first and merges last.
+              try {
+                if (mpi.rank() == 0 && !a->resume) std::filesystem::remove_all(a->out + ".parts");
+                mpi.barrier();
+                options.rank = mpi.rank();
+                options.ranks = mpi.size();
+                rl::run_sampling(sim, body.data, grid, options, a->out, true, attributes, mpi.rank() == 0 ? progress : rl::SampleProgress{});
+                mpi.barrier();
+                if (mpi.rank() != 0) return;
+                options.rank = 0;
+                options.ranks = 1;
+                rl::run_sampling(sim, body.data, grid, options, a->out, true, attributes);
+              } catch (const std::exception& e) {
+                mpi.abort("rank " + std::to_string(mpi.rank()) + ": " + e.what());
+              }
+            }
             const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
             std::snprintf(line, sizeof line, "wrote %s: %lld samples in %.1f s (%.0f hops/s)", a->out.c_str(), static_cast<long long>(a->n), s,
                           static_cast<double>(a->n - std::max<std::int64_t>(first_done, 0)) / s);

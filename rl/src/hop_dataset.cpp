@@ -212,13 +212,14 @@ HopSamples simulate_samples(const dynamics::HopSimulator& sim, const surface_fea
   return s;
 }
 
-void run_sampling(const dynamics::HopSimulator& sim, const surface_features::SurfaceData& data, const ActionGrid& grid,
+bool run_sampling(const dynamics::HopSimulator& sim, const surface_features::SurfaceData& data, const ActionGrid& grid,
                   const SampleOptions& options, const std::filesystem::path& out, bool resume,
                   const std::vector<std::pair<std::string, std::string>>& attributes, const SampleProgress& progress) {
   if (options.count < 1 || options.chunk < 1) throw InputError("--n", "sample and chunk counts must be positive");
+  if (options.ranks < 1 || options.rank < 0 || options.rank >= options.ranks) throw InputError("sampling", "bad rank");
   const std::filesystem::path parts = out.string() + ".parts";
   std::error_code ec;
-  if (!resume) std::filesystem::remove_all(parts, ec);
+  if (!resume && options.ranks == 1) std::filesystem::remove_all(parts, ec);
   std::filesystem::create_directories(parts, ec);
   if (ec) throw InputError(parts.string(), "cannot create the chunk folder: " + ec.message());
   const std::int64_t chunks = (options.count + options.chunk - 1) / options.chunk;
@@ -228,6 +229,7 @@ void run_sampling(const dynamics::HopSimulator& sim, const surface_features::Sur
   std::vector<char> have(static_cast<std::size_t>(chunks), 0);
   std::int64_t finished = 0;
   for (std::int64_t k = 0; k < chunks && resume; ++k) {
+    if (k % options.ranks != options.rank) continue;
     const auto file = parts / chunk_name(k);
     if (!std::filesystem::exists(file)) continue;
     std::string key;
@@ -246,7 +248,7 @@ void run_sampling(const dynamics::HopSimulator& sim, const surface_features::Sur
   }
   if (progress) progress(finished, options.count);
   for (std::int64_t k = 0; k < chunks; ++k) {
-    if (have[static_cast<std::size_t>(k)]) continue;
+    if (have[static_cast<std::size_t>(k)] || k % options.ranks != options.rank) continue;
     const std::int64_t first = k * options.chunk, count = std::min(options.chunk, options.count - first);
     HopSamples s = simulate_samples(sim, data, grid, options, first, count);
     mesh::AtomicFile file(parts / chunk_name(k));
@@ -263,6 +265,7 @@ void run_sampling(const dynamics::HopSimulator& sim, const surface_features::Sur
     done[static_cast<std::size_t>(k)] = std::move(s);
     if (progress) progress(finished, options.count);
   }
+  if (options.ranks > 1) return false;  // one share of a distributed run: a later run with ranks = 1 merges
   const HopSamples all = concatenate(done);
   mesh::AtomicFile file(out);
   {
@@ -283,6 +286,7 @@ void run_sampling(const dynamics::HopSimulator& sim, const surface_features::Sur
   }
   file.commit();
   std::filesystem::remove_all(parts, ec);
+  return true;
 }
 
 HopSamples read_samples(const std::filesystem::path& path) { return read_sample_file(path); }

@@ -2,3 +2,24 @@ add_executable(apps_tests test_cli.cpp)
 target_link_libraries(apps_tests PRIVATE hopnav_test_support nlohmann_json::nlohmann_json)
 add_dependencies(apps_tests hopnav)
 gtest_discover_tests(apps_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS apps)
+
+# The distributed sampler and the documented Python reader, where mpiexec and h5py are present
+# (the system python3 first: a pyenv or venv python on PATH may lack h5py).
+find_package(Python3 COMPONENTS Interpreter)
+set(hopnav_python "")
+foreach(candidate /usr/bin/python3 ${Python3_EXECUTABLE})
+  if(NOT hopnav_python AND EXISTS ${candidate})
+    execute_process(COMMAND ${candidate} -c "import h5py, numpy" RESULT_VARIABLE failed OUTPUT_QUIET ERROR_QUIET)
+    if(failed EQUAL 0)
+      set(hopnav_python ${candidate})
+    endif()
+  endif()
+endforeach()
+if(MPIEXEC_EXECUTABLE AND hopnav_python)
+  add_test(NAME sample_distributed_and_python
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sample_distributed.sh $<TARGET_FILE:hopnav> ${MPIEXEC_EXECUTABLE} ${hopnav_python}
+            ${PROJECT_SOURCE_DIR}/docs/formats.md)
+  set_tests_properties(sample_distributed_and_python PROPERTIES LABELS apps TIMEOUT 300)
+else()
+  message(STATUS "no mpiexec or no python3 with h5py: the distributed-sampling and Python-reader test is skipped")
+endif()

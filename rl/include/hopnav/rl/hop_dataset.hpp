@@ -38,6 +38,11 @@ struct SampleOptions {
   /// Start states are area-uniform over the surface, times exp(−slope / flat_bias_deg) when this
   /// is positive: the reference work drew rest states where rovers come to rest, on gentle ground.
   double flat_bias_deg = 0.0;
+  /// Distributed runs: with ranks > 1 this process simulates (and, resuming, keeps) only the chunks
+  /// k with k % ranks == rank, never clears the chunk folder and never merges; afterwards one run
+  /// with ranks = 1 and resume merges the complete set.
+  int rank = 0;
+  int ranks = 1;
 };
 
 /// Samples as structure of arrays, one row per sample; contacts flattened with offsets.
@@ -62,8 +67,9 @@ using SampleProgress = std::function<void(std::int64_t, std::int64_t)>;
 /// The whole run: chunks are written atomically into `out` + ".parts/" as they finish (a crash or
 /// kill keeps every finished chunk); with `resume` the chunks already there are kept, else the
 /// folder is cleared; when all are done they are merged into `out` (atomically) and the folder
-/// removed. `attributes` go onto the output file's root.
-void run_sampling(const dynamics::HopSimulator& sim, const surface_features::SurfaceData& data, const ActionGrid& grid,
+/// removed. `attributes` go onto the output file's root. Returns true when it merged (false for a
+/// rank that did its share of a distributed run).
+bool run_sampling(const dynamics::HopSimulator& sim, const surface_features::SurfaceData& data, const ActionGrid& grid,
                   const SampleOptions& options, const std::filesystem::path& out, bool resume,
                   const std::vector<std::pair<std::string, std::string>>& attributes, const SampleProgress& progress = {});
 
