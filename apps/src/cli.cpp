@@ -6,6 +6,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 
 #include "hopnav/mesh/error.hpp"
 #include "hopnav/mesh/validate.hpp"
@@ -35,6 +36,23 @@ mesh::LoadOptions UnitsOption::load_options() const {
   mesh::LoadOptions options;
   options.units = mesh::parse_units(text);
   return options;
+}
+
+CLI::Validator finite_number() {
+  return CLI::Validator(
+      [](std::string& text) {
+        double x = 0.0;
+        const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), x);
+        if (ec != std::errc() || ptr != text.data() + text.size() || !std::isfinite(x)) return std::string("must be a finite number");
+        return std::string();
+      },
+      "FINITE");
+}
+
+void require_output_folder(const std::string& path) {
+  const std::filesystem::path folder = std::filesystem::absolute(path).parent_path();
+  std::error_code ec;
+  if (!std::filesystem::is_directory(folder, ec)) throw InputError(path, "the output folder " + folder.string() + " does not exist");
 }
 
 void status(const std::string& line) {

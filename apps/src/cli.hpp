@@ -46,6 +46,13 @@ struct UnitsOption {
   [[nodiscard]] mesh::LoadOptions load_options() const;
 };
 
+/// A CLI11 check that a value is a finite number: CLI11's own numeric checks let "nan" through.
+CLI::Validator finite_number();
+
+/// Throws InputError(path) unless the folder the output would be written into exists, so that a
+/// long run never fails only at its end.
+void require_output_folder(const std::string& path);
+
 /// Status lines go to stderr (stdout carries results, e.g. JSON).
 void status(const std::string& line);
 

@@ -37,8 +37,8 @@ Command add_gravity(CLI::App& root) {
   auto a = std::make_shared<GravityArgs>();
   CLI::App* app = root.add_subcommand("gravity", "Exact constant-density polyhedral gravity (Werner-Scheeres) of a shape model");
   app->add_option("shape", a->shape, "Shape model (a closed, outward body)")->required();
-  app->add_option("--density", a->density, "Bulk density [kg/m^3]")->required()->check(CLI::PositiveNumber);
-  app->add_option("--G", a->G, "Gravitational constant [m^3 kg^-1 s^-2]")->default_val(dynamics::kGravitationalConstant)
+  app->add_option("--density", a->density, "Bulk density [kg/m^3]")->check(finite_number())->required()->check(CLI::PositiveNumber);
+  app->add_option("--G", a->G, "Gravitational constant [m^3 kg^-1 s^-2]")->check(finite_number())->default_val(dynamics::kGravitationalConstant)
       ->check(CLI::PositiveNumber);
   app->add_option("--points", a->points, "CSV of field points with header x,y,z [m, body frame]");
   app->add_option("--out", a->out, "CSV written with x,y,z,U,gx,gy,gz,laplacian (SI, %.17g); needs --points");

@@ -131,7 +131,7 @@ void print_body_file(const InfoArgs& args) {
   const auto& p = b.parameters;
   const auto& d = b.data;
   int bins[10] = {};
-  for (Eigen::Index v = 0; v < d.slope.slope_deg.size(); ++v) ++bins[std::min(9, static_cast<int>(d.slope.slope_deg(v) / 10.0))];
+  for (Eigen::Index v = 0; v < d.slope.slope_deg.size(); ++v) ++bins[static_cast<int>(std::clamp(d.slope.slope_deg(v) / 10.0, 0.0, 9.0))];
   const double n = static_cast<double>(std::max<Eigen::Index>(d.slope.slope_deg.size(), 1));
   const mesh::MassProperties mp = mesh::mass_properties(d.mesh, p.density_kg_m3);
   if (args.json) {

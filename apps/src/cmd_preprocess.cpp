@@ -35,10 +35,10 @@ Command add_preprocess(CLI::App& root) {
   auto a = std::make_shared<PreprocessArgs>();
   CLI::App* app = root.add_subcommand("preprocess", "Prepare a body file: gravity tables, slope, roughness, spectral basis");
   app->add_option("shape", a->shape, "Shape model (a closed, outward body; see --repair)")->required();
-  app->add_option("--density", a->density, "Bulk density [kg/m^3]")->required()->check(CLI::PositiveNumber);
-  app->add_option("--G", a->G, "Gravitational constant [m^3 kg^-1 s^-2]")->default_val(dynamics::kGravitationalConstant)
+  app->add_option("--density", a->density, "Bulk density [kg/m^3]")->check(finite_number())->required()->check(CLI::PositiveNumber);
+  app->add_option("--G", a->G, "Gravitational constant [m^3 kg^-1 s^-2]")->check(finite_number())->default_val(dynamics::kGravitationalConstant)
       ->check(CLI::PositiveNumber);
-  app->add_option("--period-hours", a->period_hours, "Rotation period about +z [h] (0: not rotating)")->required()
+  app->add_option("--period-hours", a->period_hours, "Rotation period about +z [h] (0: not rotating)")->check(finite_number())->required()
       ->check(CLI::NonNegativeNumber);
   app->add_option("--eigenfunctions", a->eigenfunctions, "Laplace-Beltrami eigenfunctions to store")->default_val(64)
       ->check(CLI::Range(2, 2000));
@@ -48,6 +48,7 @@ Command add_preprocess(CLI::App& root) {
   a->units.add_to(*app);
   a->threads.add_to(*app);
   return {app, [a] {
+            require_output_folder(a->out);
             ThreadLimit limit(a->threads.threads);
             const auto start = std::chrono::steady_clock::now();
             auto since = [](std::chrono::steady_clock::time_point t) {

@@ -26,17 +26,17 @@ Command add_propagate(CLI::App& root) {
   auto a = std::make_shared<PropagateArgs>();
   CLI::App* app = root.add_subcommand("propagate", "Propagate a free-flight trajectory in the rotating body frame (no contact)");
   app->add_option("shape", a->shape, "Shape model (a closed, outward body)")->required();
-  app->add_option("--density", a->density, "Bulk density [kg/m^3]")->required()->check(CLI::PositiveNumber);
-  app->add_option("--G", a->G, "Gravitational constant [m^3 kg^-1 s^-2]")->default_val(dynamics::kGravitationalConstant)
+  app->add_option("--density", a->density, "Bulk density [kg/m^3]")->check(finite_number())->required()->check(CLI::PositiveNumber);
+  app->add_option("--G", a->G, "Gravitational constant [m^3 kg^-1 s^-2]")->check(finite_number())->default_val(dynamics::kGravitationalConstant)
       ->check(CLI::PositiveNumber);
-  app->add_option("--period-hours", a->period_hours, "Rotation period about +z [h] (0: not rotating)")->default_val(0.0)
+  app->add_option("--period-hours", a->period_hours, "Rotation period about +z [h] (0: not rotating)")->check(finite_number())->default_val(0.0)
       ->check(CLI::NonNegativeNumber);
   app->add_option("--state", a->state, "Initial x,y,z [m],vx,vy,vz [m/s] in the rotating body frame")->required();
-  app->add_option("--duration", a->duration, "Duration [s]")->required()->check(CLI::PositiveNumber);
-  app->add_option("--dt-out", a->dt_out, "Output interval [s]")->required()->check(CLI::PositiveNumber);
+  app->add_option("--duration", a->duration, "Duration [s]")->check(finite_number())->required()->check(CLI::PositiveNumber);
+  app->add_option("--dt-out", a->dt_out, "Output interval [s]")->check(finite_number())->required()->check(CLI::PositiveNumber);
   app->add_option("--out", a->out, "CSV written with t,x,y,z,vx,vy,vz (SI, %.17g)")->required();
-  app->add_option("--rtol", a->rtol, "Integrator relative tolerance")->default_val(1e-10)->check(CLI::PositiveNumber);
-  app->add_option("--atol", a->atol, "Integrator absolute tolerance [m, m/s]")->default_val(1e-9)->check(CLI::PositiveNumber);
+  app->add_option("--rtol", a->rtol, "Integrator relative tolerance")->check(finite_number())->default_val(1e-10)->check(CLI::PositiveNumber);
+  app->add_option("--atol", a->atol, "Integrator absolute tolerance [m, m/s]")->check(finite_number())->default_val(1e-9)->check(CLI::PositiveNumber);
   auto* exact = app->add_flag("--exact", a->exact, "Exact polyhedral gravity at every step (default)");
   app->add_flag("--cached", a->cached, "Build the cached field first and propagate with it")->excludes(exact);
   a->units.add_to(*app);

@@ -84,7 +84,7 @@ Command add_sample(CLI::App& root) {
   app->add_option("--seed", a->seed, "Seed: sample i is a pure function of (seed, i)")->default_val(1);
   app->add_option("--out", a->out, "Sample file (HDF5, layout in docs/formats.md)")->required();
   app->add_option("--chunk", a->chunk, "Samples per chunk (unit of saving and resuming)")->default_val(4096)->check(CLI::PositiveNumber);
-  app->add_option("--flat-bias-deg", a->flat_bias_deg, "Weight start states by exp(-slope/B) (0: area-uniform)")->default_val(0.0)
+  app->add_option("--flat-bias-deg", a->flat_bias_deg, "Weight start states by exp(-slope/B) (0: area-uniform)")->check(finite_number())->default_val(0.0)
       ->check(CLI::NonNegativeNumber);
   app->add_option("--headings", a->headings, "Hop directions in the action grid")->default_val(8)->check(CLI::Range(1, 360));
   app->add_option("--speeds", a->speeds, "Hop speeds in the action grid (5-80 % of the surface escape speed)")->default_val(10)
@@ -93,6 +93,7 @@ Command add_sample(CLI::App& root) {
   app->add_flag("--quiet", a->quiet, "No progress line");
   a->threads.add_to(*app);
   return {app, [a] {
+            require_output_folder(a->out);
             const MpiSession mpi;
             ThreadLimit limit(a->threads.threads);
             if (mpi.size() > 1) status("rank " + std::to_string(mpi.rank()) + " of " + std::to_string(mpi.size()));

@@ -92,19 +92,19 @@ Command add_simulate(CLI::App& root) {
   auto a = std::make_shared<SimulateArgs>();
   CLI::App* app = root.add_subcommand("simulate", "Simulate noisy hops from one resting point: flight, bounces, rest");
   app->add_option("shape", a->shape, "Shape model (a closed, outward body): gravity and contact mesh")->required();
-  app->add_option("--density", a->density, "Bulk density [kg/m^3]")->required()->check(CLI::PositiveNumber);
-  app->add_option("--G", a->G, "Gravitational constant [m^3 kg^-1 s^-2]")->default_val(dynamics::kGravitationalConstant)
+  app->add_option("--density", a->density, "Bulk density [kg/m^3]")->check(finite_number())->required()->check(CLI::PositiveNumber);
+  app->add_option("--G", a->G, "Gravitational constant [m^3 kg^-1 s^-2]")->check(finite_number())->default_val(dynamics::kGravitationalConstant)
       ->check(CLI::PositiveNumber);
-  app->add_option("--period-hours", a->period_hours, "Rotation period about +z [h] (0: not rotating)")->required()
+  app->add_option("--period-hours", a->period_hours, "Rotation period about +z [h] (0: not rotating)")->check(finite_number())->required()
       ->check(CLI::NonNegativeNumber);
   app->add_option("--from", a->from, "Start x,y,z [m, body frame], any point near the surface (snapped to it)")->required();
   app->add_option("--hop", a->hop, "Commanded heading psi [deg, from the projected spin axis toward n x e1], speed [m/s]")
       ->required();
   app->add_option("--runs", a->runs, "Number of noisy hops")->default_val(20)->check(CLI::Range(1, 100000000));
   app->add_option("--seed", a->seed, "Seed: run k is a pure function of (seed, k)")->default_val(1);
-  app->add_option("--elevation-deg", a->elevation_deg, "Launch elevation from the local normal [deg]")->default_val(45.0)
+  app->add_option("--elevation-deg", a->elevation_deg, "Launch elevation from the local normal [deg]")->check(finite_number())->default_val(45.0)
       ->check(CLI::Range(0.0, 89.0));
-  app->add_option("--max-hours", a->max_hours, "Timeout of one hop [h]")->default_val(8.0)->check(CLI::PositiveNumber);
+  app->add_option("--max-hours", a->max_hours, "Timeout of one hop [h]")->check(finite_number())->default_val(8.0)->check(CLI::PositiveNumber);
   app->add_option("--field", a->field, "Gravity: exact (Werner-Scheeres at every step) or cached (tables built first)")
       ->default_val("exact")->check(CLI::IsMember({"exact", "cached"}));
   app->add_option("--out", a->out, "Sampled paths: .csv (run,t,x,y,z) or .ply (vertices with t and run, edges)");
@@ -116,12 +116,23 @@ Command add_simulate(CLI::App& root) {
             if (!a->out.empty() && mesh::lower_extension(a->out) != "csv" && mesh::lower_extension(a->out) != "ply") {
               throw InputError(a->out, "paths are written as .csv or .ply");
             }
+            if (!a->out.empty()) require_output_folder(a->out);
+            if (!a->summary.empty()) require_output_folder(a->summary);
             ThreadLimit limit(a->threads.threads);
             const Eigen::Vector3d from = parse_triple(a->from, "--from");
             const Eigen::VectorXd action = parse_numbers(a->hop, 2, "--hop");
             if (!(action(1) >= 0.0)) throw InputError("--hop", "speed must be non-negative");
             status("--from in metres (body frame); --hop heading in degrees, speed in m/s; --period-hours in hours");
             const mesh::TriMesh body = load_body(a->shape, a->units);
+            {
+              // Checked before any long set-up.
+              const raycast::Scene probe(body);
+              const double size = (body.vertices.colwise().maxCoeff() - body.vertices.colwise().minCoeff()).norm();
+              const double gap = probe.closest_point(from)->distance;
+              if (gap > 0.05 * size) {
+                throw InputError("--from", "the point is " + format("%.3g", gap) + " m from the surface (more than 5% of the body's size)");
+              }
+            }
             const dynamics::PolyhedralGravity exact(body, a->density, a->G);
             std::unique_ptr<dynamics::CachedField> cached;
             if (a->field == "cached") {
@@ -138,10 +149,6 @@ Command add_simulate(CLI::App& root) {
             options.record_path = !a->out.empty();
             const dynamics::HopSimulator sim(body, field, dynamics::Rotation::from_period(a->period_hours * 3600.0), options);
             const double snap = sim.scene().closest_point(from)->distance;
-            const double size = (body.vertices.colwise().maxCoeff() - body.vertices.colwise().minCoeff()).norm();
-            if (std::abs(snap) > 0.05 * size) {
-              throw InputError("--from", "the point is " + format("%.3g", std::abs(snap)) + " m from the surface (more than 5% of the body's size)");
-            }
             const dynamics::RestPoint start = sim.rest_point_near(from);
             status("start snapped " + format("%.3g", std::abs(snap)) + " m onto facet " + std::to_string(start.facet) + " at " +
                    format("%.3f", start.surface(0)) + "," + format("%.3f", start.surface(1)) + "," + format("%.3f", start.surface(2)) + " m");

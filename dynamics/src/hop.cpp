@@ -24,6 +24,7 @@ struct Contact {
   Eigen::Vector3d point;
   Eigen::Vector3d normal;
   std::int32_t facet;
+  double impact_speed = 0.0;  // −v·n just before the bounce
 };
 
 }  // namespace
@@ -53,22 +54,44 @@ mesh::Vertices smoothed_vertex_normals(const mesh::TriMesh& mesh, const raycast:
   return normals;
 }
 
-HopSimulator::HopSimulator(const mesh::TriMesh& contact, const GravityField& field, const Rotation& rotation,
-                           const HopOptions& options)
-    : scene_(std::make_unique<raycast::Scene>(contact)), field_(&field), rotation_(rotation), options_(options) {
-  clearance_ = std::make_unique<raycast::ClearanceGrid>(*scene_);
-  if (!(options.elevation_deg >= 0.0 && options.elevation_deg < 90.0)) throw InputError("hop options", "elevation must be in [0, 90) degrees");
-  if (!(options.restitution_normal_min >= 0.0 && options.restitution_normal_min <= options.restitution_normal_max &&
-        options.restitution_normal_max <= 1.0)) {
+namespace {
+
+/// Every option checked before anything is built (the BVH and the clearance grid take seconds).
+const HopOptions& checked(const HopOptions& o) {
+  auto positive = [](double x) { return x > 0.0 && std::isfinite(x); };
+  if (!(o.elevation_deg >= 0.0 && o.elevation_deg < 90.0)) throw InputError("hop options", "elevation must be in [0, 90) degrees");
+  if (!(o.restitution_normal_min >= 0.0 && o.restitution_normal_min <= o.restitution_normal_max && o.restitution_normal_max <= 1.0)) {
     throw InputError("hop options", "normal restitution range must lie in [0, 1]");
   }
-  if (!(options.restitution_tangent_min >= 0.0 && options.restitution_tangent_min <= options.restitution_tangent_max &&
-        options.restitution_tangent_max <= 1.0)) {
+  if (!(o.restitution_tangent_min >= 0.0 && o.restitution_tangent_min <= o.restitution_tangent_max && o.restitution_tangent_max <= 1.0)) {
     throw InputError("hop options", "tangential restitution range must lie in [0, 1]");
   }
-  if (!(options.max_time_s > 0.0) || options.max_bounces < 1 || !(options.rest_speed_m_s >= 0.0)) {
+  if (!positive(o.max_time_s) || o.max_bounces < 1 || !(o.rest_speed_m_s >= 0.0) || !std::isfinite(o.rest_speed_m_s)) {
     throw InputError("hop options", "max time and bounces must be positive, rest speed non-negative");
   }
+  if (!positive(o.sagitta_m) || !positive(o.contact_tolerance_m) || !(o.launch_height_m >= 0.0) || !std::isfinite(o.launch_height_m) ||
+      !(o.normal_smoothing_m >= 0.0) || !std::isfinite(o.normal_smoothing_m)) {
+    throw InputError("hop options", "sagitta and contact tolerances must be positive, launch height and smoothing radius non-negative");
+  }
+  if (!(o.normal_tilt_sigma_deg >= 0.0 && o.normal_tilt_sigma_deg < 60.0) || !(o.min_outward_fraction >= 0.0 && o.min_outward_fraction < 1.0)) {
+    throw InputError("hop options", "normal tilt must be in [0, 60) degrees and the outward fraction in [0, 1)");
+  }
+  if (!(o.sigma_psi_deg >= 0.0) || !(o.sigma_elevation_deg >= 0.0) || !(o.sigma_speed_rel >= 0.0) || !std::isfinite(o.sigma_psi_deg) ||
+      !std::isfinite(o.sigma_elevation_deg) || !std::isfinite(o.sigma_speed_rel)) {
+    throw InputError("hop options", "control noise must be finite and non-negative");
+  }
+  if (!positive(o.relative_tolerance) || !positive(o.position_tolerance_m) || !positive(o.velocity_tolerance_m_s)) {
+    throw InputError("hop options", "integrator tolerances must be positive");
+  }
+  return o;
+}
+
+}  // namespace
+
+HopSimulator::HopSimulator(const mesh::TriMesh& contact, const GravityField& field, const Rotation& rotation,
+                           const HopOptions& options)
+    : scene_((checked(options), std::make_unique<raycast::Scene>(contact))), field_(&field), rotation_(rotation), options_(options) {
+  clearance_ = std::make_unique<raycast::ClearanceGrid>(*scene_);
   vertex_normals_ = smoothed_vertex_normals(contact, *scene_, options.normal_smoothing_m);
   centre_ = mesh::mass_properties(contact, 1.0).centroid_m;
   escape_radius_ = options.escape_radius_m > 0.0
@@ -129,8 +152,19 @@ class Flight {
  public:
   Flight(const HopSimulator& sim, mesh::Rng& rng, HopResult& out) : sim_(sim), rng_(rng), out_(out) {}
 
-  void run(const RestPoint& start, const Eigen::Vector3d& v0) {
+  void run(const RestPoint& start, const Eigen::Vector3d& launch) {
     const HopOptions& o = sim_.options();
+    // The launch direction is set from the smoothed normal; on a sharp edge it could point into
+    // the start facet itself: like a rebound, it gets the missing outward component.
+    Eigen::Vector3d v0 = launch;
+    if (start.facet >= 0) {
+      const mesh::TriMesh& m = sim_.scene().mesh();
+      const Eigen::Vector3d a = m.vertices.row(m.faces(start.facet, 0)), b = m.vertices.row(m.faces(start.facet, 1)),
+                            c = m.vertices.row(m.faces(start.facet, 2));
+      const Eigen::Vector3d n = (b - a).cross(c - a).normalized();
+      const double floor = o.min_outward_fraction * v0.norm(), normal_part = v0.dot(n);
+      if (normal_part < floor) v0 += (floor - normal_part) * n;
+    }
     IntegratorOptions io;
     io.relative_tolerance = o.relative_tolerance;
     io.absolute_tolerances = {o.position_tolerance_m, o.position_tolerance_m, o.position_tolerance_m,
@@ -180,6 +214,7 @@ class Flight {
       while (integrator.step(hit->time)) ++out_.integration_steps;
       const State at = integrator.y();
       if (o.track_jacobi) out_.max_jacobi_drift = std::max(out_.max_jacobi_drift, std::abs(jacobi(at.head<3>(), at.tail<3>()) - j0) / std::abs(j0));
+      hit->impact_speed = -at.tail<3>().dot(hit->normal);
       contacts.push_back(*hit);
       if (o.record_path) path.emplace_back(hit->time, hit->point(0), hit->point(1), hit->point(2));
       const Eigen::Vector3d v_out = rebound(at.tail<3>(), hit->normal);
@@ -215,7 +250,8 @@ class Flight {
       ++out_.clear_steps;
       return std::nullopt;
     }
-    const int pieces = std::clamp(static_cast<int>(std::ceil(std::sqrt(sagitta / o.sagitta_m))), 1, 256);
+    const double split = std::ceil(std::sqrt(sagitta / o.sagitta_m));  // NaN-safe below: clamp in double first
+    const int pieces = std::isfinite(split) ? static_cast<int>(std::clamp(split, 1.0, 256.0)) : 256;
     double ta = t0;
     Eigen::Vector3d qa = integrator.y_prev().template head<3>();
     for (int k = 1; k <= pieces; ++k) {
@@ -286,10 +322,12 @@ class Flight {
     out_.contacts.resize(static_cast<Eigen::Index>(contacts.size()), 3);
     out_.contact_facets.resize(contacts.size());
     out_.contact_times.resize(contacts.size());
+    out_.impact_speeds.resize(contacts.size());
     for (std::size_t k = 0; k < contacts.size(); ++k) {
       out_.contacts.row(static_cast<Eigen::Index>(k)) = contacts[k].point.transpose();
       out_.contact_facets[k] = contacts[k].facet;
       out_.contact_times[k] = contacts[k].time;
+      out_.impact_speeds[k] = contacts[k].impact_speed;
     }
     out_.path.resize(static_cast<Eigen::Index>(path.size()), 4);
     for (std::size_t k = 0; k < path.size(); ++k) out_.path.row(static_cast<Eigen::Index>(k)) = path[k].transpose();
@@ -306,7 +344,12 @@ HopResult HopSimulator::hop(const RestPoint& start, double psi_deg, double speed
   mesh::Rng rng(seed, index);
   HopResult out;
   out.psi_deg = psi_deg + options_.sigma_psi_deg * rng.normal();
-  out.elevation_deg = std::clamp(options_.elevation_deg + options_.sigma_elevation_deg * rng.normal(), 0.0, 85.0);
+  out.elevation_deg = options_.elevation_deg + options_.sigma_elevation_deg * rng.normal();
+  if (out.elevation_deg < 0.0) {  // tilted past the normal: the same direction, heading turned round
+    out.elevation_deg = -out.elevation_deg;
+    out.psi_deg += 180.0;
+  }
+  out.elevation_deg = std::min(out.elevation_deg, 89.9);
   out.speed_m_s = std::max(0.0, speed * (1.0 + options_.sigma_speed_rel * rng.normal()));
   Flight(*this, rng, out).run(start, launch_velocity(start, out.psi_deg, out.elevation_deg, out.speed_m_s));
   return out;

@@ -1,5 +1,7 @@
 #include "hopnav/surface_features/body_file.hpp"
 
+#include <cmath>
+
 #include "hopnav/dynamics/cached_field.hpp"
 #include "hopnav/mesh/error.hpp"
 #include "hopnav/mesh/file_io.hpp"
@@ -18,11 +20,15 @@ void write_matrix(mesh::H5File& f, const std::string& name, const Eigen::MatrixX
   f.write(name, r.data(), {static_cast<std::uint64_t>(r.rows()), static_cast<std::uint64_t>(r.cols())});
 }
 
-Eigen::MatrixXd read_matrix(const mesh::H5File& f, const std::string& name, Eigen::Index rows, const std::string& file) {
+/// A dataset as a matrix; `rows` / `cols` negative: any. The shape is checked before anything is
+/// copied, so a corrupt file can never overrun a fixed-width destination.
+Eigen::MatrixXd read_matrix(const mesh::H5File& f, const std::string& name, Eigen::Index rows, const std::string& file,
+                            Eigen::Index expected_cols = -1) {
   std::vector<std::uint64_t> shape;
   const std::vector<double> v = f.read_doubles(name, &shape);
   const std::uint64_t cols = shape.size() == 2 ? shape[1] : 1;
-  if (shape.empty() || shape.size() > 2 || (rows >= 0 && shape[0] != static_cast<std::uint64_t>(rows))) {
+  if (shape.empty() || shape.size() > 2 || (rows >= 0 && shape[0] != static_cast<std::uint64_t>(rows)) ||
+      (expected_cols >= 0 && cols != static_cast<std::uint64_t>(expected_cols))) {
     throw InputError(file, name + " has the wrong shape");
   }
   Eigen::MatrixXd m(static_cast<Eigen::Index>(shape[0]), static_cast<Eigen::Index>(cols));
@@ -108,10 +114,13 @@ BodyFile load_body_file(const std::filesystem::path& path) {
   p.G = f.double_attribute("/body", "G").value_or(-1.0);
   p.period_s = f.double_attribute("/body", "period_s").value_or(-1.0);
   const auto axis = f.doubles_attribute("/body", "spin_axis");
-  if (!(p.density_kg_m3 > 0.0) || !(p.G > 0.0) || !(p.period_s >= 0.0) || !axis || axis->size() != 3) {
+  if (!(p.density_kg_m3 > 0.0) || !(p.G > 0.0) || !(p.period_s >= 0.0) || !std::isfinite(p.density_kg_m3) || !std::isfinite(p.G) ||
+      !std::isfinite(p.period_s) || !axis || axis->size() != 3) {
     throw InputError(name, "missing or invalid body parameters");
   }
   p.spin_axis = Eigen::Vector3d((*axis)[0], (*axis)[1], (*axis)[2]);
+  if (!p.spin_axis.allFinite() || !(p.spin_axis.norm() > 0.0)) throw InputError(name, "the spin axis must be a finite, non-zero vector");
+  p.spin_axis.normalize();
   p.source_file = f.string_attribute("/body", "source_file").value_or("");
   p.source_digest = f.string_attribute("/body", "source_digest").value_or("");
   p.units_line = f.string_attribute("/body", "units").value_or("");
@@ -127,29 +136,26 @@ BodyFile load_body_file(const std::filesystem::path& path) {
     throw InputError(name, "/body/faces indexes outside /body/vertices, or a vertex is not finite");
   }
   if (mesh::mesh_digest(d.mesh) != p.source_digest) throw InputError(name, "the stored mesh does not match its digest (corrupt file)");
-  d.slope.normal = read_matrix(f, "/surface/vertex_normals", n, name);
-  d.slope.g_eff = read_matrix(f, "/surface/g_eff", n, name);
-  d.slope.geopotential = read_matrix(f, "/surface/geopotential", n, name).col(0);
-  d.slope.slope_deg = read_matrix(f, "/surface/slope_deg", n, name).col(0);
-  const Eigen::VectorXd scales = read_matrix(f, "/surface/scales_m", -1, name).col(0);
+  d.slope.normal = read_matrix(f, "/surface/vertex_normals", n, name, 3);
+  d.slope.g_eff = read_matrix(f, "/surface/g_eff", n, name, 3);
+  d.slope.geopotential = read_matrix(f, "/surface/geopotential", n, name, 1).col(0);
+  d.slope.slope_deg = read_matrix(f, "/surface/slope_deg", n, name, 1).col(0);
+  const Eigen::VectorXd scales = read_matrix(f, "/surface/scales_m", -1, name, 1).col(0);
   d.scales_m.assign(scales.data(), scales.data() + scales.size());
-  d.slope_multiscale_deg = read_matrix(f, "/surface/slope_multiscale_deg", n, name);
-  d.roughness.normal_spread_deg = read_matrix(f, "/surface/normal_spread_deg", n, name);
-  d.roughness.plane_residual = read_matrix(f, "/surface/plane_residual", n, name);
-  if (d.slope_multiscale_deg.cols() != scales.size() || d.roughness.normal_spread_deg.cols() != scales.size() ||
-      d.roughness.plane_residual.cols() != scales.size() || d.slope.normal.cols() != 3 || d.slope.g_eff.cols() != 3) {
-    throw InputError(name, "surface datasets disagree in their number of columns");
+  d.slope_multiscale_deg = read_matrix(f, "/surface/slope_multiscale_deg", n, name, scales.size());
+  d.roughness.normal_spread_deg = read_matrix(f, "/surface/normal_spread_deg", n, name, scales.size());
+  d.roughness.plane_residual = read_matrix(f, "/surface/plane_residual", n, name, scales.size());
+  if ((d.slope.slope_deg.array() < 0.0).any() || (d.slope.slope_deg.array() > 180.0).any()) {
+    throw InputError(name, "/surface/slope_deg holds angles outside 0-180 degrees");
   }
   if (f.exists("/surface/laplacian_eigenvalues")) {
-    d.spectral.eigenvalues = read_matrix(f, "/surface/laplacian_eigenvalues", -1, name).col(0);
-    d.spectral.eigenfunctions = read_matrix(f, "/surface/laplacian_eigenfunctions", n, name);
-    if (d.spectral.eigenfunctions.cols() != d.spectral.eigenvalues.size()) throw InputError(name, "eigenvalues and eigenfunctions disagree");
+    d.spectral.eigenvalues = read_matrix(f, "/surface/laplacian_eigenvalues", -1, name, 1).col(0);
+    d.spectral.eigenfunctions = read_matrix(f, "/surface/laplacian_eigenfunctions", n, name, d.spectral.eigenvalues.size());
   }
   if (f.exists("/surface/uv")) {
-    d.uv = read_matrix(f, "/surface/uv", n, name);
+    d.uv = read_matrix(f, "/surface/uv", n, name, 2);
     Parametrization& q = d.parametrization;
-    q.corner_uv = read_matrix(f, "/surface/corner_uv", 3 * d.mesh.num_faces(), name);
-    if (d.uv.cols() != 2 || q.corner_uv.cols() != 2) throw InputError(name, "uv datasets must have two columns");
+    q.corner_uv = read_matrix(f, "/surface/corner_uv", 3 * d.mesh.num_faces(), name, 2);
     q.vertex_uv = d.uv;
     q.method = f.string_attribute("/surface/corner_uv", "method").value_or("");
     q.seam_edges = static_cast<int>(f.int_attribute("/surface/corner_uv", "seam_edges").value_or(0));

@@ -89,8 +89,8 @@ std::vector<std::string> split_terms(const std::string& spec) {
 }  // namespace
 
 struct FeatureMap::Term {
-  enum class Kind { vertex, xyz, euclid, pca } kind = Kind::vertex;
-  Eigen::MatrixXd vertex_values;                 // vertex: raw values per vertex
+  enum class Kind { vertex, corner, xyz, euclid, pca } kind = Kind::vertex;
+  Eigen::MatrixXd vertex_values;                 // vertex: raw values per vertex; corner: per face corner (row 3f + k)
   std::vector<std::array<int, 3>> exponents;     // xyz
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   double scale = 1.0;
@@ -137,6 +137,12 @@ Eigen::MatrixXd FeatureMap::Term::raw(const Locations& l, const mesh::TriMesh& m
         const auto f = l.faces(i);
         out.row(i) = l.bary(i, 0) * vertex_values.row(m.faces(f, 0)) + l.bary(i, 1) * vertex_values.row(m.faces(f, 1)) +
                      l.bary(i, 2) * vertex_values.row(m.faces(f, 2));
+      });
+      break;
+    case Kind::corner:
+      tbb::parallel_for(Eigen::Index{0}, n, [&](Eigen::Index i) {
+        const Eigen::Index r = 3 * static_cast<Eigen::Index>(l.faces(i));
+        out.row(i) = l.bary(i, 0) * vertex_values.row(r) + l.bary(i, 1) * vertex_values.row(r + 1) + l.bary(i, 2) * vertex_values.row(r + 2);
       });
       break;
     case Kind::xyz:
@@ -214,10 +220,16 @@ FeatureMap::FeatureMap(const std::string& spec, const SurfaceData& data, const r
   const mesh::TriMesh& m = data.mesh;
   const Eigen::Vector3d centre = m.vertices.colwise().mean().transpose();
   const double reach = (m.vertices.rowwise() - centre.transpose()).rowwise().norm().maxCoeff();
-  for (const Site& site : sites) {
-    if (!site.centre.allFinite() || !(site.radius_m > 0.0) || (site.centre - centre).norm() > 3.0 * reach) {
+  if (scene.mesh().num_faces() != m.num_faces() || scene.mesh().num_vertices() != m.num_vertices() ||
+      mesh::mesh_digest(scene.mesh()) != mesh::mesh_digest(m)) {
+    throw InputError("features", "the scene must be built from the body's own mesh");
+  }
+  std::vector<Site> snapped = sites;
+  for (Site& site : snapped) {
+    if (!site.centre.allFinite() || !(site.radius_m > 0.0) || !std::isfinite(site.radius_m) || (site.centre - centre).norm() > 3.0 * reach) {
       throw InputError("features", "a site must be a finite point near the body with a positive radius");
     }
+    site.centre = scene.closest_point(site.centre)->point;
   }
   std::unique_ptr<GeodesicSolver> geodesics;
   for (const std::string& text : split_terms(spec)) {
@@ -236,29 +248,33 @@ FeatureMap::FeatureMap(const std::string& spec, const SurfaceData& data, const r
       for (const auto& e : t.exponents) t.names.push_back("x^" + std::to_string(e[0]) + " y^" + std::to_string(e[1]) + " z^" + std::to_string(e[2]));
     } else if (family == "euclid-sites" || family == "geodesic-sites") {
       needs_no_arg();
-      if (sites.empty()) throw InputError("features", "'" + text + "' needs goal or hazard sites");
+      if (snapped.empty()) throw InputError("features", "'" + text + "' needs goal or hazard sites");
       if (family == "euclid-sites") {
         t.kind = Term::Kind::euclid;
-        t.sites = sites;
+        t.sites = snapped;
       } else {
         if (!geodesics) geodesics = std::make_unique<GeodesicSolver>(m);
         std::vector<Eigen::VectorXd> d;
-        for (const Site& site : sites) {
+        for (const Site& site : snapped) {
           const auto c = scene.closest_point(site.centre);
           Eigen::Index corner = 0;
           c->barycentric.maxCoeff(&corner);
           d.push_back(geodesics->distances_from(m.faces(c->face, corner)));
         }
-        t.vertex_values = site_features(d, sites);
+        t.vertex_values = site_features(d, snapped);
       }
-      t.names = site_names(family == "euclid-sites" ? "euclid" : "geodesic", sites.size());
+      t.names = site_names(family == "euclid-sites" ? "euclid" : "geodesic", snapped.size());
     } else if (family == "uv-monomials") {
-      if (data.uv.rows() != m.num_vertices()) throw InputError("features", "'" + text + "' needs the surface parametrization (uv)");
+      // Per face corner: across the seam a vertex has one uv per side, and a face must use its own.
+      const Eigen::MatrixX2d& uv = data.parametrization.corner_uv;
+      if (data.uv.rows() != m.num_vertices() || uv.rows() != 3 * m.num_faces()) {
+        throw InputError("features", "'" + text + "' needs the surface parametrization (uv)");
+      }
       const auto e = exponents_up_to(parse_int(arg, text), 2);
-      t.vertex_values.resize(m.num_vertices(), static_cast<Eigen::Index>(e.size()));
+      t.kind = Term::Kind::corner;
+      t.vertex_values.resize(uv.rows(), static_cast<Eigen::Index>(e.size()));
       for (std::size_t q = 0; q < e.size(); ++q) {
-        t.vertex_values.col(static_cast<Eigen::Index>(q)) =
-            (data.uv.col(0).array().pow(e[q][0]) * data.uv.col(1).array().pow(e[q][1])).matrix();
+        t.vertex_values.col(static_cast<Eigen::Index>(q)) = (uv.col(0).array().pow(e[q][0]) * uv.col(1).array().pow(e[q][1])).matrix();
         t.names.push_back("u^" + std::to_string(e[q][0]) + " v^" + std::to_string(e[q][1]));
       }
     } else if (family == "laplacian") {
@@ -310,8 +326,9 @@ FeatureMap::FeatureMap(const std::string& spec, const SurfaceData& data, const r
     if (t.kind == Term::Kind::vertex && t.vertex_values.rows() != m.num_vertices()) {
       throw InputError("features", "'" + text + "': the body file lacks this field");
     }
-    // Normalization over the vertices.
-    const Eigen::MatrixXd raw = t.raw(s.vertices, m);
+    // Normalization over the vertices (for per-corner values: over every corner, which bound
+    // every interpolated value, seam sides included).
+    const Eigen::MatrixXd raw = t.kind == Term::Kind::corner ? t.vertex_values : t.raw(s.vertices, m);
     t.lo = raw.colwise().minCoeff();
     t.span = raw.colwise().maxCoeff() - t.lo;
     for (Eigen::Index c = 0; c < t.span.size(); ++c) {
@@ -327,6 +344,7 @@ FeatureMap::FeatureMap(FeatureMap&&) noexcept = default;
 FeatureMap& FeatureMap::operator=(FeatureMap&&) noexcept = default;
 
 Eigen::MatrixXd FeatureMap::evaluate(const StateRows& states) const {
+  if (!states.allFinite()) throw InputError("features", "a state is not a finite point");
   Locations l;
   Eigen::VectorXd signed_distance;
   impl_->scene->closest_points(states, l.points, signed_distance, l.faces);

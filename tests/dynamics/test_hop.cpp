@@ -2,7 +2,9 @@
 #include <oneapi/tbb/global_control.h>
 #include <oneapi/tbb/parallel_for.h>
 
+#include <algorithm>
 #include <chrono>
+#include <numeric>
 #include <numbers>
 
 #include "hopnav/dynamics/hop.hpp"
@@ -114,10 +116,11 @@ TEST(Hop, LaunchFrameReference) {
 
 TEST(Hop, BitIdenticalWithOneAndTwoThreads) {
   HOPNAV_ITOKAWA_OR_SKIP(q);
-  const HopSimulator sim(q->body, *q->cached, q->spin);
   const auto starts = surface_points(q->body, 64, 3);
   auto run = [&](int threads) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+    // Everything built under the limit too (the BVH, smoothed normals and clearance grid are parallel).
+    const HopSimulator sim(q->body, *q->cached, q->spin);
     std::vector<HopResult> out(starts.size());
     tbb::parallel_for(std::size_t{0}, starts.size(), [&](std::size_t i) {
       out[i] = sim.hop(sim.rest_point_near(starts[i]), 45.0 * static_cast<double>(i % 8), 0.02 + 0.002 * static_cast<double>(i % 10), 99, i);
@@ -132,6 +135,7 @@ TEST(Hop, BitIdenticalWithOneAndTwoThreads) {
     ASSERT_EQ(one[i].contacts, two[i].contacts) << i;
   }
   // A different index is a different draw.
+  const HopSimulator sim(q->body, *q->cached, q->spin);
   const HopResult a = sim.hop(sim.rest_point_near(starts[0]), 0.0, 0.03, 99, 0);
   const HopResult b = sim.hop(sim.rest_point_near(starts[0]), 0.0, 0.03, 99, 1);
   EXPECT_NE(a.psi_deg, b.psi_deg);
@@ -215,4 +219,27 @@ TEST(Hop, NoTunnellingOverManyNoisyHops) {
   }
   EXPECT_EQ(bad, 0);
   EXPECT_GT(settled, count / 2);
+  // The flown arcs themselves never enter the body: every accepted state of 3000 recorded hops
+  // (the same draws) is outside, and every contact is approached from outside its facet.
+  HopOptions recorded;
+  recorded.record_path = true;
+  const HopSimulator tracer(q->body, *q->cached, q->spin, recorded);
+  const int traced = std::min(count, 3000);
+  std::vector<double> deepest(static_cast<std::size_t>(traced), 0.0);
+  std::vector<int> wrong_side(static_cast<std::size_t>(traced), 0);
+  tbb::parallel_for(0, traced, [&](int i) {
+    mesh::Rng pick(7, static_cast<std::uint64_t>(i));
+    const double psi = pick.uniform(0.0, 360.0), v = pick.uniform(0.005, v_max);
+    const HopResult r = tracer.hop(tracer.rest_point_near(starts[static_cast<std::size_t>(i)]), psi, v, 11, static_cast<std::uint64_t>(i));
+    for (Eigen::Index k = 0; k < r.path.rows(); ++k) {
+      const Eigen::Vector3d p = r.path.row(k).tail<3>().transpose();
+      deepest[static_cast<std::size_t>(i)] = std::min(deepest[static_cast<std::size_t>(i)], tracer.scene().closest_point(p)->signed_distance);
+    }
+    // Every contact is approached from outside its facet.
+    for (double speed : r.impact_speeds) wrong_side[static_cast<std::size_t>(i)] += speed > 0.0 ? 0 : 1;
+  });
+  const double deepest_all = *std::min_element(deepest.begin(), deepest.end());
+  std::printf("%d traced hops: deepest accepted state %.2e m (negative = inside)\n", traced, deepest_all);
+  EXPECT_GE(deepest_all, -1e-9);
+  EXPECT_EQ(std::accumulate(wrong_side.begin(), wrong_side.end(), 0), 0);
 }

@@ -60,6 +60,15 @@ TEST(BodyFile, RoundTripsAndRefusesTampering) {
     f.write("/body/vertices", v.data(), {v.size() / 3, 3});
   }
   EXPECT_THROW((void)load_body_file(file), InputError);
+  // A dataset of the wrong width is refused before it is copied anywhere.
+  save_body_file(file, p, data, &cached, timings);
+  {
+    mesh::H5File f(file, mesh::H5File::Mode::readwrite);
+    const std::vector<double> narrow(static_cast<std::size_t>(2 * m.num_vertices()), 0.5);
+    f.remove("/surface/vertex_normals");
+    f.write("/surface/vertex_normals", narrow.data(), {static_cast<std::uint64_t>(m.num_vertices()), 2});
+  }
+  EXPECT_THROW((void)load_body_file(file), InputError);
   EXPECT_FALSE(is_body_file(dir.write("other.h5", "plain text")));
   EXPECT_THROW((void)load_body_file(dir / "missing.h5"), InputError);
 }

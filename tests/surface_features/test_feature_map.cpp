@@ -62,7 +62,9 @@ TEST(FeatureMap, EveryFamilyIsInTheUnitIntervalWithAConstantFirst) {
   // Over the vertices each non-constant feature spans [0, 1] exactly.
   const Eigen::MatrixXd v = map.at_vertices();
   for (Eigen::Index c = 1; c < v.cols(); ++c) {
-    if (map.names()[static_cast<std::size_t>(c)].find("inside") != std::string::npos) continue;  // 0/1 already
+    const std::string& name = map.names()[static_cast<std::size_t>(c)];
+    if (name.find("inside") != std::string::npos) continue;  // 0/1 already
+    if (name.rfind("u^", 0) == 0) continue;  // uv is scaled over face corners (both sides of the seam); checked below
     EXPECT_NEAR(v.col(c).minCoeff(), 0.0, 1e-12) << map.names()[static_cast<std::size_t>(c)];
     EXPECT_NEAR(v.col(c).maxCoeff(), 1.0, 1e-12) << map.names()[static_cast<std::size_t>(c)];
   }
@@ -71,10 +73,33 @@ TEST(FeatureMap, EveryFamilyIsInTheUnitIntervalWithAConstantFirst) {
   StateRows lifted = states.topRows(100);
   lifted.col(2).array() += 0.03;
   EXPECT_LT((map.evaluate(lifted) - on).cwiseAbs().maxCoeff(), 0.05);
-  // The geodesic "inside" indicator agrees with the Euclidean one at the site itself.
+  // At a site both "inside" indicators read 1 (columns: constant, 19 monomials, 8 Euclidean, 8 geodesic).
   const StateRows at_site = sites[0].centre.transpose();
   const Eigen::MatrixXd s = map.evaluate(at_site);
+  ASSERT_EQ(map.names()[1 + 19 + 2], "euclid[0].inside");
+  ASSERT_EQ(map.names()[1 + 19 + 8 + 2], "geodesic[0].inside");
   EXPECT_EQ(s(0, 1 + 19 + 2), 1.0);
+  EXPECT_EQ(s(0, 1 + 19 + 8 + 2), 1.0);
+  // uv features come from each face's own corners, also in the faces along the seam (where a
+  // vertex has a uv per side): at every face centroid u reads as one affine map of the mean of
+  // that face's corner u.
+  const FeatureMap uv("uv-monomials:1", b->data, *b->scene);
+  ASSERT_EQ(uv.names()[1], "u^1 v^0");
+  const mesh::TriMesh& m = b->data.mesh;
+  StateRows centroids(m.num_faces(), 3);
+  Eigen::VectorXd corner_u(m.num_faces());
+  for (Eigen::Index face = 0; face < m.num_faces(); ++face) {
+    centroids.row(face) = (m.vertices.row(m.faces(face, 0)) + m.vertices.row(m.faces(face, 1)) + m.vertices.row(m.faces(face, 2))) / 3.0;
+    corner_u(face) = b->data.parametrization.corner_uv.block(3 * face, 0, 3, 1).mean();
+  }
+  const Eigen::VectorXd feature_u = uv.evaluate(centroids).col(1);
+  Eigen::MatrixX2d design(m.num_faces(), 2);
+  design << corner_u, Eigen::VectorXd::Ones(m.num_faces());
+  const Eigen::Vector2d fit = design.colPivHouseholderQr().solve(feature_u);
+  EXPECT_LT((design * fit - feature_u).cwiseAbs().maxCoeff(), 1e-6);
+  StateRows nan_state(1, 3);
+  nan_state << std::nan(""), 0.0, 0.0;
+  EXPECT_THROW((void)map.evaluate(nan_state), InputError);
 }
 
 TEST(FeatureMap, BadSpecsAreInputErrors) {
@@ -89,6 +114,11 @@ TEST(FeatureMap, BadSpecsAreInputErrors) {
       EXPECT_NE(std::string(e.what()).find("features"), std::string::npos) << e.what();
     }
   }
+  // A scene of another mesh is refused.
+  mesh::TriMesh other = b->data.mesh;
+  other.vertices(0, 0) += 1.0;
+  const raycast::Scene other_scene(other);
+  EXPECT_THROW(FeatureMap("slope", b->data, other_scene), InputError);
   SurfaceData no_uv = b->data;
   no_uv.uv.resize(0, 2);
   EXPECT_THROW(FeatureMap("uv-monomials:2", no_uv, *b->scene), InputError);

@@ -40,8 +40,8 @@ struct HopOptions {
   double restitution_tangent_min = 0.5, restitution_tangent_max = 0.9;
   /// 1σ tilt of the contact normal [deg] standing for roughness below the facet scale.
   double normal_tilt_sigma_deg = 10.0;
-  /// Rebounds always leave the surface: a rebound whose normal component (against the facet's
-  /// geometric normal) is below this fraction of its speed is mirrored to point outward.
+  /// Rebounds (and launches) always leave the surface: one whose component along the facet's
+  /// geometric normal is below this fraction of its speed gets the missing normal component added.
   double min_outward_fraction = 0.05;
   // Settling, escape, timeout.
   double rest_speed_m_s = 1e-3;  ///< rebound normal speed below which the rover comes to rest
@@ -89,6 +89,9 @@ struct HopResult {
   Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> contacts;
   std::vector<std::int32_t> contact_facets;
   std::vector<double> contact_times;  ///< [s] since launch
+  /// Normal speed into the facet just before each bounce, −v·n [m/s] (rotating frame): positive
+  /// for a contact approached from outside.
+  std::vector<double> impact_speeds;
   /// With record_path: rows (t [s], x, y, z [m]).
   Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor> path;
   long integration_steps = 0;

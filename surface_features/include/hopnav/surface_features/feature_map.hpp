@@ -16,7 +16,7 @@ namespace hopnav::surface_features {
 
 /// A goal or hazard region: a ball on the surface.
 struct Site {
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  ///< [m, body frame], snapped to the surface
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  ///< [m, body frame]; the feature map snaps it to the surface
   double radius_m = 1.0;
 };
 
@@ -36,16 +36,18 @@ using StateRows = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
 /// per-vertex fields are interpolated barycentrically there.
 class FeatureMap {
  public:
-  /// Throws InputError (source "features") for an unknown family, a bad argument, a family whose
-  /// data is missing (uv, too few eigenfunctions) or sites outside a few body sizes.
+  /// `scene` must be built from `data.mesh`; both must outlive the map. Throws InputError (source
+  /// "features") for an unknown family, a bad argument, a family whose data is missing (uv, too
+  /// few eigenfunctions), sites outside a few body sizes, or a scene of another mesh.
   FeatureMap(const std::string& spec, const SurfaceData& data, const raycast::Scene& scene, const std::vector<Site>& sites = {});
   ~FeatureMap();
   FeatureMap(FeatureMap&&) noexcept;
   FeatureMap& operator=(FeatureMap&&) noexcept;
 
-  /// N × size() features of N states (parallel).
+  /// N × size() features of N states [m, body frame] (parallel); InputError for a non-finite state.
   [[nodiscard]] Eigen::MatrixXd evaluate(const StateRows& states) const;
-  /// Features at the body's vertices (what the normalization and PCA were fitted on).
+  /// Features at the body's vertices (what the normalization and PCA were fitted on; uv, which is
+  /// per face corner, is scaled over every corner, so at vertices it may not reach 0 and 1).
   [[nodiscard]] Eigen::MatrixXd at_vertices() const;
   [[nodiscard]] Eigen::Index size() const;
   [[nodiscard]] const std::vector<std::string>& names() const;
