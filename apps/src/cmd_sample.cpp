@@ -130,7 +130,24 @@ Command add_sample(CLI::App& root) {
                            static_cast<long long>(total), rate, rate > 0.0 ? static_cast<double>(total - done) / rate : 0.0);
               if (done == total) std::fputc('\n', stderr);
             };
-            const std::vector<std::pair<std::string, std::string>> attributes = {{"body_file", a->body}, {"body_source", p.source_file}};
+            const dynamics::HopOptions& h = sim.options();
+            auto num = [](double x) {
+              char b[40];
+              std::snprintf(b, sizeof b, "%.17g", x);
+              return std::string(b);
+            };
+            // Every physical and simulator parameter, so a dataset documents how it was made.
+            const std::vector<std::pair<std::string, std::string>> attributes = {
+                {"body_file", a->body}, {"body_source", p.source_file}, {"density_kg_m3", num(p.density_kg_m3)}, {"G", num(p.G)},
+                {"period_s", num(p.period_s)}, {"gravity", cached ? "cached field" : "exact polyhedron"},
+                {"elevation_deg", num(h.elevation_deg)}, {"sigma_psi_deg", num(h.sigma_psi_deg)},
+                {"sigma_elevation_deg", num(h.sigma_elevation_deg)}, {"sigma_speed_rel", num(h.sigma_speed_rel)},
+                {"restitution_normal", num(h.restitution_normal_min) + " " + num(h.restitution_normal_max)},
+                {"restitution_tangent", num(h.restitution_tangent_min) + " " + num(h.restitution_tangent_max)},
+                {"normal_tilt_sigma_deg", num(h.normal_tilt_sigma_deg)}, {"rest_speed_m_s", num(h.rest_speed_m_s)},
+                {"max_bounces", std::to_string(h.max_bounces)}, {"max_time_s", num(h.max_time_s)},
+                {"escape_radius_m", num(sim.escape_radius())}, {"launch_height_m", num(h.launch_height_m)},
+                {"normal_smoothing_m", num(h.normal_smoothing_m)}};
             if (mpi.size() == 1) {
               rl::run_sampling(sim, body.data, grid, options, a->out, a->resume, attributes, progress);
             } else {

@@ -11,16 +11,25 @@ trap 'rm -rf "$dir"' EXIT
 "$hopnav" sample "$dir/body.h5" --n 40 --chunk 8 --seed 3 --out "$dir/one.h5" 2>/dev/null
 "$mpiexec" -n 2 --oversubscribe --allow-run-as-root "$hopnav" sample "$dir/body.h5" --n 40 --chunk 8 --seed 3 \
   --out "$dir/two.h5"
-"$python" - "$dir/one.h5" "$dir/two.h5" "$formats" <<'PY'
+# kill -9 in the middle, then --resume: the same samples as the uninterrupted run.
+"$hopnav" sample "$dir/body.h5" --n 40 --chunk 4 --seed 3 --threads 1 --out "$dir/killed.h5" 2>/dev/null &
+pid=$!
+sleep 0.7
+kill -9 "$pid" 2>/dev/null || true
+wait "$pid" 2>/dev/null || true
+"$hopnav" sample "$dir/body.h5" --n 40 --chunk 4 --seed 3 --resume --out "$dir/killed.h5" 2>/dev/null
+"$hopnav" sample "$dir/body.h5" --n 40 --chunk 4 --seed 3 --out "$dir/four.h5" 2>/dev/null
+"$python" - "$dir/one.h5" "$dir/two.h5" "$formats" "$dir/killed.h5" "$dir/four.h5" <<'PY'
 import re, sys
 import h5py, numpy as np
-one, two, formats = sys.argv[1:4]
-with h5py.File(one, "r") as a, h5py.File(two, "r") as b:
-    for k in a["samples"]:
-        assert np.array_equal(a["samples"][k][:], b["samples"][k][:]), k
-    assert a.attrs["count"] == 40
+one, two, formats, killed, four = sys.argv[1:6]
+for x, y in ((one, two), (killed, four), (one, four)):
+    with h5py.File(x, "r") as a, h5py.File(y, "r") as b:
+        for k in a["samples"]:
+            assert np.array_equal(a["samples"][k][:], b["samples"][k][:]), (x, y, k)
+        assert a.attrs["count"] == 40
 text = open(formats).read()
 snippet = re.search(r"## Hop sample file.*?```python\n(.*?)```", text, re.S).group(1)
 exec(snippet.replace('"SAMPLES.h5"', repr(one)))
-print("distributed run identical; docs snippet ran")
+print("distributed, resumed-after-kill and single runs identical; docs snippet ran")
 PY
