@@ -29,6 +29,7 @@ struct SampleArgs {
   double flat_bias_deg = 0.0;
   int headings = 8, speeds = 10;
   bool resume = false, quiet = false;
+  std::vector<std::string> regions;
 };
 
 /// MPI for the length of a command, only when a launcher (mpirun, srun) started this process: a
@@ -89,6 +90,7 @@ Command add_sample(CLI::App& root) {
   app->add_option("--headings", a->headings, "Hop directions in the action grid")->default_val(8)->check(CLI::Range(1, 360));
   app->add_option("--speeds", a->speeds, "Hop speeds in the action grid (5-80 % of the surface escape speed)")->default_val(10)
       ->check(CLI::Range(1, 1000));
+  app->add_option("--region", a->regions, "x,y,z,radius,weight [m]: multiply the start-state density in that ball (repeatable)");
   app->add_flag("--resume", a->resume, "Keep the chunks an interrupted run finished and do the rest");
   app->add_flag("--quiet", a->quiet, "No progress line");
   a->threads.add_to(*app);
@@ -118,6 +120,10 @@ Command add_sample(CLI::App& root) {
             options.seed = a->seed;
             options.chunk = a->chunk;
             options.flat_bias_deg = a->flat_bias_deg;
+            for (const std::string& text : a->regions) {
+              const Eigen::VectorXd r = parse_numbers(text, 5, "--region");
+              options.regions.push_back({Eigen::Vector3d(r(0), r(1), r(2)), r(3), r(4)});
+            }
             const bool show = !a->quiet && isatty(STDERR_FILENO) && mpi.rank() == 0;
             const auto start = std::chrono::steady_clock::now();
             std::int64_t first_done = -1;

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <sstream>
 
 #include "hopnav/mesh/error.hpp"
 #include "hopnav/mesh/file_io.hpp"
@@ -21,7 +22,8 @@ constexpr std::int64_t kVersion = 1;
 /// Stream tag separating the start-state draws from the hop's own (seed, i) stream.
 constexpr std::uint64_t kStartStream = 0x5374617274537461ULL;
 
-std::vector<double> cumulative_weights(const surface_features::SurfaceData& data, double flat_bias_deg) {
+std::vector<double> cumulative_weights(const surface_features::SurfaceData& data, double flat_bias_deg,
+                                       const std::vector<RegionWeight>& regions) {
   const mesh::TriMesh& m = data.mesh;
   Eigen::MatrixX3d n;
   Eigen::VectorXd area;
@@ -34,8 +36,15 @@ std::vector<double> cumulative_weights(const surface_features::SurfaceData& data
       const double slope = (data.slope.slope_deg(m.faces(f, 0)) + data.slope.slope_deg(m.faces(f, 1)) + data.slope.slope_deg(m.faces(f, 2))) / 3.0;
       w *= std::exp(-slope / flat_bias_deg);
     }
+    if (!regions.empty()) {
+      const Eigen::Vector3d centroid = (m.vertices.row(m.faces(f, 0)) + m.vertices.row(m.faces(f, 1)) + m.vertices.row(m.faces(f, 2))).transpose() / 3.0;
+      for (const RegionWeight& r : regions) {
+        if ((centroid - r.centre).norm() <= r.radius_m) w *= r.weight;
+      }
+    }
     c[static_cast<std::size_t>(f)] = total += w;
   }
+  if (!(total > 0.0)) throw InputError("--region", "the region weights leave no surface to start from");
   return c;
 }
 
@@ -161,7 +170,12 @@ ActionGrid default_action_grid(const surface_features::SurfaceData& data, int he
 
 HopSamples simulate_samples(const dynamics::HopSimulator& sim, const surface_features::SurfaceData& data, const ActionGrid& grid,
                             const SampleOptions& options, std::int64_t first, std::int64_t count) {
-  const std::vector<double> cumulative = cumulative_weights(data, options.flat_bias_deg);
+  for (const RegionWeight& r : options.regions) {
+    if (!r.centre.allFinite() || !(r.radius_m > 0.0) || !std::isfinite(r.radius_m) || !(r.weight >= 0.0) || !std::isfinite(r.weight)) {
+      throw InputError("--region", "a region needs a finite centre, a positive radius and a non-negative weight");
+    }
+  }
+  const std::vector<double> cumulative = cumulative_weights(data, options.flat_bias_deg, options.regions);
   const mesh::TriMesh& m = data.mesh;
   const auto n = static_cast<Eigen::Index>(count);
   HopSamples s;
@@ -223,8 +237,16 @@ bool run_sampling(const dynamics::HopSimulator& sim, const surface_features::Sur
   std::filesystem::create_directories(parts, ec);
   if (ec) throw InputError(parts.string(), "cannot create the chunk folder: " + ec.message());
   const std::int64_t chunks = (options.count + options.chunk - 1) / options.chunk;
-  const std::string run_key = std::to_string(options.seed) + "/" + std::to_string(options.count) + "/" + std::to_string(options.chunk) +
-                              "/" + mesh::mesh_digest(data.mesh);
+  // What a chunk must have been made with to be reused (ostringstream: GCC 12 misreports long
+  // std::string + chains under -Werror=restrict).
+  std::ostringstream describe;
+  describe.precision(17);
+  describe << options.seed << '/' << options.count << '/' << options.chunk << '/' << mesh::mesh_digest(data.mesh) << '/' << options.flat_bias_deg
+      << '/' << grid.headings << 'x' << grid.speeds << '/' << grid.v_min_m_s << '/' << grid.v_max_m_s;
+  for (const RegionWeight& r : options.regions) {
+    describe << '/' << r.centre(0) << ',' << r.centre(1) << ',' << r.centre(2) << ',' << r.radius_m << ',' << r.weight;
+  }
+  const std::string run_key = describe.str();
   std::vector<HopSamples> done(static_cast<std::size_t>(chunks));
   std::vector<char> have(static_cast<std::size_t>(chunks), 0);
   std::int64_t finished = 0;
@@ -281,6 +303,9 @@ bool run_sampling(const dynamics::HopSimulator& sim, const surface_features::Sur
     f.set_attribute("/", "v_min_m_s", grid.v_min_m_s);
     f.set_attribute("/", "v_max_m_s", grid.v_max_m_s);
     f.set_attribute("/", "flat_bias_deg", options.flat_bias_deg);
+    std::vector<double> regions;
+    for (const RegionWeight& r : options.regions) regions.insert(regions.end(), {r.centre(0), r.centre(1), r.centre(2), r.radius_m, r.weight});
+    if (!regions.empty()) f.set_attribute("/", "regions_xyz_radius_weight", regions);
     for (const auto& [key, value] : attributes) f.set_attribute("/", key, value);
     write_samples(f, all);
   }

@@ -123,3 +123,40 @@ TEST(HopDataset, AnInterruptedRunResumesToTheSameFile) {
   EXPECT_THROW(run_sampling(*s->sim, s->data, s->grid, o, dir / "other.h5", true, {}), InputError);
   EXPECT_THROW((void)read_samples(dir.write("junk.h5", "x")), InputError);
 }
+
+TEST(HopDataset, RegionWeightsAndFlatBiasShapeTheStartStates) {
+  const Q8Body* s = q8();
+  if (!s) GTEST_SKIP() << "shape data not found";
+  hopnav::test::TempDir dir;
+  SampleOptions o;
+  o.count = 64;
+  o.chunk = 64;
+  // No starts within 150 m of the +x tip.
+  const Eigen::Vector3d tip(s->mesh.vertices.col(0).maxCoeff(), 0.0, 0.0);
+  o.regions.push_back({tip, 150.0, 0.0});
+  run_sampling(*s->sim, s->data, s->grid, o, dir / "regions.h5", false, {});
+  const HopSamples r = read_samples(dir / "regions.h5");
+  for (Eigen::Index i = 0; i < r.rows(); ++i) EXPECT_GT((r.start.row(i).transpose() - tip).norm(), 140.0) << i;
+  o.regions.clear();
+  o.regions.push_back({tip, 1e4, 0.0});
+  EXPECT_THROW(run_sampling(*s->sim, s->data, s->grid, o, dir / "none.h5", false, {}), InputError);
+  // A strong flat bias lowers the mean start slope.
+  o.regions.clear();
+  o.count = 200;
+  o.chunk = 200;
+  run_sampling(*s->sim, s->data, s->grid, o, dir / "plain.h5", false, {});
+  o.flat_bias_deg = 3.0;
+  run_sampling(*s->sim, s->data, s->grid, o, dir / "flat.h5", false, {});
+  auto mean_slope = [&](const HopSamples& h) {
+    double sum = 0.0;
+    for (Eigen::Index i = 0; i < h.rows(); ++i) {
+      const auto f = h.start_facet(i);
+      sum += (s->data.slope.slope_deg(s->mesh.faces(f, 0)) + s->data.slope.slope_deg(s->mesh.faces(f, 1)) +
+              s->data.slope.slope_deg(s->mesh.faces(f, 2))) / 3.0;
+    }
+    return sum / static_cast<double>(h.rows());
+  };
+  const double plain = mean_slope(read_samples(dir / "plain.h5")), flat = mean_slope(read_samples(dir / "flat.h5"));
+  std::printf("mean start slope: area-uniform %.1f deg, flat bias 3 deg %.1f deg\n", plain, flat);
+  EXPECT_LT(flat, plain - 2.0);
+}

@@ -31,6 +31,13 @@ struct ActionGrid {
 /// geopotential): slow hops that stay local up to fast ones that cross the body.
 ActionGrid default_action_grid(const surface_features::SurfaceData& data, int headings = 8, int speeds = 10);
 
+/// A ball of the surface whose start-state density is multiplied by `weight` (0 excludes it).
+struct RegionWeight {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  ///< [m, body frame]
+  double radius_m = 1.0;
+  double weight = 1.0;
+};
+
 struct SampleOptions {
   std::int64_t count = 0;
   std::uint64_t seed = 1;
@@ -38,6 +45,8 @@ struct SampleOptions {
   /// Start states are area-uniform over the surface, times exp(−slope / flat_bias_deg) when this
   /// is positive: the reference work drew rest states where rovers come to rest, on gentle ground.
   double flat_bias_deg = 0.0;
+  /// Region weights, applied to faces whose centroid lies in the ball (several multiply).
+  std::vector<RegionWeight> regions;
   /// Distributed runs: with ranks > 1 this process simulates (and, resuming, keeps) only the chunks
   /// k with k % ranks == rank, never clears the chunk folder and never merges; afterwards one run
   /// with ranks = 1 and resume merges the complete set.
