@@ -1,5 +1,5 @@
 // Hop simulator benchmark. Figures quoted in docs/performance.md come from:
-//   build/bin/bench_hop --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+//   build/bin/bench_hop --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
 // Contact and gravity on the full-resolution Itokawa (Gaskell 64q, 49,152 faces): the cached field
 // of that mesh (1900 kg/m^3, default options, tables out to the escape radius; built once, about
 // 4 minutes on 2 cores), 12.1324 h spin about +z. One thread: the counters are per core. (The
@@ -9,11 +9,13 @@
 
 #include <chrono>
 #include <filesystem>
+#include <map>
 
 #include "hopnav/dynamics/cached_field.hpp"
 #include "hopnav/dynamics/hop.hpp"
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
 #include "hopnav/mesh/load.hpp"
+#include "hopnav/mesh/remesh.hpp"
 #include "hopnav/mesh/random.hpp"
 #include "hopnav/mesh/surface_sampling.hpp"
 #include "hopnav/raycast/scene.hpp"
@@ -34,6 +36,14 @@ struct HopSetup {
   std::unique_ptr<dynamics::HopSimulator> sim;
   std::vector<dynamics::RestPoint> starts;
   std::vector<double> headings, speeds;
+};
+
+/// The same solid with each triangle split into 4^levels by edge midpoints (786k faces at 2,
+/// 3.1M at 3): the cached field stays exact for it, so only the contact search sees more facets.
+struct FineContact {
+  mesh::TriMesh mesh;
+  std::unique_ptr<dynamics::HopSimulator> sim;
+  std::vector<dynamics::RestPoint> starts;
 };
 
 const HopSetup* hop_setup() {
@@ -60,6 +70,23 @@ const HopSetup* hop_setup() {
   return setup.get();
 }
 
+
+const FineContact* fine_contact(int levels) {
+  static std::map<int, std::unique_ptr<FineContact>> cache;
+  auto& slot = cache[levels];
+  if (!slot) {
+    const HopSetup* s = hop_setup();
+    slot = std::make_unique<FineContact>();
+    mesh::SubdivideOptions o;
+    o.levels = levels;
+    o.smooth = false;
+    slot->mesh = mesh::subdivide_mesh(s->contact, o);
+    slot->sim = std::make_unique<dynamics::HopSimulator>(slot->mesh, *s->cached, s->sim->rotation());
+    for (const auto& r : s->starts) slot->starts.push_back(slot->sim->rest_point_near(r.surface));
+  }
+  return slot.get();
+}
+
 /// Whole hops, rest to rest, one thread. The step cost is hop time over integration steps
 /// (everything included: field, integrator, contact search, bounces); the floor is one raw
 /// Embree segment query over the chords those same hops produced, timed in the same run.
@@ -69,15 +96,20 @@ void hops(benchmark::State& state) {
     state.SkipWithError("shape data not found");
     return;
   }
+  const int levels = static_cast<int>(state.range(0));
+  const FineContact* fine = levels > 0 ? fine_contact(levels) : nullptr;
+  const dynamics::HopSimulator& sim = fine ? *fine->sim : *s->sim;
+  const std::vector<dynamics::RestPoint>& starts = fine ? fine->starts : s->starts;
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
   // Chords of real hops for the raw-query floor.
-  static const std::pair<dynamics::PointRows, dynamics::PointRows> chords = [&] {
+  static std::map<int, std::pair<dynamics::PointRows, dynamics::PointRows>> chord_cache;
+  if (!chord_cache.count(levels)) chord_cache[levels] = [&] {
     dynamics::HopOptions o;
     o.record_path = true;
-    const dynamics::HopSimulator recorder(s->contact, *s->cached, s->sim->rotation(), o);
+    const dynamics::HopSimulator recorder(fine ? fine->mesh : s->contact, *s->cached, s->sim->rotation(), o);
     std::vector<Eigen::Vector3d> a, b;
     for (std::size_t i = 0; i < 50; ++i) {
-      const auto r = recorder.hop(s->starts[i], s->headings[i], s->speeds[i], 5, i);
+      const auto r = recorder.hop(starts[i], s->headings[i], s->speeds[i], 5, i);
       for (Eigen::Index k = 1; k < r.path.rows(); ++k) {
         a.emplace_back(r.path.row(k - 1).tail<3>().transpose());
         b.emplace_back(r.path.row(k).tail<3>().transpose());
@@ -90,6 +122,7 @@ void hops(benchmark::State& state) {
     }
     return std::make_pair(from, to);
   }();
+  const auto& chords = chord_cache[levels];
   long total_hops = 0, steps = 0, queries = 0, clearance = 0;
   double hop_seconds = 0.0, query_seconds = 0.0;
   long raw_queries = 0;
@@ -97,8 +130,8 @@ void hops(benchmark::State& state) {
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
     for (int k = 0; k < 20; ++k, ++next) {
-      const std::size_t i = next % s->starts.size();
-      const auto r = s->sim->hop(s->starts[i], s->headings[i], s->speeds[i], 1, next);
+      const std::size_t i = next % starts.size();
+      const auto r = sim.hop(starts[i], s->headings[i], s->speeds[i], 1, next);
       steps += r.integration_steps;
       queries += r.segment_queries;
       clearance += r.clear_steps;
@@ -107,7 +140,7 @@ void hops(benchmark::State& state) {
     const auto t1 = std::chrono::steady_clock::now();
     int hits = 0;
     for (Eigen::Index k = 0; k < chords.first.rows(); ++k) {
-      hits += s->sim->scene().first_hit(chords.first.row(k).transpose(), chords.second.row(k).transpose()).has_value();
+      hits += sim.scene().first_hit(chords.first.row(k).transpose(), chords.second.row(k).transpose()).has_value();
     }
     benchmark::DoNotOptimize(hits);
     const auto t2 = std::chrono::steady_clock::now();
@@ -124,10 +157,12 @@ void hops(benchmark::State& state) {
   state.counters["ns_per_step"] = step_ns;
   state.counters["ns_per_raw_query"] = query_ns;
   state.counters["step_over_query"] = step_ns / query_ns;
+  state.counters["contact_faces"] = static_cast<double>(sim.scene().mesh().num_faces());
 }
 
 }  // namespace
 
-BENCHMARK(hops)->Unit(benchmark::kMillisecond)->UseRealTime();
+// Argument: midpoint-subdivision levels of the contact mesh (0: the 49k model itself).
+BENCHMARK(hops)->Arg(0)->Arg(2)->Arg(3)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 BENCHMARK_MAIN();

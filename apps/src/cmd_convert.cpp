@@ -24,6 +24,7 @@ struct ConvertArgs {
   std::int64_t simplify = 0;
   int subdivide = 0;
   double roughness = 0.0;
+  bool midpoint = false;
   std::uint64_t seed = 1;
   int poisson_depth = 9;
 };
@@ -49,6 +50,7 @@ Command add_convert(CLI::App& root) {
   auto* subdivide = app->add_option("--subdivide", a->subdivide, "Loop-subdivide K times (x4 faces each)")
                         ->check(CLI::Range(1, 8));
   simplify->excludes(subdivide);
+  app->add_flag("--midpoint", a->midpoint, "Subdivide by edge midpoints (the same solid, more facets) instead of Loop")->needs(subdivide);
   app->add_option("--roughness", a->roughness,
                   "Subdivide: RMS random relief [m] added at the first level, halved at each further one")
       ->needs(subdivide)
@@ -102,6 +104,7 @@ Command add_convert(CLI::App& root) {
                 mesh::SubdivideOptions options;
                 options.levels = a->subdivide;
                 options.roughness_m = a->roughness;
+                options.smooth = !a->midpoint;
                 options.seed = a->seed;
                 body = mesh::subdivide_mesh(body, options);
                 status("subdivided to " + std::to_string(body.num_faces()) + " faces");

@@ -14,6 +14,8 @@
 #include <CGAL/subdivision_method_3.h>
 
 #include <limits>
+#include <unordered_map>
+#include <vector>
 
 #include "hopnav/mesh/detail/cgal_mesh.hpp"
 #include "hopnav/mesh/error.hpp"
@@ -64,6 +66,36 @@ TriMesh simplify_mesh(const TriMesh& mesh, std::int64_t target_faces) {
   return detail::from_surface_mesh(sm);
 }
 
+namespace {
+
+/// One midpoint step. By hand: CGAL's subdivision methods all smooth (Loop, sqrt3, Catmull-Clark).
+TriMesh midpoint_subdivision(const TriMesh& m) {
+  std::unordered_map<std::uint64_t, std::int32_t> midpoint;
+  TriMesh out;
+  std::vector<Eigen::RowVector3d> added;
+  auto node = [&](std::int32_t a, std::int32_t b) {
+    const auto key = (static_cast<std::uint64_t>(std::min(a, b)) << 32) | static_cast<std::uint32_t>(std::max(a, b));
+    const auto [it, fresh] = midpoint.try_emplace(key, static_cast<std::int32_t>(m.num_vertices() + static_cast<Eigen::Index>(added.size())));
+    if (fresh) added.push_back(0.5 * (m.vertices.row(a) + m.vertices.row(b)));
+    return it->second;
+  };
+  out.faces.resize(4 * m.num_faces(), 3);
+  for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
+    const std::int32_t a = m.faces(f, 0), b = m.faces(f, 1), c = m.faces(f, 2);
+    const std::int32_t ab = node(a, b), bc = node(b, c), ca = node(c, a);
+    out.faces.row(4 * f) << a, ab, ca;
+    out.faces.row(4 * f + 1) << ab, b, bc;
+    out.faces.row(4 * f + 2) << ca, bc, c;
+    out.faces.row(4 * f + 3) << ab, bc, ca;
+  }
+  out.vertices.resize(m.num_vertices() + static_cast<Eigen::Index>(added.size()), 3);
+  out.vertices.topRows(m.num_vertices()) = m.vertices;
+  for (std::size_t k = 0; k < added.size(); ++k) out.vertices.row(m.num_vertices() + static_cast<Eigen::Index>(k)) = added[k];
+  return out;
+}
+
+}  // namespace
+
 TriMesh subdivide_mesh(const TriMesh& mesh, const SubdivideOptions& options) {
   if (options.levels < 0 || options.levels > 8) throw InputError("--subdivide", "levels must be in 0..8");
   if (!(options.roughness_m >= 0.0)) throw InputError("--roughness", "must be non-negative");
@@ -72,7 +104,11 @@ TriMesh subdivide_mesh(const TriMesh& mesh, const SubdivideOptions& options) {
   double amplitude = options.roughness_m;
   for (int level = 1; level <= options.levels; ++level) {
     const std::size_t old_vertices = sm.number_of_vertices();
-    CGAL::Subdivision_method_3::Loop_subdivision(sm, CGAL::parameters::number_of_iterations(1));
+    if (options.smooth) {
+      CGAL::Subdivision_method_3::Loop_subdivision(sm, CGAL::parameters::number_of_iterations(1));
+    } else {
+      sm = detail::to_surface_mesh(midpoint_subdivision(detail::from_surface_mesh(sm)));
+    }
     if (amplitude > 0.0) {
       auto normals = sm.add_property_map<SurfaceMesh::Vertex_index, Kernel::Vector_3>("v:hopnav_normal").first;
       PMP::compute_vertex_normals(sm, normals);

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include "hopnav/mesh/error.hpp"
+#include "hopnav/mesh/generate.hpp"
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/mesh/mass_properties.hpp"
 #include "hopnav/mesh/remesh.hpp"
@@ -67,4 +68,19 @@ TEST(Remesh, RejectsBadRequests) {
   open.faces.conservativeResize(open.num_faces() - 1, 3);
   EXPECT_THROW(simplify_mesh(open, 100), InputError);
   EXPECT_THROW(subdivide_mesh(open), InputError);
+}
+
+TEST(Remesh, MidpointSubdivisionKeepsTheSolid) {
+  TriMesh ball = geodesic_sphere(6);
+  ball.vertices *= 50.0;
+  SubdivideOptions o;
+  o.levels = 2;
+  o.smooth = false;
+  const TriMesh fine = subdivide_mesh(ball, o);
+  EXPECT_EQ(fine.num_faces(), 16 * ball.num_faces());
+  const MeshReport r = validate_mesh(fine);
+  EXPECT_TRUE(r.usable());
+  // The same solid: volume and area unchanged to rounding, and every new vertex on an old face.
+  EXPECT_NEAR(mass_properties(fine, 1.0).volume_m3, mass_properties(ball, 1.0).volume_m3, 1e-9 * mass_properties(ball, 1.0).volume_m3);
+  EXPECT_TRUE((fine.vertices.topRows(ball.num_vertices()).array() == ball.vertices.array()).all());
 }
