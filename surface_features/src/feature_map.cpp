@@ -3,6 +3,7 @@
 #include <oneapi/tbb/parallel_for.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <cmath>
@@ -148,9 +149,18 @@ Eigen::MatrixXd FeatureMap::Term::raw(const Locations& l, const mesh::TriMesh& m
     case Kind::xyz:
       tbb::parallel_for(Eigen::Index{0}, n, [&](Eigen::Index i) {
         const Eigen::Vector3d p = (l.points.row(i).transpose() - centre) / scale;
+        // Power tables instead of std::pow per term.
+        int degree = 0;
+        for (const auto& e : exponents) degree = std::max(degree, e[0] + e[1] + e[2]);
+        std::vector<double> px(static_cast<std::size_t>(degree) + 1, 1.0), py = px, pz = px;
+        for (std::size_t k = 1; k < px.size(); ++k) {
+          px[k] = px[k - 1] * p(0);
+          py[k] = py[k - 1] * p(1);
+          pz[k] = pz[k - 1] * p(2);
+        }
         for (std::size_t q = 0; q < exponents.size(); ++q) {
           const auto& e = exponents[q];
-          out(i, static_cast<Eigen::Index>(q)) = std::pow(p(0), e[0]) * std::pow(p(1), e[1]) * std::pow(p(2), e[2]);
+          out(i, static_cast<Eigen::Index>(q)) = px[static_cast<std::size_t>(e[0])] * py[static_cast<std::size_t>(e[1])] * pz[static_cast<std::size_t>(e[2])];
         }
       });
       break;
