@@ -88,24 +88,29 @@ const CachedSetup* cached_setup() {
   return setup.get();
 }
 
+/// One U + g query per iteration, cycling through `points`; reports ns per query.
+void time_queries(benchmark::State& state, const dynamics::GravityField& field, const dynamics::PointRows& points) {
+  double sink = 0.0;
+  Eigen::Index i = 0;
+  for (auto _ : state) {
+    double u = 0.0;
+    Eigen::Vector3d g;
+    field.potential_acceleration(points.row(i).transpose(), u, g);
+    sink += u + g(0);
+    if (++i == points.rows()) i = 0;
+  }
+  benchmark::DoNotOptimize(sink);
+  state.counters["ns_per_query"] = benchmark::Counter(1e-9 * static_cast<double>(state.iterations()),
+                                                       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
 void cached_query(benchmark::State& state) {
   const CachedSetup* s = cached_setup();
   if (!s) {
     state.SkipWithError("shape data not found");
     return;
   }
-  double sink = 0.0;
-  Eigen::Index i = 0;
-  for (auto _ : state) {
-    double u = 0.0;
-    Eigen::Vector3d g;
-    s->cached->potential_acceleration(s->points.row(i).transpose(), u, g);
-    sink += u + g(0);
-    if (++i == s->points.rows()) i = 0;
-  }
-  benchmark::DoNotOptimize(sink);
-  state.counters["ns_per_query"] = benchmark::Counter(1e-9 * static_cast<double>(state.iterations()),
-                                                       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  time_queries(state, *s->cached, s->points);
 }
 
 /// Queries as an integrator makes them: runs of 40 consecutive points 0.25 m apart from each
@@ -130,18 +135,7 @@ void cached_query_along_paths(benchmark::State& state) {
     for (std::size_t k = 0; k < pts.size(); ++k) p.row(static_cast<Eigen::Index>(k)) = pts[k].transpose();
     return p;
   }();
-  double sink = 0.0;
-  Eigen::Index i = 0;
-  for (auto _ : state) {
-    double u = 0.0;
-    Eigen::Vector3d g;
-    s->cached->potential_acceleration(path.row(i).transpose(), u, g);
-    sink += u + g(0);
-    if (++i == path.rows()) i = 0;
-  }
-  benchmark::DoNotOptimize(sink);
-  state.counters["ns_per_query"] = benchmark::Counter(1e-9 * static_cast<double>(state.iterations()),
-                                                       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  time_queries(state, *s->cached, path);
 }
 
 void exact_query(benchmark::State& state) {
@@ -150,18 +144,7 @@ void exact_query(benchmark::State& state) {
     state.SkipWithError("shape data not found");
     return;
   }
-  double sink = 0.0;
-  Eigen::Index i = 0;
-  for (auto _ : state) {
-    double u = 0.0;
-    Eigen::Vector3d g;
-    s->exact->potential_acceleration(s->points.row(i).transpose(), u, g);
-    sink += u + g(0);
-    if (++i == s->points.rows()) i = 0;
-  }
-  benchmark::DoNotOptimize(sink);
-  state.counters["ns_per_query"] = benchmark::Counter(1e-9 * static_cast<double>(state.iterations()),
-                                                       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  time_queries(state, *s->exact, s->points);
 }
 
 }  // namespace

@@ -4,6 +4,8 @@
 #include <numbers>
 #include <sstream>
 
+#include <fmt/format.h>
+
 #include "cli.hpp"
 #include "hopnav/dynamics/gravity_mesh.hpp"
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
@@ -25,11 +27,7 @@ struct GravityArgs {
   std::int64_t gravity_faces = 0;
 };
 
-std::string fmt(double x) {
-  char b[64];
-  std::snprintf(b, sizeof b, "%.6g", x);
-  return b;
-}
+std::string fmt6(double x) { return fmt::format("{:.6g}", x); }
 
 }  // namespace
 
@@ -65,13 +63,13 @@ Command add_gravity(CLI::App& root) {
               full = std::make_unique<dynamics::PolyhedralGravity>(body, a->density, a->G);
             }
             const dynamics::PolyhedralGravity g(gravity_mesh, a->density, a->G);
-            status("density " + fmt(a->density) + " kg/m^3, G " + fmt(a->G) + " m^3 kg^-1 s^-2, gravity mesh " +
+            status("density " + fmt6(a->density) + " kg/m^3, G " + fmt6(a->G) + " m^3 kg^-1 s^-2, gravity mesh " +
                    std::to_string(gravity_mesh.num_faces()) + " faces, kernel " + dynamics::PolyhedralGravity::kernel_name());
             if (full) {
               const dynamics::GravityMeshError e = dynamics::compare_gravity_models(*full, g, body, 1.0);
               status("gravity mesh " + std::to_string(gravity_mesh.num_faces()) + " faces vs full " + std::to_string(body.num_faces()) +
-                     " at " + std::to_string(e.points) + " points 1 m above the surface: max relative error " + fmt(e.max_relative) +
-                     ", rms " + fmt(e.rms_relative) + ", max angle " + fmt(e.max_angle_deg) + " deg");
+                     " at " + std::to_string(e.points) + " points 1 m above the surface: max relative error " + fmt6(e.max_relative) +
+                     ", rms " + fmt6(e.rms_relative) + ", max angle " + fmt6(e.max_angle_deg) + " deg");
             }
             if (!a->points.empty()) {
               const auto points = mesh::read_points_csv(a->points);
@@ -105,15 +103,15 @@ Command add_gravity(CLI::App& root) {
               eff(i) = (acc.row(i).transpose() - spin.omega.cross(spin.omega.cross(r))).norm();
             }
             std::ostringstream s;
-            s << "volume               " << fmt(g.volume()) << " m^3\n"
-              << "mass                 " << fmt(g.mass()) << " kg\n"
-              << "GM                   " << fmt(g.gm()) << " m^3/s^2\n"
-              << "centre of mass       " << fmt(g.centroid()(0)) << " " << fmt(g.centroid()(1)) << " " << fmt(g.centroid()(2)) << " m\n"
-              << "surface |g|          " << fmt(mag.minCoeff()) << " .. " << fmt(mag.maxCoeff()) << " m/s^2 (mean " << fmt(mag.mean())
+            s << "volume               " << fmt6(g.volume()) << " m^3\n"
+              << "mass                 " << fmt6(g.mass()) << " kg\n"
+              << "GM                   " << fmt6(g.gm()) << " m^3/s^2\n"
+              << "centre of mass       " << fmt6(g.centroid()(0)) << " " << fmt6(g.centroid()(1)) << " " << fmt6(g.centroid()(2)) << " m\n"
+              << "surface |g|          " << fmt6(mag.minCoeff()) << " .. " << fmt6(mag.maxCoeff()) << " m/s^2 (mean " << fmt6(mag.mean())
               << ", at " << acc.rows() << " face centroids)\n";
             if (a->period_hours > 0.0) {
-              s << "surface |g_eff|      " << fmt(eff.minCoeff()) << " .. " << fmt(eff.maxCoeff()) << " m/s^2 (rotation "
-                << fmt(a->period_hours) << " h about +z)\n";
+              s << "surface |g_eff|      " << fmt6(eff.minCoeff()) << " .. " << fmt6(eff.maxCoeff()) << " m/s^2 (rotation "
+                << fmt6(a->period_hours) << " h about +z)\n";
             }
             std::fputs(s.str().c_str(), stdout);
           }};

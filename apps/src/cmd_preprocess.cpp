@@ -2,6 +2,8 @@
 #include <chrono>
 #include <cstdio>
 
+#include <fmt/format.h>
+
 #include "cli.hpp"
 #include "hopnav/dynamics/cached_field.hpp"
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
@@ -23,11 +25,7 @@ struct PreprocessArgs {
   bool repair = false, no_cached_field = false;
 };
 
-std::string seconds(double s) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.1f s", s);
-  return b;
-}
+std::string seconds(double s) { return fmt::format("{:.1f} s", s); }
 
 }  // namespace
 

@@ -11,6 +11,8 @@
 #include <mpi.h>
 #endif
 
+#include <fmt/format.h>
+
 #include "cli.hpp"
 #include "hopnav/dynamics/cached_field.hpp"
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
@@ -137,11 +139,7 @@ Command add_sample(CLI::App& root) {
               if (done == total) std::fputc('\n', stderr);
             };
             const dynamics::HopOptions& h = sim.options();
-            auto num = [](double x) {
-              char b[40];
-              std::snprintf(b, sizeof b, "%.17g", x);
-              return std::string(b);
-            };
+            auto num = [](double x) { return fmt::format("{:.17g}", x); };
             // Every physical and simulator parameter, so a dataset documents how it was made.
             const std::vector<std::pair<std::string, std::string>> attributes = {
                 {"body_file", a->body}, {"body_source", p.source_file}, {"density_kg_m3", num(p.density_kg_m3)}, {"G", num(p.G)},

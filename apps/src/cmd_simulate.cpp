@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
+
 #include "cli.hpp"
 #include "hopnav/dynamics/cached_field.hpp"
 #include "hopnav/dynamics/hop.hpp"
@@ -25,12 +27,6 @@ struct SimulateArgs {
   int runs = 20;
   std::uint64_t seed = 1;
 };
-
-std::string format(const char* f, double x) {
-  char b[64];
-  std::snprintf(b, sizeof b, f, x);
-  return b;
-}
 
 /// Paths as CSV rows run,t,x,y,z.
 std::string paths_csv(const std::vector<dynamics::HopResult>& results) {
@@ -130,7 +126,7 @@ Command add_simulate(CLI::App& root) {
               const double size = (body.vertices.colwise().maxCoeff() - body.vertices.colwise().minCoeff()).norm();
               const double gap = probe.closest_point(from)->distance;
               if (gap > 0.05 * size) {
-                throw InputError("--from", "the point is " + format("%.3g", gap) + " m from the surface (more than 5% of the body's size)");
+                throw InputError("--from", "the point is " + fmt::format("{:.3g}", gap) + " m from the surface (more than 5% of the body's size)");
               }
             }
             const dynamics::PolyhedralGravity exact(body, a->density, a->G);
@@ -140,7 +136,7 @@ Command add_simulate(CLI::App& root) {
               dynamics::CachedFieldOptions co;
               co.outer_radius_m = -1.0;  // tables out to the escape radius
               cached = std::make_unique<dynamics::CachedField>(exact, co);
-              status("cached field built in " + format("%.1f", cached->stats().build_seconds) + " s");
+              status("cached field built in " + fmt::format("{:.1f}", cached->stats().build_seconds) + " s");
             }
             const dynamics::GravityField& field = cached ? static_cast<const dynamics::GravityField&>(*cached) : exact;
             dynamics::HopOptions options;
@@ -150,8 +146,8 @@ Command add_simulate(CLI::App& root) {
             const dynamics::HopSimulator sim(body, field, dynamics::Rotation::from_period(a->period_hours * 3600.0), options);
             const double snap = sim.scene().closest_point(from)->distance;
             const dynamics::RestPoint start = sim.rest_point_near(from);
-            status("start snapped " + format("%.3g", std::abs(snap)) + " m onto facet " + std::to_string(start.facet) + " at " +
-                   format("%.3f", start.surface(0)) + "," + format("%.3f", start.surface(1)) + "," + format("%.3f", start.surface(2)) + " m");
+            status("start snapped " + fmt::format("{:.3g}", std::abs(snap)) + " m onto facet " + std::to_string(start.facet) + " at " +
+                   fmt::format("{:.3f}", start.surface(0)) + "," + fmt::format("{:.3f}", start.surface(1)) + "," + fmt::format("{:.3f}", start.surface(2)) + " m");
             std::vector<dynamics::HopResult> results(static_cast<std::size_t>(a->runs));
             tbb::parallel_for(std::size_t{0}, results.size(), [&](std::size_t k) {
               results[k] = sim.hop(start, action(0), action(1), a->seed, k);
@@ -167,7 +163,7 @@ Command add_simulate(CLI::App& root) {
               mesh::write_file_atomically(a->out, mesh::lower_extension(a->out) == "csv" ? paths_csv(results) : paths_ply(results));
             }
             status(std::to_string(a->runs) + " hops: " + std::to_string(counts[0]) + " settled, " + std::to_string(counts[1]) +
-                   " escaped, " + std::to_string(counts[2]) + " timed out; mean time " + format("%.1f", time / a->runs) + " s");
+                   " escaped, " + std::to_string(counts[2]) + " timed out; mean time " + fmt::format("{:.1f}", time / a->runs) + " s");
           }};
 }
 

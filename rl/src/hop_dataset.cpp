@@ -75,12 +75,10 @@ void write_samples(mesh::H5File& f, const HopSamples& s) {
 }
 
 template <class M, class T>
-void read_into(const mesh::H5File& f, const std::string& name, Eigen::Index rows, Eigen::Index cols, const std::vector<T>& v, M& out,
-               const std::string& file) {
+void read_into(const std::string& name, Eigen::Index rows, Eigen::Index cols, const std::vector<T>& v, M& out, const std::string& file) {
   if (static_cast<Eigen::Index>(v.size()) != rows * cols) throw InputError(file, name + " has the wrong size");
   out.resize(rows, cols);
   std::copy(v.begin(), v.end(), out.data());
-  (void)f;
 }
 
 HopSamples read_sample_file(const std::filesystem::path& path) {
@@ -93,16 +91,16 @@ HopSamples read_sample_file(const std::filesystem::path& path) {
   const auto start = f.read_doubles("/samples/start", &shape);
   if (shape.size() != 2 || shape[1] != 3) throw InputError(file, "/samples/start has the wrong shape");
   const auto n = static_cast<Eigen::Index>(shape[0]);
-  read_into(f, "/samples/start", n, 3, start, s.start, file);
-  read_into(f, "/samples/end", n, 3, f.read_doubles("/samples/end"), s.end, file);
-  read_into(f, "/samples/start_facet", n, 1, f.read_int32("/samples/start_facet"), s.start_facet, file);
-  read_into(f, "/samples/end_facet", n, 1, f.read_int32("/samples/end_facet"), s.end_facet, file);
-  read_into(f, "/samples/action", n, 1, f.read_int32("/samples/action"), s.action, file);
-  read_into(f, "/samples/bounces", n, 1, f.read_int32("/samples/bounces"), s.bounces, file);
-  read_into(f, "/samples/psi_deg", n, 1, f.read_doubles("/samples/psi_deg"), s.psi_deg, file);
-  read_into(f, "/samples/speed_m_s", n, 1, f.read_doubles("/samples/speed_m_s"), s.speed_m_s, file);
-  read_into(f, "/samples/time_s", n, 1, f.read_doubles("/samples/time_s"), s.time_s, file);
-  read_into(f, "/samples/outcome", n, 1, f.read_uint8("/samples/outcome"), s.outcome, file);
+  read_into("/samples/start", n, 3, start, s.start, file);
+  read_into("/samples/end", n, 3, f.read_doubles("/samples/end"), s.end, file);
+  read_into("/samples/start_facet", n, 1, f.read_int32("/samples/start_facet"), s.start_facet, file);
+  read_into("/samples/end_facet", n, 1, f.read_int32("/samples/end_facet"), s.end_facet, file);
+  read_into("/samples/action", n, 1, f.read_int32("/samples/action"), s.action, file);
+  read_into("/samples/bounces", n, 1, f.read_int32("/samples/bounces"), s.bounces, file);
+  read_into("/samples/psi_deg", n, 1, f.read_doubles("/samples/psi_deg"), s.psi_deg, file);
+  read_into("/samples/speed_m_s", n, 1, f.read_doubles("/samples/speed_m_s"), s.speed_m_s, file);
+  read_into("/samples/time_s", n, 1, f.read_doubles("/samples/time_s"), s.time_s, file);
+  read_into("/samples/outcome", n, 1, f.read_uint8("/samples/outcome"), s.outcome, file);
   s.contact_offsets = f.read_int64("/samples/contact_offsets");
   std::vector<std::uint64_t> cshape;
   const auto contacts = f.read_doubles("/samples/contacts", &cshape);
@@ -110,7 +108,7 @@ HopSamples read_sample_file(const std::filesystem::path& path) {
       static_cast<std::int64_t>(cshape[0]) != s.contact_offsets.back() || !std::is_sorted(s.contact_offsets.begin(), s.contact_offsets.end())) {
     throw InputError(file, "contact offsets and contacts disagree");
   }
-  read_into(f, "/samples/contacts", static_cast<Eigen::Index>(cshape[0]), 3, contacts, s.contacts, file);
+  read_into("/samples/contacts", static_cast<Eigen::Index>(cshape[0]), 3, contacts, s.contacts, file);
   return s;
 }
 
@@ -121,17 +119,7 @@ HopSamples concatenate(const std::vector<HopSamples>& parts) {
     n += p.rows();
     c += p.contacts.rows();
   }
-  out.start.resize(n, 3);
-  out.end.resize(n, 3);
-  out.start_facet.resize(n);
-  out.end_facet.resize(n);
-  out.action.resize(n);
-  out.bounces.resize(n);
-  out.psi_deg.resize(n);
-  out.speed_m_s.resize(n);
-  out.time_s.resize(n);
-  out.outcome.resize(n);
-  out.contacts.resize(c, 3);
+  out.resize(n, c);
   out.contact_offsets.assign(1, 0);
   Eigen::Index r = 0, k = 0;
   for (const auto& p : parts) {
@@ -156,6 +144,20 @@ HopSamples concatenate(const std::vector<HopSamples>& parts) {
 
 }  // namespace
 
+void HopSamples::resize(Eigen::Index samples, Eigen::Index contact_rows) {
+  start.resize(samples, 3);
+  end.resize(samples, 3);
+  start_facet.resize(samples);
+  end_facet.resize(samples);
+  action.resize(samples);
+  bounces.resize(samples);
+  psi_deg.resize(samples);
+  speed_m_s.resize(samples);
+  time_s.resize(samples);
+  outcome.resize(samples);
+  contacts.resize(contact_rows, 3);
+}
+
 ActionGrid default_action_grid(const surface_features::SurfaceData& data, int headings, int speeds) {
   if (headings < 1 || speeds < 1) throw InputError("actions", "headings and speeds must be positive");
   if (data.slope.geopotential.size() == 0) throw InputError("actions", "the body has no geopotential");
@@ -179,16 +181,7 @@ HopSamples simulate_samples(const dynamics::HopSimulator& sim, const surface_fea
   const mesh::TriMesh& m = data.mesh;
   const auto n = static_cast<Eigen::Index>(count);
   HopSamples s;
-  s.start.resize(n, 3);
-  s.end.resize(n, 3);
-  s.start_facet.resize(n);
-  s.end_facet.resize(n);
-  s.action.resize(n);
-  s.bounces.resize(n);
-  s.psi_deg.resize(n);
-  s.speed_m_s.resize(n);
-  s.time_s.resize(n);
-  s.outcome.resize(n);
+  s.resize(n, 0);
   std::vector<dynamics::HopResult> results(static_cast<std::size_t>(n));
   tbb::parallel_for(Eigen::Index{0}, n, [&](Eigen::Index j) {
     const auto i = static_cast<std::uint64_t>(first + j);

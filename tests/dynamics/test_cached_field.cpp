@@ -116,15 +116,25 @@ TEST(ItokawaField, FreeFlightMatchesTheExactModelAndConservesEnergy) {
   EXPECT_LT(drift, 1e-8);
 }
 
+namespace {
+
+/// Coarse tables on the q8 model that build in about a second (for format and logic tests).
+CachedFieldOptions small_options(double altitude_m) {
+  CachedFieldOptions options;
+  options.surface_cell_m = 16.0;
+  options.outer_radius_m = 0.0;
+  options.altitude_m = altitude_m;
+  options.fit_levels = 0;
+  return options;
+}
+
+}  // namespace
+
 TEST(CachedField, SavesAndLoadsIdentically) {
   HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell_q8_768f.obj");
   const mesh::TriMesh body = mesh::load_mesh(path).mesh;
   const PolyhedralGravity exact(body, 1900.0);
-  CachedFieldOptions options;
-  options.surface_cell_m = 16.0;
-  options.outer_radius_m = 0.0;
-  options.altitude_m = 60.0;
-  options.fit_levels = 0;
+  const CachedFieldOptions options = small_options(60.0);
   const CachedField built(exact, options);
   std::printf("small field: %lld nodes, %lld fitted, %.1f s\n", static_cast<long long>(built.stats().nodes),
               static_cast<long long>(built.stats().fitted_cells), built.stats().build_seconds);
@@ -165,10 +175,7 @@ TEST(CachedField, MultipoleSeriesBeyondTheTablesAndPointMassInside) {
   HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell_q8_768f.obj");
   const mesh::TriMesh body = mesh::load_mesh(path).mesh;
   const PolyhedralGravity exact(body, 1900.0);
-  CachedFieldOptions options;
-  options.surface_cell_m = 16.0;
-  options.altitude_m = 40.0;
-  options.fit_levels = 0;
+  const CachedFieldOptions options = small_options(40.0);
   const CachedField field(exact, options);
   const double reach = (body.vertices.rowwise() - exact.centroid().transpose()).rowwise().norm().maxCoeff();
   mesh::Rng rng(12);
@@ -200,11 +207,7 @@ TEST(CachedField, CorruptFilesAreInputErrors) {
   HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell_q8_768f.obj");
   const mesh::TriMesh body = mesh::load_mesh(path).mesh;
   const PolyhedralGravity exact(body, 1900.0);
-  CachedFieldOptions options;
-  options.surface_cell_m = 16.0;
-  options.outer_radius_m = 0.0;
-  options.altitude_m = 40.0;
-  options.fit_levels = 0;
+  const CachedFieldOptions options = small_options(40.0);
   const CachedField built(exact, options);
   {
     mesh::H5File file(dir / "body.h5", mesh::H5File::Mode::create);

@@ -63,6 +63,9 @@ struct HopSamples {
   std::vector<std::int64_t> contact_offsets;  ///< size rows + 1: contacts of sample i are [o_i, o_{i+1})
   Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> contacts;
   [[nodiscard]] Eigen::Index rows() const { return start.rows(); }
+  /// Sizes every per-sample column to `samples` rows and the contacts to `contacts` rows (offsets
+  /// are left for the caller to fill).
+  void resize(Eigen::Index samples, Eigen::Index contact_rows);
 };
 
 /// Draws start states and actions and flies hops first .. first + count − 1 (parallel). Sample i
