@@ -5,3 +5,6 @@ target_compile_definitions(bench_gravity PRIVATE HOPNAV_SHAPES_DIR="${HOPNAV_SHA
 add_executable(bench_hop bench_hop.cpp)
 target_link_libraries(bench_hop PRIVATE hopnav::dynamics hopnav::raycast benchmark::benchmark TBB::tbb hopnav_warnings)
 target_compile_definitions(bench_hop PRIVATE HOPNAV_SHAPES_DIR="${HOPNAV_SHAPES_DIR}")
+
+add_executable(bench_fqi bench_fqi.cpp)
+target_link_libraries(bench_fqi PRIVATE hopnav::rl benchmark::benchmark TBB::tbb hopnav_warnings)

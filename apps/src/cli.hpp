@@ -73,5 +73,7 @@ Command add_propagate(CLI::App& root);
 Command add_simulate(CLI::App& root);
 Command add_preprocess(CLI::App& root);
 Command add_sample(CLI::App& root);
+Command add_train(CLI::App& root);
+Command add_evaluate(CLI::App& root);
 
 }  // namespace hopnav::app

@@ -23,6 +23,7 @@ struct PreprocessArgs {
   double density = 0.0, G = dynamics::kGravitationalConstant, period_hours = 0.0;
   int eigenfunctions = 64;
   bool repair = false, no_cached_field = false;
+  double field_cell_m = -1.0;
 };
 
 std::string seconds(double s) { return fmt::format("{:.1f} s", s); }
@@ -41,6 +42,10 @@ Command add_preprocess(CLI::App& root) {
   app->add_option("--eigenfunctions", a->eigenfunctions, "Laplace-Beltrami eigenfunctions to store")->default_val(64)
       ->check(CLI::Range(2, 2000));
   app->add_flag("--repair", a->repair, "Repair the shape first (weld, stitch, fill small holes, orient outward)");
+  app->add_option("--field-cell-m", a->field_cell_m,
+                  "Edge of the cached field's cells next to the surface [m] (default: volume-equivalent radius / 40, "
+                  "max relative g error 1e-3; larger is faster to build and less accurate)")
+      ->check(finite_number())->check(CLI::PositiveNumber);
   app->add_flag("--no-cached-field", a->no_cached_field, "Skip the cached gravity tables (later stages then use the exact model)");
   app->add_option("--out", a->out, "Body file to write (HDF5, layout in docs/formats.md)")->required();
   a->units.add_to(*app);
@@ -86,6 +91,7 @@ Command add_preprocess(CLI::App& root) {
               const auto t = std::chrono::steady_clock::now();
               dynamics::CachedFieldOptions co;
               co.outer_radius_m = -1.0;  // tables out to the hop simulator's escape radius
+              if (a->field_cell_m > 0.0) co.surface_cell_m = a->field_cell_m;
               cached = std::make_unique<dynamics::CachedField>(exact, co);
               timings["cached_field"] = since(t);
               const auto& st = cached->stats();

@@ -13,6 +13,7 @@
 
 #include <fmt/format.h>
 
+#include "body_context.hpp"
 #include "cli.hpp"
 #include "hopnav/dynamics/cached_field.hpp"
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
@@ -101,17 +102,10 @@ Command add_sample(CLI::App& root) {
             const MpiSession mpi;
             ThreadLimit limit(a->threads.threads);
             if (mpi.size() > 1) status("rank " + std::to_string(mpi.rank()) + " of " + std::to_string(mpi.size()));
-            const surface_features::BodyFile body = surface_features::load_body_file(a->body);
+            const BodyContext ctx = open_body(a->body, true);
+            const surface_features::BodyFile& body = ctx.body;
             const auto& p = body.parameters;
-            const dynamics::PolyhedralGravity exact(body.data.mesh, p.density_kg_m3, p.G);
-            std::unique_ptr<dynamics::CachedField> cached;
-            if (body.has_cached_field) {
-              cached = std::make_unique<dynamics::CachedField>(surface_features::load_cached_field(a->body, exact));
-            } else {
-              status(a->body + ": no cached gravity field: every step uses the exact model (slow; rerun preprocess)");
-            }
-            const dynamics::GravityField& field = cached ? static_cast<const dynamics::GravityField&>(*cached) : exact;
-            const dynamics::HopSimulator sim(body.data.mesh, field, dynamics::Rotation::from_period(p.period_s, p.spin_axis));
+            const dynamics::HopSimulator& sim = *ctx.sim;
             const rl::ActionGrid grid = rl::default_action_grid(body.data, a->headings, a->speeds);
             char line[200];
             std::snprintf(line, sizeof line, "%d headings x %d speeds from %.4f to %.4f m/s; %lld samples in chunks of %lld", grid.headings,
@@ -143,7 +137,7 @@ Command add_sample(CLI::App& root) {
             // Every physical and simulator parameter, so a dataset documents how it was made.
             const std::vector<std::pair<std::string, std::string>> attributes = {
                 {"body_file", a->body}, {"body_source", p.source_file}, {"density_kg_m3", num(p.density_kg_m3)}, {"G", num(p.G)},
-                {"period_s", num(p.period_s)}, {"gravity", cached ? "cached field" : "exact polyhedron"},
+                {"period_s", num(p.period_s)}, {"gravity", ctx.cached ? "cached field" : "exact polyhedron"},
                 {"elevation_deg", num(h.elevation_deg)}, {"sigma_psi_deg", num(h.sigma_psi_deg)},
                 {"sigma_elevation_deg", num(h.sigma_elevation_deg)}, {"sigma_speed_rel", num(h.sigma_speed_rel)},
                 {"restitution_normal", num(h.restitution_normal_min) + " " + num(h.restitution_normal_max)},

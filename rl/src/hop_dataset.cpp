@@ -309,4 +309,26 @@ bool run_sampling(const dynamics::HopSimulator& sim, const surface_features::Sur
 
 HopSamples read_samples(const std::filesystem::path& path) { return read_sample_file(path); }
 
+SampleFileInfo read_sample_info(const std::filesystem::path& path) {
+  const std::string file = path.string();
+  const mesh::H5File f(path, mesh::H5File::Mode::read);
+  if (f.string_attribute("/", "format").value_or("") != kFormat) throw InputError(file, "not a hopnav sample file");
+  const auto headings = f.int_attribute("/", "headings"), speeds = f.int_attribute("/", "speeds"), seed = f.int_attribute("/", "seed"),
+             count = f.int_attribute("/", "count");
+  const auto v_min = f.double_attribute("/", "v_min_m_s"), v_max = f.double_attribute("/", "v_max_m_s");
+  const auto digest = f.string_attribute("/", "body_digest");
+  if (!headings || !speeds || !seed || !count || !v_min || !v_max || !digest || *headings < 1 || *speeds < 1) {
+    throw InputError(file, "sample file lacks its action grid, seed or body digest (not written by a complete run)");
+  }
+  SampleFileInfo info;
+  info.grid.headings = static_cast<int>(*headings);
+  info.grid.speeds = static_cast<int>(*speeds);
+  info.grid.v_min_m_s = *v_min;
+  info.grid.v_max_m_s = *v_max;
+  info.seed = static_cast<std::uint64_t>(*seed);
+  info.count = *count;
+  info.body_digest = *digest;
+  return info;
+}
+
 }  // namespace hopnav::rl

@@ -203,6 +203,60 @@ Eigen::MatrixXd site_features(const std::vector<Eigen::VectorXd>& distances, con
   return v;
 }
 
+/// The bearing features of each site (geodesic-bearing): with β the angle, in a vertex's launch
+/// frame, from the heading reference e1 to the direction of steepest descent of the site's
+/// geodesic distance (the way to the site along the surface): cos β, sin β, each alone, times
+/// exp(−d / 4ρ) and times d / d_max. A hop's heading ψ is measured from the same e1, so
+/// cos(ψ − β) = cos ψ cos β + sin ψ sin β is linear in these: one parameter vector per action
+/// can say "toward the site", near and far.
+Eigen::MatrixXd bearing_features(const mesh::TriMesh& m, const mesh::Vertices& normals, const Eigen::Vector3d& axis,
+                                 const std::vector<Eigen::VectorXd>& distances, const std::vector<Site>& sites) {
+  const Eigen::Index n = m.num_vertices();
+  Eigen::MatrixXd v(n, static_cast<Eigen::Index>(6 * sites.size()));
+  // The launch frame's reference at each vertex (HopSimulator::launch_frame's rule).
+  mesh::Vertices e1(n, 3), e2(n, 3);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Vector3d nv = normals.row(i).transpose();
+    Eigen::Vector3d r = Eigen::Vector3d::UnitX();
+    for (const Eigen::Vector3d& a : {axis, Eigen::Vector3d(Eigen::Vector3d::UnitX()), Eigen::Vector3d(Eigen::Vector3d::UnitY())}) {
+      const Eigen::Vector3d t = a - a.dot(nv) * nv;
+      if (t.norm() > 1e-3) {
+        r = t.normalized();
+        break;
+      }
+    }
+    e1.row(i) = r.transpose();
+    e2.row(i) = nv.cross(r).transpose();
+  }
+  for (std::size_t s = 0; s < sites.size(); ++s) {
+    const Eigen::VectorXd& d = distances[s];
+    // Area-weighted per-face gradients ∇d = Σ d_v (n̂ × e_v) / 2A, gathered at the vertices.
+    mesh::Vertices grad = mesh::Vertices::Zero(n, 3);
+    for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
+      const int i = m.faces(f, 0), j = m.faces(f, 1), k = m.faces(f, 2);
+      const Eigen::Vector3d pi = m.vertices.row(i), pj = m.vertices.row(j), pk = m.vertices.row(k);
+      const Eigen::Vector3d nn = (pj - pi).cross(pk - pi);
+      const double twice_area = nn.norm();
+      if (twice_area <= 0.0) continue;
+      const Eigen::Vector3d nh = nn / twice_area;
+      const Eigen::Vector3d g = (d(i) * nh.cross(pk - pj) + d(j) * nh.cross(pi - pk) + d(k) * nh.cross(pj - pi)) / twice_area;
+      for (const int q : {i, j, k}) grad.row(q) += (0.5 * twice_area) * g.transpose();
+    }
+    const double rho = sites[s].radius_m, d_max = std::max(d.maxCoeff(), 1e-9);
+    const auto c = static_cast<Eigen::Index>(6 * s);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const Eigen::Vector3d nv = normals.row(i).transpose();
+      Eigen::Vector3d t = -grad.row(i).transpose();
+      t -= t.dot(nv) * nv;
+      const double len = t.norm();
+      const double cb = len > 1e-12 ? t.dot(e1.row(i).transpose()) / len : 0.0, sb = len > 1e-12 ? t.dot(e2.row(i).transpose()) / len : 0.0;
+      const double near = std::exp(-d(i) / (4.0 * rho)), far = d(i) / d_max;
+      v.row(i).segment(c, 6) << cb, sb, cb * near, sb * near, cb * far, sb * far;
+    }
+  }
+  return v;
+}
+
 std::vector<std::string> indexed(const std::string& base, Eigen::Index count) {
   std::vector<std::string> out;
   for (Eigen::Index k = 0; k < count; ++k) out.push_back(base + "[" + std::to_string(k) + "]");
@@ -219,7 +273,8 @@ std::vector<std::string> site_names(const std::string& base, std::size_t sites) 
 
 }  // namespace
 
-FeatureMap::FeatureMap(const std::string& spec, const SurfaceData& data, const raycast::Scene& scene, const std::vector<Site>& sites)
+FeatureMap::FeatureMap(const std::string& spec, const SurfaceData& data, const raycast::Scene& scene, const std::vector<Site>& sites,
+                       const Eigen::Vector3d& heading_axis)
     : impl_(std::make_unique<Impl>()) {
   Impl& s = *impl_;
   s.spec = spec;
@@ -242,6 +297,19 @@ FeatureMap::FeatureMap(const std::string& spec, const SurfaceData& data, const r
     site.centre = scene.closest_point(site.centre)->point;
   }
   std::unique_ptr<GeodesicSolver> geodesics;
+  std::vector<Eigen::VectorXd> distances;  // per site, per vertex; computed once when a family needs them
+  auto site_distances = [&]() -> const std::vector<Eigen::VectorXd>& {
+    if (distances.empty()) {
+      geodesics = std::make_unique<GeodesicSolver>(m);
+      for (const Site& site : snapped) {
+        const auto c = scene.closest_point(site.centre);
+        Eigen::Index corner = 0;
+        c->barycentric.maxCoeff(&corner);
+        distances.push_back(geodesics->distances_from(m.faces(c->face, corner)));
+      }
+    }
+    return distances;
+  };
   for (const std::string& text : split_terms(spec)) {
     const auto colon = text.find(':');
     const std::string family = text.substr(0, colon);
@@ -263,17 +331,18 @@ FeatureMap::FeatureMap(const std::string& spec, const SurfaceData& data, const r
         t.kind = Term::Kind::euclid;
         t.sites = snapped;
       } else {
-        if (!geodesics) geodesics = std::make_unique<GeodesicSolver>(m);
-        std::vector<Eigen::VectorXd> d;
-        for (const Site& site : snapped) {
-          const auto c = scene.closest_point(site.centre);
-          Eigen::Index corner = 0;
-          c->barycentric.maxCoeff(&corner);
-          d.push_back(geodesics->distances_from(m.faces(c->face, corner)));
-        }
-        t.vertex_values = site_features(d, snapped);
+        t.vertex_values = site_features(site_distances(), snapped);
       }
       t.names = site_names(family == "euclid-sites" ? "euclid" : "geodesic", snapped.size());
+    } else if (family == "geodesic-bearing") {
+      needs_no_arg();
+      if (snapped.empty()) throw InputError("features", "'" + text + "' needs goal or hazard sites");
+      t.vertex_values = bearing_features(m, data.slope.normal, heading_axis, site_distances(), snapped);
+      for (std::size_t q = 0; q < snapped.size(); ++q) {
+        for (const char* kind : {"cos", "sin", "cos_near", "sin_near", "cos_far", "sin_far"}) {
+          t.names.push_back("bearing[" + std::to_string(q) + "]." + kind);
+        }
+      }
     } else if (family == "uv-monomials") {
       // Per face corner: across the seam a vertex has one uv per side, and a face must use its own.
       const Eigen::MatrixX2d& uv = data.parametrization.corner_uv;
@@ -318,7 +387,7 @@ FeatureMap::FeatureMap(const std::string& spec, const SurfaceData& data, const r
       if (open == std::string::npos || arg.back() != ')') throw InputError("features", "'" + text + "': expected pca:N(SPEC)");
       const int count = parse_int(arg.substr(0, open), text);
       t.kind = Term::Kind::pca;
-      t.inner = std::make_unique<FeatureMap>(arg.substr(open + 1, arg.size() - open - 2), data, scene, sites);
+      t.inner = std::make_unique<FeatureMap>(arg.substr(open + 1, arg.size() - open - 2), data, scene, sites, heading_axis);
       const Eigen::MatrixXd f = t.inner->at_vertices().rightCols(t.inner->size() - 1);
       if (count > f.cols()) throw InputError("features", "'" + text + "': more components than inner features");
       // Area-weighted covariance over the surface (vertex masses), so dense patches do not dominate.

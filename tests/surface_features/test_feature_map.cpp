@@ -4,6 +4,7 @@
 
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
 #include "hopnav/mesh/error.hpp"
+#include "hopnav/mesh/generate.hpp"
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/mesh/surface_sampling.hpp"
 #include "hopnav/raycast/scene.hpp"
@@ -122,4 +123,38 @@ TEST(FeatureMap, BadSpecsAreInputErrors) {
   SurfaceData no_uv = b->data;
   no_uv.uv.resize(0, 2);
   EXPECT_THROW(FeatureMap("uv-monomials:2", no_uv, *b->scene), InputError);
+}
+
+TEST(FeatureMap, GeodesicBearingPointsAlongTheGeodesicInTheLaunchFrame) {
+  // A sphere R = 100 m spinning about +z, one site on the equator at +x. At (0, ±R, 0) the
+  // geodesic toward the site runs along the equator (+x); the launch frame there has e1 = +z
+  // (north) and e2 = n × e1 = ±x, so β = ±90°: cos β = 0, sin β = ±1. The features are scaled
+  // over the vertices, where cos and sin both run through [−1, 1]: 0 → 0.5, ±1 → 1 or 0.
+  mesh::TriMesh m = mesh::geodesic_sphere(24);
+  m.vertices *= 100.0;
+  const dynamics::PolyhedralGravity field(m, 2000.0);
+  SurfaceDataOptions options;
+  options.spectral.count = 4;
+  options.parametrize = false;
+  const SurfaceData data = compute_surface_data(m, field, dynamics::Rotation::from_period(3600.0 * 10), options);
+  const raycast::Scene scene(m);
+  const FeatureMap map("geodesic-bearing", data, scene, {{Eigen::Vector3d(100, 0, 0), 5.0}}, Eigen::Vector3d::UnitZ());
+  ASSERT_EQ(map.size(), 7);
+  EXPECT_EQ(map.names()[1], "bearing[0].cos");
+  EXPECT_EQ(map.names()[2], "bearing[0].sin");
+  StateRows s(3, 3);
+  s << 0, 100, 0, 0, -100, 0, 70.7, 0, 70.7;
+  const Eigen::MatrixXd f = map.evaluate(s);
+  EXPECT_NEAR(f(0, 1), 0.5, 0.05);
+  EXPECT_NEAR(f(0, 2), 1.0, 0.05);
+  EXPECT_NEAR(f(1, 1), 0.5, 0.05);
+  EXPECT_NEAR(f(1, 2), 0.0, 0.05);
+  // 45° north of the site the way heads due south: cos β = −1.
+  EXPECT_NEAR(f(2, 1), 0.0, 0.05);
+  EXPECT_NEAR(f(2, 2), 0.5, 0.05);
+  // With the heading reference along +x instead, the same point's bearing rotates by 90°.
+  const FeatureMap other("geodesic-bearing", data, scene, {{Eigen::Vector3d(100, 0, 0), 5.0}}, Eigen::Vector3d::UnitX());
+  const Eigen::MatrixXd g = other.evaluate(s);
+  EXPECT_NEAR(g(0, 1), 1.0, 0.05);  // at +y the reference is +x: straight toward the site
+  EXPECT_THROW(FeatureMap("geodesic-bearing", data, scene), InputError);  // needs a site
 }

@@ -88,4 +88,13 @@ bool run_sampling(const dynamics::HopSimulator& sim, const surface_features::Sur
 /// Reads a sample file written by run_sampling (InputError naming the file when it is not one).
 HopSamples read_samples(const std::filesystem::path& path);
 
+/// How a sample file was made (its root attributes).
+struct SampleFileInfo {
+  ActionGrid grid;
+  std::uint64_t seed = 0;
+  std::int64_t count = 0;
+  std::string body_digest;  ///< mesh_digest of the body's mesh
+};
+SampleFileInfo read_sample_info(const std::filesystem::path& path);
+
 }  // namespace hopnav::rl

@@ -2,6 +2,7 @@
 /// The per-body HDF5 file `hopnav preprocess` writes and every later stage reads. Layout in
 /// docs/formats.md.
 #include <Eigen/Core>
+#include <cmath>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -25,6 +26,12 @@ struct BodyParameters {
   std::string source_digest;                       ///< mesh_digest of the (repaired) shape in metres
   std::string units_line;                          ///< what the loader assumed about the input's units
 };
+
+/// The hop simulator's heading reference for this body (body frame, unit): the spin axis, or +x
+/// when the body does not rotate (HopSimulator::launch_frame).
+inline Eigen::Vector3d heading_axis(const BodyParameters& p) {
+  return p.period_s > 0.0 && std::isfinite(p.period_s) ? Eigen::Vector3d(p.spin_axis.normalized()) : Eigen::Vector3d::UnitX();
+}
 
 /// Writes a complete body file atomically (temporary file, renamed when complete): parameters,
 /// mesh, the cached gravity field (if given), surface data, stage timings.

@@ -1,0 +1,122 @@
+// hopnav evaluate BODY --scenario FILE[:NAME] --policy POLICY.h5|heuristic|random: Monte Carlo
+// episodes and their statistics.
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <iostream>
+
+#include <fmt/format.h>
+
+#include "body_context.hpp"
+#include "cli.hpp"
+#include "hopnav/mesh/error.hpp"
+#include "hopnav/mesh/file_io.hpp"
+#include "hopnav/rl/evaluate.hpp"
+#include "hopnav/rl/policy_file.hpp"
+
+namespace hopnav::app {
+namespace {
+
+struct EvaluateArgs {
+  std::string body, scenario, policy, json;
+  ThreadsOption threads;
+  int runs = 1000;
+  std::uint64_t seed = 1;
+};
+
+nlohmann::json number(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
+nlohmann::json interval(const rl::Estimate& e) { return {number(e.lo), number(e.hi)}; }
+
+std::string pct(const rl::Estimate& e) { return fmt::format("{:.1f}% [{:.1f}, {:.1f}]", 100 * e.value, 100 * e.lo, 100 * e.hi); }
+std::string hours(const rl::Estimate& e) {
+  return std::isfinite(e.value) ? fmt::format("{:.2f} [{:.2f}, {:.2f}]", e.value, e.lo, e.hi) : std::string("-");
+}
+
+bool same_sites(const std::vector<surface_features::Site>& a, const std::vector<surface_features::Site>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if ((a[i].centre - b[i].centre).norm() > 1e-9 || std::abs(a[i].radius_m - b[i].radius_m) > 1e-12) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+Command add_evaluate(CLI::App& root) {
+  auto a = std::make_shared<EvaluateArgs>();
+  CLI::App* app = root.add_subcommand("evaluate", "Monte Carlo evaluation of a policy in a scenario (success, time, hazards, escapes)");
+  app->add_option("body", a->body, "Body file from hopnav preprocess")->required();
+  app->add_option("--scenario", a->scenario, "Scenario: FILE.toml[:NAME]")->required();
+  app->add_option("--policy", a->policy, "POLICY.h5 from hopnav train, or heuristic, or random")->required();
+  app->add_option("--runs", a->runs, "Episodes")->default_val(1000)->check(CLI::Range(1, 10000000));
+  app->add_option("--seed", a->seed, "Seed: episode r is a pure function of (seed, r), apart from every training stream")->default_val(1);
+  app->add_option("--json", a->json, "Also write the statistics as JSON here");
+  a->threads.add_to(*app);
+  return {app, [a] {
+            if (!a->json.empty()) require_output_folder(a->json);
+            ThreadLimit limit(a->threads.threads);
+            const rl::Scenario scenario = rl::load_scenario(a->scenario);
+            const BodyContext ctx = open_body(a->body, true);
+            rl::check_scenario_body(scenario, ctx.body.parameters.source_file);
+            const surface_features::SurfaceData& data = ctx.body.data;
+            std::unique_ptr<surface_features::FeatureMap> features;
+            std::unique_ptr<rl::Policy> policy;
+            if (a->policy == "heuristic" || a->policy == "random") {
+              const rl::ActionGrid grid = rl::default_action_grid(data, scenario.headings, scenario.speeds);
+              if (a->policy == "random") {
+                policy = std::make_unique<rl::RandomPolicy>(grid);
+              } else {
+                std::vector<Eigen::Vector3d> goals;
+                for (const auto& g : scenario.goals) goals.push_back(ctx.sim->rest_point_near(g.centre).surface);
+                rl::HeuristicOptions h;
+                h.v_max_m_s = grid.v_max_m_s;
+                policy = std::make_unique<rl::HeuristicPolicy>(*ctx.sim, goals, h);
+              }
+            } else {
+              const rl::PolicyFile p = rl::load_policy_file(a->policy);
+              if (p.body_digest != mesh::mesh_digest(data.mesh)) throw InputError(a->policy, "was trained on another body (mesh digests differ)");
+              if (!same_sites(p.sites, scenario.sites())) {
+                throw InputError(a->policy, "was trained for scenario '" + p.scenario + "', whose goals and hazards differ from '" + scenario.name + "'");
+              }
+              features = std::make_unique<surface_features::FeatureMap>(p.features, data, ctx.sim->scene(), p.sites,
+                                                                        surface_features::heading_axis(ctx.body.parameters));
+              policy = std::make_unique<rl::LearnedPolicy>(*features, p.theta, p.grid);
+            }
+            status(fmt::format("{}: scenario {} ({} goal, {} hazard regions), {} runs, seed {}, horizon {:.1f} h", a->policy, scenario.name,
+                               scenario.goals.size(), scenario.hazards.size(), a->runs, a->seed, scenario.horizon_s / 3600.0));
+            rl::EvaluationOptions options;
+            options.runs = a->runs;
+            options.seed = a->seed;
+            const rl::Episodes episodes = rl::run_episodes(*ctx.sim, scenario, *policy, options);
+            const rl::EvaluationSummary s = rl::summarize(episodes);
+            std::cout << "| scenario | policy | runs | success | mean time (h) | median time (h) | hazard | escape | timeout | mean hops |\n"
+                      << "|---|---|---|---|---|---|---|---|---|---|\n"
+                      << fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1f} [{:.1f}, {:.1f}] |\n", scenario.name, a->policy, s.runs,
+                                     pct(s.success), hours(s.mean_time_h), hours(s.median_time_h), pct(s.hazard), pct(s.escape), pct(s.timeout),
+                                     s.mean_hops.value, s.mean_hops.lo, s.mean_hops.hi);
+            if (!a->json.empty()) {
+              const nlohmann::json j = {{"scenario", scenario.name},
+                                        {"policy", a->policy},
+                                        {"seed", a->seed},
+                                        {"runs", s.runs},
+                                        {"success", number(s.success.value)},
+                                        {"success_ci", interval(s.success)},
+                                        {"mean_time_h", number(s.mean_time_h.value)},
+                                        {"mean_time_ci", interval(s.mean_time_h)},
+                                        {"median_time_h", number(s.median_time_h.value)},
+                                        {"median_time_ci", interval(s.median_time_h)},
+                                        {"hazard", number(s.hazard.value)},
+                                        {"hazard_ci", interval(s.hazard)},
+                                        {"escape", number(s.escape.value)},
+                                        {"escape_ci", interval(s.escape)},
+                                        {"timeout", number(s.timeout.value)},
+                                        {"timeout_ci", interval(s.timeout)},
+                                        {"mean_hops", number(s.mean_hops.value)},
+                                        {"mean_hops_ci", interval(s.mean_hops)},
+                                        {"horizon_h", scenario.horizon_s / 3600.0}};
+              mesh::write_file_atomically(a->json, j.dump(2) + "\n");
+            }
+          }};
+}
+
+}  // namespace hopnav::app

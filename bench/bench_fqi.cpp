@@ -1,0 +1,60 @@
+// Fitted Q-iteration at the size the issue names: 500,000 samples × 80 actions × 60 features.
+// The data are synthetic (features uniform in [0, 1] like hopnav's normalized features, next
+// states another row's features, rewards and terminal flags like a hop dataset's): the cost of
+// an iteration depends only on the sizes.
+#include <benchmark/benchmark.h>
+
+#include "hopnav/mesh/random.hpp"
+#include "hopnav/rl/fqi.hpp"
+
+namespace {
+
+hopnav::rl::FqiData synthetic(Eigen::Index n, Eigen::Index f, int actions) {
+  hopnav::mesh::Rng rng(7);
+  hopnav::rl::FqiData d;
+  d.phi.resize(n, f);
+  for (Eigen::Index j = 0; j < f; ++j) {
+    for (Eigen::Index i = 0; i < n; ++i) d.phi(i, j) = j == 0 ? 1.0 : rng.uniform();
+  }
+  d.phi_next.resize(n, f);
+  for (Eigen::Index i = 0; i < n; ++i) d.phi_next.row(i) = d.phi.row(static_cast<Eigen::Index>(rng.below(static_cast<std::uint64_t>(n))));
+  d.action.resize(n);
+  d.reward.resize(n);
+  d.terminal.resize(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    d.action(i) = static_cast<int>(rng.below(static_cast<std::uint64_t>(actions)));
+    const double u = rng.uniform();
+    d.terminal(i) = u < 0.05 ? 1 : 0;
+    d.reward(i) = -0.1 * rng.uniform() + (u < 0.03 ? 1.0 : u < 0.05 ? -1.0 : 0.0);
+  }
+  d.actions = actions;
+  return d;
+}
+
+/// Seconds per FQI iteration (the factorizations once, outside the timing: they are reported as
+/// the "setup_s" counter).
+void BM_FqiIteration(benchmark::State& state) {
+  const auto n = static_cast<Eigen::Index>(state.range(0));
+  const auto f = static_cast<Eigen::Index>(state.range(1));
+  const hopnav::rl::FqiData data = synthetic(n, f, 80);
+  hopnav::rl::FqiOptions o;
+  o.max_iterations = 10;
+  o.tolerance = 1e-300;  // run all ten
+  double setup = 0.0, per_iteration = 0.0;
+  for (auto _ : state) {
+    const hopnav::rl::FqiResult r = hopnav::rl::fitted_q_iteration(data, o);
+    setup = r.setup_seconds;
+    double sum = 0.0;
+    for (const auto& it : r.history) sum += it.seconds;
+    per_iteration = sum / static_cast<double>(r.history.size());
+    benchmark::DoNotOptimize(r.theta.data());
+  }
+  state.counters["s_per_iteration"] = per_iteration;
+  state.counters["setup_s"] = setup;
+}
+BENCHMARK(BM_FqiIteration)->Args({500000, 60})->Args({500000, 30})->Args({100000, 60})->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3)
+    ->ReportAggregatesOnly(false);
+
+}  // namespace
+
+BENCHMARK_MAIN();

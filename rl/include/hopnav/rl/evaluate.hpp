@@ -1,0 +1,49 @@
+#pragma once
+/// Monte Carlo evaluation of a policy in a scenario: independent episodes from the start point
+/// until a goal, a hazard, an escape or the horizon.
+#include <Eigen/Core>
+#include <cstdint>
+
+#include "hopnav/dynamics/hop.hpp"
+#include "hopnav/rl/policy.hpp"
+#include "hopnav/rl/scenario.hpp"
+#include "hopnav/rl/transitions.hpp"
+
+namespace hopnav::rl {
+
+struct EvaluationOptions {
+  int runs = 1000;
+  /// Episode r draws its hops from streams derived from (seed, r) in a domain of their own
+  /// (mixed with a tag), so they never repeat the training dataset's streams (seed, i).
+  std::uint64_t seed = 1;
+  int max_hops = 10000;  ///< an episode still going after this many hops is a timeout
+};
+
+/// One row per episode.
+struct Episodes {
+  Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1> event;  ///< HopEvent: goal (success), hazard, escape or timeout
+  Eigen::VectorXd time_s;   ///< episode time at its end [s]
+  Eigen::VectorXi hops;
+  [[nodiscard]] Eigen::Index rows() const { return event.size(); }
+};
+
+/// Runs the episodes in parallel; episode r is a pure function of (seed, r): the same whatever
+/// the thread count. Throws InputError when the start point lies in a goal or hazard.
+Episodes run_episodes(const dynamics::HopSimulator& sim, const Scenario& scenario, const Policy& policy, const EvaluationOptions& options);
+
+/// An estimate with its 95 % interval.
+struct Estimate {
+  double value = 0.0, lo = 0.0, hi = 0.0;
+};
+
+/// Rates are fractions with Wilson score intervals; the mean time (of successes) and mean hops
+/// (of all episodes) have normal intervals; the median time a distribution-free order-statistic
+/// interval. Times in hours; NaN where there is no success.
+struct EvaluationSummary {
+  int runs = 0;
+  Estimate success, hazard, escape, timeout;
+  Estimate mean_time_h, median_time_h, mean_hops;
+};
+EvaluationSummary summarize(const Episodes& episodes);
+
+}  // namespace hopnav::rl

@@ -1,0 +1,99 @@
+#pragma once
+/// Hop policies: learned (greedy in a linear Q), the reference work's "hop toward the goal"
+/// heuristic, and random; and the per-facet lookup table a rover would carry.
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+
+#include "hopnav/dynamics/hop.hpp"
+#include "hopnav/mesh/random.hpp"
+#include "hopnav/rl/hop_dataset.hpp"
+#include "hopnav/surface_features/feature_map.hpp"
+
+namespace hopnav::rl {
+
+/// A commanded hop: heading ψ [deg] in the launch frame and speed [m/s]; `action` is the grid
+/// action it came from (−1 for a continuous command).
+struct HopCommand {
+  double psi_deg = 0.0;
+  double speed_m_s = 0.0;
+  int action = -1;
+};
+
+/// A policy: a function of the rest state. act() must be thread-safe; `rng` is the episode's own
+/// stream for policies that draw.
+class Policy {
+ public:
+  virtual ~Policy() = default;
+  [[nodiscard]] virtual HopCommand act(const dynamics::RestPoint& rest, mesh::Rng& rng) const = 0;
+  [[nodiscard]] virtual std::string name() const = 0;
+};
+
+/// The heuristic's hop, pure geometry: in the plane through `position`, `goal` and the gravity
+/// vector `gravity` [m/s², rotating frame, effective], the launch `direction` (unit) at
+/// `elevation_deg` from `normal`, leaning toward the goal, and the speed [m/s] that reaches the
+/// goal by planar projectile motion under constant gravity, capped at `speed_cap` (also when the
+/// goal cannot be reached at that elevation). `reachable` is false when the cap was forced.
+struct HeuristicHop {
+  Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();
+  double speed_m_s = 0.0;
+  bool reachable = false;
+};
+HeuristicHop heuristic_hop(const Eigen::Vector3d& position, const Eigen::Vector3d& normal, const Eigen::Vector3d& gravity,
+                           const Eigen::Vector3d& goal, double elevation_deg, double speed_cap);
+
+struct HeuristicOptions {
+  double v_max_m_s = 0.0;  ///< the largest speed [m/s] (the action grid's)
+  /// Also cap at the local escape speed √(2 U_eff) (U_eff = U + ½|ω×r|², U > 0 convention).
+  bool cap_at_escape = true;
+};
+
+/// "Hop toward the goal" (Hockman & Pavone 2017): heuristic_hop with the local effective gravity
+/// g − ω×(ω×r), toward the nearest goal centre, flown as a continuous (ψ, v) command.
+class HeuristicPolicy final : public Policy {
+ public:
+  /// `sim` must outlive the policy; goals [m, body frame].
+  HeuristicPolicy(const dynamics::HopSimulator& sim, std::vector<Eigen::Vector3d> goals, const HeuristicOptions& options);
+  [[nodiscard]] HopCommand act(const dynamics::RestPoint& rest, mesh::Rng& rng) const override;
+  [[nodiscard]] std::string name() const override { return "heuristic"; }
+
+ private:
+  const dynamics::HopSimulator& sim_;
+  std::vector<Eigen::Vector3d> goals_;
+  HeuristicOptions options_;
+};
+
+/// A uniformly random grid action every hop (a sanity floor).
+class RandomPolicy final : public Policy {
+ public:
+  explicit RandomPolicy(const ActionGrid& grid) : grid_(grid) {}
+  [[nodiscard]] HopCommand act(const dynamics::RestPoint& rest, mesh::Rng& rng) const override;
+  [[nodiscard]] std::string name() const override { return "random"; }
+
+ private:
+  ActionGrid grid_;
+};
+
+/// Greedy in Q(s, a) = φ(s)ᵀθ_a over the grid actions.
+class LearnedPolicy final : public Policy {
+ public:
+  /// `features` must outlive the policy; theta is F × grid.size().
+  LearnedPolicy(const surface_features::FeatureMap& features, Eigen::MatrixXd theta, const ActionGrid& grid);
+  [[nodiscard]] HopCommand act(const dynamics::RestPoint& rest, mesh::Rng& rng) const override;
+  [[nodiscard]] std::string name() const override { return "learned"; }
+
+ private:
+  const surface_features::FeatureMap& features_;
+  Eigen::MatrixXd theta_;
+  ActionGrid grid_;
+};
+
+/// The onboard table: per facet (at its centroid) the best grid action and its value
+/// max(0, max_a Q).
+struct FacetTable {
+  Eigen::VectorXi best_action;
+  Eigen::VectorXd value;
+};
+FacetTable facet_table(const surface_features::FeatureMap& features, const Eigen::MatrixXd& theta, const mesh::TriMesh& mesh);
+
+}  // namespace hopnav::rl

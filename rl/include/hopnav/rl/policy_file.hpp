@@ -1,0 +1,48 @@
+#pragma once
+/// The policy file `hopnav train` writes (HDF5; layout in docs/formats.md): the learned
+/// parameters, how they were made, their training history and the per-facet onboard table.
+#include <Eigen/Core>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "hopnav/rl/fqi.hpp"
+#include "hopnav/rl/hop_dataset.hpp"
+#include "hopnav/rl/policy.hpp"
+#include "hopnav/surface_features/feature_map.hpp"
+
+namespace hopnav::rl {
+
+/// One candidate feature set tried during selection.
+struct FeatureCandidate {
+  std::string spec;
+  int features = 0;
+  int iterations = 0;
+  double train_residual = 0.0, holdout_residual = 0.0;  ///< at the last iteration
+};
+
+struct PolicyFile {
+  std::string scenario, scenario_file, body_digest, samples_file;
+  std::string features;                      ///< the feature spec chosen
+  std::vector<std::string> feature_names;
+  std::vector<surface_features::Site> sites;  ///< the feature map's sites (goals, then hazards)
+  std::uint64_t sample_seed = 0;
+  std::int64_t transitions = 0;
+  ActionGrid grid;
+  double gamma = 0.99, t_max_s = 0.0;
+  Eigen::MatrixXd theta;                     ///< F × A
+  FqiOptions fqi;
+  std::vector<FqiIteration> history;
+  std::vector<double> start_value;           ///< V(start) after each iteration (convergence data)
+  bool converged = false;
+  std::vector<FeatureCandidate> candidates;  ///< selection, in the order tried
+  FacetTable table;                          ///< per facet of the body mesh
+};
+
+/// Writes atomically (temporary file, renamed when complete).
+void save_policy_file(const std::filesystem::path& path, const PolicyFile& policy);
+/// Throws InputError naming the file when it is missing, not a policy file or inconsistent.
+PolicyFile load_policy_file(const std::filesystem::path& path);
+
+}  // namespace hopnav::rl

@@ -1,0 +1,55 @@
+#pragma once
+/// Scenarios: where the rover starts, where it must go, what it must avoid, and how to learn it.
+#include <Eigen/Core>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hopnav/rl/fqi.hpp"
+#include "hopnav/surface_features/feature_map.hpp"
+
+namespace hopnav::rl {
+
+/// One scenario, SI inside. TOML layout in docs/scenarios.md (keys carry their units: _m, _hours).
+struct Scenario {
+  std::string name;
+  std::string description;
+  std::string file;   ///< the TOML file it came from
+  /// File name of the shape model the sites were chosen on (empty: any); a body file made from
+  /// another shape is refused.
+  std::string shape;
+  Eigen::Vector3d start = Eigen::Vector3d::Zero();  ///< [m, body frame], snapped to the surface
+  std::vector<surface_features::Site> goals, hazards;  ///< balls [m, body frame]
+  double t_max_s = 8.0 * 3600.0;     ///< reward −t/t_max per hop
+  double horizon_s = 24.0 * 3600.0;  ///< evaluation horizon
+  double gamma = 0.99;
+  int headings = 8, speeds = 10;     ///< the action grid (speeds from the body, see default_action_grid)
+  /// Grid speeds below this [m/s] are left out of learning and of the learned policy (0: none).
+  /// The slowest hops move the rover about a metre for a few minutes: their Q is a near copy of
+  /// the state's own value, and wherever the fit overestimates that value a greedy policy keeps
+  /// choosing them and stalls (seen on Itokawa: up to 16 % of runs timed out).
+  double min_speed_m_s = 0.0;
+  std::string features = "geodesic-sites+laplacian:16+slope+geopotential";
+  /// Candidate feature specs for selection by held-out Bellman error (empty: just `features`).
+  std::vector<std::string> feature_candidates;
+  FqiOptions fqi;
+
+  /// The feature map's sites: goals, then hazards.
+  [[nodiscard]] std::vector<surface_features::Site> sites() const;
+};
+
+/// Reads scenario `name` from a TOML file; "FILE:NAME" in `reference` selects it, a plain FILE is
+/// allowed when the file holds exactly one scenario. Every key of [defaults] may be overridden
+/// in a scenario's own table. Throws InputError naming the file (and line, for syntax errors) for
+/// a missing file, bad TOML, an unknown key, a missing or bad value, or an unknown scenario.
+Scenario load_scenario(const std::string& reference);
+
+/// The scenarios a file defines, in file order.
+std::vector<std::string> scenario_names(const std::filesystem::path& file);
+
+/// Throws InputError unless the body made from `body_source` (its shape file path) is the one the
+/// scenario was written for.
+void check_scenario_body(const Scenario& scenario, const std::string& body_source);
+
+}  // namespace hopnav::rl

@@ -1,0 +1,119 @@
+#include "hopnav/rl/evaluate.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <tbb/parallel_for.h>
+#include <vector>
+
+#include "hopnav/mesh/error.hpp"
+
+namespace hopnav::rl {
+namespace {
+
+constexpr std::uint64_t kEvaluationTag = 0xe7a1'0a7e'5eed'0001ULL;
+constexpr std::uint64_t kPolicyTag = 0x9011'c7a9'0000'0002ULL;
+constexpr double kZ = 1.959963984540054;  // two-sided 95 %
+
+Estimate wilson(Eigen::Index k, Eigen::Index n) {
+  if (n == 0) return {std::nan(""), std::nan(""), std::nan("")};
+  const double p = static_cast<double>(k) / static_cast<double>(n), nn = static_cast<double>(n), z2 = kZ * kZ;
+  const double centre = (p + z2 / (2.0 * nn)) / (1.0 + z2 / nn);
+  const double half = kZ * std::sqrt(p * (1.0 - p) / nn + z2 / (4.0 * nn * nn)) / (1.0 + z2 / nn);
+  return {p, std::max(0.0, centre - half), std::min(1.0, centre + half)};
+}
+
+Estimate mean_interval(const std::vector<double>& x) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (x.empty()) return {nan, nan, nan};
+  double mean = 0.0;
+  for (const double v : x) mean += v;
+  mean /= static_cast<double>(x.size());
+  if (x.size() < 2) return {mean, nan, nan};
+  double ss = 0.0;
+  for (const double v : x) ss += (v - mean) * (v - mean);
+  const double half = kZ * std::sqrt(ss / static_cast<double>(x.size() - 1) / static_cast<double>(x.size()));
+  return {mean, mean - half, mean + half};
+}
+
+/// Median with the order statistics j, k such that P(x_(j) ≤ median ≤ x_(k)) ≈ 95 % (normal
+/// approximation of the binomial).
+Estimate median_interval(std::vector<double> x) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (x.empty()) return {nan, nan, nan};
+  std::sort(x.begin(), x.end());
+  const auto n = static_cast<double>(x.size());
+  const double median = x.size() % 2 ? x[x.size() / 2] : 0.5 * (x[x.size() / 2 - 1] + x[x.size() / 2]);
+  const double half = kZ * std::sqrt(n) / 2.0;
+  const auto lo = static_cast<std::ptrdiff_t>(std::floor(n / 2.0 - half)) - 1;  // 0-based
+  const auto hi = static_cast<std::ptrdiff_t>(std::ceil(n / 2.0 + half));
+  const auto last = static_cast<std::ptrdiff_t>(x.size()) - 1;
+  return {median, x[static_cast<std::size_t>(std::clamp<std::ptrdiff_t>(lo, 0, last))], x[static_cast<std::size_t>(std::clamp<std::ptrdiff_t>(hi, 0, last))]};
+}
+
+}  // namespace
+
+Episodes run_episodes(const dynamics::HopSimulator& sim, const Scenario& scenario, const Policy& policy, const EvaluationOptions& options) {
+  if (options.runs < 1 || options.max_hops < 1) throw InputError("--runs", "must be positive");
+  const dynamics::RestPoint start = sim.rest_point_near(scenario.start);
+  if (inside_any(scenario.goals, start.surface) || inside_any(scenario.hazards, start.surface)) {
+    throw InputError(scenario.file, "scenario '" + scenario.name + "': the start point lies in a goal or hazard region");
+  }
+  const std::uint64_t hop_seed = mesh::mix64(options.seed ^ kEvaluationTag);
+  const auto max_hops = static_cast<std::uint64_t>(options.max_hops);
+  Episodes e;
+  e.event.resize(options.runs);
+  e.time_s.resize(options.runs);
+  e.hops.resize(options.runs);
+  tbb::parallel_for(0, options.runs, [&](int r) {
+    mesh::Rng rng(options.seed ^ kPolicyTag, static_cast<std::uint64_t>(r));
+    dynamics::RestPoint rest = start;
+    double t = 0.0;
+    HopEvent end = HopEvent::timeout;
+    int hops = 0;
+    while (static_cast<std::uint64_t>(hops) < max_hops) {
+      const HopCommand cmd = policy.act(rest, rng);
+      const dynamics::HopResult h = sim.hop(rest, cmd.psi_deg, cmd.speed_m_s, hop_seed, static_cast<std::uint64_t>(r) * max_hops + static_cast<std::uint64_t>(hops));
+      ++hops;
+      t += h.time_s;
+      if (t > scenario.horizon_s) {
+        t = scenario.horizon_s;
+        end = HopEvent::timeout;
+        break;
+      }
+      const HopEvent ev = classify_hop(scenario, static_cast<std::uint8_t>(h.outcome), h.rest.surface, h.contacts);
+      if (ev != HopEvent::none) {
+        end = ev;
+        break;
+      }
+      rest = h.rest;
+    }
+    e.event(r) = static_cast<std::uint8_t>(end);
+    e.time_s(r) = t;
+    e.hops(r) = hops;
+  });
+  return e;
+}
+
+EvaluationSummary summarize(const Episodes& episodes) {
+  EvaluationSummary s;
+  const Eigen::Index n = episodes.rows();
+  s.runs = static_cast<int>(n);
+  Eigen::Index counts[5] = {0, 0, 0, 0, 0};
+  std::vector<double> times, hops;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    ++counts[std::min<int>(episodes.event(i), 4)];
+    if (episodes.event(i) == static_cast<std::uint8_t>(HopEvent::goal)) times.push_back(episodes.time_s(i) / 3600.0);
+    hops.push_back(static_cast<double>(episodes.hops(i)));
+  }
+  s.success = wilson(counts[static_cast<int>(HopEvent::goal)], n);
+  s.hazard = wilson(counts[static_cast<int>(HopEvent::hazard)], n);
+  s.escape = wilson(counts[static_cast<int>(HopEvent::escape)], n);
+  s.timeout = wilson(counts[static_cast<int>(HopEvent::timeout)], n);
+  s.mean_time_h = mean_interval(times);
+  s.median_time_h = median_interval(times);
+  s.mean_hops = mean_interval(hops);
+  return s;
+}
+
+}  // namespace hopnav::rl

@@ -1,0 +1,119 @@
+#include "hopnav/rl/policy.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "hopnav/mesh/error.hpp"
+#include "hopnav/raycast/scene.hpp"
+#include "hopnav/rl/fqi.hpp"
+
+namespace hopnav::rl {
+
+HeuristicHop heuristic_hop(const Eigen::Vector3d& position, const Eigen::Vector3d& normal, const Eigen::Vector3d& gravity,
+                           const Eigen::Vector3d& goal, double elevation_deg, double speed_cap) {
+  HeuristicHop out;
+  const double g = gravity.norm();
+  const Eigen::Vector3d n = normal.normalized();
+  const Eigen::Vector3d up = g > 0.0 ? Eigen::Vector3d(-gravity / g) : n;
+  const Eigen::Vector3d delta = goal - position;
+  Eigen::Vector3d horizontal = delta - delta.dot(up) * up;
+  if (horizontal.norm() < 1e-9 * std::max(1.0, delta.norm())) {
+    // Goal straight above or below: any vertical plane; take the one holding the normal's lean.
+    horizontal = n - n.dot(up) * up;
+    if (horizontal.norm() < 1e-12) horizontal = up.unitOrthogonal();
+  }
+  const double x = horizontal.norm();
+  const Eigen::Vector3d u2 = horizontal / x;
+  // Directions in the plane: d(β) = cos β · up + sin β · u2; want d·n = cos(elevation).
+  const double a = n.dot(up), b = n.dot(u2);
+  const double r = std::hypot(a, b), beta0 = std::atan2(b, a);
+  const double c = std::cos(elevation_deg * std::numbers::pi / 180.0);
+  // When the normal leans far out of the plane no direction of it makes the exact elevation:
+  // take the closest (the one nearest the normal's lean toward the goal).
+  const double spread = r > 0.0 ? std::acos(std::min(1.0, c / r)) : std::numbers::pi / 2.0;
+  const double b1 = beta0 + spread, b2 = beta0 - spread;
+  const double beta = std::sin(b1) >= std::sin(b2) ? b1 : b2;
+  out.direction = (std::cos(beta) * up + std::sin(beta) * u2).normalized();
+  // Planar projectile: elevation above the horizontal θ = π/2 − β, so cos θ = sin β, tan θ = cot β.
+  const double cos_t = std::sin(beta), tan_t = std::cos(beta) / std::sin(beta);
+  const double y = delta.dot(up);
+  const double lift = x * tan_t - y;
+  if (cos_t > 1e-9 && lift > 0.0 && g > 0.0) {
+    const double v = std::sqrt(g * x * x / (2.0 * cos_t * cos_t * lift));
+    out.reachable = v <= speed_cap;
+    out.speed_m_s = std::min(v, speed_cap);
+  } else {
+    out.speed_m_s = speed_cap;
+  }
+  return out;
+}
+
+HeuristicPolicy::HeuristicPolicy(const dynamics::HopSimulator& sim, std::vector<Eigen::Vector3d> goals, const HeuristicOptions& options)
+    : sim_(sim), goals_(std::move(goals)), options_(options) {
+  if (goals_.empty()) throw InputError("heuristic", "needs a goal");
+  if (!(options_.v_max_m_s > 0.0) || !std::isfinite(options_.v_max_m_s)) throw InputError("heuristic", "v_max must be positive");
+}
+
+HopCommand HeuristicPolicy::act(const dynamics::RestPoint& rest, mesh::Rng& /*rng*/) const {
+  const Eigen::Vector3d& p = rest.position;
+  const Eigen::Vector3d* goal = &goals_.front();
+  for (const Eigen::Vector3d& q : goals_) {
+    if ((q - p).squaredNorm() < (*goal - p).squaredNorm()) goal = &q;
+  }
+  double u = 0.0;
+  Eigen::Vector3d g;
+  sim_.field().potential_acceleration(p, u, g);
+  const dynamics::Rotation& rot = sim_.rotation();
+  const Eigen::Vector3d g_eff = g - rot.omega.cross(rot.omega.cross(p));
+  double cap = options_.v_max_m_s;
+  if (options_.cap_at_escape) cap = std::min(cap, std::sqrt(2.0 * std::max(0.0, u + rot.centrifugal_potential(p))));
+  const HeuristicHop h = heuristic_hop(p, rest.normal, g_eff, *goal, sim_.options().elevation_deg, cap);
+  const dynamics::LaunchFrame frame = sim_.launch_frame(rest);
+  const Eigen::Vector3d t = h.direction - h.direction.dot(frame.normal) * frame.normal;
+  HopCommand cmd;
+  cmd.psi_deg = std::atan2(t.dot(frame.e2), t.dot(frame.e1)) * 180.0 / std::numbers::pi;
+  if (cmd.psi_deg < 0.0) cmd.psi_deg += 360.0;
+  cmd.speed_m_s = h.speed_m_s;
+  return cmd;
+}
+
+HopCommand RandomPolicy::act(const dynamics::RestPoint& /*rest*/, mesh::Rng& rng) const {
+  HopCommand cmd;
+  cmd.action = static_cast<int>(rng.below(static_cast<std::uint64_t>(grid_.size())));
+  cmd.psi_deg = grid_.psi_deg(cmd.action);
+  cmd.speed_m_s = grid_.speed_m_s(cmd.action);
+  return cmd;
+}
+
+LearnedPolicy::LearnedPolicy(const surface_features::FeatureMap& features, Eigen::MatrixXd theta, const ActionGrid& grid)
+    : features_(features), theta_(std::move(theta)), grid_(grid) {
+  if (theta_.rows() != features_.size() || theta_.cols() != grid_.size()) {
+    throw InputError("policy", "parameters do not match the feature map and action grid");
+  }
+}
+
+HopCommand LearnedPolicy::act(const dynamics::RestPoint& rest, mesh::Rng& /*rng*/) const {
+  surface_features::StateRows s(1, 3);
+  s.row(0) = rest.surface.transpose();
+  const Eigen::RowVectorXd q = features_.evaluate(s) * theta_;
+  Eigen::Index a = 0;
+  q.maxCoeff(&a);
+  HopCommand cmd;
+  cmd.action = static_cast<int>(a);
+  cmd.psi_deg = grid_.psi_deg(cmd.action);
+  cmd.speed_m_s = grid_.speed_m_s(cmd.action);
+  return cmd;
+}
+
+FacetTable facet_table(const surface_features::FeatureMap& features, const Eigen::MatrixXd& theta, const mesh::TriMesh& mesh) {
+  surface_features::StateRows centroids(mesh.faces.rows(), 3);
+  for (Eigen::Index f = 0; f < mesh.faces.rows(); ++f) {
+    centroids.row(f) = (mesh.vertices.row(mesh.faces(f, 0)) + mesh.vertices.row(mesh.faces(f, 1)) + mesh.vertices.row(mesh.faces(f, 2))) / 3.0;
+  }
+  FacetTable t;
+  greedy(features.evaluate(centroids), theta, t.value, t.best_action);
+  return t;
+}
+
+}  // namespace hopnav::rl

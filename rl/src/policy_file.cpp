@@ -1,0 +1,168 @@
+#include "hopnav/rl/policy_file.hpp"
+
+#include <sstream>
+
+#include "hopnav/mesh/error.hpp"
+#include "hopnav/mesh/file_io.hpp"
+#include "hopnav/mesh/hdf5_file.hpp"
+#include "hopnav/mesh/version.hpp"
+
+namespace hopnav::rl {
+namespace {
+
+constexpr const char* kFormat = "hopnav-policy";
+constexpr std::int64_t kVersion = 1;
+
+std::string join(const std::vector<std::string>& items) {
+  std::string out;
+  for (const std::string& s : items) out += (out.empty() ? "" : "\n") + s;
+  return out;
+}
+
+std::vector<std::string> split(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) out.push_back(line);
+  return out;
+}
+
+void write_vector(mesh::H5File& f, const std::string& name, const std::vector<double>& v) { f.write(name, v.data(), {v.size()}); }
+
+}  // namespace
+
+void save_policy_file(const std::filesystem::path& path, const PolicyFile& p) {
+  mesh::AtomicFile file(path);
+  {
+    mesh::H5File f(file.temp_path(), mesh::H5File::Mode::create);
+    f.set_attribute("/", "format", std::string(kFormat));
+    f.set_attribute("/", "format_version", kVersion);
+    f.set_attribute("/", "hopnav_version", std::string(hopnav::kVersion));
+    f.set_attribute("/", "scenario", p.scenario);
+    f.set_attribute("/", "scenario_file", p.scenario_file);
+    f.set_attribute("/", "body_digest", p.body_digest);
+    f.set_attribute("/", "samples_file", p.samples_file);
+    f.set_attribute("/", "sample_seed", static_cast<std::int64_t>(p.sample_seed));
+    f.set_attribute("/", "transitions", p.transitions);
+    f.set_attribute("/", "features", p.features);
+    f.set_attribute("/", "feature_names", join(p.feature_names));
+    f.set_attribute("/", "headings", static_cast<std::int64_t>(p.grid.headings));
+    f.set_attribute("/", "speeds", static_cast<std::int64_t>(p.grid.speeds));
+    f.set_attribute("/", "v_min_m_s", p.grid.v_min_m_s);
+    f.set_attribute("/", "v_max_m_s", p.grid.v_max_m_s);
+    f.set_attribute("/", "gamma", p.gamma);
+    f.set_attribute("/", "t_max_s", p.t_max_s);
+    f.set_attribute("/", "fqi_ridge", p.fqi.ridge);
+    f.set_attribute("/", "fqi_tolerance", p.fqi.tolerance);
+    f.set_attribute("/", "fqi_max_iterations", static_cast<std::int64_t>(p.fqi.max_iterations));
+    f.set_attribute("/", "fqi_holdout", p.fqi.holdout_fraction);
+    f.set_attribute("/", "fqi_init", std::string(p.fqi.goal_radial_init ? "goal-radial" : "zero"));
+    f.set_attribute("/", "converged", static_cast<std::int64_t>(p.converged));
+    std::vector<double> sites;
+    for (const auto& s : p.sites) sites.insert(sites.end(), {s.centre(0), s.centre(1), s.centre(2), s.radius_m});
+    f.set_attribute("/", "sites_xyz_radius", sites);
+    // theta row-major F × A: column a holds action a's parameters.
+    const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> theta = p.theta;
+    f.write("/theta", theta.data(), {static_cast<std::uint64_t>(theta.rows()), static_cast<std::uint64_t>(theta.cols())});
+    std::vector<double> delta, train, hold, secs;
+    for (const FqiIteration& it : p.history) {
+      delta.push_back(it.max_delta);
+      train.push_back(it.train_residual);
+      hold.push_back(it.holdout_residual);
+      secs.push_back(it.seconds);
+    }
+    write_vector(f, "/training/max_delta", delta);
+    write_vector(f, "/training/train_residual", train);
+    write_vector(f, "/training/holdout_residual", hold);
+    write_vector(f, "/training/seconds", secs);
+    write_vector(f, "/training/start_value", p.start_value);
+    f.create_group("/selection");
+    std::vector<std::string> specs;
+    std::vector<double> cand;
+    for (const FeatureCandidate& c : p.candidates) {
+      specs.push_back(c.spec);
+      cand.insert(cand.end(), {static_cast<double>(c.features), static_cast<double>(c.iterations), c.train_residual, c.holdout_residual});
+    }
+    f.set_attribute("/selection", "specs", join(specs));
+    f.write("/selection/features_iterations_train_holdout", cand.data(), {p.candidates.size(), 4});
+    f.write("/table/best_action", p.table.best_action.data(), {static_cast<std::uint64_t>(p.table.best_action.size())});
+    f.write("/table/value", p.table.value.data(), {static_cast<std::uint64_t>(p.table.value.size())});
+  }
+  file.commit();
+}
+
+PolicyFile load_policy_file(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  mesh::require_regular_file(path);
+  const mesh::H5File f(path, mesh::H5File::Mode::read);
+  if (f.string_attribute("/", "format").value_or("") != kFormat) throw InputError(name, "not a hopnav policy file");
+  if (f.int_attribute("/", "format_version").value_or(0) != kVersion) throw InputError(name, "unsupported policy-file version");
+  auto text = [&](const char* key) {
+    const auto v = f.string_attribute("/", key);
+    if (!v) throw InputError(name, std::string("missing attribute ") + key);
+    return *v;
+  };
+  auto number = [&](const char* key) {
+    const auto v = f.double_attribute("/", key);
+    if (!v) throw InputError(name, std::string("missing attribute ") + key);
+    return *v;
+  };
+  auto integer = [&](const char* key) {
+    const auto v = f.int_attribute("/", key);
+    if (!v) throw InputError(name, std::string("missing attribute ") + key);
+    return *v;
+  };
+  PolicyFile p;
+  p.scenario = text("scenario");
+  p.scenario_file = text("scenario_file");
+  p.body_digest = text("body_digest");
+  p.samples_file = text("samples_file");
+  p.sample_seed = static_cast<std::uint64_t>(integer("sample_seed"));
+  p.transitions = integer("transitions");
+  p.features = text("features");
+  p.feature_names = split(text("feature_names"));
+  p.grid.headings = static_cast<int>(integer("headings"));
+  p.grid.speeds = static_cast<int>(integer("speeds"));
+  p.grid.v_min_m_s = number("v_min_m_s");
+  p.grid.v_max_m_s = number("v_max_m_s");
+  p.gamma = number("gamma");
+  p.t_max_s = number("t_max_s");
+  p.fqi.ridge = number("fqi_ridge");
+  p.fqi.tolerance = number("fqi_tolerance");
+  p.fqi.max_iterations = static_cast<int>(integer("fqi_max_iterations"));
+  p.fqi.holdout_fraction = number("fqi_holdout");
+  p.fqi.goal_radial_init = text("fqi_init") == "goal-radial";
+  p.converged = integer("converged") != 0;
+  const std::vector<double> sites = f.doubles_attribute("/", "sites_xyz_radius").value_or(std::vector<double>{});
+  if (sites.size() % 4) throw InputError(name, "sites_xyz_radius is not a list of (x, y, z, r)");
+  for (std::size_t i = 0; i < sites.size(); i += 4) p.sites.push_back({Eigen::Vector3d(sites[i], sites[i + 1], sites[i + 2]), sites[i + 3]});
+  std::vector<std::uint64_t> shape;
+  const std::vector<double> theta = f.read_doubles("/theta", &shape);
+  if (shape.size() != 2 || shape[1] != static_cast<std::uint64_t>(p.grid.size()) || shape[0] != p.feature_names.size() || shape[0] == 0) {
+    throw InputError(name, "/theta does not match the feature names and the action grid");
+  }
+  p.theta = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      theta.data(), static_cast<Eigen::Index>(shape[0]), static_cast<Eigen::Index>(shape[1]));
+  if (!p.theta.allFinite()) throw InputError(name, "/theta holds non-finite values");
+  const auto delta = f.read_doubles("/training/max_delta"), train = f.read_doubles("/training/train_residual"),
+             hold = f.read_doubles("/training/holdout_residual"), secs = f.read_doubles("/training/seconds");
+  if (train.size() != delta.size() || hold.size() != delta.size() || secs.size() != delta.size()) throw InputError(name, "/training lengths differ");
+  for (std::size_t i = 0; i < delta.size(); ++i) p.history.push_back({static_cast<int>(i + 1), delta[i], train[i], hold[i], secs[i]});
+  p.start_value = f.read_doubles("/training/start_value");
+  const std::vector<std::string> specs = split(f.string_attribute("/selection", "specs").value_or(""));
+  const std::vector<double> cand = f.read_doubles("/selection/features_iterations_train_holdout", &shape);
+  if (cand.size() != 4 * specs.size()) throw InputError(name, "/selection does not match its specs");
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    p.candidates.push_back({specs[i], static_cast<int>(cand[4 * i]), static_cast<int>(cand[4 * i + 1]), cand[4 * i + 2], cand[4 * i + 3]});
+  }
+  const std::vector<std::int32_t> best = f.read_int32("/table/best_action");
+  const std::vector<double> value = f.read_doubles("/table/value");
+  if (best.size() != value.size()) throw InputError(name, "/table lengths differ");
+  p.table.best_action = Eigen::Map<const Eigen::VectorXi>(best.data(), static_cast<Eigen::Index>(best.size()));
+  p.table.value = Eigen::Map<const Eigen::VectorXd>(value.data(), static_cast<Eigen::Index>(value.size()));
+  if (p.table.best_action.size() > 0 && (p.table.best_action.minCoeff() < 0 || p.table.best_action.maxCoeff() >= p.grid.size())) {
+    throw InputError(name, "/table/best_action out of the action grid");
+  }
+  return p;
+}
+
+}  // namespace hopnav::rl

@@ -1,0 +1,235 @@
+// Scenario files (TOML, through toml++).
+#include "hopnav/rl/scenario.hpp"
+
+#include <cmath>
+#include <set>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "hopnav/mesh/error.hpp"
+#include "hopnav/mesh/file_io.hpp"
+
+namespace hopnav::rl {
+namespace {
+
+class Reader {
+ public:
+  Reader(std::string file, std::string where) : file_(std::move(file)), where_(std::move(where)) {}
+
+  [[noreturn]] void fail(const std::string& key, const std::string& problem) const {
+    std::ostringstream s;
+    s << where_ << '.' << key << ": " << problem;
+    throw InputError(file_, s.str());
+  }
+
+  double number(const toml::node& n, const std::string& key) const {
+    const std::optional<double> v = n.value<double>();
+    if (!v || !std::isfinite(*v)) fail(key, "expected a finite number");
+    return *v;
+  }
+  double positive(const toml::node& n, const std::string& key) const {
+    const double v = number(n, key);
+    if (v <= 0.0) fail(key, "must be positive");
+    return v;
+  }
+  int integer(const toml::node& n, const std::string& key, int lo, int hi) const {
+    const std::optional<std::int64_t> v = n.value<std::int64_t>();
+    if (!n.is_integer() || !v || *v < lo || *v > hi) {
+      std::ostringstream s;
+      s << "expected an integer in [" << lo << ", " << hi << "]";
+      fail(key, s.str());
+    }
+    return static_cast<int>(*v);
+  }
+  std::string text(const toml::node& n, const std::string& key) const {
+    if (!n.is_string()) fail(key, "expected a string");
+    return *n.value<std::string>();
+  }
+  Eigen::Vector3d point(const toml::node& n, const std::string& key) const {
+    const toml::array* a = n.as_array();
+    if (!a || a->size() != 3) fail(key, "expected [x, y, z] in metres");
+    Eigen::Vector3d p;
+    for (int i = 0; i < 3; ++i) p(i) = number(*a->get(static_cast<std::size_t>(i)), key);
+    return p;
+  }
+  std::vector<surface_features::Site> sites(const toml::node& n, const std::string& key) const {
+    const toml::array* a = n.as_array();
+    if (!a) fail(key, "expected an array of { centre_m = [x, y, z], radius_m = r }");
+    std::vector<surface_features::Site> out;
+    for (const toml::node& item : *a) {
+      const toml::table* t = item.as_table();
+      if (!t) fail(key, "expected an array of { centre_m = [x, y, z], radius_m = r }");
+      surface_features::Site site;
+      bool centre = false, radius = false;
+      for (auto&& [k, v] : *t) {
+        const std::string name(k.str());
+        if (name == "centre_m") {
+          site.centre = point(v, key + ".centre_m");
+          centre = true;
+        } else if (name == "radius_m") {
+          site.radius_m = positive(v, key + ".radius_m");
+          radius = true;
+        } else {
+          fail(key + "." + name, "unknown key (expected centre_m, radius_m)");
+        }
+      }
+      if (!centre || !radius) fail(key, "every region needs centre_m and radius_m");
+      out.push_back(site);
+    }
+    return out;
+  }
+
+  void fqi(const toml::table& t, FqiOptions& o) const {
+    for (auto&& [k, v] : t) {
+      const std::string key = "fqi." + std::string(k.str());
+      if (k.str() == "max_iterations") {
+        o.max_iterations = integer(v, key, 1, 100000);
+      } else if (k.str() == "tolerance") {
+        o.tolerance = positive(v, key);
+      } else if (k.str() == "ridge") {
+        o.ridge = number(v, key);
+        if (o.ridge < 0.0) fail(key, "must not be negative");
+      } else if (k.str() == "holdout") {
+        o.holdout_fraction = number(v, key);
+        if (o.holdout_fraction < 0.0 || o.holdout_fraction >= 1.0) fail(key, "must lie in [0, 1)");
+      } else if (k.str() == "init") {
+        const std::string init = text(v, key);
+        if (init != "goal-radial" && init != "zero") fail(key, "expected \"goal-radial\" or \"zero\"");
+        o.goal_radial_init = init == "goal-radial";
+      } else {
+        fail(key, "unknown key (expected max_iterations, tolerance, ridge, holdout, init)");
+      }
+    }
+  }
+
+  /// Applies every key of a [defaults] or [scenarios.NAME] table; `seen` collects what was set.
+  void apply(const toml::table& t, Scenario& s, std::set<std::string>& seen) const {
+    for (auto&& [k, v] : t) {
+      const std::string key(k.str());
+      seen.insert(key);
+      if (key == "description") {
+        s.description = text(v, key);
+      } else if (key == "start_m") {
+        s.start = point(v, key);
+      } else if (key == "goals") {
+        s.goals = sites(v, key);
+      } else if (key == "hazards") {
+        s.hazards = sites(v, key);
+      } else if (key == "t_max_hours") {
+        s.t_max_s = positive(v, key) * 3600.0;
+      } else if (key == "horizon_hours") {
+        s.horizon_s = positive(v, key) * 3600.0;
+      } else if (key == "gamma") {
+        s.gamma = number(v, key);
+        if (s.gamma <= 0.0 || s.gamma >= 1.0) fail(key, "must lie in (0, 1)");
+      } else if (key == "headings") {
+        s.headings = integer(v, key, 1, 360);
+      } else if (key == "speeds") {
+        s.speeds = integer(v, key, 1, 1000);
+      } else if (key == "min_speed_m_s") {
+        s.min_speed_m_s = number(v, key);
+        if (s.min_speed_m_s < 0.0) fail(key, "must not be negative");
+      } else if (key == "features") {
+        s.features = text(v, key);
+      } else if (key == "feature_candidates") {
+        const toml::array* a = v.as_array();
+        if (!a) fail(key, "expected an array of feature specs");
+        s.feature_candidates.clear();
+        for (const toml::node& item : *a) s.feature_candidates.push_back(text(item, key));
+      } else if (key == "fqi") {
+        if (!v.is_table()) fail(key, "expected a table");
+        fqi(*v.as_table(), s.fqi);
+      } else {
+        fail(key, "unknown key");
+      }
+    }
+  }
+
+ private:
+  std::string file_, where_;
+};
+
+toml::table parse(const std::filesystem::path& file) {
+  const std::string text = mesh::read_file(file, std::uintmax_t{16} << 20);
+  try {
+    return toml::parse(text, file.string());
+  } catch (const toml::parse_error& e) {
+    std::ostringstream s;
+    s << "line " << e.source().begin.line << ": " << e.description();
+    throw InputError(file.string(), s.str());
+  }
+}
+
+const toml::table& scenarios_table(const toml::table& root, const std::string& file) {
+  const toml::table* t = root["scenarios"].as_table();
+  if (!t || t->empty()) throw InputError(file, "no [scenarios.NAME] tables");
+  for (auto&& [k, v] : root) {
+    if (k.str() != "scenarios" && k.str() != "defaults" && k.str() != "shape") {
+      throw InputError(file, "unknown top-level key '" + std::string(k.str()) + "' (expected shape, [defaults], [scenarios.NAME])");
+    }
+  }
+  return *t;
+}
+
+}  // namespace
+
+std::vector<surface_features::Site> Scenario::sites() const {
+  std::vector<surface_features::Site> all = goals;
+  all.insert(all.end(), hazards.begin(), hazards.end());
+  return all;
+}
+
+std::vector<std::string> scenario_names(const std::filesystem::path& file) {
+  const toml::table root = parse(file);
+  std::vector<std::string> names;
+  for (auto&& [k, v] : scenarios_table(root, file.string())) names.emplace_back(k.str());
+  return names;
+}
+
+Scenario load_scenario(const std::string& reference) {
+  std::string path = reference, name;
+  // FILE:NAME, unless the colon belongs to the path (no scenario name contains '/').
+  if (const auto colon = reference.rfind(':'); colon != std::string::npos && reference.find('/', colon) == std::string::npos &&
+                                               !std::filesystem::exists(reference)) {
+    path = reference.substr(0, colon);
+    name = reference.substr(colon + 1);
+  }
+  const toml::table root = parse(path);
+  const toml::table& all = scenarios_table(root, path);
+  if (name.empty()) {
+    if (all.size() != 1) {
+      std::string names;
+      for (auto&& [k, v] : all) names += (names.empty() ? "" : ", ") + std::string(k.str());
+      throw InputError(path, "holds several scenarios (" + names + "): choose one with FILE:NAME");
+    }
+    name = std::string(all.cbegin()->first.str());
+  }
+  const toml::table* own = all[name].as_table();
+  if (!own) throw InputError(path, "no scenario '" + name + "'");
+  Scenario s;
+  s.name = name;
+  s.file = path;
+  if (const auto shape = root["shape"]; shape) {
+    if (!shape.is_string()) throw InputError(path, "shape: expected the shape model's file name");
+    s.shape = *shape.value<std::string>();
+  }
+  std::set<std::string> seen;
+  if (const toml::table* defaults = root["defaults"].as_table()) Reader(path, "defaults").apply(*defaults, s, seen);
+  Reader(path, "scenarios." + name).apply(*own, s, seen);
+  const Reader r(path, "scenarios." + name);
+  if (!seen.count("start_m")) r.fail("start_m", "missing (the start point [m])");
+  if (s.goals.empty()) r.fail("goals", "at least one goal region is needed");
+  if (s.horizon_s <= 0.0) r.fail("horizon_hours", "must be positive");
+  return s;
+}
+
+void check_scenario_body(const Scenario& scenario, const std::string& body_source) {
+  if (scenario.shape.empty()) return;
+  const std::string made_from = std::filesystem::path(body_source).filename().string();
+  if (made_from != scenario.shape) {
+    throw InputError(scenario.file, "scenario '" + scenario.name + "' was written for " + scenario.shape + ", but the body file was made from " +
+                                        (made_from.empty() ? std::string("an unnamed shape") : made_from));
+  }
+}
+
+}  // namespace hopnav::rl

@@ -1,0 +1,122 @@
+#include "hopnav/rl/train.hpp"
+
+#include <limits>
+
+#include "hopnav/mesh/error.hpp"
+#include "hopnav/mesh/tri_mesh.hpp"
+#include "hopnav/raycast/scene.hpp"
+#include "hopnav/rl/transitions.hpp"
+
+namespace hopnav::rl {
+namespace {
+
+double mean_radius(const mesh::TriMesh& m) {
+  const Eigen::RowVector3d c = m.vertices.colwise().mean();
+  return (m.vertices.rowwise() - c).rowwise().norm().mean();
+}
+
+struct Trained {
+  FeatureCandidate candidate;
+  FqiResult fqi;
+  std::vector<double> start_value;
+  std::vector<std::string> names;
+};
+
+Trained train_one(const std::string& spec, const surface_features::SurfaceData& data, const raycast::Scene& scene, const Transitions& t,
+                  const Scenario& scenario, const Eigen::Vector3d& axis, int actions, const TrainProgress& progress) {
+  const surface_features::FeatureMap fm(spec, data, scene, scenario.sites(), axis);
+  FqiData d;
+  d.phi = fm.evaluate(t.start);
+  d.phi_next = fm.evaluate(t.next);
+  d.action = t.action;
+  d.reward = t.reward;
+  d.terminal = (t.event.array() != 0).cast<std::uint8_t>();
+  d.actions = actions;
+  d.gamma = scenario.gamma;
+  if (scenario.fqi.goal_radial_init) d.initial_value = goal_radial_value(t.start, scenario, 0.25 * mean_radius(data.mesh));
+  surface_features::StateRows start(1, 3);
+  start.row(0) = scenario.start.transpose();
+  const Eigen::MatrixXd phi_start = fm.evaluate(start);
+  Trained out;
+  auto callback = [&](const FqiIteration& it, const Eigen::MatrixXd& theta) {
+    Eigen::VectorXd v;
+    Eigen::VectorXi a;
+    greedy(phi_start, theta, v, a);
+    out.start_value.push_back(v(0));
+    if (progress) progress(spec, it);
+    return true;
+  };
+  out.fqi = fitted_q_iteration(std::move(d), scenario.fqi, callback);
+  out.names = fm.names();
+  out.candidate.spec = spec;
+  out.candidate.features = static_cast<int>(fm.size());
+  out.candidate.iterations = static_cast<int>(out.fqi.history.size());
+  out.candidate.train_residual = out.fqi.history.back().train_residual;
+  out.candidate.holdout_residual = out.fqi.history.back().holdout_residual;
+  return out;
+}
+
+}  // namespace
+
+PolicyFile train_policy(const surface_features::SurfaceData& data, const raycast::Scene& scene, const HopSamples& samples,
+                        const SampleFileInfo& info, const Scenario& scenario, const Eigen::Vector3d& heading_axis,
+                        std::vector<std::string> candidates, const TrainProgress& progress) {
+  if (info.body_digest != mesh::mesh_digest(data.mesh)) throw InputError("samples", "were simulated on another body (mesh digests differ)");
+  if (info.grid.headings != scenario.headings || info.grid.speeds != scenario.speeds) {
+    throw InputError(scenario.file, "scenario '" + scenario.name + "' asks for " + std::to_string(scenario.headings) + " x " +
+                                        std::to_string(scenario.speeds) + " actions, the samples have " + std::to_string(info.grid.headings) +
+                                        " x " + std::to_string(info.grid.speeds));
+  }
+  if (candidates.empty()) candidates = scenario.feature_candidates;
+  if (candidates.empty()) candidates.push_back(scenario.features);
+  // The learned grid: the samples' grid without the speeds below the scenario's minimum.
+  int slowest = 0;
+  while (slowest < info.grid.speeds && info.grid.speed_m_s(slowest * info.grid.headings) < scenario.min_speed_m_s * (1.0 - 1e-12)) ++slowest;
+  if (slowest == info.grid.speeds) throw InputError(scenario.file, "min_speed_m_s leaves no speed of the action grid");
+  ActionGrid grid = info.grid;
+  grid.speeds = info.grid.speeds - slowest;
+  grid.v_min_m_s = info.grid.speed_m_s(slowest * info.grid.headings);
+  if (grid.speeds == 1) grid.v_min_m_s = grid.v_max_m_s;
+  Transitions t = label_transitions(samples, scenario);
+  if (slowest > 0) {
+    std::vector<Eigen::Index> keep;
+    for (Eigen::Index i = 0; i < t.rows(); ++i) {
+      if (t.action(i) >= slowest * info.grid.headings) keep.push_back(i);
+    }
+    t = select_rows(t, keep);
+    t.action.array() -= slowest * info.grid.headings;
+  }
+  if (t.rows() == 0) throw InputError("samples", "no sample starts outside the goals and hazards");
+  PolicyFile p;
+  double best = std::numeric_limits<double>::infinity();
+  for (const std::string& spec : candidates) {
+    Trained r = train_one(spec, data, scene, t, scenario, heading_axis, grid.size(), progress);
+    p.candidates.push_back(r.candidate);
+    // NaN (no held-out rows) never wins over a number; the first candidate is kept then.
+    const double score = std::isnan(r.candidate.holdout_residual) ? r.candidate.train_residual : r.candidate.holdout_residual;
+    if (score < best || p.theta.size() == 0) {
+      best = score;
+      p.features = spec;
+      p.feature_names = r.names;
+      p.theta = r.fqi.theta;
+      p.history = r.fqi.history;
+      p.start_value = r.start_value;
+      p.converged = r.fqi.converged;
+    }
+  }
+  const surface_features::FeatureMap chosen(p.features, data, scene, scenario.sites(), heading_axis);
+  p.table = facet_table(chosen, p.theta, data.mesh);
+  p.scenario = scenario.name;
+  p.scenario_file = scenario.file;
+  p.body_digest = info.body_digest;
+  p.sample_seed = info.seed;
+  p.transitions = t.rows();
+  p.grid = grid;
+  p.gamma = scenario.gamma;
+  p.t_max_s = scenario.t_max_s;
+  p.fqi = scenario.fqi;
+  p.sites = scenario.sites();
+  return p;
+}
+
+}  // namespace hopnav::rl

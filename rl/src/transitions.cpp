@@ -1,0 +1,110 @@
+#include "hopnav/rl/transitions.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace hopnav::rl {
+
+const char* to_string(HopEvent event) {
+  switch (event) {
+    case HopEvent::none: return "none";
+    case HopEvent::goal: return "goal";
+    case HopEvent::hazard: return "hazard";
+    case HopEvent::escape: return "escape";
+    case HopEvent::timeout: return "timeout";
+  }
+  return "?";
+}
+
+bool inside_any(const std::vector<surface_features::Site>& regions, const Eigen::Vector3d& p) {
+  for (const surface_features::Site& r : regions) {
+    if ((p - r.centre).squaredNorm() <= r.radius_m * r.radius_m) return true;
+  }
+  return false;
+}
+
+HopEvent classify_hop(const Scenario& scenario, std::uint8_t outcome, const Eigen::Vector3d& rest,
+                      const Eigen::Ref<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>& contacts) {
+  for (Eigen::Index c = 0; c < contacts.rows(); ++c) {
+    if (inside_any(scenario.hazards, contacts.row(c).transpose())) return HopEvent::hazard;
+  }
+  if (outcome == 1) return HopEvent::escape;
+  if (outcome == 2) return HopEvent::timeout;
+  if (inside_any(scenario.hazards, rest)) return HopEvent::hazard;
+  if (inside_any(scenario.goals, rest)) return HopEvent::goal;
+  return HopEvent::none;
+}
+
+double hop_reward(const Scenario& scenario, HopEvent event, double time_s) {
+  const double cost = -time_s / scenario.t_max_s;
+  switch (event) {
+    case HopEvent::goal: return cost + 1.0;
+    case HopEvent::none: return cost;
+    default: return cost - 1.0;
+  }
+}
+
+Transitions label_transitions(const HopSamples& samples, const Scenario& scenario) {
+  std::vector<std::int64_t> keep;
+  keep.reserve(static_cast<std::size_t>(samples.rows()));
+  for (Eigen::Index i = 0; i < samples.rows(); ++i) {
+    const Eigen::Vector3d s = samples.start.row(i).transpose();
+    if (!inside_any(scenario.goals, s) && !inside_any(scenario.hazards, s)) keep.push_back(i);
+  }
+  const auto n = static_cast<Eigen::Index>(keep.size());
+  Transitions t;
+  t.start.resize(n, 3);
+  t.next.resize(n, 3);
+  t.action.resize(n);
+  t.reward.resize(n);
+  t.time_s.resize(n);
+  t.event.resize(n);
+  t.sample = keep;
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const auto i = static_cast<Eigen::Index>(keep[static_cast<std::size_t>(j)]);
+    const std::int64_t c0 = samples.contact_offsets[static_cast<std::size_t>(i)], c1 = samples.contact_offsets[static_cast<std::size_t>(i) + 1];
+    const HopEvent e = classify_hop(scenario, samples.outcome(i), samples.end.row(i).transpose(), samples.contacts.middleRows(c0, c1 - c0));
+    t.start.row(j) = samples.start.row(i);
+    t.next.row(j) = e == HopEvent::none ? samples.end.row(i) : samples.start.row(i);
+    t.action(j) = samples.action(i);
+    t.time_s(j) = samples.time_s(i);
+    t.event(j) = static_cast<std::uint8_t>(e);
+    t.reward(j) = hop_reward(scenario, e, samples.time_s(i));
+  }
+  return t;
+}
+
+Transitions select_rows(const Transitions& t, const std::vector<Eigen::Index>& keep) {
+  const auto n = static_cast<Eigen::Index>(keep.size());
+  Transitions out;
+  out.start.resize(n, 3);
+  out.next.resize(n, 3);
+  out.action.resize(n);
+  out.reward.resize(n);
+  out.time_s.resize(n);
+  out.event.resize(n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const Eigen::Index i = keep[static_cast<std::size_t>(j)];
+    out.start.row(j) = t.start.row(i);
+    out.next.row(j) = t.next.row(i);
+    out.action(j) = t.action(i);
+    out.reward(j) = t.reward(i);
+    out.time_s(j) = t.time_s(i);
+    out.event(j) = t.event(i);
+    out.sample.push_back(t.sample[static_cast<std::size_t>(i)]);
+  }
+  return out;
+}
+
+Eigen::VectorXd goal_radial_value(const surface_features::StateRows& states, const Scenario& scenario, double length_m) {
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(states.rows());
+  for (Eigen::Index i = 0; i < states.rows(); ++i) {
+    for (const surface_features::Site& g : scenario.goals) {
+      const double outside = std::max(0.0, (states.row(i).transpose() - g.centre).norm() - g.radius_m);
+      v(i) = std::max(v(i), std::exp(-outside / length_m));
+    }
+  }
+  return v;
+}
+
+}  // namespace hopnav::rl

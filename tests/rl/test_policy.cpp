@@ -1,0 +1,87 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "hopnav/dynamics/gravity_field.hpp"
+#include "hopnav/mesh/error.hpp"
+#include "hopnav/rl/policy.hpp"
+
+using namespace hopnav;
+using namespace hopnav::rl;
+
+namespace {
+
+mesh::TriMesh plate(double half) {
+  mesh::TriMesh m;
+  m.vertices.resize(4, 3);
+  m.vertices << -half, -half, 0, half, -half, 0, half, half, 0, -half, half, 0;
+  m.faces.resize(2, 3);
+  m.faces << 0, 1, 2, 0, 2, 3;
+  return m;
+}
+
+dynamics::HopOptions noiseless() {
+  dynamics::HopOptions o;
+  o.sigma_psi_deg = o.sigma_elevation_deg = o.sigma_speed_rel = 0.0;
+  o.normal_tilt_sigma_deg = 0.0;
+  return o;
+}
+
+}  // namespace
+
+TEST(Heuristic, FlatPlateUniformGravityLandsOnTheGoal) {
+  const mesh::TriMesh ground = plate(2000.0);
+  const dynamics::UniformGravity field(Eigen::Vector3d(0, 0, -1e-4));
+  const dynamics::HopSimulator sim(ground, field, dynamics::Rotation{}, noiseless());
+  const dynamics::RestPoint start = sim.rest_point_near(Eigen::Vector3d(3.0, -2.0, 0.0));
+  const Eigen::Vector3d goals[] = {{50.0, 10.0, 0.0}, {-20.0, -80.0, 0.0}, {3.5, -2.0, 0.0}, {-300.0, 250.0, 0.0}};
+  for (const Eigen::Vector3d& goal : goals) {
+    HeuristicOptions o;
+    o.v_max_m_s = 10.0;
+    o.cap_at_escape = false;  // U = g·x of uniform gravity is no escape potential
+    const HeuristicPolicy policy(sim, {goal}, o);
+    mesh::Rng rng(1);
+    const HopCommand cmd = policy.act(start, rng);
+    const dynamics::HopResult r = sim.hop(start, cmd.psi_deg, cmd.speed_m_s, 1, 0);
+    ASSERT_GE(r.contacts.rows(), 1);
+    const double miss = (r.contacts.row(0).transpose() - goal).norm();
+    EXPECT_LE(miss, 0.01) << "goal " << goal.transpose() << " speed " << cmd.speed_m_s;
+  }
+}
+
+TEST(Heuristic, GeometryOnATiltedNormalAndCaps) {
+  // Normal tilted 30° toward +x under gravity −z: the launch direction lies in the vertical
+  // plane through the goal (+y), 45° from the normal.
+  const Eigen::Vector3d n(std::sin(std::numbers::pi / 6), 0.0, std::cos(std::numbers::pi / 6));
+  const HeuristicHop h = heuristic_hop(Eigen::Vector3d::Zero(), n, Eigen::Vector3d(0, 0, -1e-4), Eigen::Vector3d(0, 40, 0), 45.0, 1.0);
+  EXPECT_NEAR(h.direction.x(), 0.0, 1e-12);  // in the plane x = 0
+  EXPECT_GT(h.direction.y(), 0.0);           // toward the goal
+  EXPECT_NEAR(std::acos(h.direction.dot(n)), std::numbers::pi / 4, 1e-9);
+  EXPECT_TRUE(h.reachable);
+  // The same goal with a speed cap below the needed speed: capped and flagged.
+  const HeuristicHop capped = heuristic_hop(Eigen::Vector3d::Zero(), n, Eigen::Vector3d(0, 0, -1e-4), Eigen::Vector3d(0, 40, 0), 45.0, 1e-3);
+  EXPECT_DOUBLE_EQ(capped.speed_m_s, 1e-3);
+  EXPECT_FALSE(capped.reachable);
+  // A goal far above the launch cone cannot be reached at this elevation: the cap is flown.
+  const HeuristicHop up = heuristic_hop(Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitZ(), Eigen::Vector3d(0, 0, -1e-4),
+                                        Eigen::Vector3d(10, 0, 50), 45.0, 0.05);
+  EXPECT_FALSE(up.reachable);
+  EXPECT_DOUBLE_EQ(up.speed_m_s, 0.05);
+}
+
+TEST(Policies, RandomIsUniformOverTheGridAndReproducible) {
+  ActionGrid grid;
+  grid.v_min_m_s = 0.01;
+  grid.v_max_m_s = 0.1;
+  const RandomPolicy policy(grid);
+  std::vector<int> counts(static_cast<std::size_t>(grid.size()), 0);
+  mesh::Rng a(5, 2), b(5, 2);
+  for (int i = 0; i < 80000; ++i) {
+    const HopCommand c = policy.act({}, a);
+    EXPECT_EQ(c.action, policy.act({}, b).action);
+    ++counts[static_cast<std::size_t>(c.action)];
+    EXPECT_DOUBLE_EQ(c.speed_m_s, grid.speed_m_s(c.action));
+  }
+  for (const int c : counts) EXPECT_NEAR(c, 1000, 150);
+}

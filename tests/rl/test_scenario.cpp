@@ -1,0 +1,168 @@
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "hopnav/mesh/error.hpp"
+#include "hopnav/rl/evaluate.hpp"
+#include "hopnav/rl/scenario.hpp"
+#include "hopnav/rl/transitions.hpp"
+#include "test_support.hpp"
+
+using namespace hopnav;
+using namespace hopnav::rl;
+
+namespace {
+
+std::filesystem::path write(const hopnav::test::TempDir& dir, const std::string& name, const std::string& text) {
+  const auto p = dir.path() / name;
+  std::ofstream(p) << text;
+  return p;
+}
+
+const char* kTwo = R"(shape = "body.obj"
+[defaults]
+t_max_hours = 4
+features = "geodesic-sites"
+[defaults.fqi]
+tolerance = 1e-5
+[scenarios.a]
+start_m = [1, 2, 3]
+goals = [{ centre_m = [10, 0, 0], radius_m = 5 }]
+[scenarios.b]
+start_m = [0, 0, 1]
+goals = [{ centre_m = [0, 10, 0], radius_m = 2.5 }]
+hazards = [{ centre_m = [0, 5, 0], radius_m = 1 }]
+gamma = 0.9
+[scenarios.b.fqi]
+init = "zero"
+)";
+
+}  // namespace
+
+TEST(Scenario, ShippedItokawaFileHasItsThreeScenarios) {
+  const std::string file = std::string(HOPNAV_SOURCE_DIR) + "/scenarios/itokawa.toml";
+  EXPECT_EQ(scenario_names(file), (std::vector<std::string>{"flat", "hazard", "uphill"}));
+  for (const char* name : {"flat", "hazard", "uphill"}) {
+    const Scenario s = load_scenario(file + ":" + std::string(name));
+    EXPECT_EQ(s.shape, "itokawa_gaskell64q_49152f.ply");
+    EXPECT_EQ(s.goals.size(), 1u);
+    EXPECT_DOUBLE_EQ(s.t_max_s, 8 * 3600.0);
+    EXPECT_DOUBLE_EQ(s.horizon_s, 24 * 3600.0);
+    EXPECT_DOUBLE_EQ(s.gamma, 0.99);
+    EXPECT_EQ(s.headings * s.speeds, 80);
+    EXPECT_FALSE(s.feature_candidates.empty());
+    EXPECT_EQ(s.hazards.size(), name == std::string("hazard") ? 1u : 0u);
+  }
+}
+
+TEST(Scenario, DefaultsAndOverrides) {
+  const hopnav::test::TempDir dir;
+  const auto file = write(dir, "two.toml", kTwo).string();
+  const Scenario a = load_scenario(file + ":a");
+  EXPECT_EQ(a.start, Eigen::Vector3d(1, 2, 3));
+  EXPECT_DOUBLE_EQ(a.t_max_s, 4 * 3600.0);
+  EXPECT_DOUBLE_EQ(a.fqi.tolerance, 1e-5);
+  EXPECT_TRUE(a.fqi.goal_radial_init);
+  EXPECT_EQ(a.features, "geodesic-sites");
+  const Scenario b = load_scenario(file + ":b");
+  EXPECT_DOUBLE_EQ(b.gamma, 0.9);
+  EXPECT_FALSE(b.fqi.goal_radial_init);
+  EXPECT_DOUBLE_EQ(b.fqi.tolerance, 1e-5);  // from [defaults.fqi], kept beside the scenario's own fqi keys
+  ASSERT_EQ(b.sites().size(), 2u);
+  EXPECT_DOUBLE_EQ(b.sites()[1].radius_m, 1.0);
+  EXPECT_THROW(check_scenario_body(b, "/x/other.obj"), InputError);
+  EXPECT_NO_THROW(check_scenario_body(b, "/x/body.obj"));
+}
+
+TEST(Scenario, BadFilesNameTheFileAndTheProblem) {
+  const hopnav::test::TempDir dir;
+  auto message = [&](const std::string& text, const std::string& ref_suffix) {
+    const auto file = write(dir, "bad.toml", text).string();
+    try {
+      load_scenario(file + ref_suffix);
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("bad.toml"), std::string::npos) << e.what();
+      return std::string(e.what());
+    }
+    ADD_FAILURE() << "no error for " << text;
+    return std::string();
+  };
+  EXPECT_NE(message(kTwo, "").find("several scenarios"), std::string::npos);
+  EXPECT_NE(message(kTwo, ":c").find("no scenario 'c'"), std::string::npos);
+  EXPECT_NE(message("[scenarios.a]\nstart_m = [1, 2\n", "").find("line"), std::string::npos);
+  EXPECT_NE(message("[scenarios.a]\nstart_m = [1,2,3]\ngoals = [{ centre_m = [0,0,0], radius_m = 1 }]\nspeed = 3\n", "").find("unknown key"),
+            std::string::npos);
+  EXPECT_NE(message("[scenarios.a]\ngoals = [{ centre_m = [0,0,0], radius_m = 1 }]\n", "").find("start_m"), std::string::npos);
+  EXPECT_NE(message("[scenarios.a]\nstart_m = [1,2,3]\ngoals = [{ centre_m = [0,0,0], radius_m = -1 }]\n", "").find("positive"), std::string::npos);
+  EXPECT_NE(message("[scenarios.a]\nstart_m = [1,2,3]\n", "").find("goal"), std::string::npos);
+  EXPECT_NE(message("[scenarios.a]\nstart_m = [1,2,3]\ngoals = [{ centre_m = [0,0,0], radius_m = 1 }]\ngamma = 1.5\n", "").find("gamma"),
+            std::string::npos);
+  EXPECT_NE(message("[scenarios.a]\nstart_m = [1,2,3]\ngoals = [{ centre_m = [0,0,0], radius_m = 1 }]\n[scenarios.a.fqi]\ninit = \"smart\"\n", "")
+                .find("init"),
+            std::string::npos);
+  EXPECT_THROW(load_scenario((dir.path() / "missing.toml").string() + ":a"), InputError);
+}
+
+TEST(Transitions, LabelsGoalsHazardsEscapesAndCosts) {
+  Scenario s;
+  s.goals = {{Eigen::Vector3d(100, 0, 0), 10.0}};
+  s.hazards = {{Eigen::Vector3d(50, 0, 0), 5.0}};
+  s.t_max_s = 1000.0;
+  HopSamples h;
+  h.resize(6, 0);
+  h.start.setZero();
+  h.start.row(5) << 101, 0, 0;  // starts in the goal: dropped
+  h.end.row(0) << 95, 0, 0;     // goal
+  h.end.row(1) << 30, 0, 0;     // on its way
+  h.end.row(2) << 95, 0, 0;     // goal, but a bounce touched the hazard
+  h.end.row(3) << 52, 0, 0;     // rests in the hazard
+  h.end.row(4) << 1e4, 0, 0;    // escaped
+  h.end.row(5) << 0, 0, 0;
+  h.time_s << 100, 200, 300, 400, 500, 600;
+  h.action << 0, 1, 2, 3, 4, 5;
+  h.outcome << 0, 0, 0, 0, 1, 0;
+  h.contact_offsets = {0, 0, 1, 2, 2, 2, 2};
+  h.contacts.resize(2, 3);
+  h.contacts << 10, 0, 0, 49, 1, 0;
+  const Transitions t = label_transitions(h, s);
+  ASSERT_EQ(t.rows(), 5);
+  EXPECT_EQ(t.event(0), static_cast<std::uint8_t>(HopEvent::goal));
+  EXPECT_DOUBLE_EQ(t.reward(0), 1.0 - 0.1);
+  EXPECT_EQ(t.event(1), static_cast<std::uint8_t>(HopEvent::none));
+  EXPECT_DOUBLE_EQ(t.reward(1), -0.2);
+  EXPECT_EQ(t.next.row(1), h.end.row(1));
+  EXPECT_EQ(t.event(2), static_cast<std::uint8_t>(HopEvent::hazard));
+  EXPECT_DOUBLE_EQ(t.reward(2), -1.3);
+  EXPECT_EQ(t.event(3), static_cast<std::uint8_t>(HopEvent::hazard));
+  EXPECT_EQ(t.event(4), static_cast<std::uint8_t>(HopEvent::escape));
+  EXPECT_DOUBLE_EQ(t.reward(4), -1.5);
+  EXPECT_EQ(t.sample, (std::vector<std::int64_t>{0, 1, 2, 3, 4}));
+  const Eigen::VectorXd v = goal_radial_value(t.start, s, 20.0);
+  EXPECT_NEAR(v(0), std::exp(-90.0 / 20.0), 1e-12);
+}
+
+TEST(Evaluation, SummaryIntervals) {
+  Episodes e;
+  e.event.resize(10);
+  e.time_s.resize(10);
+  e.hops.resize(10);
+  for (int i = 0; i < 10; ++i) {
+    e.event(i) = static_cast<std::uint8_t>(i < 8 ? HopEvent::goal : i == 8 ? HopEvent::hazard : HopEvent::timeout);
+    e.time_s(i) = 3600.0 * (i + 1);
+    e.hops(i) = 2;
+  }
+  const EvaluationSummary s = summarize(e);
+  EXPECT_EQ(s.runs, 10);
+  EXPECT_DOUBLE_EQ(s.success.value, 0.8);
+  // Wilson 95 % for 8 / 10: [0.4902, 0.9433].
+  EXPECT_NEAR(s.success.lo, 0.4902, 1e-4);
+  EXPECT_NEAR(s.success.hi, 0.9433, 1e-4);
+  EXPECT_DOUBLE_EQ(s.hazard.value, 0.1);
+  EXPECT_DOUBLE_EQ(s.timeout.value, 0.1);
+  EXPECT_DOUBLE_EQ(s.escape.value, 0.0);
+  EXPECT_DOUBLE_EQ(s.mean_time_h.value, 4.5);  // successes only: 1..8 h
+  EXPECT_DOUBLE_EQ(s.median_time_h.value, 4.5);
+  EXPECT_LE(s.median_time_h.lo, 4.5);
+  EXPECT_GE(s.median_time_h.hi, 4.5);
+  EXPECT_DOUBLE_EQ(s.mean_hops.value, 2.0);
+}

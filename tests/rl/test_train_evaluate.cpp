@@ -1,0 +1,113 @@
+#include <gtest/gtest.h>
+#include <oneapi/tbb/global_control.h>
+
+#include <fstream>
+
+#include "hopnav/dynamics/polyhedral_gravity.hpp"
+#include "hopnav/mesh/error.hpp"
+#include "hopnav/mesh/load.hpp"
+#include "hopnav/raycast/scene.hpp"
+#include "hopnav/rl/evaluate.hpp"
+#include "hopnav/rl/policy_file.hpp"
+#include "test_support.hpp"
+
+using namespace hopnav;
+using namespace hopnav::rl;
+
+TEST(Evaluation, EpisodesAreIdenticalForOneAndTwoThreads) {
+  HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell_q8_768f.obj");
+  const mesh::TriMesh m = mesh::load_mesh(path).mesh;
+  const dynamics::PolyhedralGravity field(m, 1900.0);
+  const auto spin = dynamics::Rotation::from_period(12.1324 * 3600.0);
+  dynamics::HopOptions hop;
+  hop.max_time_s = 3600.0;
+  Scenario s;
+  s.start = Eigen::Vector3d(-125.7, 32.5, 94.8);
+  s.goals = {{Eigen::Vector3d(0.6, 2.9, 123.1), 25.0}};
+  s.hazards = {{Eigen::Vector3d(-48.7, 14.0, 117.0), 20.0}};
+  s.horizon_s = 6 * 3600.0;
+  ActionGrid grid;
+  grid.v_min_m_s = 0.01;
+  grid.v_max_m_s = 0.12;
+  EvaluationOptions o;
+  o.runs = 12;
+  o.seed = 99;
+  auto run = [&](int threads, const Policy& p) {
+    const tbb::global_control c(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+    const dynamics::HopSimulator sim(m, field, spin, hop);
+    return run_episodes(sim, s, p, o);
+  };
+  const dynamics::HopSimulator sim(m, field, spin, hop);
+  const RandomPolicy random(grid);
+  HeuristicOptions h;
+  h.v_max_m_s = grid.v_max_m_s;
+  const HeuristicPolicy heuristic(sim, {sim.rest_point_near(s.goals[0].centre).surface}, h);
+  for (const Policy* p : {static_cast<const Policy*>(&random), static_cast<const Policy*>(&heuristic)}) {
+    const Episodes a = run(1, *p), b = run(2, *p);
+    EXPECT_EQ(a.event, b.event) << p->name();
+    EXPECT_EQ(a.time_s, b.time_s) << p->name();
+    EXPECT_EQ(a.hops, b.hops) << p->name();
+    for (Eigen::Index i = 0; i < a.rows(); ++i) {
+      EXPECT_NE(a.event(i), static_cast<std::uint8_t>(HopEvent::none));
+      EXPECT_LE(a.time_s(i), s.horizon_s);
+      EXPECT_GE(a.hops(i), 1);
+    }
+  }
+  // Another seed gives other episodes (the streams really depend on it).
+  EvaluationOptions other = o;
+  other.seed = 100;
+  const Episodes x = run_episodes(sim, s, random, o), y = run_episodes(sim, s, random, other);
+  EXPECT_NE(x.time_s, y.time_s);
+  // A start inside the goal is refused.
+  Scenario bad = s;
+  bad.start = s.goals[0].centre;
+  EXPECT_THROW(run_episodes(sim, bad, random, o), InputError);
+}
+
+TEST(PolicyFile, RoundTripAndCorruption) {
+  const hopnav::test::TempDir dir;
+  PolicyFile p;
+  p.scenario = "flat";
+  p.scenario_file = "s.toml";
+  p.body_digest = "abc";
+  p.samples_file = "x.h5";
+  p.features = "geodesic-sites";
+  p.feature_names = {"constant", "a", "b"};
+  p.sites = {{Eigen::Vector3d(1, 2, 3), 4.0}};
+  p.sample_seed = 42;
+  p.transitions = 1000;
+  p.grid.headings = 2;
+  p.grid.speeds = 2;
+  p.grid.v_min_m_s = 0.01;
+  p.grid.v_max_m_s = 0.1;
+  p.t_max_s = 100.0;
+  p.theta = Eigen::MatrixXd::Random(3, 4);
+  p.history = {{1, 0.5, 0.2, 0.25, 0.01}, {2, 0.01, 0.19, 0.24, 0.01}};
+  p.start_value = {0.3, 0.31};
+  p.converged = true;
+  p.candidates = {{"geodesic-sites", 3, 2, 0.19, 0.24}, {"slope", 2, 5, 0.3, 0.35}};
+  p.table.best_action = Eigen::VectorXi::LinSpaced(5, 0, 3);
+  p.table.value = Eigen::VectorXd::LinSpaced(5, 0.0, 1.0);
+  const auto file = dir.path() / "p.h5";
+  save_policy_file(file, p);
+  const PolicyFile q = load_policy_file(file);
+  EXPECT_EQ(q.theta, p.theta);
+  EXPECT_EQ(q.feature_names, p.feature_names);
+  EXPECT_EQ(q.sample_seed, 42u);
+  EXPECT_EQ(q.grid.size(), 4);
+  ASSERT_EQ(q.history.size(), 2u);
+  EXPECT_DOUBLE_EQ(q.history[1].holdout_residual, 0.24);
+  EXPECT_EQ(q.start_value, p.start_value);
+  ASSERT_EQ(q.candidates.size(), 2u);
+  EXPECT_EQ(q.candidates[1].spec, "slope");
+  EXPECT_EQ(q.table.best_action, p.table.best_action);
+  EXPECT_EQ(q.sites[0].centre, p.sites[0].centre);
+  // Not a policy file, a truncated one, a missing one: InputErrors naming the file.
+  std::ofstream(dir.path() / "junk.h5") << "not hdf5";
+  EXPECT_THROW(load_policy_file(dir.path() / "junk.h5"), InputError);
+  EXPECT_THROW(load_policy_file(dir.path() / "none.h5"), InputError);
+  const auto size = std::filesystem::file_size(file);
+  std::filesystem::copy_file(file, dir.path() / "cut.h5");
+  std::filesystem::resize_file(dir.path() / "cut.h5", size / 2);
+  EXPECT_THROW(load_policy_file(dir.path() / "cut.h5"), InputError);
+}
