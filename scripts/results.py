@@ -36,10 +36,15 @@ def run(cmd):
     return out.stdout
 
 
-def train(a, scenario, features, out):
+RIDGES = ["1e-6", "1e-4", "1e-3", "3e-3", "1e-2"]
+
+
+def train(a, scenario, features, out, ridge=None):
     cmd = [a.hopnav, "train", a.body, a.samples, "--scenario", f"{a.scenarios}:{scenario}", "--out", out, "--quiet"]
     if features:
         cmd += ["--features", features]
+    if ridge:
+        cmd += ["--ridge", ridge]
     if not os.path.exists(out):
         run(cmd)
     return out
@@ -69,7 +74,8 @@ def policy_info(path):
     import h5py
     with h5py.File(path, "r") as f:
         hist = {k: f["/training/" + k][:] for k in ("max_delta", "train_residual", "holdout_residual", "start_value", "seconds")}
-        return f.attrs["features"], hist
+        features = f.attrs["features"]
+        return (features.decode() if isinstance(features, bytes) else str(features)), hist
 
 
 def main():
@@ -86,7 +92,7 @@ def main():
     os.makedirs(a.work, exist_ok=True)
     t0 = time.time()
     scenarios = ["flat", "hazard", "uphill"]
-    main_rows, ablation_rows, convergence = [], [], []
+    main_rows, ablation_rows, ridge_rows, convergence = [], [], [], []
     for s in scenarios:
         w = lambda name: os.path.join(a.work, f"{s}_{name}")
         heuristic = evaluate(a, s, "heuristic", w("heuristic.json"))
@@ -107,6 +113,11 @@ def main():
             r = evaluate(a, s, pol, pol[:-3] + ".json")
             _, h = policy_info(pol)
             ablation_rows.append((s, label, spec, h["holdout_residual"][-1], len(h["max_delta"]), r))
+        for ridge in RIDGES:
+            pol = train(a, s, ABLATION[3][1], w(f"ridge_{ridge}.h5"), ridge)
+            r = evaluate(a, s, pol, pol[:-3] + ".json")
+            _, h = policy_info(pol)
+            ridge_rows.append((s, ridge, h["holdout_residual"][-1], h["start_value"][-1], len(h["max_delta"]), r))
     with open(os.path.join(os.path.dirname(a.out), "results_convergence.csv") + ".tmp", "w") as f:
         f.write("scenario,features,iteration,max_delta,train_residual,holdout_residual,start_value\n")
         for row in convergence:
@@ -139,6 +150,13 @@ def main():
               "| scenario | features | spec | held-out residual | iterations | success | mean time (h) | hazard | timeout |", "|---|---|---|---|---|---|---|---|---|"]
     for s, label, spec, res, its, r in ablation_rows:
         lines.append(f"| {s} | {label} | `{spec}` | {res:.4f} | {its} | {pct(r, 'success')} | {hours(r, 'mean_time_h')} | {pct(r, 'hazard')} | {pct(r, 'timeout')} |")
+    lines += ["", "## Ridge", "", f"The surface-native set `{ABLATION[3][1]}` trained with each ridge (Tikhonov weight per sample); "
+              "the scenarios file takes the best per scenario.", "",
+              "| scenario | ridge | held-out residual | V(start) | iterations | success | mean time (h) | hazard | timeout | mean hops |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
+    for s, ridge, res, v0, its, r in ridge_rows:
+        lines.append(f"| {s} | {ridge} | {res:.4f} | {v0:.3f} | {its} | {pct(r, 'success')} | {hours(r, 'mean_time_h')} | {pct(r, 'hazard')} | "
+                     f"{pct(r, 'timeout')} | {r['mean_hops']:.1f} |")
     lines += ["", "## Convergence", "", "`docs/results_convergence.csv`: per scenario, feature set and iteration: max_a ‖Δθ_a‖, the training and held-out Bellman residuals and V(start).", ""]
     tmp = a.out + ".tmp"
     with open(tmp, "w") as f:

@@ -21,6 +21,7 @@ struct TrainArgs {
   std::string body, samples, scenario, features, out;
   ThreadsOption threads;
   int max_iterations = 0;
+  double ridge = -1.0;
   bool quiet = false;
 };
 
@@ -45,6 +46,8 @@ Command add_train(CLI::App& root) {
                   "Feature spec, or several separated by ';' to select the one with the lowest held-out Bellman error "
                   "(default: the scenario's)");
   app->add_option("--max-iterations", a->max_iterations, "Override the scenario's FQI iteration cap")->check(CLI::PositiveNumber);
+  app->add_option("--ridge", a->ridge, "Override the scenario's FQI ridge (Tikhonov weight per sample)")->check(finite_number())
+      ->check(CLI::NonNegativeNumber);
   app->add_option("--out", a->out, "Policy file to write (HDF5, layout in docs/formats.md)")->required();
   app->add_flag("--quiet", a->quiet, "No per-iteration lines");
   a->threads.add_to(*app);
@@ -53,6 +56,7 @@ Command add_train(CLI::App& root) {
             ThreadLimit limit(a->threads.threads);
             rl::Scenario scenario = rl::load_scenario(a->scenario);
             if (a->max_iterations > 0) scenario.fqi.max_iterations = a->max_iterations;
+            if (a->ridge >= 0.0) scenario.fqi.ridge = a->ridge;
             const surface_features::BodyFile body = surface_features::load_body_file(a->body);
             rl::check_scenario_body(scenario, body.parameters.source_file);
             const rl::SampleFileInfo info = rl::read_sample_info(a->samples);

@@ -335,10 +335,15 @@ FeatureMap::FeatureMap(const std::string& spec, const SurfaceData& data, const r
       }
       t.names = site_names(family == "euclid-sites" ? "euclid" : "geodesic", snapped.size());
     } else if (family == "geodesic-bearing") {
-      needs_no_arg();
       if (snapped.empty()) throw InputError("features", "'" + text + "' needs goal or hazard sites");
-      t.vertex_values = bearing_features(m, data.slope.normal, heading_axis, site_distances(), snapped);
-      for (std::size_t q = 0; q < snapped.size(); ++q) {
+      // geodesic-bearing:N: only the first N sites (a scenario lists its goals first).
+      const std::size_t count = arg.empty() ? snapped.size() : static_cast<std::size_t>(parse_int(arg, text));
+      if (count < 1 || count > snapped.size()) throw InputError("features", "'" + text + "': there are " + std::to_string(snapped.size()) + " sites");
+      const std::vector<Site> chosen(snapped.begin(), snapped.begin() + static_cast<std::ptrdiff_t>(count));
+      const std::vector<Eigen::VectorXd>& all = site_distances();
+      const std::vector<Eigen::VectorXd> d(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(count));
+      t.vertex_values = bearing_features(m, data.slope.normal, heading_axis, d, chosen);
+      for (std::size_t q = 0; q < chosen.size(); ++q) {
         for (const char* kind : {"cos", "sin", "cos_near", "sin_near", "cos_far", "sin_far"}) {
           t.names.push_back("bearing[" + std::to_string(q) + "]." + kind);
         }

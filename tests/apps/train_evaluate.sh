@@ -78,6 +78,22 @@ for name, x in r.items():
     assert abs(x["success"] + x["hazard"] + x["escape"] + x["timeout"] - 1.0) < 1e-9, name
     lo, hi = x["success_ci"]
     assert lo <= x["success"] <= hi, name
+import h5py
+def text(x):
+    return x.decode() if isinstance(x, bytes) else str(x)
+with h5py.File(f"{d}/flat.h5", "r") as f:
+    # min_speed_m_s = 0.03 drops the two slowest of the ten speeds (0.008, 0.022 m/s).
+    assert f.attrs["speeds"] == 8 and f.attrs["headings"] == 8, (f.attrs["speeds"], f.attrs["headings"])
+    assert f.attrs["v_min_m_s"] >= 0.03
+    assert f["theta"].shape[1] == 64
+    best = f["table/best_action"][:]
+    assert best.shape[0] == 3072 and best.min() >= 0 and best.max() < 64
+    assert len(f["training/holdout_residual"][:]) == len(f["training/start_value"][:]) > 0
+with h5py.File(f"{d}/selected.h5", "r") as f:
+    assert f["selection/features_iterations_train_holdout"].shape == (2, 4)
+    hold = f["selection/features_iterations_train_holdout"][:, 3]
+    specs = text(f["selection"].attrs["specs"]).split("\n")
+    assert text(f.attrs["features"]) == specs[int(hold.argmin())], "the chosen set has the lowest held-out residual"
 learned, random = r["flat"]["success"], r["random"]["success"]
 print("success: learned %.3f heuristic %.3f random %.3f" % (learned, r["heuristic"]["success"], random))
 assert learned >= 0.8 and learned > random + 0.3, "the learned policy must beat the random floor by far"

@@ -158,3 +158,19 @@ TEST(FeatureMap, GeodesicBearingPointsAlongTheGeodesicInTheLaunchFrame) {
   EXPECT_NEAR(g(0, 1), 1.0, 0.05);  // at +y the reference is +x: straight toward the site
   EXPECT_THROW(FeatureMap("geodesic-bearing", data, scene), InputError);  // needs a site
 }
+
+TEST(FeatureMap, GeodesicBearingOfTheFirstSitesOnly) {
+  mesh::TriMesh m = mesh::geodesic_sphere(8);
+  m.vertices *= 100.0;
+  const dynamics::PolyhedralGravity field(m, 2000.0);
+  SurfaceDataOptions options;
+  options.spectral.count = 4;
+  options.parametrize = false;
+  const SurfaceData data = compute_surface_data(m, field, dynamics::Rotation{}, options);
+  const raycast::Scene scene(m);
+  const std::vector<Site> sites = {{Eigen::Vector3d(100, 0, 0), 5.0}, {Eigen::Vector3d(0, 100, 0), 5.0}};
+  EXPECT_EQ(FeatureMap("geodesic-bearing", data, scene, sites).size(), 13);
+  EXPECT_EQ(FeatureMap("geodesic-bearing:1", data, scene, sites).size(), 7);
+  EXPECT_THROW(FeatureMap("geodesic-bearing:3", data, scene, sites), InputError);
+  EXPECT_THROW(FeatureMap("geodesic-bearing:0", data, scene, sites), InputError);
+}

@@ -27,9 +27,9 @@ using StateRows = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
 ///   xyz-monomials:k     the reference work's monomials of (x, y, z) up to degree k, (k+3 choose 3) − 1
 ///   euclid-sites        per site: Euclidean distance d, exp(−d/ρ), [d ≤ ρ], 1/(1 + d/ρ) (ρ its radius)
 ///   geodesic-sites      the same four on heat-method geodesic distance
-///   geodesic-bearing    per site: cos β, sin β, and both times exp(−d/4ρ) and d/d_max, β the
-///                       direction of the geodesic toward the site in the launch frame (from
-///                       the heading reference: `heading_axis` projected onto the tangent plane)
+///   geodesic-bearing[:N] per site (or the first N): cos β, sin β, and both times exp(−d/4ρ) and
+///                       d/d_max, β the direction of the geodesic toward the site in the launch
+///                       frame (from the heading reference: `heading_axis` on the tangent plane)
 ///   uv-monomials:k      monomials of the parametrization's (u, v) up to degree k (needs uv)
 ///   laplacian:m         the first m non-constant Laplace–Beltrami eigenfunctions
 ///   slope, slope-multiscale, roughness, geopotential   the per-vertex surface fields
