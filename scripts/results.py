@@ -89,6 +89,16 @@ def main():
     p.add_argument("--work", default="results_work")
     p.add_argument("--out", default="docs/results.md")
     a = p.parse_args()
+    # Cached results live in a folder named after everything they depend on (the scenarios file,
+    # the body and dataset files, runs, seed), so changed inputs never reuse stale policies.
+    import hashlib
+    h = hashlib.sha1()
+    for path in (a.scenarios, a.body, a.samples):
+        st = os.stat(path)
+        h.update(f"{os.path.abspath(path)}:{st.st_size}:{st.st_mtime_ns}".encode())
+    h.update(open(a.scenarios, "rb").read())
+    h.update(f"{a.runs}:{a.seed}".encode())
+    a.work = os.path.join(a.work, h.hexdigest()[:12])
     os.makedirs(a.work, exist_ok=True)
     t0 = time.time()
     scenarios = ["flat", "hazard", "uphill"]

@@ -11,7 +11,11 @@ const dynamics::GravityField& BodyContext::field() const {
 BodyContext open_body(const std::string& path, bool simulator) {
   BodyContext c;
   c.body = surface_features::load_body_file(path);
-  if (!simulator) return c;
+  if (simulator) add_simulator(c, path);
+  return c;
+}
+
+void add_simulator(BodyContext& c, const std::string& path) {
   const auto& p = c.body.parameters;
   c.exact = std::make_unique<dynamics::PolyhedralGravity>(c.body.data.mesh, p.density_kg_m3, p.G);
   if (c.body.has_cached_field) {
@@ -20,7 +24,6 @@ BodyContext open_body(const std::string& path, bool simulator) {
     status(path + ": no cached gravity field: every step uses the exact model (slow; rerun preprocess)");
   }
   c.sim = std::make_unique<dynamics::HopSimulator>(c.body.data.mesh, c.field(), dynamics::Rotation::from_period(p.period_s, p.spin_axis));
-  return c;
 }
 
 }  // namespace hopnav::app

@@ -22,5 +22,7 @@ struct BodyContext {
 /// Loads the body file; with `simulator` also the cached field (a status line says when the file
 /// has none) and the hop simulator.
 BodyContext open_body(const std::string& path, bool simulator);
+/// Adds the cached field and the hop simulator to a context opened without them.
+void add_simulator(BodyContext& context, const std::string& path);
 
 }  // namespace hopnav::app

@@ -56,12 +56,27 @@ Command add_evaluate(CLI::App& root) {
             if (!a->json.empty()) require_output_folder(a->json);
             ThreadLimit limit(a->threads.threads);
             const rl::Scenario scenario = rl::load_scenario(a->scenario);
-            const BodyContext ctx = open_body(a->body, true);
+            BodyContext ctx = open_body(a->body, false);
             rl::check_scenario_body(scenario, ctx.body.parameters.source_file);
             const surface_features::SurfaceData& data = ctx.body.data;
+            // A policy file is checked against the body before the (slow) simulator is built.
+            std::unique_ptr<rl::PolicyFile> trained;
+            if (a->policy != "heuristic" && a->policy != "random") {
+              trained = std::make_unique<rl::PolicyFile>(rl::load_policy_file(a->policy));
+              const rl::PolicyFile& p = *trained;
+              if (p.body_digest != mesh::mesh_digest(data.mesh)) throw InputError(a->policy, "was trained on another body (mesh digests differ)");
+              if (p.body_physics != surface_features::body_physics(ctx.body.parameters)) {
+                throw InputError(a->policy, "was trained on a body with " + p.body_physics + "; " + a->body + " has " +
+                                                surface_features::body_physics(ctx.body.parameters));
+              }
+              if (!same_sites(p.sites, scenario.sites())) {
+                throw InputError(a->policy, "was trained for scenario '" + p.scenario + "', whose goals and hazards differ from '" + scenario.name + "'");
+              }
+            }
+            add_simulator(ctx, a->body);
             std::unique_ptr<surface_features::FeatureMap> features;
             std::unique_ptr<rl::Policy> policy;
-            if (a->policy == "heuristic" || a->policy == "random") {
+            if (!trained) {
               const rl::ActionGrid grid = rl::default_action_grid(data, scenario.headings, scenario.speeds);
               if (a->policy == "random") {
                 policy = std::make_unique<rl::RandomPolicy>(grid);
@@ -73,13 +88,12 @@ Command add_evaluate(CLI::App& root) {
                 policy = std::make_unique<rl::HeuristicPolicy>(*ctx.sim, goals, h);
               }
             } else {
-              const rl::PolicyFile p = rl::load_policy_file(a->policy);
-              if (p.body_digest != mesh::mesh_digest(data.mesh)) throw InputError(a->policy, "was trained on another body (mesh digests differ)");
-              if (!same_sites(p.sites, scenario.sites())) {
-                throw InputError(a->policy, "was trained for scenario '" + p.scenario + "', whose goals and hazards differ from '" + scenario.name + "'");
-              }
+              const rl::PolicyFile& p = *trained;
               features = std::make_unique<surface_features::FeatureMap>(p.features, data, ctx.sim->scene(), p.sites,
                                                                         surface_features::heading_axis(ctx.body.parameters));
+              if (features->names() != p.feature_names) {
+                throw InputError(a->policy, "its feature names differ from those '" + p.features + "' gives on " + a->body);
+              }
               policy = std::make_unique<rl::LearnedPolicy>(*features, p.theta, p.grid);
             }
             status(fmt::format("{}: scenario {} ({} goal, {} hazard regions), {} runs, seed {}, horizon {:.1f} h", a->policy, scenario.name,

@@ -136,7 +136,7 @@ Command add_sample(CLI::App& root) {
             auto num = [](double x) { return fmt::format("{:.17g}", x); };
             // Every physical and simulator parameter, so a dataset documents how it was made.
             const std::vector<std::pair<std::string, std::string>> attributes = {
-                {"body_file", a->body}, {"body_source", p.source_file}, {"density_kg_m3", num(p.density_kg_m3)}, {"G", num(p.G)},
+                {"body_file", a->body}, {"body_source", p.source_file}, {"body_physics", surface_features::body_physics(p)}, {"density_kg_m3", num(p.density_kg_m3)}, {"G", num(p.G)},
                 {"period_s", num(p.period_s)}, {"gravity", ctx.cached ? "cached field" : "exact polyhedron"},
                 {"elevation_deg", num(h.elevation_deg)}, {"sigma_psi_deg", num(h.sigma_psi_deg)},
                 {"sigma_elevation_deg", num(h.sigma_elevation_deg)}, {"sigma_speed_rel", num(h.sigma_speed_rel)},

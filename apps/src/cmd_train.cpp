@@ -63,7 +63,12 @@ Command add_train(CLI::App& root) {
             if (info.body_digest != mesh::mesh_digest(body.data.mesh)) {
               throw InputError(a->samples, "was simulated on another body than " + a->body + " (mesh digests differ)");
             }
+            if (!info.body_physics.empty() && info.body_physics != surface_features::body_physics(body.parameters)) {
+              throw InputError(a->samples, "was simulated with " + info.body_physics + "; " + a->body + " has " +
+                                               surface_features::body_physics(body.parameters));
+            }
             const rl::HopSamples samples = rl::read_samples(a->samples);
+            rl::validate_samples(samples, info.grid, a->samples);
             status(fmt::format("{}: {} samples (seed {}), {} x {} actions, {:.4f}-{:.4f} m/s", a->samples, samples.rows(), info.seed,
                                info.grid.headings, info.grid.speeds, info.grid.v_min_m_s, info.grid.v_max_m_s));
             const raycast::Scene scene(body.data.mesh);
@@ -74,6 +79,7 @@ Command add_train(CLI::App& root) {
             };
             rl::PolicyFile p = rl::train_policy(body.data, scene, samples, info, scenario, surface_features::heading_axis(body.parameters), split_specs(a->features), progress);
             p.samples_file = a->samples;
+            p.body_physics = surface_features::body_physics(body.parameters);
             rl::save_policy_file(a->out, p);
             std::cout << "| features | count | iterations | train residual | held-out residual |\n|---|---|---|---|---|\n";
             for (const rl::FeatureCandidate& c : p.candidates) {

@@ -48,7 +48,9 @@ Estimate median_interval(std::vector<double> x) {
   const auto lo = static_cast<std::ptrdiff_t>(std::floor(n / 2.0 - half)) - 1;  // 0-based
   const auto hi = static_cast<std::ptrdiff_t>(std::ceil(n / 2.0 + half));
   const auto last = static_cast<std::ptrdiff_t>(x.size()) - 1;
-  return {median, x[static_cast<std::size_t>(std::clamp<std::ptrdiff_t>(lo, 0, last))], x[static_cast<std::size_t>(std::clamp<std::ptrdiff_t>(hi, 0, last))]};
+  // Too few successes for a 95 % interval from order statistics: say so rather than clamp.
+  if (lo < 0 || hi > last) return {median, nan, nan};
+  return {median, x[static_cast<std::size_t>(lo)], x[static_cast<std::size_t>(hi)]};
 }
 
 }  // namespace

@@ -328,7 +328,17 @@ SampleFileInfo read_sample_info(const std::filesystem::path& path) {
   info.seed = static_cast<std::uint64_t>(*seed);
   info.count = *count;
   info.body_digest = *digest;
+  info.body_physics = f.string_attribute("/", "body_physics").value_or("");
   return info;
+}
+
+void validate_samples(const HopSamples& s, const ActionGrid& grid, const std::string& file) {
+  if (s.rows() == 0) throw InputError(file, "holds no samples");
+  if (s.action.minCoeff() < 0 || s.action.maxCoeff() >= grid.size()) throw InputError(file, "an action lies outside the file's action grid");
+  if (s.outcome.maxCoeff() > 2) throw InputError(file, "an outcome is not 0 (settled), 1 (escaped) or 2 (timeout)");
+  if (!s.start.allFinite() || !s.end.allFinite() || !s.time_s.allFinite() || (s.time_s.array() < 0.0).any()) {
+    throw InputError(file, "non-finite positions or negative times");
+  }
 }
 
 }  // namespace hopnav::rl

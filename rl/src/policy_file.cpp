@@ -1,5 +1,6 @@
 #include "hopnav/rl/policy_file.hpp"
 
+#include <cmath>
 #include <sstream>
 
 #include "hopnav/mesh/error.hpp"
@@ -40,6 +41,7 @@ void save_policy_file(const std::filesystem::path& path, const PolicyFile& p) {
     f.set_attribute("/", "scenario", p.scenario);
     f.set_attribute("/", "scenario_file", p.scenario_file);
     f.set_attribute("/", "body_digest", p.body_digest);
+    f.set_attribute("/", "body_physics", p.body_physics);
     f.set_attribute("/", "samples_file", p.samples_file);
     f.set_attribute("/", "sample_seed", static_cast<std::int64_t>(p.sample_seed));
     f.set_attribute("/", "transitions", p.transitions);
@@ -115,6 +117,7 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
   p.scenario = text("scenario");
   p.scenario_file = text("scenario_file");
   p.body_digest = text("body_digest");
+  p.body_physics = text("body_physics");
   p.samples_file = text("samples_file");
   p.sample_seed = static_cast<std::uint64_t>(integer("sample_seed"));
   p.transitions = integer("transitions");
@@ -132,8 +135,20 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
   p.fqi.holdout_fraction = number("fqi_holdout");
   p.fqi.goal_radial_init = text("fqi_init") == "goal-radial";
   p.converged = integer("converged") != 0;
-  const std::vector<double> sites = f.doubles_attribute("/", "sites_xyz_radius").value_or(std::vector<double>{});
+  if (p.grid.headings < 1 || p.grid.headings > 360 || p.grid.speeds < 1 || p.grid.speeds > 1000 || !std::isfinite(p.grid.v_min_m_s) ||
+      !std::isfinite(p.grid.v_max_m_s) || p.grid.v_min_m_s < 0.0 || p.grid.v_min_m_s > p.grid.v_max_m_s) {
+    throw InputError(name, "bad action grid attributes");
+  }
+  if (!(p.gamma > 0.0 && p.gamma < 1.0) || !(p.t_max_s > 0.0)) throw InputError(name, "bad gamma or t_max_s");
+  const auto site_values = f.doubles_attribute("/", "sites_xyz_radius");
+  if (!site_values) throw InputError(name, "missing attribute sites_xyz_radius");
+  const std::vector<double>& sites = *site_values;
   if (sites.size() % 4) throw InputError(name, "sites_xyz_radius is not a list of (x, y, z, r)");
+  for (std::size_t i = 3; i < sites.size(); i += 4) {
+    if (!(sites[i] > 0.0) || !std::isfinite(sites[i - 1]) || !std::isfinite(sites[i - 2]) || !std::isfinite(sites[i - 3])) {
+      throw InputError(name, "a site has a non-finite centre or a radius that is not positive");
+    }
+  }
   for (std::size_t i = 0; i < sites.size(); i += 4) p.sites.push_back({Eigen::Vector3d(sites[i], sites[i + 1], sites[i + 2]), sites[i + 3]});
   std::vector<std::uint64_t> shape;
   const std::vector<double> theta = f.read_doubles("/theta", &shape);

@@ -90,7 +90,13 @@ PolicyFile train_policy(const surface_features::SurfaceData& data, const raycast
   PolicyFile p;
   double best = std::numeric_limits<double>::infinity();
   for (const std::string& spec : candidates) {
-    Trained r = train_one(spec, data, scene, t, scenario, heading_axis, grid.size(), progress);
+    Trained r;
+    try {
+      r = train_one(spec, data, scene, t, scenario, heading_axis, grid.size(), progress);
+    } catch (const InputError& e) {
+      if (e.source() != "features") throw;
+      throw InputError(scenario.file, "scenario '" + scenario.name + "': features '" + spec + "': " + e.problem());
+    }
     p.candidates.push_back(r.candidate);
     // NaN (no held-out rows) never wins over a number; the first candidate is kept then.
     const double score = std::isnan(r.candidate.holdout_residual) ? r.candidate.train_residual : r.candidate.holdout_residual;

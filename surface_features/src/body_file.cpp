@@ -1,5 +1,7 @@
 #include "hopnav/surface_features/body_file.hpp"
 
+#include <sstream>
+
 #include <cmath>
 
 #include "hopnav/dynamics/cached_field.hpp"
@@ -9,6 +11,15 @@
 #include "hopnav/mesh/version.hpp"
 
 namespace hopnav::surface_features {
+
+std::string body_physics(const BodyParameters& p) {
+  std::ostringstream s;
+  s.precision(17);
+  s << "density " << p.density_kg_m3 << " kg/m3, G " << p.G << ", period " << p.period_s << " s, spin axis (" << p.spin_axis(0) << ", "
+    << p.spin_axis(1) << ", " << p.spin_axis(2) << ")";
+  return s.str();
+}
+
 
 namespace {
 

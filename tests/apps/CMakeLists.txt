@@ -27,6 +27,6 @@ endif()
 # Train + evaluate end to end on the q16 Itokawa model (skipped, exit 77, without the shape data).
 if(hopnav_python)
   add_test(NAME train_evaluate_end_to_end
-    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/train_evaluate.sh $<TARGET_FILE:hopnav> ${HOPNAV_SHAPES_DIR} ${hopnav_python})
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/train_evaluate.sh $<TARGET_FILE:hopnav> "${HOPNAV_SHAPES_DIR}" ${hopnav_python})
   set_tests_properties(train_evaluate_end_to_end PROPERTIES LABELS apps TIMEOUT 400 SKIP_RETURN_CODE 77)
 endif()

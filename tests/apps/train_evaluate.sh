@@ -3,7 +3,7 @@
 # selection), evaluate learned / heuristic / random, the JSON fields, thread-count identity and
 # the errors users meet. Usage: train_evaluate.sh HOPNAV SHAPES_DIR PYTHON
 set -euo pipefail
-hopnav=$1 shapes=$2 python=$3
+hopnav=$1 shapes=${HOPNAV_SHAPES_DIR:-$2} python=$3
 q16=$shapes/itokawa_gaskell_q16_3072f.obj
 if [[ ! -f $q16 ]]; then
   echo "shape data not found: $q16 (set HOPNAV_SHAPES_DIR)"
@@ -64,6 +64,12 @@ expect_error "cut.h5" "$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.tom
   --out "$dir/other.h5" 2>/dev/null
 sed 's/itokawa_gaskell_q16_3072f.obj/other.obj/' "$dir/q16.toml" > "$dir/other.toml"
 expect_error "another body" "$hopnav" train "$dir/other.h5" "$dir/samples.h5" --scenario "$dir/other.toml:flat" --out "$dir/none.h5"
+# The same mesh preprocessed with another density: samples and policy of the first are refused.
+"$hopnav" preprocess "$q16" --density 2500 --period-hours 12.1324 --eigenfunctions 16 --no-cached-field --out "$dir/dense.h5" 2>/dev/null
+expect_error "was simulated with density 1900" "$hopnav" train "$dir/dense.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:flat" \
+  --out "$dir/none.h5"
+expect_error "was trained on a body with density 1900" "$hopnav" evaluate "$dir/dense.h5" --scenario "$dir/q16.toml:flat" \
+  --policy "$dir/flat.h5" --runs 5 --json "$dir/none.json"
 [[ ! -e $dir/none.h5 && ! -e $dir/none.json ]]
 "$python" - "$dir" <<'PY'
 import json, sys

@@ -33,9 +33,10 @@ struct Grid {
   }
 };
 
-FqiData grid_data() {
+FqiData grid_data(int copies = 1) {
   FqiData d;
   std::vector<std::array<int, 3>> rows;  // s, a, s'
+  for (int copy = 0; copy < copies; ++copy)
   for (int s = 0; s < Grid::states; ++s) {
     if (Grid::terminal(s)) continue;
     for (int a = 0; a < Grid::actions; ++a) {
@@ -126,11 +127,11 @@ TEST(Fqi, ResidualsHeldOutAndDeterministicAcrossThreads) {
   FqiResult one, two;
   {
     const tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
-    one = fitted_q_iteration(grid_data(), o);
+    one = fitted_q_iteration(grid_data(6), o);  // 5,520 rows: more than one 4096-row block
   }
   {
     const tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
-    two = fitted_q_iteration(grid_data(), o);
+    two = fitted_q_iteration(grid_data(6), o);
   }
   EXPECT_EQ(one.theta, two.theta);
   ASSERT_EQ(one.history.size(), two.history.size());

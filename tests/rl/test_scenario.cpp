@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 
 #include "hopnav/mesh/error.hpp"
@@ -165,4 +166,20 @@ TEST(Evaluation, SummaryIntervals) {
   EXPECT_LE(s.median_time_h.lo, 4.5);
   EXPECT_GE(s.median_time_h.hi, 4.5);
   EXPECT_DOUBLE_EQ(s.mean_hops.value, 2.0);
+  // With 3 successes no pair of order statistics covers 95 %: NaN bounds, not [min, max].
+  Episodes few = e;
+  few.event.head(5).setConstant(static_cast<std::uint8_t>(HopEvent::hazard));
+  const EvaluationSummary f = summarize(few);
+  EXPECT_DOUBLE_EQ(f.median_time_h.value, 7.0);  // successes at 6, 7 and 8 h
+  EXPECT_TRUE(std::isnan(f.median_time_h.lo));
+  EXPECT_TRUE(std::isnan(f.median_time_h.hi));
+  // 100 successes at 1..100 h: the interval is x(40), x(61) (1-based), i.e. 40 h and 61 h.
+  Episodes many;
+  many.event = Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1>::Constant(100, static_cast<std::uint8_t>(HopEvent::goal));
+  many.time_s = Eigen::VectorXd::LinSpaced(100, 3600.0, 360000.0);
+  many.hops = Eigen::VectorXi::Constant(100, 1);
+  const EvaluationSummary m = summarize(many);
+  EXPECT_DOUBLE_EQ(m.median_time_h.value, 50.5);
+  EXPECT_DOUBLE_EQ(m.median_time_h.lo, 40.0);
+  EXPECT_DOUBLE_EQ(m.median_time_h.hi, 61.0);
 }

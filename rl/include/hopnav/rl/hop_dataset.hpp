@@ -94,7 +94,11 @@ struct SampleFileInfo {
   std::uint64_t seed = 0;
   std::int64_t count = 0;
   std::string body_digest;  ///< mesh_digest of the body's mesh
+  std::string body_physics;  ///< surface_features::body_physics of the body it was flown on (empty when not recorded)
 };
+
+/// Throws InputError(file) unless every action lies in `grid` and every outcome is 0, 1 or 2.
+void validate_samples(const HopSamples& samples, const ActionGrid& grid, const std::string& file);
 SampleFileInfo read_sample_info(const std::filesystem::path& path);
 
 }  // namespace hopnav::rl

@@ -11,7 +11,7 @@
 
 namespace hopnav::rl {
 
-/// One scenario, SI inside. TOML layout in docs/scenarios.md (keys carry their units: _m, _hours).
+/// One scenario, SI inside. TOML layout in docs/learning.md (keys carry their units: _m, _hours).
 struct Scenario {
   std::string name;
   std::string description;

@@ -33,6 +33,10 @@ inline Eigen::Vector3d heading_axis(const BodyParameters& p) {
   return p.period_s > 0.0 && std::isfinite(p.period_s) ? Eigen::Vector3d(p.spin_axis.normalized()) : Eigen::Vector3d::UnitX();
 }
 
+/// The physical parameters as one comparable line ("density 1900 kg/m3, G …, period … s, spin axis
+/// (x, y, z)", full precision): datasets and policies record it, later stages compare it.
+std::string body_physics(const BodyParameters& p);
+
 /// Writes a complete body file atomically (temporary file, renamed when complete): parameters,
 /// mesh, the cached gravity field (if given), surface data, stage timings.
 void save_body_file(const std::filesystem::path& path, const BodyParameters& parameters, const SurfaceData& data,

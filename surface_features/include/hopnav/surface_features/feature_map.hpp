@@ -43,7 +43,11 @@ class FeatureMap {
   /// "features") for an unknown family, a bad argument, a family whose data is missing (uv, too
   /// few eigenfunctions), sites outside a few body sizes, or a scene of another mesh.
   /// `heading_axis` (body frame) is the hop simulator's heading reference: the spin axis, or +x
-  /// for a body that does not rotate (see heading_axis()).
+  /// for a body that does not rotate (pass surface_features::heading_axis(parameters); the +z
+  /// default suits only a body spinning about +z). The bearing features use the area-weighted
+  /// vertex normals, the simulator its 1 m smoothed normals: the frames differ slightly, and
+  /// within a few degrees of the spin axis' poles e1 may switch to the +x fallback in one and
+  /// not the other.
   FeatureMap(const std::string& spec, const SurfaceData& data, const raycast::Scene& scene, const std::vector<Site>& sites = {},
              const Eigen::Vector3d& heading_axis = Eigen::Vector3d::UnitZ());
   ~FeatureMap();
