@@ -8,3 +8,6 @@ target_compile_definitions(bench_hop PRIVATE HOPNAV_SHAPES_DIR="${HOPNAV_SHAPES_
 
 add_executable(bench_fqi bench_fqi.cpp)
 target_link_libraries(bench_fqi PRIVATE hopnav::rl benchmark::benchmark TBB::tbb hopnav_warnings)
+
+add_executable(bench_sample bench_sample.cpp)
+target_link_libraries(bench_sample PRIVATE hopnav::rl hopnav::surface_features benchmark::benchmark TBB::tbb hopnav_warnings)

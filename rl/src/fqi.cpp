@@ -136,6 +136,7 @@ FqiResult fitted_q_iteration(FqiData d, const FqiOptions& o, const FqiCallback& 
     result.theta.colwise() = theta0;
   }
   gram.clear();
+  result.initial_theta = result.theta;
   result.setup_seconds = seconds_since(t0);
 
   Eigen::VectorXd y(n);

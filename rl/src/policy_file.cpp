@@ -77,6 +77,17 @@ void save_policy_file(const std::filesystem::path& path, const PolicyFile& p) {
     write_vector(f, "/training/holdout_residual", hold);
     write_vector(f, "/training/seconds", secs);
     write_vector(f, "/training/start_value", p.start_value);
+    if (p.snapshots.size() != p.snapshot_iterations.size()) throw InternalError("policy file: snapshots and their iterations differ in number");
+    std::vector<double> flat;
+    for (const Eigen::MatrixXd& t : p.snapshots) {
+      if (t.rows() != p.theta.rows() || t.cols() != p.theta.cols()) throw InternalError("policy file: a snapshot has another shape than theta");
+      const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> r = t;
+      flat.insert(flat.end(), r.data(), r.data() + r.size());
+    }
+    f.write("/training/theta_snapshots", flat.data(),
+            {p.snapshots.size(), static_cast<std::uint64_t>(p.theta.rows()), static_cast<std::uint64_t>(p.theta.cols())});
+    std::vector<std::int32_t> its(p.snapshot_iterations.begin(), p.snapshot_iterations.end());
+    f.write("/training/snapshot_iterations", its.data(), {its.size()});
     f.create_group("/selection");
     std::vector<std::string> specs;
     std::vector<double> cand;
@@ -163,6 +174,19 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
   if (train.size() != delta.size() || hold.size() != delta.size() || secs.size() != delta.size()) throw InputError(name, "/training lengths differ");
   for (std::size_t i = 0; i < delta.size(); ++i) p.history.push_back({static_cast<int>(i + 1), delta[i], train[i], hold[i], secs[i]});
   p.start_value = f.read_doubles("/training/start_value");
+  const std::vector<std::int32_t> its = f.read_int32("/training/snapshot_iterations");
+  std::vector<std::uint64_t> sshape;
+  const std::vector<double> snaps = f.read_doubles("/training/theta_snapshots", &sshape);
+  if (sshape.size() != 3 || sshape[0] != its.size() || sshape[1] != static_cast<std::uint64_t>(p.theta.rows()) ||
+      sshape[2] != static_cast<std::uint64_t>(p.theta.cols())) {
+    throw InputError(name, "/training/theta_snapshots does not match theta and its iterations");
+  }
+  const std::size_t per = static_cast<std::size_t>(p.theta.size());
+  for (std::size_t k = 0; k < its.size(); ++k) {
+    p.snapshot_iterations.push_back(its[k]);
+    p.snapshots.push_back(Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+        snaps.data() + k * per, p.theta.rows(), p.theta.cols()));
+  }
   const std::vector<std::string> specs = split(f.string_attribute("/selection", "specs").value_or(""));
   const std::vector<double> cand = f.read_doubles("/selection/features_iterations_train_holdout", &shape);
   if (cand.size() != 4 * specs.size()) throw InputError(name, "/selection does not match its specs");

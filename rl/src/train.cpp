@@ -15,10 +15,15 @@ double mean_radius(const mesh::TriMesh& m) {
   return (m.vertices.rowwise() - c).rowwise().norm().mean();
 }
 
+/// Iterations whose θ the policy file keeps (the reference work's Fig. 5 shows 0, 1, 5, 15).
+constexpr int kSnapshotIterations[] = {1, 5, 15, 50};
+
 struct Trained {
   FeatureCandidate candidate;
   FqiResult fqi;
   std::vector<double> start_value;
+  std::vector<int> snapshot_iterations;
+  std::vector<Eigen::MatrixXd> snapshots;
   std::vector<std::string> names;
 };
 
@@ -43,10 +48,18 @@ Trained train_one(const std::string& spec, const surface_features::SurfaceData& 
     Eigen::VectorXi a;
     greedy(phi_start, theta, v, a);
     out.start_value.push_back(v(0));
+    for (const int k : kSnapshotIterations) {
+      if (it.iteration == k) {
+        out.snapshot_iterations.push_back(k);
+        out.snapshots.push_back(theta);
+      }
+    }
     if (progress) progress(spec, it);
     return true;
   };
   out.fqi = fitted_q_iteration(std::move(d), scenario.fqi, callback);
+  out.snapshot_iterations.insert(out.snapshot_iterations.begin(), 0);
+  out.snapshots.insert(out.snapshots.begin(), out.fqi.initial_theta);
   out.names = fm.names();
   out.candidate.spec = spec;
   out.candidate.features = static_cast<int>(fm.size());
@@ -108,6 +121,8 @@ PolicyFile train_policy(const surface_features::SurfaceData& data, const raycast
       p.history = r.fqi.history;
       p.start_value = r.start_value;
       p.converged = r.fqi.converged;
+      p.snapshot_iterations = r.snapshot_iterations;
+      p.snapshots = r.snapshots;
     }
   }
   const surface_features::FeatureMap chosen(p.features, data, scene, scenario.sites(), heading_axis);

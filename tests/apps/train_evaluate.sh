@@ -95,6 +95,8 @@ with h5py.File(f"{d}/flat.h5", "r") as f:
     best = f["table/best_action"][:]
     assert best.shape[0] == 3072 and best.min() >= 0 and best.max() < 64
     assert len(f["training/holdout_residual"][:]) == len(f["training/start_value"][:]) > 0
+    its = list(f["training/snapshot_iterations"][:])
+    assert its[0] == 0 and its == sorted(its) and f["training/theta_snapshots"].shape == (len(its),) + f["theta"].shape
 with h5py.File(f"{d}/selected.h5", "r") as f:
     assert f["selection/features_iterations_train_holdout"].shape == (2, 4)
     hold = f["selection/features_iterations_train_holdout"][:, 3]

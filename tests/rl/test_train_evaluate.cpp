@@ -86,6 +86,8 @@ TEST(PolicyFile, RoundTripAndCorruption) {
   p.history = {{1, 0.5, 0.2, 0.25, 0.01}, {2, 0.01, 0.19, 0.24, 0.01}};
   p.start_value = {0.3, 0.31};
   p.converged = true;
+  p.snapshot_iterations = {0, 1};
+  p.snapshots = {Eigen::MatrixXd::Zero(3, 4), Eigen::MatrixXd::Random(3, 4)};
   p.candidates = {{"geodesic-sites", 3, 2, 0.19, 0.24}, {"slope", 2, 5, 0.3, 0.35}};
   p.table.best_action = Eigen::VectorXi::LinSpaced(5, 0, 3);
   p.table.value = Eigen::VectorXd::LinSpaced(5, 0.0, 1.0);
@@ -100,6 +102,9 @@ TEST(PolicyFile, RoundTripAndCorruption) {
   ASSERT_EQ(q.history.size(), 2u);
   EXPECT_DOUBLE_EQ(q.history[1].holdout_residual, 0.24);
   EXPECT_EQ(q.start_value, p.start_value);
+  EXPECT_EQ(q.snapshot_iterations, p.snapshot_iterations);
+  ASSERT_EQ(q.snapshots.size(), 2u);
+  EXPECT_EQ(q.snapshots[1], p.snapshots[1]);
   ASSERT_EQ(q.candidates.size(), 2u);
   EXPECT_EQ(q.candidates[1].spec, "slope");
   EXPECT_EQ(q.table.best_action, p.table.best_action);

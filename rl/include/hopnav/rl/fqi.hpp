@@ -50,6 +50,7 @@ struct FqiIteration {
 };
 
 struct FqiResult {
+  Eigen::MatrixXd initial_theta;  ///< F × A, where the iteration started (smart start or zero)
   Eigen::MatrixXd theta;  ///< F × A
   std::vector<FqiIteration> history;
   bool converged = false;

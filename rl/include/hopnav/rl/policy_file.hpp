@@ -36,6 +36,9 @@ struct PolicyFile {
   FqiOptions fqi;
   std::vector<FqiIteration> history;
   std::vector<double> start_value;           ///< V(start) after each iteration (convergence data)
+  /// θ after the iterations listed (0: the start), for pictures of the value converging.
+  std::vector<int> snapshot_iterations;
+  std::vector<Eigen::MatrixXd> snapshots;
   bool converged = false;
   std::vector<FeatureCandidate> candidates;  ///< selection, in the order tried
   FacetTable table;                          ///< per facet of the body mesh
