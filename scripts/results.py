@@ -24,6 +24,7 @@ ABLATION = [
     ("+ Laplace-Beltrami 32 (slope-blind)", "geodesic-sites+geodesic-bearing+laplacian:32"),
     ("+ slope, geopotential (slope-aware)", "geodesic-sites+geodesic-bearing+laplacian:32+slope+geopotential"),
     ("+ multi-scale slope, roughness", "geodesic-sites+geodesic-bearing+laplacian:32+slope+geopotential+slope-multiscale+roughness"),
+    ("Laplace-Beltrami 63 instead of 32 (slope-aware)", "geodesic-sites+geodesic-bearing+laplacian:63+slope+geopotential"),
     ("xyz monomials 5, no sites", "xyz-monomials:5"),
 ]
 # The reference work's learned row (Hockman & Pavone 2017), per scenario: success, mean time [h].
@@ -37,6 +38,7 @@ def run(cmd):
 
 
 RIDGES = ["1e-6", "1e-4", "1e-3", "3e-3", "1e-2"]
+RIDGE_SET = "geodesic-sites+geodesic-bearing+laplacian:32+slope+geopotential"
 
 
 def train(a, scenario, features, out, ridge=None):
@@ -124,7 +126,7 @@ def main():
             _, h = policy_info(pol)
             ablation_rows.append((s, label, spec, h["holdout_residual"][-1], len(h["max_delta"]), r))
         for ridge in RIDGES:
-            pol = train(a, s, ABLATION[3][1], w(f"ridge_{ridge}.h5"), ridge)
+            pol = train(a, s, RIDGE_SET, w(f"ridge_{ridge}.h5"), ridge)
             r = evaluate(a, s, pol, pol[:-3] + ".json")
             _, h = policy_info(pol)
             ridge_rows.append((s, ridge, h["holdout_residual"][-1], h["start_value"][-1], len(h["max_delta"]), r))
@@ -163,7 +165,7 @@ def main():
               "| scenario | features | spec | held-out residual | iterations | success | mean time (h) | hazard | timeout |", "|---|---|---|---|---|---|---|---|---|"]
     for s, label, spec, res, its, r in ablation_rows:
         lines.append(f"| {s} | {label} | `{spec}` | {res:.4f} | {its} | {pct(r, 'success')} | {hours(r, 'mean_time_h')} | {pct(r, 'hazard')} | {pct(r, 'timeout')} |")
-    lines += ["", "## Ridge", "", f"The surface-native set `{ABLATION[3][1]}` trained with each ridge (Tikhonov weight per sample); "
+    lines += ["", "## Ridge", "", f"The surface-native set `{RIDGE_SET}` trained with each ridge (Tikhonov weight per sample); "
               "the scenarios file takes the best per scenario.", "",
               "| scenario | ridge | held-out residual | V(start) | iterations | success | mean time (h) | hazard | timeout | mean hops |",
               "|---|---|---|---|---|---|---|---|---|---|"]
