@@ -53,12 +53,7 @@ Transitions label_transitions(const HopSamples& samples, const Scenario& scenari
   }
   const auto n = static_cast<Eigen::Index>(keep.size());
   Transitions t;
-  t.start.resize(n, 3);
-  t.next.resize(n, 3);
-  t.action.resize(n);
-  t.reward.resize(n);
-  t.time_s.resize(n);
-  t.event.resize(n);
+  t.resize(n);
   t.sample = keep;
   for (Eigen::Index j = 0; j < n; ++j) {
     const auto i = static_cast<Eigen::Index>(keep[static_cast<std::size_t>(j)]);
@@ -74,15 +69,19 @@ Transitions label_transitions(const HopSamples& samples, const Scenario& scenari
   return t;
 }
 
+void Transitions::resize(Eigen::Index n) {
+  start.resize(n, 3);
+  next.resize(n, 3);
+  action.resize(n);
+  reward.resize(n);
+  time_s.resize(n);
+  event.resize(n);
+}
+
 Transitions select_rows(const Transitions& t, const std::vector<Eigen::Index>& keep) {
   const auto n = static_cast<Eigen::Index>(keep.size());
   Transitions out;
-  out.start.resize(n, 3);
-  out.next.resize(n, 3);
-  out.action.resize(n);
-  out.reward.resize(n);
-  out.time_s.resize(n);
-  out.event.resize(n);
+  out.resize(n);
   for (Eigen::Index j = 0; j < n; ++j) {
     const Eigen::Index i = keep[static_cast<std::size_t>(j)];
     out.start.row(j) = t.start.row(i);

@@ -14,6 +14,8 @@
 #include "hopnav/mesh/surface_sampling.hpp"
 #include "hopnav/raycast/scene.hpp"
 #include "itokawa_q32.hpp"
+#include "hop_options.hpp"
+#include "mesh_builders.hpp"
 #include "test_support.hpp"
 
 using namespace hopnav;
@@ -21,22 +23,8 @@ using namespace hopnav::dynamics;
 
 namespace {
 
-/// Two triangles forming a square of side 2·half at z = 0, normal +z.
-mesh::TriMesh plate(double half) {
-  mesh::TriMesh m;
-  m.vertices.resize(4, 3);
-  m.vertices << -half, -half, 0, half, -half, 0, half, half, 0, -half, half, 0;
-  m.faces.resize(2, 3);
-  m.faces << 0, 1, 2, 0, 2, 3;
-  return m;
-}
-
-HopOptions noiseless() {
-  HopOptions o;
-  o.sigma_psi_deg = o.sigma_elevation_deg = o.sigma_speed_rel = 0.0;
-  o.normal_tilt_sigma_deg = 0.0;
-  return o;
-}
+using hopnav::test::noiseless;
+using hopnav::test::plate;
 
 /// Area-weighted random points on the surface.
 std::vector<Eigen::Vector3d> surface_points(const mesh::TriMesh& m, int count, std::uint64_t seed) {

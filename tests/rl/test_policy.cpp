@@ -6,27 +6,16 @@
 #include "hopnav/dynamics/gravity_field.hpp"
 #include "hopnav/mesh/error.hpp"
 #include "hopnav/rl/policy.hpp"
+#include "hop_options.hpp"
+#include "mesh_builders.hpp"
 
 using namespace hopnav;
 using namespace hopnav::rl;
 
 namespace {
 
-mesh::TriMesh plate(double half) {
-  mesh::TriMesh m;
-  m.vertices.resize(4, 3);
-  m.vertices << -half, -half, 0, half, -half, 0, half, half, 0, -half, half, 0;
-  m.faces.resize(2, 3);
-  m.faces << 0, 1, 2, 0, 2, 3;
-  return m;
-}
-
-dynamics::HopOptions noiseless() {
-  dynamics::HopOptions o;
-  o.sigma_psi_deg = o.sigma_elevation_deg = o.sigma_speed_rel = 0.0;
-  o.normal_tilt_sigma_deg = 0.0;
-  return o;
-}
+using hopnav::test::noiseless;
+using hopnav::test::plate;
 
 }  // namespace
 

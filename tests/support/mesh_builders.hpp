@@ -1,5 +1,5 @@
 #pragma once
-// Small mesh builders shared by the mesh tests.
+// Small mesh builders shared by the tests.
 #include <algorithm>
 #include <sstream>
 #include <string>
@@ -10,6 +10,16 @@
 namespace hopnav::test {
 
 /// Unit cube [0,1]^3 (or scaled box), 8 vertices, 12 outward faces.
+/// Two triangles forming a square of side 2·half at z = 0, normal +z.
+inline mesh::TriMesh plate(double half) {
+  mesh::TriMesh m;
+  m.vertices.resize(4, 3);
+  m.vertices << -half, -half, 0, half, -half, 0, half, half, 0, -half, half, 0;
+  m.faces.resize(2, 3);
+  m.faces << 0, 1, 2, 0, 2, 3;
+  return m;
+}
+
 inline mesh::TriMesh box_mesh(double sx = 1.0, double sy = 1.0, double sz = 1.0, double ox = 0.0) {
   mesh::TriMesh m;
   m.vertices.resize(8, 3);

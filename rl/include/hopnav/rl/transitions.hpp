@@ -35,6 +35,8 @@ struct Transitions {
   Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1> event;  ///< HopEvent; anything but none is terminal
   std::vector<std::int64_t> sample;  ///< the sample each row came from
   [[nodiscard]] Eigen::Index rows() const { return start.rows(); }
+  /// Sizes every per-row column to `n` rows (`sample` is left to the caller).
+  void resize(Eigen::Index n);
 };
 
 /// Labels every sample for `scenario`. Samples that start inside a goal or hazard are dropped
