@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <iostream>
+#include <tuple>
 
 #include <fmt/format.h>
 
@@ -109,25 +110,18 @@ Command add_evaluate(CLI::App& root) {
                                      pct(s.success), hours(s.mean_time_h), hours(s.median_time_h), pct(s.hazard), pct(s.escape), pct(s.timeout),
                                      s.mean_hops.value, s.mean_hops.lo, s.mean_hops.hi);
             if (!a->json.empty()) {
-              const nlohmann::json j = {{"scenario", scenario.name},
-                                        {"policy", a->policy},
-                                        {"seed", a->seed},
-                                        {"runs", s.runs},
-                                        {"success", number(s.success.value)},
-                                        {"success_ci", interval(s.success)},
-                                        {"mean_time_h", number(s.mean_time_h.value)},
-                                        {"mean_time_ci", interval(s.mean_time_h)},
-                                        {"median_time_h", number(s.median_time_h.value)},
-                                        {"median_time_ci", interval(s.median_time_h)},
-                                        {"hazard", number(s.hazard.value)},
-                                        {"hazard_ci", interval(s.hazard)},
-                                        {"escape", number(s.escape.value)},
-                                        {"escape_ci", interval(s.escape)},
-                                        {"timeout", number(s.timeout.value)},
-                                        {"timeout_ci", interval(s.timeout)},
-                                        {"mean_hops", number(s.mean_hops.value)},
-                                        {"mean_hops_ci", interval(s.mean_hops)},
-                                        {"horizon_h", scenario.horizon_s / 3600.0}};
+              nlohmann::json j = {{"scenario", scenario.name}, {"policy", a->policy}, {"seed", a->seed}, {"runs", s.runs},
+                                  {"horizon_h", scenario.horizon_s / 3600.0}};
+              // Each estimate as "<key>" and its interval as "<ci key>".
+              const std::tuple<const char*, const char*, const rl::Estimate*> estimates[] = {
+                  {"success", "success_ci", &s.success},           {"mean_time_h", "mean_time_ci", &s.mean_time_h},
+                  {"median_time_h", "median_time_ci", &s.median_time_h}, {"hazard", "hazard_ci", &s.hazard},
+                  {"escape", "escape_ci", &s.escape},              {"timeout", "timeout_ci", &s.timeout},
+                  {"mean_hops", "mean_hops_ci", &s.mean_hops}};
+              for (const auto& [key, ci_key, e] : estimates) {
+                j[key] = number(e->value);
+                j[ci_key] = interval(*e);
+              }
               mesh::write_file_atomically(a->json, j.dump(2) + "\n");
             }
           }};

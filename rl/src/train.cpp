@@ -25,6 +25,7 @@ struct Trained {
   std::vector<int> snapshot_iterations;
   std::vector<Eigen::MatrixXd> snapshots;
   std::vector<std::string> names;
+  FacetTable table;  ///< made while the feature map exists (building it again would redo the geodesics)
 };
 
 Trained train_one(const std::string& spec, const surface_features::SurfaceData& data, const raycast::Scene& scene, const Transitions& t,
@@ -61,6 +62,7 @@ Trained train_one(const std::string& spec, const surface_features::SurfaceData& 
   out.snapshot_iterations.insert(out.snapshot_iterations.begin(), 0);
   out.snapshots.insert(out.snapshots.begin(), out.fqi.initial_theta);
   out.names = fm.names();
+  out.table = facet_table(fm, out.fqi.theta, data.mesh);
   out.candidate.spec = spec;
   out.candidate.features = static_cast<int>(fm.size());
   out.candidate.iterations = static_cast<int>(out.fqi.history.size());
@@ -123,10 +125,9 @@ PolicyFile train_policy(const surface_features::SurfaceData& data, const raycast
       p.converged = r.fqi.converged;
       p.snapshot_iterations = r.snapshot_iterations;
       p.snapshots = r.snapshots;
+      p.table = std::move(r.table);
     }
   }
-  const surface_features::FeatureMap chosen(p.features, data, scene, scenario.sites(), heading_axis);
-  p.table = facet_table(chosen, p.theta, data.mesh);
   p.scenario = scenario.name;
   p.scenario_file = scenario.file;
   p.body_digest = info.body_digest;

@@ -37,6 +37,17 @@ const Body* itokawa_q32() {
   return body.get();
 }
 
+/// Surface data of a geodesic sphere of radius 100 m (2000 kg/m³), without parametrization.
+SurfaceData sphere_data(int frequency, const dynamics::Rotation& rotation) {
+  mesh::TriMesh m = mesh::geodesic_sphere(frequency);
+  m.vertices *= 100.0;
+  const dynamics::PolyhedralGravity field(m, 2000.0);
+  SurfaceDataOptions options;
+  options.spectral.count = 4;
+  options.parametrize = false;
+  return compute_surface_data(m, field, rotation, options);
+}
+
 }  // namespace
 
 TEST(FeatureMap, EveryFamilyIsInTheUnitIntervalWithAConstantFirst) {
@@ -130,14 +141,8 @@ TEST(FeatureMap, GeodesicBearingPointsAlongTheGeodesicInTheLaunchFrame) {
   // geodesic toward the site runs along the equator (+x); the launch frame there has e1 = +z
   // (north) and e2 = n × e1 = ±x, so β = ±90°: cos β = 0, sin β = ±1. The features are scaled
   // over the vertices, where cos and sin both run through [−1, 1]: 0 → 0.5, ±1 → 1 or 0.
-  mesh::TriMesh m = mesh::geodesic_sphere(24);
-  m.vertices *= 100.0;
-  const dynamics::PolyhedralGravity field(m, 2000.0);
-  SurfaceDataOptions options;
-  options.spectral.count = 4;
-  options.parametrize = false;
-  const SurfaceData data = compute_surface_data(m, field, dynamics::Rotation::from_period(3600.0 * 10), options);
-  const raycast::Scene scene(m);
+  const SurfaceData data = sphere_data(24, dynamics::Rotation::from_period(3600.0 * 10));
+  const raycast::Scene scene(data.mesh);
   const FeatureMap map("geodesic-bearing", data, scene, {{Eigen::Vector3d(100, 0, 0), 5.0}}, Eigen::Vector3d::UnitZ());
   ASSERT_EQ(map.size(), 7);
   EXPECT_EQ(map.names()[1], "bearing[0].cos");
@@ -160,14 +165,8 @@ TEST(FeatureMap, GeodesicBearingPointsAlongTheGeodesicInTheLaunchFrame) {
 }
 
 TEST(FeatureMap, GeodesicBearingOfTheFirstSitesOnly) {
-  mesh::TriMesh m = mesh::geodesic_sphere(8);
-  m.vertices *= 100.0;
-  const dynamics::PolyhedralGravity field(m, 2000.0);
-  SurfaceDataOptions options;
-  options.spectral.count = 4;
-  options.parametrize = false;
-  const SurfaceData data = compute_surface_data(m, field, dynamics::Rotation{}, options);
-  const raycast::Scene scene(m);
+  const SurfaceData data = sphere_data(8, dynamics::Rotation{});
+  const raycast::Scene scene(data.mesh);
   const std::vector<Site> sites = {{Eigen::Vector3d(100, 0, 0), 5.0}, {Eigen::Vector3d(0, 100, 0), 5.0}};
   EXPECT_EQ(FeatureMap("geodesic-bearing", data, scene, sites).size(), 13);
   EXPECT_EQ(FeatureMap("geodesic-bearing:1", data, scene, sites).size(), 7);
