@@ -4,10 +4,12 @@ add_executable(hopnav
   src/cli.cpp
   src/cmd_convert.cpp
   src/cmd_evaluate.cpp
+  src/cmd_export.cpp
   src/cmd_generate.cpp
   src/cmd_gravity.cpp
   src/cmd_preprocess.cpp
   src/cmd_propagate.cpp
+  src/cmd_render.cpp
   src/cmd_sample.cpp
   src/cmd_simulate.cpp
   src/cmd_train.cpp

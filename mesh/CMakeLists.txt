@@ -15,6 +15,7 @@ add_library(hopnav_mesh STATIC
   src/assimp_io.cpp
   src/cgal_checks.cpp
   src/distance.cpp
+  src/field_ply.cpp
   src/file_io.cpp
   src/generate.cpp
   src/hdf5_file.cpp
@@ -25,6 +26,7 @@ add_library(hopnav_mesh STATIC
   src/remesh.cpp
   src/repair.cpp
   src/surface_sampling.cpp
+  src/textured_export.cpp
   src/validate.cpp)
 add_library(hopnav::mesh ALIAS hopnav_mesh)
 target_include_directories(hopnav_mesh PUBLIC

@@ -1,5 +1,8 @@
 add_library(hopnav_raycast STATIC
   src/clearance_grid.cpp
+  src/colormap.cpp
+  src/image.cpp
+  src/render.cpp
   src/scene.cpp)
 add_library(hopnav::raycast ALIAS hopnav_raycast)
 target_include_directories(hopnav_raycast PUBLIC
@@ -7,4 +10,4 @@ target_include_directories(hopnav_raycast PUBLIC
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(hopnav_raycast
   PUBLIC hopnav::mesh
-  PRIVATE hopnav_warnings embree TBB::tbb)
+  PRIVATE hopnav_warnings embree TBB::tbb fmt::fmt hopnav_stb)

@@ -7,7 +7,8 @@ add_library(hopnav_surface_features STATIC
   src/roughness.cpp
   src/spectral.cpp
   src/surface_data.cpp
-  src/surface_fields.cpp)
+  src/surface_fields.cpp
+  src/texture_bake.cpp)
 add_library(hopnav::surface_features ALIAS hopnav_surface_features)
 # CGAL's point-set processing runs in parallel only when told TBB is there.
 target_compile_definitions(hopnav_surface_features PRIVATE CGAL_LINKED_WITH_TBB)

@@ -15,7 +15,7 @@ BodyContext open_body(const std::string& path, bool simulator) {
   return c;
 }
 
-void add_simulator(BodyContext& c, const std::string& path) {
+void add_simulator(BodyContext& c, const std::string& path, const dynamics::HopOptions& options) {
   const auto& p = c.body.parameters;
   c.exact = std::make_unique<dynamics::PolyhedralGravity>(c.body.data.mesh, p.density_kg_m3, p.G);
   if (c.body.has_cached_field) {
@@ -23,7 +23,7 @@ void add_simulator(BodyContext& c, const std::string& path) {
   } else {
     status(path + ": no cached gravity field: every step uses the exact model (slow; rerun preprocess)");
   }
-  c.sim = std::make_unique<dynamics::HopSimulator>(c.body.data.mesh, c.field(), dynamics::Rotation::from_period(p.period_s, p.spin_axis));
+  c.sim = std::make_unique<dynamics::HopSimulator>(c.body.data.mesh, c.field(), dynamics::Rotation::from_period(p.period_s, p.spin_axis), options);
 }
 
 }  // namespace hopnav::app

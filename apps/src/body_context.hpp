@@ -23,6 +23,6 @@ struct BodyContext {
 /// has none) and the hop simulator.
 BodyContext open_body(const std::string& path, bool simulator);
 /// Adds the cached field and the hop simulator to a context opened without them.
-void add_simulator(BodyContext& context, const std::string& path);
+void add_simulator(BodyContext& context, const std::string& path, const dynamics::HopOptions& options = {});
 
 }  // namespace hopnav::app

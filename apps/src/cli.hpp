@@ -75,5 +75,7 @@ Command add_preprocess(CLI::App& root);
 Command add_sample(CLI::App& root);
 Command add_train(CLI::App& root);
 Command add_evaluate(CLI::App& root);
+Command add_export(CLI::App& root);
+Command add_render(CLI::App& root);
 
 }  // namespace hopnav::app

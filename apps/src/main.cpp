@@ -30,7 +30,8 @@ int main(int argc, char** argv) {
   root.fallthrough(false);
   std::vector<Command> commands = {add_info(root), add_convert(root), add_generate(root), add_gravity(root),
                                    add_propagate(root), add_simulate(root), add_preprocess(root),
-                                   add_sample(root), add_train(root), add_evaluate(root)};
+                                   add_sample(root), add_train(root), add_evaluate(root),
+                                   add_export(root), add_render(root)};
   try {
     root.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -7,6 +7,7 @@ add_executable(mesh_tests
   test_random.cpp
   test_remesh.cpp
   test_surface_sampling.cpp
+  test_textured_export.cpp
   test_validate_repair.cpp)
-target_link_libraries(mesh_tests PRIVATE hopnav::mesh hopnav_test_support)
+target_link_libraries(mesh_tests PRIVATE hopnav::mesh hopnav_test_support assimp::assimp)
 gtest_discover_tests(mesh_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS mesh)

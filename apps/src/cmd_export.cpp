@@ -1,0 +1,108 @@
+// hopnav export BODY: value maps and fields on the surface (glTF, OBJ, PLY) and the onboard
+// policy table (CSV, HDF5, C header).
+#include <fmt/format.h>
+
+#include <memory>
+#include <string>
+
+#include "body_context.hpp"
+#include "cli.hpp"
+#include "hopnav/mesh/error.hpp"
+#include "hopnav/mesh/file_io.hpp"
+#include "hopnav/mesh/textured_export.hpp"
+#include "hopnav/raycast/scene.hpp"
+#include "hopnav/rl/onboard_table.hpp"
+#include "hopnav/rl/value_maps.hpp"
+#include "hopnav/surface_features/texture_bake.hpp"
+
+namespace hopnav::app {
+namespace {
+
+struct ExportArgs {
+  std::string body, policy, out, field, colormap = "viridis", range, prefix = "hopnav";
+  int texture_size = 2048;
+  ThreadsOption threads;
+};
+
+/// "lo,hi" with lo < hi, or the field's own range when empty.
+raycast::ColourRange colour_range(const std::string& text, const raycast::ColourRange& fallback) {
+  if (text.empty()) return fallback;
+  const Eigen::VectorXd r = parse_numbers(text, 2, "--range");
+  if (!(r(0) < r(1))) throw InputError("--range", "needs lo < hi");
+  return {r(0), r(1)};
+}
+
+}  // namespace
+
+Command add_export(CLI::App& root) {
+  auto a = std::make_shared<ExportArgs>();
+  CLI::App* app = root.add_subcommand("export", "Write value maps and surface fields (.glb, .obj, .ply) or the onboard policy table (.csv, .h5, .h)");
+  app->add_option("body", a->body, "Body file from hopnav preprocess")->required();
+  app->add_option("--policy", a->policy, "Policy file from hopnav train (needed for value, time and action fields and for tables)");
+  app->add_option("--out", a->out,
+                  "Output: .glb (texture embedded) or .obj (+ .mtl + .png) textured with --field; .ply with every field per vertex; "
+                  ".csv, .h5 or .h: the per-facet onboard table")
+      ->required();
+  app->add_option("--field", a->field, std::string("Field baked into the texture: ") + rl::display_field_keys() +
+                                           " (default: value with a policy, else geopotential)");
+  app->add_option("--colormap", a->colormap, "viridis or turbo")->default_val("viridis")->check(CLI::IsMember({"viridis", "turbo"}));
+  app->add_option("--range", a->range, "Colour range lo,hi in the field's display unit (default: see docs/formats.md)");
+  app->add_option("--texture-size", a->texture_size, "Texture width and height [px]")->default_val(2048)->check(CLI::Range(16, 16384));
+  app->add_option("--prefix", a->prefix, "Identifier prefix in the C header")->default_val("hopnav");
+  a->threads.add_to(*app);
+  return {app, [a] {
+            const std::string ext = mesh::lower_extension(a->out);
+            const bool mesh_out = ext == "glb" || ext == "obj" || ext == "ply", table_out = ext == "csv" || ext == "h5" || ext == "h";
+            if (!mesh_out && !table_out) throw InputError(a->out, "unknown output type (.glb, .obj, .ply, .csv, .h5 or .h)");
+            if (table_out && a->policy.empty()) throw InputError("--policy", "the onboard table needs a policy file");
+            require_output_folder(a->out);
+            ThreadLimit limit(a->threads.threads);
+            const BodyContext ctx = open_body(a->body, false);
+            const surface_features::SurfaceData& data = ctx.body.data;
+            std::unique_ptr<rl::PolicyFile> policy;
+            if (!a->policy.empty()) {
+              policy = std::make_unique<rl::PolicyFile>(rl::load_policy_file(a->policy));
+              rl::check_policy_body(*policy, a->policy, ctx.body, a->body);
+            }
+            if (table_out) {
+              const rl::OnboardTable table = rl::onboard_table(*policy, data.mesh);
+              if (ext == "csv") rl::write_onboard_csv(table, a->out);
+              if (ext == "h5") rl::write_onboard_hdf5(table, a->out);
+              if (ext == "h") {
+                const rl::HeaderSize size = rl::write_onboard_header(table, a->out, a->prefix);
+                status(fmt::format("C header tables: {} bytes ({:.1f} KiB) for {} facets; centroids rounded by at most {:.3g} m",
+                                   size.table_bytes, static_cast<double>(size.table_bytes) / 1024.0, table.centroid_m.rows(), size.quantization_m));
+              }
+              status(fmt::format("{}: onboard table of scenario {}, {} facets, {} actions", a->out, table.scenario, table.centroid_m.rows(),
+                                 table.grid.size()));
+              return;
+            }
+            const raycast::Scene scene(data.mesh);
+            std::unique_ptr<surface_features::FeatureMap> features;
+            if (policy) features = rl::policy_feature_map(*policy, a->policy, ctx.body, scene);
+            const mesh::VertexFieldTable fields = rl::vertex_fields(data, features.get(), policy.get());
+            if (ext == "ply") {
+              mesh::save_ply_with_fields(data.mesh, fields, a->out);
+              std::string names;
+              for (const auto& n : fields.names) names += (names.empty() ? "" : ", ") + n;
+              status(fmt::format("{}: {} vertices, {} faces; per-vertex float fields: {}", a->out, data.mesh.num_vertices(), data.mesh.num_faces(), names));
+              return;
+            }
+            if (data.parametrization.corner_uv.rows() != 3 * data.mesh.num_faces()) {
+              throw InputError(a->body, "has no uv atlas for a textured export (rerun hopnav preprocess)");
+            }
+            const std::string key = !a->field.empty() ? a->field : policy ? "value" : "geopotential";
+            rl::DisplayField field = rl::display_field(fields, key, policy.get());
+            field.range = colour_range(a->range, field.range);
+            const auto map = *raycast::parse_colormap(a->colormap);
+            const surface_features::Texels texels =
+                surface_features::bake_field(data.mesh, data.parametrization.corner_uv, field.values, a->texture_size, a->texture_size);
+            const std::string png = raycast::encode_png(surface_features::colour_texels(texels, map, field.range));
+            const auto written = mesh::save_textured_mesh(data.mesh, data.parametrization.corner_uv, png, a->out);
+            status(fmt::format("texture: {} ({}), {} over [{:.6g}, {:.6g}], {}x{} px", key, field.label, a->colormap, field.range.lo,
+                               field.range.hi, a->texture_size, a->texture_size));
+            for (const auto& w : written) status("wrote " + w.string());
+          }};
+}
+
+}  // namespace hopnav::app
