@@ -37,6 +37,7 @@ add_subdirectory(dynamics)
 add_subdirectory(surface_features)
 add_subdirectory(rl)
 add_subdirectory(apps)
+include(HopnavInstall)
 
 if(HOPNAV_BUILD_TESTS)
   enable_testing()

@@ -2,7 +2,9 @@ add_executable(hopnav
   src/main.cpp
   src/body_context.cpp
   src/cli.cpp
+  src/commands.cpp
   src/cmd_convert.cpp
+  src/cmd_demo.cpp
   src/cmd_evaluate.cpp
   src/cmd_export.cpp
   src/cmd_generate.cpp

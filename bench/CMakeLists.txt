@@ -11,3 +11,7 @@ target_link_libraries(bench_fqi PRIVATE hopnav::rl benchmark::benchmark TBB::tbb
 
 add_executable(bench_sample bench_sample.cpp)
 target_link_libraries(bench_sample PRIVATE hopnav::rl hopnav::surface_features benchmark::benchmark TBB::tbb hopnav_warnings)
+
+add_executable(bench_render bench_render.cpp)
+target_link_libraries(bench_render PRIVATE hopnav::surface_features hopnav::raycast benchmark::benchmark TBB::tbb hopnav_warnings)
+target_compile_definitions(bench_render PRIVATE HOPNAV_SHAPES_DIR="${HOPNAV_SHAPES_DIR}")

@@ -7,6 +7,7 @@ add_library(hopnav_rl STATIC
   src/policy.cpp
   src/policy_file.cpp
   src/scenario.cpp
+  src/site_rules.cpp
   src/train.cpp
   src/transitions.cpp
   src/value_maps.cpp)

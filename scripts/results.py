@@ -80,6 +80,33 @@ def policy_info(path):
         return (features.decode() if isinstance(features, bytes) else str(features)), hist
 
 
+def figures(a, policies):
+    """The reference work's Fig. 4-6 for the surface-native policies, rendered by hopnav render
+    into docs/images (deterministic: same inputs, same bytes); returns the results.md section."""
+    images = os.path.join(os.path.dirname(a.out), "images")
+    os.makedirs(images, exist_ok=True)
+    sites = lambda s: f"{a.scenarios}:{s}"
+    shown = []
+    def render(name, args, caption):
+        out = os.path.join(images, name)
+        run([a.hopnav, "render", a.body] + args + ["--out", out])
+        shown.append((name, caption, "hopnav render BODY " + " ".join(x.replace(a.work + "/", "") for x in args) + f" --out {name}"))
+    render("itokawa_convergence_uphill.png", ["--policy", policies["uphill"], "--sites", sites("uphill"), "--figure", "convergence",
+           "--size", "360x270"], "Value V = max_a Q on Itokawa after 0, 1, 5 and 15 fitted Q-iterations (uphill; cf. the reference Fig. 5).")
+    render("itokawa_hops_uphill.png", ["--policy", policies["uphill"], "--sites", sites("uphill"), "--figure", "hops", "--size", "640x480"],
+           "20 noisy hops from the uphill start with the learned policy's action there, on the geopotential (cf. Fig. 4).")
+    for s in policies:
+        render(f"itokawa_sites_{s}.png", ["--sites", sites(s), "--figure", "sites", "--size", "480x360"],
+               f"Scenario {s}: goal (green), hazard (red) and start (white) on the geopotential (cf. Fig. 6).")
+    render("itokawa_time_hazard.png", ["--policy", policies["hazard"], "--sites", sites("hazard"), "--field", "time", "--view", "+z",
+           "--size", "640x480"], "Expected time to the goal t_max (1 - V) of the hazard policy, seen from +z.")
+    lines = ["## Figures", "", "Rendered by `hopnav render` (Embree, headlight, viridis); the command under each picture "
+             "(POLICY files are this script's `--work` outputs).", ""]
+    for name, caption, cmd in shown:
+        lines += [f"![{caption}](images/{name})", "", caption, "", f"`{cmd}`", ""]
+    return lines
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--hopnav", default="build/bin/hopnav")
@@ -173,6 +200,7 @@ def main():
         lines.append(f"| {s} | {ridge} | {res:.4f} | {v0:.3f} | {its} | {pct(r, 'success')} | {hours(r, 'mean_time_h')} | {pct(r, 'hazard')} | "
                      f"{pct(r, 'timeout')} | {r['mean_hops']:.1f} |")
     lines += ["", "## Convergence", "", "`docs/results_convergence.csv`: per scenario, feature set and iteration: max_a ‖Δθ_a‖, the training and held-out Bellman residuals and V(start).", ""]
+    lines += figures(a, {s: os.path.join(a.work, f"{s}_surface.h5") for s in scenarios})
     tmp = a.out + ".tmp"
     with open(tmp, "w") as f:
         f.write("\n".join(lines))

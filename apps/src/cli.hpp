@@ -77,5 +77,6 @@ Command add_train(CLI::App& root);
 Command add_evaluate(CLI::App& root);
 Command add_export(CLI::App& root);
 Command add_render(CLI::App& root);
+Command add_demo(CLI::App& root);
 
 }  // namespace hopnav::app

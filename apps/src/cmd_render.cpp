@@ -122,7 +122,6 @@ Command add_render(CLI::App& root) {
             }
             // Figures about sites look at them unless the user placed the camera.
             const bool camera_given = !a->view.empty() || app->count("--azimuth") > 0 || app->count("--elevation") > 0;
-            status("camera angles in degrees; --range in the field's display unit");
             BodyContext ctx = open_body(a->body, false);
             const surface_features::SurfaceData& data = ctx.body.data;
             std::unique_ptr<rl::PolicyFile> policy;
@@ -193,7 +192,8 @@ Command add_render(CLI::App& root) {
               image = rl::panels_figure(scene, {field}, {title}, rings, paths, view);
             }
             raycast::write_png(image, a->out);
-            status(fmt::format("wrote {} ({}x{} px)", a->out, image.width, image.height));
+            status(fmt::format("wrote {} ({}x{} px; camera azimuth {:.1f} deg, elevation {:.1f} deg)", a->out, image.width, image.height,
+                               view.azimuth_deg, view.elevation_deg));
           }};
 }
 

@@ -6,8 +6,8 @@
 #include <vector>
 
 #include "cli.hpp"
+#include "commands.hpp"
 #include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/version.hpp"
 
 namespace {
 
@@ -25,13 +25,7 @@ int fail(int code, const std::string& message) {
 int main(int argc, char** argv) {
   using namespace hopnav::app;
   CLI::App root{"hopnav: plans how a hopping rover gets around on an asteroid or comet", "hopnav"};
-  root.set_version_flag("--version", std::string("hopnav ") + hopnav::kVersion);
-  root.require_subcommand(1);
-  root.fallthrough(false);
-  std::vector<Command> commands = {add_info(root), add_convert(root), add_generate(root), add_gravity(root),
-                                   add_propagate(root), add_simulate(root), add_preprocess(root),
-                                   add_sample(root), add_train(root), add_evaluate(root),
-                                   add_export(root), add_render(root)};
+  std::vector<Command> commands = add_commands(root);
   try {
     root.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -52,8 +52,9 @@ namespace {
 std::string tick(double x) { return fmt::format("{:.4g}", x); }
 }  // namespace
 
-void draw_colour_bar(Image& image, int x, int y, int w, int h, Colormap map, const ColourRange& range, const std::string& label) {
-  const int scale = std::max(1, h / 160);
+void draw_colour_bar(Image& image, int x, int y, int w, int h, Colormap map, const ColourRange& range, const std::string& label,
+                     int text_scale) {
+  const int scale = text_scale > 0 ? text_scale : std::max(1, h / 160);
   for (int j = 0; j < h; ++j) {
     const Rgb c = colour_at(map, 1.0 - (j + 0.5) / h);
     fill_rect(image, x, y + j, w, 1, c);

@@ -112,7 +112,7 @@ namespace {
 /// as boxes (x0, y0, x1, y1) in font units.
 std::vector<Eigen::Vector4f> text_quads(const std::string& text) {
   std::string copy = text;
-  std::vector<char> buffer(copy.size() * 300 + 64);
+  std::vector<char> buffer(copy.size() * 1200 + 64);  // up to ~18 quads of 64 bytes per glyph
   unsigned char colour[4] = {255, 255, 255, 255};
   const int quads = stb_easy_font_print(0.0f, 0.0f, copy.data(), colour, buffer.data(), static_cast<int>(buffer.size()));
   std::vector<Eigen::Vector4f> boxes;

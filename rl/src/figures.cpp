@@ -112,7 +112,7 @@ raycast::Image panels_figure(const raycast::Scene& scene, const std::vector<Disp
   }
   const int bar_h = view.height * 2 / 3;
   raycast::draw_colour_bar(figure, view.width * static_cast<int>(fields.size()) + 12 * scale, top + (view.height - bar_h) / 2 + 10 * scale,
-                           14 * scale, bar_h, view.colormap, fields[0].range, "");
+                           14 * scale, bar_h, view.colormap, fields[0].range, "", scale);
   // The label goes above the bar, wrapped at word boundaries to the margin's width.
   const int label_scale = std::max(1, scale - 1), bx = view.width * static_cast<int>(fields.size()) + 4;
   std::string wrapped, line, word;

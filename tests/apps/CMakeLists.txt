@@ -30,3 +30,9 @@ if(hopnav_python)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/train_evaluate.sh $<TARGET_FILE:hopnav> "${HOPNAV_SHAPES_DIR}" ${hopnav_python})
   set_tests_properties(train_evaluate_end_to_end PROPERTIES LABELS apps TIMEOUT 400 SKIP_RETURN_CODE 77)
 endif()
+
+# hopnav demo --quick: the whole pipeline on the built-in body, outputs checked (about a minute).
+if(hopnav_python)
+  add_test(NAME demo_quick COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/demo_quick.sh $<TARGET_FILE:hopnav> ${hopnav_python})
+  set_tests_properties(demo_quick PROPERTIES LABELS apps TIMEOUT 300)
+endif()

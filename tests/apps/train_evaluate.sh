@@ -106,4 +106,74 @@ learned, random = r["flat"]["success"], r["random"]["success"]
 print("success: learned %.3f heuristic %.3f random %.3f" % (learned, r["heuristic"]["success"], random))
 assert learned >= 0.8 and learned > random + 0.3, "the learned policy must beat the random floor by far"
 PY
-echo "train + evaluate end to end: ok"
+# Export: textured glTF and OBJ, PLY with every field, the onboard table as CSV, HDF5 and C header.
+b=$dir/body.h5 pol=$dir/flat.h5
+"$hopnav" export "$b" --policy "$pol" --out "$dir/map.glb" --texture-size 256 2>/dev/null
+"$hopnav" export "$b" --policy "$pol" --out "$dir/map.obj" --field time --texture-size 256 2>/dev/null
+[[ -s $dir/map.mtl && -s $dir/map.png ]]
+"$hopnav" export "$b" --policy "$pol" --out "$dir/fields.ply" 2>/dev/null
+"$hopnav" export "$b" --out "$dir/plain.glb" --field slope --texture-size 64 2>/dev/null
+"$hopnav" export "$b" --policy "$pol" --out "$dir/table.csv" 2>/dev/null
+"$hopnav" export "$b" --policy "$pol" --out "$dir/table.h5" 2>/dev/null
+"$hopnav" export "$b" --policy "$pol" --out "$dir/table.h" --prefix rover 2> "$dir/header.txt"
+grep -q "bytes" "$dir/header.txt"
+[[ $(wc -l < "$dir/table.csv") == 3073 ]]
+if command -v cc > /dev/null; then
+  # The header compiles as C99 and its lookup at a facet's centroid returns that facet's action.
+  read -r cx cy cz action < <(awk -F, 'NR == 101 { print $2, $3, $4, $5 }' "$dir/table.csv")
+  printf '#include <stdio.h>\n#include "table.h"\nint main(void) { printf("%%d\\n", rover_lookup(%s, %s, %s)); return 0; }\n' \
+    "$cx" "$cy" "$cz" > "$dir/main.c"
+  cc -std=c99 -Wall -Werror -I "$dir" -o "$dir/lookup" "$dir/main.c"
+  [[ $("$dir/lookup") == "$action" ]]
+fi
+# Render: a value map with the sites, the three reference figures, paths from simulate; the same
+# bytes with one thread and with all.
+"$hopnav" render "$b" --policy "$pol" --sites "$dir/q16.toml:flat" --size 200x150 --out "$dir/value.png" 2>/dev/null
+"$hopnav" render "$b" --policy "$pol" --sites "$dir/q16.toml:flat" --size 200x150 --threads 1 --out "$dir/value1.png" 2>/dev/null
+cmp "$dir/value.png" "$dir/value1.png"
+"$hopnav" render "$b" --policy "$pol" --figure convergence --iterations 0,1,5 --size 160x120 --out "$dir/conv.png" 2>/dev/null
+"$hopnav" render "$b" --policy "$pol" --sites "$dir/q16.toml:flat" --figure hops --runs 4 --size 160x120 --out "$dir/hops.png" 2>/dev/null
+"$hopnav" render "$b" --sites "$dir/q16.toml:hazard" --figure sites --view iso --light 30,40 --shadows --size 160x120 \
+  --out "$dir/sites.png" 2>/dev/null
+"$hopnav" simulate "$q16" --density 1900 --period-hours 12.1324 --from=-125.7,32.5,94.8 --hop 0,0.05 --runs 3 --field exact \
+  --max-hours 1 --out "$dir/paths.csv" 2>/dev/null
+"$hopnav" render "$b" --field slope --paths "$dir/paths.csv" --colormap turbo --size 160x120 --out "$dir/paths.png" 2>/dev/null
+expect_error "unknown output type" "$hopnav" export "$b" --policy "$pol" --out "$dir/none.txt"
+expect_error "needs a policy file" "$hopnav" export "$b" --out "$dir/none.csv"
+expect_error "needs --policy" "$hopnav" export "$b" --field value --out "$dir/none.glb"
+expect_error "another body" "$hopnav" export "$dir/other.h5" --policy "$pol" --out "$dir/none.ply"
+expect_error "needs a policy file" "$hopnav" render "$b" --figure convergence --out "$dir/none.png"
+expect_error "holds no value after iteration 7" "$hopnav" render "$b" --policy "$pol" --figure convergence --iterations 0,7 \
+  --out "$dir/none.png"
+expect_error "WIDTHxHEIGHT" "$hopnav" render "$b" --size 20 --out "$dir/none.png"
+expect_error "run,t,x,y,z" "$hopnav" render "$b" --paths "$dir/table.csv" --out "$dir/none.png"
+[[ ! -e $dir/none.png && ! -e $dir/none.glb && ! -e $dir/none.ply && ! -e $dir/none.csv ]]
+"$python" - "$dir" <<'PY'
+import struct, sys, json, h5py
+d = sys.argv[1]
+# glTF 2.0 binary: magic, version 2, a JSON chunk naming an embedded PNG, the PNG in the BIN chunk.
+data = open(f"{d}/map.glb", "rb").read()
+magic, version, length = struct.unpack("<4sII", data[:12])
+assert magic == b"glTF" and version == 2 and length == len(data)
+jlen, jtype = struct.unpack("<I4s", data[12:20])
+gltf = json.loads(data[20:20 + jlen])
+assert jtype == b"JSON" and gltf["images"][0]["mimeType"] == "image/png"
+assert b"\x89PNG" in data[20 + jlen:]
+assert "TEXCOORD_0" in gltf["meshes"][0]["primitives"][0]["attributes"]
+# PLY: binary, every field a float property on the 3072-face q16 body.
+ply = open(f"{d}/fields.ply", "rb").read()
+head = ply[:ply.index(b"end_header\n")].decode()
+assert "format binary_little_endian 1.0" in head and "element face 3072" in head
+for name in ("value", "time_to_goal_s", "best_action", "best_psi_deg", "best_speed_m_s", "slope_deg", "geopotential_m2_s2"):
+    assert f"property float {name}\n" in head, name
+with h5py.File(f"{d}/table.h5", "r") as f:
+    assert f["action"].shape == (3072,) and f["action"].dtype == "uint8" and f["centroid_m"].shape == (3072, 3)
+for png in ("value", "conv", "hops", "sites", "paths", "map"):
+    b = open(f"{d}/{png}.png", "rb").read()
+    assert b[:8] == b"\x89PNG\r\n\x1a\n", png
+    w, h = struct.unpack(">II", b[16:24])
+    assert w > 0 and h > 0, png
+w, h = struct.unpack(">II", open(f"{d}/conv.png", "rb").read()[16:24])
+assert w > 3 * 160, "three panels side by side"
+PY
+echo "train + evaluate + export + render end to end: ok"

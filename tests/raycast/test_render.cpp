@@ -173,6 +173,14 @@ TEST(Image, PngRoundTripsAndTextIsDrawn) {
   }
   EXPECT_GT(dark, 10);
   EXPECT_GT(text_size("V=1", 2).x(), text_size("V=1", 1).x());
+  // Every glyph drawn whole: eight 8s ink eight times the pixels of one.
+  auto ink = [](const std::string& text) {
+    Image t(200, 20);
+    draw_text(t, 0, 0, text, Rgb(0.0f, 0.0f, 0.0f), 1);
+    return std::count(t.rgb.begin(), t.rgb.end(), std::uint8_t{0});
+  };
+  EXPECT_GT(ink("8"), 3 * 10);
+  EXPECT_EQ(ink("88888888"), 8 * ink("8"));
   EXPECT_THROW(read_png(dir / "missing.png"), InputError);
   EXPECT_THROW(read_png(dir.write("bad.png", "not a png")), InputError);
 }

@@ -26,8 +26,8 @@ struct ColourRange {
 };
 
 /// A vertical colour bar in the box (x, y, w, h) [px], `hi` at the top, with tick labels at both
-/// ends and the middle, and `label` (units included) above it.
+/// ends and the middle, and `label` (units included) above it; text at `text_scale` (0: from h).
 void draw_colour_bar(Image& image, int x, int y, int w, int h, Colormap map, const ColourRange& range,
-                     const std::string& label);
+                     const std::string& label, int text_scale = 0);
 
 }  // namespace hopnav::raycast

@@ -1,0 +1,197 @@
+// hopnav demo: the whole pipeline — preprocess, sample, train, evaluate, export, render — on a
+// body hopnav makes itself (or the user's shape model), with scenarios placed by rule. Every
+// stage is the hopnav command a user would type, run in this process and printed first.
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli.hpp"
+#include "commands.hpp"
+#include "hopnav/mesh/error.hpp"
+#include "hopnav/mesh/file_io.hpp"
+#include "hopnav/rl/site_rules.hpp"
+#include "hopnav/surface_features/body_file.hpp"
+
+namespace hopnav::app {
+namespace {
+
+struct DemoArgs {
+  std::string shape, out = "hopnav_demo";
+  UnitsOption units;
+  ThreadsOption threads;
+  double density = 1900.0, period_hours = 12.1324;
+  long long samples = 0;
+  int runs = 0, faces = 0;
+  std::uint64_t seed = 1;
+  bool quick = false;
+};
+
+/// Sends std::cout to a log file while the stages run (their tables would bury the demo's own).
+class StdoutTo {
+ public:
+  explicit StdoutTo(const std::filesystem::path& path) : file_(path, std::ios::app), old_(std::cout.rdbuf(file_.rdbuf())) {}
+  ~StdoutTo() { std::cout.rdbuf(old_); }
+  StdoutTo(const StdoutTo&) = delete;
+  StdoutTo& operator=(const StdoutTo&) = delete;
+
+ private:
+  std::ofstream file_;
+  std::streambuf* old_;
+};
+
+std::string quoted(const std::vector<std::string>& args) {
+  std::string s = "hopnav";
+  for (const auto& a : args) s += " " + (a.find_first_of(" \t'\"") == std::string::npos ? a : "'" + a + "'");
+  return s;
+}
+
+struct Row {
+  std::string scenario, policy;
+  nlohmann::json r;
+};
+
+std::string pct(const nlohmann::json& r, const char* key) { return fmt::format("{:.1f} %", 100.0 * r[key].get<double>()); }
+std::string hours(const nlohmann::json& r, const char* key) {
+  return r[key].is_null() ? "–" : fmt::format("{:.2f}", r[key].get<double>());
+}
+
+/// Learned beats heuristic: more successes (by 2 points), or as many (within 1 point) sooner.
+bool beats(const nlohmann::json& learned, const nlohmann::json& heuristic) {
+  const double ls = learned["success"].get<double>(), hs = heuristic["success"].get<double>();
+  if (ls > hs + 0.02) return true;
+  if (ls + 0.01 < hs || learned["mean_time_h"].is_null()) return false;
+  return heuristic["mean_time_h"].is_null() || learned["mean_time_h"].get<double>() < heuristic["mean_time_h"].get<double>();
+}
+
+}  // namespace
+
+Command add_demo(CLI::App& root) {
+  auto a = std::make_shared<DemoArgs>();
+  CLI::App* app = root.add_subcommand("demo", "The whole pipeline on a built-in Itokawa-like body (or --shape): preprocess, sample, train, "
+                                              "evaluate, export, render");
+  app->add_option("--shape", a->shape, "Your shape model instead of the built-in contact binary (scenarios placed by the same rule)");
+  app->add_option("--out", a->out, "Folder for everything the demo writes")->default_val("hopnav_demo");
+  app->add_option("--density", a->density, "Bulk density [kg/m^3]")->check(finite_number())->default_val(1900.0)->check(CLI::PositiveNumber);
+  app->add_option("--period-hours", a->period_hours, "Rotation period about +z [h]")->check(finite_number())->default_val(12.1324)
+      ->check(CLI::NonNegativeNumber);
+  app->add_option("--samples", a->samples, "Hops in the dataset (default 300000; --quick 20000)")->check(CLI::Range(1000LL, 100000000LL));
+  app->add_option("--runs", a->runs, "Evaluation runs per policy and scenario (default 1000; --quick 100)")->check(CLI::Range(10, 1000000));
+  app->add_option("--faces", a->faces, "Faces of the built-in body (default 12288; --quick 1280)")->check(CLI::Range(320, 2000000));
+  app->add_option("--seed", a->seed, "Seed of the dataset")->default_val(1);
+  app->add_flag("--quick", a->quick, "A smoke run in about a minute: small body, dataset and evaluation");
+  a->units.add_to(*app);
+  a->threads.add_to(*app);
+  return {app, [a] {
+            const auto t0 = std::chrono::steady_clock::now();
+            namespace fs = std::filesystem;
+            const fs::path dir = a->out;
+            std::error_code ec;
+            fs::create_directories(dir, ec);
+            if (ec || !fs::is_directory(dir)) throw InputError(a->out, "cannot create the output folder");
+            const long long samples = a->samples > 0 ? a->samples : a->quick ? 20000 : 300000;
+            const int runs = a->runs > 0 ? a->runs : a->quick ? 100 : 1000;
+            const int faces = a->faces > 0 ? a->faces : a->quick ? 1280 : 12288;
+            const std::string threads = std::to_string(a->threads.threads);
+            const fs::path log = dir / "stages.log";
+            fs::remove(log, ec);
+            int step = 0;
+            auto stage = [&](const std::vector<std::string>& args) {
+              status(fmt::format("[{}] {}", ++step, quoted(args)));
+              StdoutTo redirect(log);
+              run_stage(args);
+            };
+            auto path = [&](const std::string& name) { return (dir / name).string(); };
+            // 1. The body.
+            std::string shape = a->shape;
+            if (shape.empty()) {
+              shape = path("body.obj");
+              stage({"generate", "--kind", "contact-binary", "--faces", std::to_string(faces), "--out", shape});
+            }
+            std::vector<std::string> pre = {"preprocess", shape, "--density", fmt::format("{}", a->density), "--period-hours",
+                                            fmt::format("{}", a->period_hours), "--eigenfunctions", a->quick ? "16" : "64",
+                                            "--threads", threads, "--out", path("body.h5")};
+            if (!a->shape.empty()) pre.insert(pre.end(), {"--units", a->units.text});
+            stage(pre);
+            // 2. Scenarios placed by rule, written as a scenario file a user can edit.
+            const surface_features::BodyFile body = surface_features::load_body_file(path("body.h5"));
+            std::vector<rl::Scenario> scenarios = rl::place_scenarios(body.data);
+            for (rl::Scenario& s : scenarios) {
+              s.features = a->quick ? "geodesic-sites+geodesic-bearing"
+                                    : s.name == "uphill" ? "geodesic-sites+geodesic-bearing+laplacian:63+slope+geopotential"
+                                                         : "geodesic-sites+geodesic-bearing+laplacian:32+slope+geopotential";
+            }
+            mesh::write_file_atomically(path("scenarios.toml"),
+                                        rl::scenarios_toml(scenarios, fs::path(shape).filename().string(),
+                                                           "Scenarios placed by hopnav demo's rule (rl::place_scenarios) on " +
+                                                               fs::path(shape).filename().string() + "; coordinates in metres, body frame."));
+            status(fmt::format("[{}] scenarios placed by rule: {}", ++step, path("scenarios.toml")));
+            // 3. Data, policies, evaluation.
+            stage({"sample", path("body.h5"), "--n", std::to_string(samples), "--seed", std::to_string(a->seed), "--threads", threads,
+                   "--quiet", "--out", path("samples.h5")});
+            std::vector<Row> rows;
+            for (const rl::Scenario& s : scenarios) {
+              const std::string ref = path("scenarios.toml") + ":" + s.name, policy = path("policy_" + s.name + ".h5");
+              stage({"train", path("body.h5"), path("samples.h5"), "--scenario", ref, "--threads", threads, "--quiet", "--out", policy});
+              for (const std::string& who : {policy, std::string("heuristic")}) {
+                const std::string name = who == "heuristic" ? "heuristic" : "learned";
+                const std::string json = path("evaluation_" + s.name + "_" + name + ".json");
+                stage({"evaluate", path("body.h5"), "--scenario", ref, "--policy", who, "--runs", std::to_string(runs), "--seed",
+                       "20261213", "--threads", threads, "--json", json});
+                std::ifstream in(json);
+                rows.push_back({s.name, name, nlohmann::json::parse(in)});
+              }
+              // 4. What a researcher looks at and what a rover carries.
+              stage({"export", path("body.h5"), "--policy", policy, "--texture-size", a->quick ? "512" : "2048", "--out",
+                     path("value_" + s.name + ".glb")});
+              stage({"export", path("body.h5"), "--policy", policy, "--out", path("fields_" + s.name + ".ply")});
+              stage({"export", path("body.h5"), "--policy", policy, "--out", path("table_" + s.name + ".h")});
+              stage({"render", path("body.h5"), "--sites", ref, "--figure", "sites", "--out", path("fig_sites_" + s.name + ".png")});
+            }
+            const std::string up = path("policy_uphill.h5"), up_ref = path("scenarios.toml") + ":uphill";
+            stage({"render", path("body.h5"), "--policy", up, "--sites", up_ref, "--figure", "convergence", "--size", "360x270", "--out",
+                   path("fig_convergence_uphill.png")});
+            stage({"render", path("body.h5"), "--policy", up, "--sites", up_ref, "--figure", "hops", "--out", path("fig_hops_uphill.png")});
+            // 5. The results.
+            std::ostringstream md;
+            md << "# hopnav demo results\n\nBody: `" << shape << "` (density " << a->density << " kg/m^3, period " << a->period_hours
+               << " h); " << samples << " hops (seed " << a->seed << "); " << runs
+               << " evaluation runs per row (seed 20261213). Times of successful runs, hours; 95 % intervals in the JSON.\n\n"
+               << "| scenario | policy | success | mean time (h) | median time (h) | hazard | escape | timeout | mean hops |\n"
+               << "|---|---|---|---|---|---|---|---|---|\n";
+            nlohmann::json out = nlohmann::json::array();
+            for (const Row& r : rows) {
+              md << fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {:.1f} |\n", r.scenario, r.policy, pct(r.r, "success"),
+                                hours(r.r, "mean_time_h"), hours(r.r, "median_time_h"), pct(r.r, "hazard"), pct(r.r, "escape"),
+                                pct(r.r, "timeout"), r.r["mean_hops"].get<double>());
+              nlohmann::json j = r.r;
+              j["scenario"] = r.scenario;
+              j["policy"] = r.policy;
+              out.push_back(j);
+            }
+            md << "\n";
+            nlohmann::json verdict;
+            for (std::size_t k = 0; k + 1 < rows.size(); k += 2) {
+              const bool b = beats(rows[k].r, rows[k + 1].r);
+              verdict[rows[k].scenario] = b;
+              md << "- " << rows[k].scenario << ": learned beats the heuristic: " << (b ? "yes" : "no") << "\n";
+            }
+            mesh::write_file_atomically(path("results.md"), md.str());
+            mesh::write_file_atomically(path("results.json"), nlohmann::json{{"rows", out}, {"learned_beats_heuristic", verdict}}.dump(2) + "\n");
+            std::cout << md.str();
+            const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            status(fmt::format("demo finished in {:.0f} s; everything is in {}/:", seconds, dir.string()));
+            for (const char* f : {"body.h5", "scenarios.toml", "samples.h5", "policy_*.h5", "evaluation_*.json", "results.md", "results.json",
+                                  "value_*.glb", "fields_*.ply", "table_*.h", "fig_*.png", "stages.log"}) {
+              status(std::string("  ") + (dir / f).string());
+            }
+          }};
+}
+
+}  // namespace hopnav::app

@@ -1,0 +1,181 @@
+#include "hopnav/rl/site_rules.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <unordered_map>
+
+#include <fmt/format.h>
+
+#include "hopnav/mesh/error.hpp"
+#include "hopnav/mesh/mass_properties.hpp"
+#include "hopnav/raycast/scene.hpp"
+
+namespace hopnav::rl {
+namespace {
+
+/// Mean of `value` over the vertices within `radius` of each vertex (a uniform hash grid).
+Eigen::VectorXd smoothed(const mesh::Vertices& v, const Eigen::VectorXd& value, double radius) {
+  const Eigen::Index n = v.rows();
+  auto key = [radius](const Eigen::Vector3d& p) {
+    const auto c = (p / radius).array().floor().cast<long long>();
+    return (c(0) * 73856093LL) ^ (c(1) * 19349663LL) ^ (c(2) * 83492791LL);
+  };
+  std::unordered_map<long long, std::vector<Eigen::Index>> grid;
+  for (Eigen::Index i = 0; i < n; ++i) grid[key(v.row(i).transpose())].push_back(i);
+  Eigen::VectorXd out(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Vector3d p = v.row(i).transpose();
+    double sum = 0.0;
+    int count = 0;
+    for (int dx = -1; dx <= 1; ++dx) {
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dz = -1; dz <= 1; ++dz) {
+          const auto it = grid.find(key(p + radius * Eigen::Vector3d(dx, dy, dz)));
+          if (it == grid.end()) continue;
+          for (const Eigen::Index j : it->second) {
+            if ((v.row(j).transpose() - p).squaredNorm() <= radius * radius) {
+              sum += value(j);
+              ++count;
+            }
+          }
+        }
+      }
+    }
+    out(i) = count > 0 ? sum / count : value(i);
+  }
+  return out;
+}
+
+Scenario base_scenario(const std::string& name, const std::string& description) {
+  Scenario s;
+  s.name = name;
+  s.description = description;
+  s.min_speed_m_s = 0.03;
+  s.features = "geodesic-sites+geodesic-bearing+laplacian:32+slope+geopotential";
+  s.fqi.ridge = 1e-4;
+  return s;
+}
+
+}  // namespace
+
+std::vector<Scenario> place_scenarios(const surface_features::SurfaceData& data, const SiteRuleOptions& o) {
+  const mesh::Vertices& v = data.mesh.vertices;
+  const Eigen::Index n = v.rows();
+  if (n == 0 || data.slope.slope_deg.size() != n || data.slope.geopotential.size() != n) {
+    throw InputError("sites", "the body file lacks per-vertex slope and geopotential");
+  }
+  const double R = mesh::mass_properties(data.mesh, 1.0).volume_equivalent_radius_m;
+  const Eigen::VectorXd slope = smoothed(v, data.slope.slope_deg, o.smoothing_fraction * R);
+  const Eigen::VectorXd& U = data.slope.geopotential;
+  std::vector<Eigen::Index> flat;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (slope(i) < o.flat_slope_deg) flat.push_back(i);
+  }
+  if (flat.size() < 2) {
+    throw InputError("sites", fmt::format("no flat ground (smoothed slope below {:.0f} deg) to place the scenarios on", o.flat_slope_deg));
+  }
+  // D: the flattest vertex among the flat ones in the middle fifth of the levels.
+  std::vector<double> levels(flat.size());
+  for (std::size_t k = 0; k < flat.size(); ++k) levels[k] = U(flat[k]);
+  std::vector<double> sorted = levels;
+  std::sort(sorted.begin(), sorted.end());
+  const double lo = sorted[sorted.size() * 2 / 5], hi = sorted[std::min(sorted.size() - 1, sorted.size() * 3 / 5)];
+  Eigen::Index d = -1;
+  for (const Eigen::Index i : flat) {
+    if (U(i) >= lo && U(i) <= hi && (d < 0 || slope(i) < slope(d))) d = i;
+  }
+  // B: flat, at the traverse distance from D, at D's level.
+  const Eigen::Vector3d D = v.row(d).transpose();
+  Eigen::Index b = -1;
+  for (const Eigen::Index i : flat) {
+    const double dist = (v.row(i).transpose() - D).norm();
+    if (std::abs(dist - o.traverse_fraction * R) > 0.1 * R) continue;
+    if (b < 0 || std::abs(U(i) - U(d)) < std::abs(U(b) - U(d))) b = i;
+  }
+  if (b < 0) throw InputError("sites", "no flat vertex at the traverse distance from the flattest mid-level one");
+  const Eigen::Vector3d B = v.row(b).transpose();
+  const double r_goal = o.goal_radius_fraction * R;
+  // C: on the surface 55 % of the way from D to B.
+  const raycast::Scene scene(data.mesh);
+  const Eigen::Vector3d C = scene.closest_point(D + 0.55 * (B - D))->point;
+  const double r_hazard =
+      std::min({o.hazard_radius_fraction * R, (C - B).norm() - r_goal - 0.05 * R, (C - D).norm() - 0.05 * R});
+  if (!(r_hazard > 0.02 * R)) throw InputError("sites", "the traverse is too short for a hazard between start and goal");
+  // Uphill: from the deepest flat level to the highest potential energy that is not a cliff.
+  Eigen::Index e = flat.front(), a = -1;
+  for (const Eigen::Index i : flat) {
+    if (U(i) > U(e)) e = i;
+  }
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (slope(i) < 20.0 && (a < 0 || U(i) < U(a))) a = i;
+  }
+  const Eigen::Vector3d E = v.row(e).transpose(), A = v.row(a).transpose();
+  if ((A - E).norm() < 3.0 * r_goal) throw InputError("sites", "the deepest and the highest levels are too close for an uphill scenario");
+
+  std::vector<Scenario> out;
+  Scenario flat_s = base_scenario("flat", "across flat ground at one level, no hazard");
+  flat_s.start = D;
+  flat_s.goals = {{B, r_goal}};
+  out.push_back(flat_s);
+  Scenario hazard = base_scenario("hazard", "the flat traverse with a hazard across the direct path");
+  hazard.start = D;
+  hazard.goals = {{B, r_goal}};
+  hazard.hazards = {{C, r_hazard}};
+  hazard.fqi.ridge = 1e-2;  // the setting that kept Itokawa's hazard policy off the hazard (docs/results.md, Ridge)
+  out.push_back(hazard);
+  Scenario up = base_scenario("uphill", "from the deepest flat level to the highest potential energy");
+  up.start = E;
+  up.goals = {{A, r_goal}};
+  out.push_back(up);
+  return out;
+}
+
+std::string scenarios_toml(const std::vector<Scenario>& scenarios, const std::string& shape, const std::string& comment) {
+  if (scenarios.empty()) throw InputError("scenarios", "nothing to write");
+  const Scenario& d = scenarios.front();
+  std::ostringstream o;
+  o.precision(17);
+  std::istringstream lines(comment);
+  for (std::string line; std::getline(lines, line);) o << "# " << line << "\n";
+  auto point = [](const Eigen::Vector3d& p) { return fmt::format("[{:.3f}, {:.3f}, {:.3f}]", p.x(), p.y(), p.z()); };
+  if (!shape.empty()) o << "shape = \"" << shape << "\"\n";
+  o << "\n[defaults]\n"
+    << fmt::format("t_max_hours = {}\nhorizon_hours = {}\ngamma = {}\nheadings = {}\nspeeds = {}\nmin_speed_m_s = {}\n", d.t_max_s / 3600.0,
+                   d.horizon_s / 3600.0, d.gamma, d.headings, d.speeds, d.min_speed_m_s)
+    << "features = \"" << d.features << "\"\n";
+  if (!d.feature_candidates.empty()) {
+    o << "feature_candidates = [\n";
+    for (const auto& c : d.feature_candidates) o << "  \"" << c << "\",\n";
+    o << "]\n";
+  }
+  o << "\n[defaults.fqi]\n"
+    << fmt::format("max_iterations = {}\ntolerance = {}\nridge = {}\nholdout = {}\ninit = \"{}\"\n", d.fqi.max_iterations, d.fqi.tolerance,
+                   d.fqi.ridge, d.fqi.holdout_fraction, d.fqi.goal_radial_init ? "goal-radial" : "zero");
+  for (const Scenario& s : scenarios) {
+    o << "\n[scenarios." << s.name << "]\n";
+    if (!s.description.empty()) o << "description = \"" << s.description << "\"\n";
+    o << "start_m = " << point(s.start) << "\n";
+    auto balls = [&](const char* key, const std::vector<surface_features::Site>& sites) {
+      if (sites.empty()) return;
+      o << key << " = [";
+      for (std::size_t k = 0; k < sites.size(); ++k) {
+        o << (k ? ", " : "") << "{ centre_m = " << point(sites[k].centre) << ", radius_m = " << fmt::format("{:.3f}", sites[k].radius_m) << " }";
+      }
+      o << "]\n";
+    };
+    balls("goals", s.goals);
+    balls("hazards", s.hazards);
+    if (s.fqi.ridge != d.fqi.ridge) o << "fqi = { ridge = " << s.fqi.ridge << " }\n";
+    if (s.features != d.features) o << "features = \"" << s.features << "\"\n";
+    if (s.feature_candidates != d.feature_candidates) {
+      o << "feature_candidates = [";
+      for (std::size_t k = 0; k < s.feature_candidates.size(); ++k) o << (k ? ", " : "") << "\"" << s.feature_candidates[k] << "\"";
+      o << "]\n";
+    }
+  }
+  return o.str();
+}
+
+}  // namespace hopnav::rl

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# hopnav demo --quick end to end: every output exists and parses. Usage: demo_quick.sh HOPNAV PYTHON
+set -euo pipefail
+hopnav=$1 python=$2
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+"$hopnav" demo --quick --out "$dir/demo" > "$dir/stdout.md" 2> "$dir/stderr.txt" || { cat "$dir/stderr.txt"; exit 1; }
+grep -q "^| flat | learned |" "$dir/stdout.md"
+grep -q "demo finished" "$dir/stderr.txt"
+"$python" - "$dir/demo" <<'PY'
+import json, struct, sys, tomllib, h5py
+d = sys.argv[1]
+scen = tomllib.load(open(f"{d}/scenarios.toml", "rb"))
+assert set(scen["scenarios"]) == {"flat", "hazard", "uphill"}
+assert "hazards" in scen["scenarios"]["hazard"] and "hazards" not in scen["scenarios"]["flat"]
+r = json.load(open(f"{d}/results.json"))
+assert len(r["rows"]) == 6 and set(r["learned_beats_heuristic"]) == {"flat", "hazard", "uphill"}
+for row in r["rows"]:
+    assert row["runs"] == 100 and 0.0 <= row["success"] <= 1.0, row
+for name in ("body", "samples", "policy_flat", "policy_hazard", "policy_uphill"):
+    with h5py.File(f"{d}/{name}.h5", "r") as f:
+        assert "format" in f.attrs, name
+for s in ("flat", "hazard", "uphill"):
+    glb = open(f"{d}/value_{s}.glb", "rb").read()
+    assert glb[:4] == b"glTF" and struct.unpack("<I", glb[8:12])[0] == len(glb)
+    assert open(f"{d}/fields_{s}.ply", "rb").read().startswith(b"ply\nformat binary_little_endian")
+    assert "_lookup(" in open(f"{d}/table_{s}.h").read()
+    json.load(open(f"{d}/evaluation_{s}_learned.json"))
+for png in ("fig_sites_flat", "fig_sites_hazard", "fig_sites_uphill", "fig_convergence_uphill", "fig_hops_uphill"):
+    assert open(f"{d}/{png}.png", "rb").read(8) == b"\x89PNG\r\n\x1a\n", png
+assert "| scenario | policy |" in open(f"{d}/results.md").read()
+print("demo outputs: ok")
+PY

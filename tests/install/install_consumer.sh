@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Installs the build tree into a scratch prefix and builds and runs a small project against it
+# with find_package(hopnav) + target_link_libraries(consumer hopnav::rl).
+# Usage: install_consumer.sh CMAKE BUILD_DIR CONSUMER_SOURCE_DIR
+set -euo pipefail
+cmake=$1 build=$2 source=$3
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+"$cmake" --install "$build" --prefix "$dir/prefix" > "$dir/install.log"
+[[ -x $dir/prefix/bin/hopnav ]]
+[[ -f $dir/prefix/include/hopnav/rl/policy.hpp && -f $dir/prefix/include/hopnav/mesh/version.hpp ]]
+"$dir/prefix/bin/hopnav" --version
+"$cmake" -S "$source" -B "$dir/consumer" -DCMAKE_PREFIX_PATH="$dir/prefix" -DCMAKE_BUILD_TYPE=Release > "$dir/configure.log" 2>&1 ||
+  { cat "$dir/configure.log"; exit 1; }
+"$cmake" --build "$dir/consumer" -j2 > "$dir/build.log" 2>&1 || { cat "$dir/build.log"; exit 1; }
+"$dir/consumer/consumer"
+echo "installed package: ok"
