@@ -16,6 +16,7 @@
 #include "commands.hpp"
 #include "hopnav/mesh/error.hpp"
 #include "hopnav/mesh/file_io.hpp"
+#include "hopnav/mesh/version.hpp"
 #include "hopnav/rl/site_rules.hpp"
 #include "hopnav/surface_features/body_file.hpp"
 
@@ -99,11 +100,26 @@ Command add_demo(CLI::App& root) {
             const int runs = a->runs > 0 ? a->runs : a->quick ? 100 : 1000;
             const int faces = a->faces > 0 ? a->faces : a->quick ? 1280 : 12288;
             const std::string threads = std::to_string(a->threads.threads);
+            // A rerun with the same options continues an interrupted demo: stages whose output
+            // exists (every output is written whole, then renamed) are skipped, and sampling keeps
+            // the chunks it had finished. Other options start over.
+            const std::string stamp = fmt::format("hopnav {} demo: shape '{}' units {} density {} period {} h samples {} runs {} faces {} seed {} quick {}\n",
+                                                  hopnav::kVersion, a->shape, a->units.text, a->density, a->period_hours, samples, runs, faces,
+                                                  a->seed, a->quick);
+            const fs::path stamp_file = dir / "demo_options.txt";
+            const bool resume = fs::exists(stamp_file) && mesh::read_file(stamp_file) == stamp;
+            if (resume) status("continuing the demo in " + dir.string() + " (same options): finished stages are skipped");
+            mesh::write_file_atomically(stamp_file, stamp);
             const fs::path log = dir / "stages.log";
-            fs::remove(log, ec);
             int step = 0;
-            auto stage = [&](const std::vector<std::string>& args) {
-              status(fmt::format("[{}] {}", ++step, quoted(args)));
+            auto stage = [&](std::vector<std::string> args, const std::string& output) {
+              ++step;
+              if (resume && fs::exists(output)) {
+                status(fmt::format("[{}] done before: {}", step, quoted(args)));
+                return;
+              }
+              if (resume && args.front() == "sample") args.insert(args.end() - 2, "--resume");
+              status(fmt::format("[{}] {}", step, quoted(args)));
               StdoutTo redirect(log);
               run_stage(args);
             };
@@ -112,13 +128,13 @@ Command add_demo(CLI::App& root) {
             std::string shape = a->shape;
             if (shape.empty()) {
               shape = path("body.obj");
-              stage({"generate", "--kind", "contact-binary", "--faces", std::to_string(faces), "--out", shape});
+              stage({"generate", "--kind", "contact-binary", "--faces", std::to_string(faces), "--out", shape}, shape);
             }
             std::vector<std::string> pre = {"preprocess", shape, "--density", fmt::format("{}", a->density), "--period-hours",
                                             fmt::format("{}", a->period_hours), "--eigenfunctions", a->quick ? "16" : "64",
                                             "--threads", threads, "--out", path("body.h5")};
             if (!a->shape.empty()) pre.insert(pre.end(), {"--units", a->units.text});
-            stage(pre);
+            stage(pre, path("body.h5"));
             // 2. Scenarios placed by rule, written as a scenario file a user can edit.
             const surface_features::BodyFile body = surface_features::load_body_file(path("body.h5"));
             std::vector<rl::Scenario> scenarios = rl::place_scenarios(body.data);
@@ -134,30 +150,36 @@ Command add_demo(CLI::App& root) {
             status(fmt::format("[{}] scenarios placed by rule: {}", ++step, path("scenarios.toml")));
             // 3. Data, policies, evaluation.
             stage({"sample", path("body.h5"), "--n", std::to_string(samples), "--seed", std::to_string(a->seed), "--threads", threads,
-                   "--quiet", "--out", path("samples.h5")});
+                   "--quiet", "--out", path("samples.h5")},
+                  path("samples.h5"));
             std::vector<Row> rows;
             for (const rl::Scenario& s : scenarios) {
               const std::string ref = path("scenarios.toml") + ":" + s.name, policy = path("policy_" + s.name + ".h5");
-              stage({"train", path("body.h5"), path("samples.h5"), "--scenario", ref, "--threads", threads, "--quiet", "--out", policy});
+              stage({"train", path("body.h5"), path("samples.h5"), "--scenario", ref, "--threads", threads, "--quiet", "--out", policy}, policy);
               for (const std::string& who : {policy, std::string("heuristic")}) {
                 const std::string name = who == "heuristic" ? "heuristic" : "learned";
                 const std::string json = path("evaluation_" + s.name + "_" + name + ".json");
                 stage({"evaluate", path("body.h5"), "--scenario", ref, "--policy", who, "--runs", std::to_string(runs), "--seed",
-                       "20261213", "--threads", threads, "--json", json});
+                       "20261213", "--threads", threads, "--json", json},
+                      json);
                 std::ifstream in(json);
                 rows.push_back({s.name, name, nlohmann::json::parse(in)});
               }
               // 4. What a researcher looks at and what a rover carries.
               stage({"export", path("body.h5"), "--policy", policy, "--texture-size", a->quick ? "512" : "2048", "--out",
-                     path("value_" + s.name + ".glb")});
-              stage({"export", path("body.h5"), "--policy", policy, "--out", path("fields_" + s.name + ".ply")});
-              stage({"export", path("body.h5"), "--policy", policy, "--out", path("table_" + s.name + ".h")});
-              stage({"render", path("body.h5"), "--sites", ref, "--figure", "sites", "--out", path("fig_sites_" + s.name + ".png")});
+                     path("value_" + s.name + ".glb")},
+                    path("value_" + s.name + ".glb"));
+              stage({"export", path("body.h5"), "--policy", policy, "--out", path("fields_" + s.name + ".ply")}, path("fields_" + s.name + ".ply"));
+              stage({"export", path("body.h5"), "--policy", policy, "--out", path("table_" + s.name + ".h")}, path("table_" + s.name + ".h"));
+              stage({"render", path("body.h5"), "--sites", ref, "--figure", "sites", "--out", path("fig_sites_" + s.name + ".png")},
+                    path("fig_sites_" + s.name + ".png"));
             }
             const std::string up = path("policy_uphill.h5"), up_ref = path("scenarios.toml") + ":uphill";
             stage({"render", path("body.h5"), "--policy", up, "--sites", up_ref, "--figure", "convergence", "--size", "360x270", "--out",
-                   path("fig_convergence_uphill.png")});
-            stage({"render", path("body.h5"), "--policy", up, "--sites", up_ref, "--figure", "hops", "--out", path("fig_hops_uphill.png")});
+                   path("fig_convergence_uphill.png")},
+                  path("fig_convergence_uphill.png"));
+            stage({"render", path("body.h5"), "--policy", up, "--sites", up_ref, "--figure", "hops", "--out", path("fig_hops_uphill.png")},
+                  path("fig_hops_uphill.png"));
             // 5. The results.
             std::ostringstream md;
             md << "# hopnav demo results\n\nBody: `" << shape << "` (density " << a->density << " kg/m^3, period " << a->period_hours

@@ -7,6 +7,12 @@ trap 'rm -rf "$dir"' EXIT
 "$hopnav" demo --quick --out "$dir/demo" > "$dir/stdout.md" 2> "$dir/stderr.txt" || { cat "$dir/stderr.txt"; exit 1; }
 grep -q "^| flat | learned |" "$dir/stdout.md"
 grep -q "demo finished" "$dir/stderr.txt"
+# The same command again continues the finished demo: every stage skipped, the same results.
+rm "$dir/demo/results.md" "$dir/demo/evaluation_hazard_learned.json"
+"$hopnav" demo --quick --out "$dir/demo" > "$dir/again.md" 2> "$dir/again.txt"
+cmp "$dir/stdout.md" "$dir/again.md"
+grep -q "continuing the demo" "$dir/again.txt"
+[[ $(grep -c "done before" "$dir/again.txt") == 25 ]]
 "$python" - "$dir/demo" <<'PY'
 import json, struct, sys, tomllib, h5py
 d = sys.argv[1]
