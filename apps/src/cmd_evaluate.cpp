@@ -14,6 +14,7 @@
 #include "hopnav/mesh/file_io.hpp"
 #include "hopnav/rl/evaluate.hpp"
 #include "hopnav/rl/policy_file.hpp"
+#include "hopnav/rl/value_maps.hpp"
 
 namespace hopnav::app {
 namespace {
@@ -65,11 +66,7 @@ Command add_evaluate(CLI::App& root) {
             if (a->policy != "heuristic" && a->policy != "random") {
               trained = std::make_unique<rl::PolicyFile>(rl::load_policy_file(a->policy));
               const rl::PolicyFile& p = *trained;
-              if (p.body_digest != mesh::mesh_digest(data.mesh)) throw InputError(a->policy, "was trained on another body (mesh digests differ)");
-              if (p.body_physics != surface_features::body_physics(ctx.body.parameters)) {
-                throw InputError(a->policy, "was trained on a body with " + p.body_physics + "; " + a->body + " has " +
-                                                surface_features::body_physics(ctx.body.parameters));
-              }
+              rl::check_policy_body(p, a->policy, ctx.body, a->body);
               if (!same_sites(p.sites, scenario.sites())) {
                 throw InputError(a->policy, "was trained for scenario '" + p.scenario + "', whose goals and hazards differ from '" + scenario.name + "'");
               }
@@ -90,11 +87,7 @@ Command add_evaluate(CLI::App& root) {
               }
             } else {
               const rl::PolicyFile& p = *trained;
-              features = std::make_unique<surface_features::FeatureMap>(p.features, data, ctx.sim->scene(), p.sites,
-                                                                        surface_features::heading_axis(ctx.body.parameters));
-              if (features->names() != p.feature_names) {
-                throw InputError(a->policy, "its feature names differ from those '" + p.features + "' gives on " + a->body);
-              }
+              features = rl::policy_feature_map(p, a->policy, ctx.body, ctx.sim->scene());
               policy = std::make_unique<rl::LearnedPolicy>(*features, p.theta, p.grid);
             }
             status(fmt::format("{}: scenario {} ({} goal, {} hazard regions), {} runs, seed {}, horizon {:.1f} h", a->policy, scenario.name,
