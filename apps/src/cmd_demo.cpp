@@ -103,12 +103,33 @@ Command add_demo(CLI::App& root) {
             // A rerun with the same options continues an interrupted demo: stages whose output
             // exists (every output is written whole, then renamed) are skipped, and sampling keeps
             // the chunks it had finished. Other options start over.
-            const std::string stamp = fmt::format("hopnav {} demo: shape '{}' units {} density {} period {} h samples {} runs {} faces {} seed {} quick {}\n",
-                                                  hopnav::kVersion, a->shape, a->units.text, a->density, a->period_hours, samples, runs, faces,
+            // The stamp names the options and the user's shape file (size and modification time).
+            std::string shape_id = "built-in";
+            if (!a->shape.empty()) {
+              mesh::require_regular_file(a->shape);
+              shape_id = fmt::format("{} ({} bytes, modified {})", a->shape, fs::file_size(a->shape),
+                                     fs::last_write_time(a->shape).time_since_epoch().count());
+            }
+            const std::string stamp = fmt::format("hopnav {} demo: shape {} units {} density {} period {} h samples {} runs {} faces {} seed {} quick {}\n",
+                                                  hopnav::kVersion, shape_id, a->units.text, a->density, a->period_hours, samples, runs, faces,
                                                   a->seed, a->quick);
             const fs::path stamp_file = dir / "demo_options.txt";
             const bool resume = fs::exists(stamp_file) && mesh::read_file(stamp_file) == stamp;
-            if (resume) status("continuing the demo in " + dir.string() + " (same options): finished stages are skipped");
+            if (resume) {
+              status("continuing the demo in " + dir.string() + " (same options): finished stages are skipped");
+            } else {
+              // Other options: nothing of an earlier demo in this folder may be taken for done.
+              fs::remove(stamp_file, ec);
+              for (const auto& entry : fs::directory_iterator(dir, ec)) {
+                const std::string name = entry.path().filename().string();
+                const bool ours = name == "body.obj" || name == "body.h5" || name == "scenarios.toml" || name.rfind("samples.h5", 0) == 0 ||
+                                  name.rfind("policy_", 0) == 0 || name.rfind("evaluation_", 0) == 0 || name.rfind("value_", 0) == 0 ||
+                                  name.rfind("fields_", 0) == 0 || name.rfind("table_", 0) == 0 || name.rfind("fig_", 0) == 0 ||
+                                  name.rfind("results.", 0) == 0 || name == "stages.log";
+                const bool users = !a->shape.empty() && fs::equivalent(entry.path(), a->shape, ec);
+                if (ours && !users) fs::remove_all(entry.path(), ec);
+              }
+            }
             mesh::write_file_atomically(stamp_file, stamp);
             const fs::path log = dir / "stages.log";
             int step = 0;

@@ -1,4 +1,5 @@
 // Binary PLY with named per-vertex scalar fields (save_ply_with_fields / load_ply_with_fields).
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -84,9 +85,16 @@ void save_ply_with_fields(const TriMesh& mesh, const VertexFieldTable& fields, c
 TriMesh load_ply_with_fields(const std::filesystem::path& path, VertexFieldTable& fields) {
   const std::string bytes = read_file(path);
   const std::string where = path.string();
-  const std::size_t end = bytes.find("end_header\n");
+  std::size_t end = bytes.find("end_header\n");
+  std::size_t header_end = end + std::strlen("end_header\n");
+  if (const std::size_t crlf = bytes.find("end_header\r\n"); crlf != std::string::npos && crlf < end) {
+    end = crlf;
+    header_end = crlf + std::strlen("end_header\r\n");
+  }
   if (bytes.rfind("ply", 0) != 0 || end == std::string::npos) throw InputError(where, "not a PLY file (no ply/end_header)");
-  std::istringstream header(bytes.substr(0, end));
+  std::string head = bytes.substr(0, end);
+  head.erase(std::remove(head.begin(), head.end(), '\r'), head.end());
+  std::istringstream header(head);
   std::string line, format;
   struct Element {
     std::string name;
@@ -121,7 +129,24 @@ TriMesh load_ply_with_fields(const std::filesystem::path& path, VertexFieldTable
   }
   if (format != "binary_little_endian" && format != "ascii") throw InputError(where, "unsupported PLY format '" + format + "'");
   const bool ascii = format == "ascii";
-  std::size_t pos = end + std::strlen("end_header\n");
+  std::size_t pos = header_end;
+  // Every count must fit the bytes left (at least one byte, or one ASCII digit and a separator,
+  // per value), and every property type must be known: hostile headers fail here, not in resize.
+  for (const Element& e : elements) {
+    if (e.count > 0 && e.props.empty()) throw InputError(where, "element '" + e.name + "' has no properties");
+    std::size_t min_bytes = 0;
+    for (const auto& [type, name] : e.props) {
+      std::string scalar_type = type;
+      if (type.rfind("list:", 0) == 0) scalar_type = type.substr(5, type.find(':', 5) - 5);
+      const int size = type_size(scalar_type);
+      if (size == 0) throw InputError(where, "unknown PLY type in '" + type + "'");
+      if (type.rfind("list:", 0) == 0 && type_size(type.substr(type.find(':', 5) + 1)) == 0) throw InputError(where, "unknown PLY type in '" + type + "'");
+      min_bytes += ascii ? 2 : static_cast<std::size_t>(size);
+    }
+    if (e.count > 0 && static_cast<double>(e.count) * static_cast<double>(min_bytes) > static_cast<double>(bytes.size() - pos)) {
+      throw InputError(where, "element '" + e.name + "' claims " + std::to_string(e.count) + " entries, more than the file holds");
+    }
+  }
   std::istringstream text(ascii ? bytes.substr(pos) : std::string());
   auto scalar = [&](const std::string& type) -> double {
     if (ascii) {
@@ -141,11 +166,15 @@ TriMesh load_ply_with_fields(const std::filesystem::path& path, VertexFieldTable
   std::vector<std::vector<std::int32_t>> faces;
   for (const Element& e : elements) {
     if (e.name == "vertex") {
-      mesh.vertices.resize(e.count, 3);
+      if (mesh.vertices.rows() > 0) throw InputError(where, "more than one vertex element");
+      int xyz = 0;
       for (const auto& [type, name] : e.props) {
         if (type.rfind("list", 0) == 0) throw InputError(where, "list property on vertices");
         if (name != "x" && name != "y" && name != "z") fields.names.push_back(name);
+        else ++xyz;
       }
+      if (xyz != 3) throw InputError(where, "vertices need x, y and z properties");
+      mesh.vertices = Vertices::Zero(e.count, 3);
       fields.values.resize(e.count, static_cast<Eigen::Index>(fields.names.size()));
       for (long long i = 0; i < e.count; ++i) {
         Eigen::Index c = 0;
@@ -165,9 +194,16 @@ TriMesh load_ply_with_fields(const std::filesystem::path& path, VertexFieldTable
             const std::string count_type = rest.substr(0, rest.find(':')), index_type = rest.substr(rest.find(':') + 1);
             const double n = scalar(count_type);
             if (!(n >= 0.0 && n <= 1e6)) throw InputError(where, "bad list length");
-            std::vector<std::int32_t> idx(static_cast<std::size_t>(n));
-            for (auto& k : idx) k = static_cast<std::int32_t>(scalar(index_type));
-            if (e.name == "face") {
+            std::vector<double> values(static_cast<std::size_t>(n));
+            for (auto& k : values) k = scalar(index_type);
+            if (e.name == "face" && (name == "vertex_indices" || name == "vertex_index")) {
+              std::vector<std::int32_t> idx;
+              for (const double k : values) {
+                if (!(k >= 0.0 && k < static_cast<double>(mesh.num_vertices())) || k != std::floor(k)) {
+                  throw InputError(where, "face " + std::to_string(i) + ": vertex index out of range");
+                }
+                idx.push_back(static_cast<std::int32_t>(k));
+              }
               if (idx.size() != 3) throw InputError(where, "face " + std::to_string(i) + " is not a triangle");
               faces.push_back(std::move(idx));
             }

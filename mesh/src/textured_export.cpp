@@ -94,14 +94,17 @@ std::unique_ptr<aiScene> textured_scene(const UvMesh& m, const std::string& text
   a->mNormals = new aiVector3D[nv];
   a->mTextureCoords[0] = new aiVector3D[nv];
   a->mNumUVComponents[0] = 2;
-  Vertices normals = Vertices::Zero(m.positions.rows(), 3);
+  // Smooth normals of the original mesh (summed per source vertex, so that the seam, where the
+  // vertices are split, shows no crease).
+  Vertices normals = Vertices::Zero(m.source_vertex.size() > 0 ? m.source_vertex.maxCoeff() + 1 : 0, 3);
   for (Eigen::Index f = 0; f < m.faces.rows(); ++f) {
     const Eigen::Vector3d p0 = m.positions.row(m.faces(f, 0)), p1 = m.positions.row(m.faces(f, 1)), p2 = m.positions.row(m.faces(f, 2));
     const Eigen::Vector3d n = (p1 - p0).cross(p2 - p0);
-    for (int k = 0; k < 3; ++k) normals.row(m.faces(f, k)) += n.transpose();
+    for (int k = 0; k < 3; ++k) normals.row(m.source_vertex(m.faces(f, k))) += n.transpose();
   }
   for (unsigned i = 0; i < nv; ++i) {
-    const Eigen::Vector3d n = normals.row(i).norm() > 0.0 ? Eigen::Vector3d(normals.row(i).normalized()) : Eigen::Vector3d::UnitZ();
+    const auto src = m.source_vertex(i);
+    const Eigen::Vector3d n = normals.row(src).norm() > 0.0 ? Eigen::Vector3d(normals.row(src).normalized()) : Eigen::Vector3d::UnitZ();
     a->mVertices[i] = aiVector3D(static_cast<ai_real>(m.positions(i, 0)), static_cast<ai_real>(m.positions(i, 1)),
                                  static_cast<ai_real>(m.positions(i, 2)));
     a->mNormals[i] = aiVector3D(static_cast<ai_real>(n.x()), static_cast<ai_real>(n.y()), static_cast<ai_real>(n.z()));

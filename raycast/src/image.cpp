@@ -20,8 +20,16 @@
 
 namespace hopnav::raycast {
 
-Image::Image(int w, int h, const Rgb& fill) : width(w), height(h), rgb(static_cast<std::size_t>(w) * h * 3) {
-  if (w <= 0 || h <= 0) throw InputError("image", "size must be positive, got " + std::to_string(w) + "x" + std::to_string(h));
+namespace {
+std::size_t checked_bytes(int w, int h) {
+  if (w <= 0 || h <= 0 || w > 65536 || h > 65536) {
+    throw InputError("image", "size must be 1-65536 px per side, got " + std::to_string(w) + "x" + std::to_string(h));
+  }
+  return static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 3;
+}
+}  // namespace
+
+Image::Image(int w, int h, const Rgb& fill) : width(w), height(h), rgb(checked_bytes(w, h)) {
   const std::uint8_t c[3] = {to_byte(fill(0)), to_byte(fill(1)), to_byte(fill(2))};
   for (std::size_t k = 0; k < rgb.size(); ++k) rgb[k] = c[k % 3];
 }

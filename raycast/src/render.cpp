@@ -123,7 +123,7 @@ Frame render(const Scene& scene, const Camera& camera, const Eigen::MatrixX3f& v
       }
       double diffuse = std::max(0.0, n.dot(light));
       if (options.shadows && !headlight && diffuse > 0.0) {
-        const Eigen::Vector3d from = hit->point + 1e-4 * far * hit->normal;
+        const Eigen::Vector3d from = hit->point + 1e-5 * (hi - lo).norm() * hit->normal;  // off the surface, in body units
         if (scene.any_hit(from, from + far * light)) diffuse = 0.0;
       }
       const float shade = static_cast<float>(options.ambient + (1.0 - options.ambient) * diffuse);

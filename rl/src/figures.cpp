@@ -21,8 +21,10 @@ std::vector<PathRows> load_paths_csv(const std::filesystem::path& path) {
   if (line != "run,t,x,y,z") throw InputError(path.string(), "expected the header run,t,x,y,z (hopnav simulate --out FILE.csv)");
   std::vector<std::vector<Eigen::Vector3d>> runs;
   long row = 1;
+  const auto lines = static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')) + 1;
   while (std::getline(in, line)) {
     ++row;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty()) continue;
     double v[5];
     std::istringstream ls(line);
@@ -31,9 +33,14 @@ std::vector<PathRows> load_paths_csv(const std::filesystem::path& path) {
       if (!std::getline(ls, cell, ',')) throw InputError(path.string(), "line " + std::to_string(row) + ": expected 5 columns");
       char* end = nullptr;
       v[k] = std::strtod(cell.c_str(), &end);
-      if (end == cell.c_str() || !std::isfinite(v[k])) throw InputError(path.string(), "line " + std::to_string(row) + ": bad number '" + cell + "'");
+      if (end == cell.c_str() || *end != '\0' || !std::isfinite(v[k])) {
+        throw InputError(path.string(), "line " + std::to_string(row) + ": bad number '" + cell + "'");
+      }
     }
-    if (v[0] < 0.0 || v[0] != std::floor(v[0]) || v[0] > 1e7) throw InputError(path.string(), "line " + std::to_string(row) + ": bad run index");
+    // Runs are numbered from 0 without gaps larger than the file could fill.
+    if (v[0] < 0.0 || v[0] != std::floor(v[0]) || v[0] > static_cast<double>(lines)) {
+      throw InputError(path.string(), "line " + std::to_string(row) + ": bad run index");
+    }
     const auto run = static_cast<std::size_t>(v[0]);
     if (run >= runs.size()) runs.resize(run + 1);
     runs[run].emplace_back(v[2], v[3], v[4]);

@@ -75,10 +75,18 @@ HeaderSize write_onboard_header(const OnboardTable& t, const std::filesystem::pa
   // int16 codes −32767..32767 span [lo, hi] per axis: x = offset + scale·code.
   const Eigen::Vector3d offset = 0.5 * (lo + hi);
   Eigen::Vector3d scale = (hi - lo) / 65534.0;
-  for (int k = 0; k < 3; ++k) scale(k) = scale(k) > 0.0 ? scale(k) : 1.0;
+  double rounding2 = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    rounding2 += 0.25 * scale(k) * scale(k);
+    scale(k) = scale(k) > 0.0 ? scale(k) : 1.0;  // a flat axis: every code 0, no rounding
+  }
   HeaderSize size;
-  size.table_bytes = static_cast<std::size_t>(n) * (3 * sizeof(std::int16_t) + 1);
-  size.quantization_m = 0.5 * scale.norm();
+  // The per-facet arrays plus the double constants (offset, scale, headings, speeds).
+  size.table_bytes = static_cast<std::size_t>(n) * (3 * sizeof(std::int16_t) + 1) +
+                     sizeof(double) * static_cast<std::size_t>(6 + t.grid.headings + t.grid.speeds);
+  size.quantization_m = std::sqrt(rounding2);
+  std::string scenario = t.scenario;  // in a C comment: no "*/"
+  for (std::size_t p = scenario.find("*/"); p != std::string::npos; p = scenario.find("*/")) scenario.replace(p, 2, "* /");
   const std::string P = [&] {
     std::string s = prefix;
     std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
@@ -92,7 +100,7 @@ HeaderSize write_onboard_header(const OnboardTable& t, const std::filesystem::pa
                  " * body frame, metres; rounding error below {:.3g} m) and the best action (uint8).\n"
                  " * Action a: heading {}_PSI_DEG[a % {}_HEADINGS] [deg, launch frame], speed\n"
                  " * {}_SPEED_M_S[a / {}_HEADINGS] [m/s]. Tables: {} bytes. */\n",
-                 t.scenario, size.quantization_m, P, P, P, P, size.table_bytes);
+                 scenario, size.quantization_m, P, P, P, P, size.table_bytes);
   fmt::format_to(out, "#ifndef {0}_POLICY_TABLE_H\n#define {0}_POLICY_TABLE_H\n#include <stdint.h>\n\n", P);
   fmt::format_to(out, "#define {}_FACETS {}\n#define {}_HEADINGS {}\n#define {}_SPEEDS {}\n", P, n, P, t.grid.headings, P, t.grid.speeds);
   fmt::format_to(out, "static const double {}_OFFSET_M[3] = {{{:.17g}, {:.17g}, {:.17g}}};\n", P, offset(0), offset(1), offset(2));

@@ -4,7 +4,8 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
-#include <unordered_map>
+#include <array>
+#include <map>
 
 #include <fmt/format.h>
 
@@ -15,24 +16,27 @@
 namespace hopnav::rl {
 namespace {
 
-/// Mean of `value` over the vertices within `radius` of each vertex (a uniform hash grid).
+/// Mean of `value` over the vertices within `radius` of each vertex (a uniform grid of cells of
+/// that size; the 27 cells around a vertex's own hold every neighbour).
 Eigen::VectorXd smoothed(const mesh::Vertices& v, const Eigen::VectorXd& value, double radius) {
   const Eigen::Index n = v.rows();
-  auto key = [radius](const Eigen::Vector3d& p) {
-    const auto c = (p / radius).array().floor().cast<long long>();
-    return (c(0) * 73856093LL) ^ (c(1) * 19349663LL) ^ (c(2) * 83492791LL);
+  using Cell = std::array<long long, 3>;
+  auto cell = [&](const Eigen::Vector3d& p) {
+    return Cell{static_cast<long long>(std::floor(p.x() / radius)), static_cast<long long>(std::floor(p.y() / radius)),
+                static_cast<long long>(std::floor(p.z() / radius))};
   };
-  std::unordered_map<long long, std::vector<Eigen::Index>> grid;
-  for (Eigen::Index i = 0; i < n; ++i) grid[key(v.row(i).transpose())].push_back(i);
+  std::map<Cell, std::vector<Eigen::Index>> grid;
+  for (Eigen::Index i = 0; i < n; ++i) grid[cell(v.row(i).transpose())].push_back(i);
   Eigen::VectorXd out(n);
   for (Eigen::Index i = 0; i < n; ++i) {
     const Eigen::Vector3d p = v.row(i).transpose();
+    const Cell c = cell(p);
     double sum = 0.0;
     int count = 0;
     for (int dx = -1; dx <= 1; ++dx) {
       for (int dy = -1; dy <= 1; ++dy) {
         for (int dz = -1; dz <= 1; ++dz) {
-          const auto it = grid.find(key(p + radius * Eigen::Vector3d(dx, dy, dz)));
+          const auto it = grid.find(Cell{c[0] + dx, c[1] + dy, c[2] + dz});
           if (it == grid.end()) continue;
           for (const Eigen::Index j : it->second) {
             if ((v.row(j).transpose() - p).squaredNorm() <= radius * radius) {
@@ -66,7 +70,12 @@ std::vector<Scenario> place_scenarios(const surface_features::SurfaceData& data,
   if (n == 0 || data.slope.slope_deg.size() != n || data.slope.geopotential.size() != n) {
     throw InputError("sites", "the body file lacks per-vertex slope and geopotential");
   }
+  if (!(o.smoothing_fraction > 0.0) || !(o.goal_radius_fraction > 0.0) || !(o.hazard_radius_fraction > 0.0) || !(o.traverse_fraction > 0.0) ||
+      !(o.flat_slope_deg > 0.0 && o.flat_slope_deg < 90.0)) {
+    throw InputError("sites", "rule fractions must be positive and the flat slope limit within (0, 90) deg");
+  }
   const double R = mesh::mass_properties(data.mesh, 1.0).volume_equivalent_radius_m;
+  if (!(R > 0.0)) throw InputError("sites", "the body has no positive volume");
   const Eigen::VectorXd slope = smoothed(v, data.slope.slope_deg, o.smoothing_fraction * R);
   const Eigen::VectorXd& U = data.slope.geopotential;
   std::vector<Eigen::Index> flat;
@@ -109,7 +118,7 @@ std::vector<Scenario> place_scenarios(const surface_features::SurfaceData& data,
     if (U(i) > U(e)) e = i;
   }
   for (Eigen::Index i = 0; i < n; ++i) {
-    if (slope(i) < 20.0 && (a < 0 || U(i) < U(a))) a = i;
+    if (slope(i) < std::max(20.0, o.flat_slope_deg) && (a < 0 || U(i) < U(a))) a = i;
   }
   const Eigen::Vector3d E = v.row(e).transpose(), A = v.row(a).transpose();
   if ((A - E).norm() < 3.0 * r_goal) throw InputError("sites", "the deepest and the highest levels are too close for an uphill scenario");

@@ -89,7 +89,7 @@ DisplayField display_field(const mesh::VertexFieldTable& fields, const std::stri
     for (std::size_t c = 0; c < fields.names.size(); ++c) {
       if (fields.names[c].rfind(prefix, 0) == 0) return fields.values.col(static_cast<Eigen::Index>(c));
     }
-    throw InputError("--field", "'" + key + "' needs --policy");
+    throw InputError("--field", "'" + key + "' is not available here (value, time, action, psi and speed need --policy)");
   };
   DisplayField d;
   d.key = key;

@@ -13,6 +13,9 @@ Texels bake_field(const mesh::TriMesh& mesh, const Eigen::MatrixX2d& corner_uv, 
   if (width <= 0 || height <= 0 || width > 16384 || height > 16384) throw InputError("texture", "size must be 1-16384 px per side");
   if (corner_uv.rows() != 3 * mesh.num_faces()) throw InputError("texture", "the body has no uv atlas for its faces");
   if (vertex_field.size() != mesh.num_vertices()) throw InputError("texture", "one field value per vertex needed");
+  if (!corner_uv.allFinite() || corner_uv.minCoeff() < -1.0 || corner_uv.maxCoeff() > 2.0) {
+    throw InputError("texture", "uv coordinates outside [-1, 2] or not finite");
+  }
   const float nan = std::numeric_limits<float>::quiet_NaN();
   Texels t = Texels::Constant(height, width, nan);
   for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {

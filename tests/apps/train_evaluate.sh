@@ -140,7 +140,7 @@ cmp "$dir/value.png" "$dir/value1.png"
 "$hopnav" render "$b" --field slope --paths "$dir/paths.csv" --colormap turbo --size 160x120 --out "$dir/paths.png" 2>/dev/null
 expect_error "unknown output type" "$hopnav" export "$b" --policy "$pol" --out "$dir/none.txt"
 expect_error "needs a policy file" "$hopnav" export "$b" --out "$dir/none.csv"
-expect_error "needs --policy" "$hopnav" export "$b" --field value --out "$dir/none.glb"
+expect_error "need --policy" "$hopnav" export "$b" --field value --out "$dir/none.glb"
 expect_error "another body" "$hopnav" export "$dir/other.h5" --policy "$pol" --out "$dir/none.ply"
 expect_error "needs a policy file" "$hopnav" render "$b" --figure convergence --out "$dir/none.png"
 expect_error "holds no value after iteration 7" "$hopnav" render "$b" --policy "$pol" --figure convergence --iterations 0,7 \

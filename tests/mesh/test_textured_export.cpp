@@ -168,6 +168,24 @@ TEST(FieldPly, RoundTripsEveryProperty) {
   bad = fields;
   bad.values.conservativeResize(5, 3);
   EXPECT_THROW(save_ply_with_fields(m, bad, dir / "g.ply"), InputError);
+  // Hostile or unusual headers: a count larger than the file, vertices without z, a face list
+  // other than vertex_indices (skipped), CRLF line ends, an index out of range.
+  auto ascii = [](const std::string& head, const std::string& body) { return "ply\nformat ascii 1.0\n" + head + "end_header\n" + body; };
+  EXPECT_THROW(load_ply_with_fields(dir.write("huge.ply", ascii("element vertex 4000000000\nproperty float x\nproperty float y\nproperty float z\n", "0 0 0\n")), back),
+               InputError);
+  EXPECT_THROW(load_ply_with_fields(dir.write("noz.ply", ascii("element vertex 1\nproperty float x\nproperty float y\n", "0 0\n")), back),
+               InputError);
+  EXPECT_THROW(load_ply_with_fields(dir.write("empty.ply", ascii("element vertex 3\n", "")), back), InputError);
+  const std::string verts = "element vertex 3\nproperty float x\nproperty float y\nproperty float z\nproperty float t\n";
+  const std::string faces = "element face 1\nproperty list uchar int vertex_indices\nproperty list uchar float texcoord\n";
+  const TriMesh t = load_ply_with_fields(dir.write("tc.ply", ascii(verts + faces, "0 0 0 1\n1 0 0 2\n0 1 0 3\n3 0 1 2 6 0 0 1 0 0 1\n")), back);
+  EXPECT_EQ(t.num_faces(), 1);
+  ASSERT_EQ(back.names, std::vector<std::string>{"t"});
+  EXPECT_EQ(back.values(2, 0), 3.0);
+  std::string crlf = ascii(verts + faces, "0 0 0 1\n1 0 0 2\n0 1 0 3\n3 0 1 2 0\n");
+  for (std::size_t p = crlf.find('\n'); p != std::string::npos; p = crlf.find('\n', p + 2)) crlf.replace(p, 1, "\r\n");
+  EXPECT_EQ(load_ply_with_fields(dir.write("crlf.ply", crlf), back).num_faces(), 1);
+  EXPECT_THROW(load_ply_with_fields(dir.write("idx.ply", ascii(verts + faces, "0 0 0 1\n1 0 0 2\n0 1 0 3\n3 0 1 7 0\n")), back), InputError);
   const std::string bytes = read_file(dir / "f.ply");
   const auto cut = dir.write("cut.ply", bytes.substr(0, bytes.size() / 2));
   try {

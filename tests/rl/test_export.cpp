@@ -79,7 +79,7 @@ TEST(OnboardTable, CHeaderCompilesAndLooksUpTheTable) {
   const OnboardTable t = onboard_table(p, m);
   const test::TempDir dir;
   const HeaderSize size = write_onboard_header(t, dir / "policy_table.h", "rover");
-  EXPECT_EQ(size.table_bytes, static_cast<std::size_t>(m.num_faces()) * 7);
+  EXPECT_EQ(size.table_bytes, static_cast<std::size_t>(m.num_faces()) * 7 + 8 * (6 + 8 + 10));
   EXPECT_LT(size.quantization_m, 1e-3);
   // A C program that looks every centroid up (slightly displaced) and prints the actions.
   std::ostringstream c;

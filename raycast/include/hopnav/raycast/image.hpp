@@ -33,7 +33,7 @@ std::uint8_t to_byte(float c);
 std::string encode_png(const Image& image);
 /// Writes a PNG atomically. Throws InputError for an unwritable destination.
 void write_png(const Image& image, const std::filesystem::path& path);
-/// Reads a PNG (or any format stb_image reads) as RGB. Throws InputError naming the file.
+/// Reads a PNG as RGB (grey and alpha are converted). Throws InputError naming the file.
 Image read_png(const std::filesystem::path& path);
 
 /// Fills the rectangle [x, x + w) × [y, y + h), clipped to the image.

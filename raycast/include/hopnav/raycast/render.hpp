@@ -38,7 +38,8 @@ struct RenderOptions {
 };
 
 /// A circle drawn on the surface: points whose distance to `centre` [m] is within `width_m` / 2 of
-/// `radius_m` are painted `colour` (unshaded ring, shaded interior tint when `fill` > 0).
+/// `radius_m` are painted `colour` (lightly shaded, so that it reads on dark and bright ground), and
+/// the interior is tinted with it when `fill` > 0.
 struct SurfaceRing {
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   double radius_m = 1.0, width_m = 1.0;
@@ -62,8 +63,8 @@ Frame render(const Scene& scene, const Camera& camera, const Eigen::MatrixX3f& v
 /// Image position (x, y) [px] and depth [m] of a body-frame point; z < 0 when behind the camera.
 Eigen::Vector3d project(const Frame& frame, const Eigen::Vector3d& p);
 
-/// Draws a polyline (rows of points [m]) `width_px` wide; parts hidden behind the surface (by more
-/// than `depth_slack_m`) are drawn in `hidden` colour blended at `hidden_alpha` (0: skipped).
+/// Draws a polyline (rows of points [m]) `width_px` wide in `colour`; parts hidden behind the
+/// surface (by more than `depth_slack_m`) are blended into the image at `hidden_alpha` (0: skipped).
 void draw_polyline(Frame& frame, const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>& points, const Rgb& colour,
                    double width_px, double depth_slack_m, float hidden_alpha = 0.25f);
 

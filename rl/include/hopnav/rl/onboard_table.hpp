@@ -32,7 +32,7 @@ void write_onboard_hdf5(const OnboardTable& table, const std::filesystem::path& 
 
 /// What a C header version costs on board.
 struct HeaderSize {
-  std::size_t table_bytes = 0;      ///< the arrays: int16 centroids and uint8 actions
+  std::size_t table_bytes = 0;      ///< int16 centroids, uint8 actions and the double constants
   double quantization_m = 0.0;      ///< largest centroid rounding error [m]
 };
 /// A self-contained C99 header: centroids quantized to int16 over the bounding box (scale and
