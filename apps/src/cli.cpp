@@ -74,6 +74,12 @@ mesh::TriMesh load_body(const std::string& path, const UnitsOption& units) {
   return std::move(loaded.mesh);
 }
 
+std::pair<double, double> parse_range(const std::string& text, const std::string& option) {
+  const Eigen::VectorXd r = parse_numbers(text, 2, option);
+  if (!(r(0) < r(1))) throw InputError(option, "needs lo < hi");
+  return {r(0), r(1)};
+}
+
 Eigen::VectorXd parse_numbers(const std::string& text, int count, const std::string& option) {
   Eigen::VectorXd v(count);
   std::size_t pos = 0;

@@ -5,6 +5,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "hopnav/mesh/load.hpp"
@@ -60,6 +61,8 @@ void status(const std::string& line);
 Eigen::Vector3d parse_triple(const std::string& text, const std::string& option);
 /// Parses exactly `count` comma-separated finite numbers.
 Eigen::VectorXd parse_numbers(const std::string& text, int count, const std::string& option);
+/// Parses "lo,hi" with lo < hi.
+std::pair<double, double> parse_range(const std::string& text, const std::string& option);
 
 /// Loads a shape model (printing the unit assumed and the loader's notes) and requires it to be a
 /// sound body: closed, manifold, outward, one component (else an InputError that suggests repair).

@@ -4,6 +4,7 @@
 
 #include <memory>
 #include <string>
+#include <tuple>
 
 #include "body_context.hpp"
 #include "cli.hpp"
@@ -23,14 +24,6 @@ struct ExportArgs {
   int texture_size = 2048;
   ThreadsOption threads;
 };
-
-/// "lo,hi" with lo < hi, or the field's own range when empty.
-raycast::ColourRange colour_range(const std::string& text, const raycast::ColourRange& fallback) {
-  if (text.empty()) return fallback;
-  const Eigen::VectorXd r = parse_numbers(text, 2, "--range");
-  if (!(r(0) < r(1))) throw InputError("--range", "needs lo < hi");
-  return {r(0), r(1)};
-}
 
 }  // namespace
 
@@ -93,7 +86,7 @@ Command add_export(CLI::App& root) {
             }
             const std::string key = !a->field.empty() ? a->field : policy ? "value" : "geopotential";
             rl::DisplayField field = rl::display_field(fields, key, policy.get());
-            field.range = colour_range(a->range, field.range);
+            if (!a->range.empty()) std::tie(field.range.lo, field.range.hi) = parse_range(a->range, "--range");
             const auto map = *raycast::parse_colormap(a->colormap);
             const surface_features::Texels texels =
                 surface_features::bake_field(data.mesh, data.parametrization.corner_uv, field.values, a->texture_size, a->texture_size);

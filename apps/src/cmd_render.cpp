@@ -6,6 +6,7 @@
 
 #include <memory>
 #include <string>
+#include <tuple>
 
 #include "body_context.hpp"
 #include "cli.hpp"
@@ -184,11 +185,7 @@ Command add_render(CLI::App& root) {
                 rl::view_toward(mean / (1.0 + static_cast<double>(scenario->sites().size())), centre, view.azimuth_deg, view.elevation_deg);
               }
               rl::DisplayField field = rl::display_field(fields, key, policy.get());
-              if (!a->range.empty()) {
-                const Eigen::VectorXd r = parse_numbers(a->range, 2, "--range");
-                if (!(r(0) < r(1))) throw InputError("--range", "needs lo < hi");
-                field.range = {r(0), r(1)};
-              }
+              if (!a->range.empty()) std::tie(field.range.lo, field.range.hi) = parse_range(a->range, "--range");
               image = rl::panels_figure(scene, {field}, {title}, rings, paths, view);
             }
             raycast::write_png(image, a->out);
