@@ -149,7 +149,10 @@ Command add_render(CLI::App& root) {
             } else {
               std::vector<rl::PathRows> paths;
               if (!a->paths.empty()) paths = rl::load_paths_csv(a->paths);
-              std::string title = a->figure.empty() ? "" : a->figure == "sites" ? "scenario " + scenario->name + ": goals (green), hazards (red), start (white)" : "";
+              std::string title;
+              if (a->figure == "sites") {
+                title = "scenario " + scenario->name + ": goal (green), " + (scenario->hazards.empty() ? "" : "hazard (red), ") + "start (white)";
+              }
               std::string key = !a->field.empty() ? a->field : policy && a->figure.empty() ? "value" : "geopotential";
               if (a->figure == "hops") {
                 dynamics::HopOptions options;
