@@ -97,7 +97,8 @@ def figures(a, policies):
            "20 noisy hops from the uphill start with the learned policy's action there, on the geopotential (cf. Fig. 4).")
     for s in policies:
         render(f"itokawa_sites_{s}.png", ["--sites", sites(s), "--figure", "sites", "--size", "480x360"],
-               f"Scenario {s}: goal (green), " + ("hazard (red) " if s == "hazard" else "") + "and start (white) on the geopotential (cf. Fig. 6).".replace("(green), and", "(green) and"))
+               f"Scenario {s}: goal (green), hazard (red) and start (white) on the geopotential (cf. Fig. 6)." if s == "hazard" else
+               f"Scenario {s}: goal (green) and start (white) on the geopotential (cf. Fig. 6).")
     render("itokawa_time_hazard.png", ["--policy", policies["hazard"], "--sites", sites("hazard"), "--field", "time", "--view", "+z",
            "--size", "640x480"], "Expected time to the goal t_max (1 - V) of the hazard policy, seen from +z.")
     lines = ["## Figures", "", "Rendered by `hopnav render` (Embree, headlight, viridis); the command under each picture "
