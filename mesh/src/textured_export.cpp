@@ -57,7 +57,8 @@ namespace {
 
 /// An aiScene of one textured mesh with smooth normals; the scene owns everything (aiScene's
 /// destructor frees its arrays).
-std::unique_ptr<aiScene> textured_scene(const UvMesh& m, const std::string& texture_path, const std::string& png, bool embed) {
+std::unique_ptr<aiScene> textured_scene(const UvMesh& m, const Vertices& normals, const std::string& texture_path, const std::string& png,
+                                        bool embed) {
   auto scene = std::make_unique<aiScene>();
   scene->mRootNode = new aiNode();
   scene->mRootNode->mName = aiString("hopnav_body");
@@ -94,17 +95,9 @@ std::unique_ptr<aiScene> textured_scene(const UvMesh& m, const std::string& text
   a->mNormals = new aiVector3D[nv];
   a->mTextureCoords[0] = new aiVector3D[nv];
   a->mNumUVComponents[0] = 2;
-  // Smooth normals of the original mesh (summed per source vertex, so that the seam, where the
-  // vertices are split, shows no crease).
-  Vertices normals = Vertices::Zero(m.source_vertex.size() > 0 ? m.source_vertex.maxCoeff() + 1 : 0, 3);
-  for (Eigen::Index f = 0; f < m.faces.rows(); ++f) {
-    const Eigen::Vector3d p0 = m.positions.row(m.faces(f, 0)), p1 = m.positions.row(m.faces(f, 1)), p2 = m.positions.row(m.faces(f, 2));
-    const Eigen::Vector3d n = (p1 - p0).cross(p2 - p0);
-    for (int k = 0; k < 3; ++k) normals.row(m.source_vertex(m.faces(f, k))) += n.transpose();
-  }
   for (unsigned i = 0; i < nv; ++i) {
-    const auto src = m.source_vertex(i);
-    const Eigen::Vector3d n = normals.row(src).norm() > 0.0 ? Eigen::Vector3d(normals.row(src).normalized()) : Eigen::Vector3d::UnitZ();
+    // The original mesh's normal: no crease where the seam splits a vertex.
+    const Eigen::Vector3d n = normals.row(m.source_vertex(i));
     a->mVertices[i] = aiVector3D(static_cast<ai_real>(m.positions(i, 0)), static_cast<ai_real>(m.positions(i, 1)),
                                  static_cast<ai_real>(m.positions(i, 2)));
     a->mNormals[i] = aiVector3D(static_cast<ai_real>(n.x()), static_cast<ai_real>(n.y()), static_cast<ai_real>(n.z()));
@@ -127,9 +120,10 @@ std::vector<std::filesystem::path> save_textured_mesh(const TriMesh& mesh, const
   const std::string ext = lower_extension(path);
   if (ext != "glb" && ext != "obj") throw InputError(path.string(), "textured meshes are written as .glb or .obj");
   const UvMesh m = split_by_uv(mesh, corner_uv);
+  const Vertices normals = area_weighted_vertex_normals(mesh);
   Assimp::Exporter exporter;
   if (ext == "glb") {
-    const auto scene = textured_scene(m, "", png, true);
+    const auto scene = textured_scene(m, normals, "", png, true);
     const aiExportDataBlob* blob = exporter.ExportToBlob(scene.get(), "glb2");
     if (blob == nullptr) throw InternalError(path.string() + ": assimp glTF export failed: " + exporter.GetErrorString());
     write_file_atomically(path, std::string_view(static_cast<const char*>(blob->data), blob->size));
@@ -156,7 +150,7 @@ std::vector<std::filesystem::path> save_textured_mesh(const TriMesh& mesh, const
     }
   } cleanup{staging};
   const std::string png_name = stem + ".png";
-  const auto scene = textured_scene(m, png_name, png, false);
+  const auto scene = textured_scene(m, normals, png_name, png, false);
   const std::filesystem::path staged_obj = staging / path.filename();
   if (exporter.Export(scene.get(), "obj", staged_obj.string()) != AI_SUCCESS) {
     throw InternalError(path.string() + ": assimp OBJ export failed: " + exporter.GetErrorString());

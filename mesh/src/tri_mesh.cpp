@@ -156,4 +156,19 @@ void face_normals_and_areas(const TriMesh& mesh, Eigen::MatrixX3d& normals,
   }
 }
 
+Vertices area_weighted_vertex_normals(const TriMesh& mesh) {
+  Eigen::MatrixX3d face_normals;
+  Eigen::VectorXd areas;
+  face_normals_and_areas(mesh, face_normals, areas);
+  Vertices n = Vertices::Zero(mesh.num_vertices(), 3);
+  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
+    for (int c = 0; c < 3; ++c) n.row(mesh.faces(f, c)) += areas(f) * face_normals.row(f);
+  }
+  for (Eigen::Index v = 0; v < n.rows(); ++v) {
+    const double len = n.row(v).norm();
+    n.row(v) = len > 0.0 ? Eigen::RowVector3d(n.row(v) / len) : Eigen::RowVector3d(0.0, 0.0, 1.0);
+  }
+  return n;
+}
+
 }  // namespace hopnav::mesh

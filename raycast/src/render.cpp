@@ -32,20 +32,6 @@ Basis basis(const Camera& camera, int width, int height) {
   return b;
 }
 
-mesh::Vertices vertex_normals(const mesh::TriMesh& m) {
-  mesh::Vertices n = mesh::Vertices::Zero(m.num_vertices(), 3);
-  for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
-    const Eigen::Vector3d a = m.vertices.row(m.faces(f, 0)), b = m.vertices.row(m.faces(f, 1)), c = m.vertices.row(m.faces(f, 2));
-    const Eigen::Vector3d area_normal = (b - a).cross(c - a);  // length: twice the area
-    for (int k = 0; k < 3; ++k) n.row(m.faces(f, k)) += area_normal.transpose();
-  }
-  for (Eigen::Index i = 0; i < n.rows(); ++i) {
-    const double len = n.row(i).norm();
-    if (len > 0.0) n.row(i) /= len;
-  }
-  return n;
-}
-
 }  // namespace
 
 Camera orbit_camera(const Eigen::Vector3d& centre, double radius_m, double azimuth_deg, double elevation_deg, double distance_factor,
@@ -92,7 +78,7 @@ Frame render(const Scene& scene, const Camera& camera, const Eigen::MatrixX3f& v
                                    std::to_string(vertex_colour.rows()));
   }
   const Basis b = basis(camera, options.width, options.height);
-  const mesh::Vertices normals = vertex_normals(m);
+  const mesh::Vertices normals = mesh::area_weighted_vertex_normals(m);
   const Eigen::Vector3d lo = m.vertices.colwise().minCoeff(), hi = m.vertices.colwise().maxCoeff();
   const double far = (camera.eye - 0.5 * (lo + hi)).norm() + 2.0 * (hi - lo).norm();
   const Eigen::Vector3d light = options.light_direction.squaredNorm() > 0.0 ? Eigen::Vector3d(options.light_direction.normalized())

@@ -143,6 +143,7 @@ raycast::Image convergence_figure(const raycast::Scene& scene, const surface_fea
                                   const ViewOptions& view) {
   std::vector<DisplayField> fields;
   std::vector<std::string> titles;
+  const Eigen::MatrixXd phi = features.at_vertices();  // once for every snapshot
   for (const int it : iterations) {
     const auto k = std::find(policy.snapshot_iterations.begin(), policy.snapshot_iterations.end(), it);
     if (k == policy.snapshot_iterations.end()) {
@@ -152,7 +153,7 @@ raycast::Image convergence_figure(const raycast::Scene& scene, const surface_fea
     }
     DisplayField f;
     Eigen::VectorXi best;
-    vertex_values(features, policy.snapshots[static_cast<std::size_t>(k - policy.snapshot_iterations.begin())], f.values, best);
+    vertex_values(phi, policy.snapshots[static_cast<std::size_t>(k - policy.snapshot_iterations.begin())], f.values, best);
     f.key = "value";
     f.label = "value V = max_a Q";
     f.range = {0.0, 1.0};

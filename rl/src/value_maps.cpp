@@ -32,9 +32,8 @@ std::unique_ptr<surface_features::FeatureMap> policy_feature_map(const PolicyFil
   return map;
 }
 
-void vertex_values(const surface_features::FeatureMap& features, const Eigen::MatrixXd& theta, Eigen::VectorXd& value,
-                   Eigen::VectorXi& best_action) {
-  greedy(features.at_vertices(), theta, value, best_action);
+void vertex_values(const Eigen::MatrixXd& phi, const Eigen::MatrixXd& theta, Eigen::VectorXd& value, Eigen::VectorXi& best_action) {
+  greedy(phi, theta, value, best_action);
   value = value.cwiseMin(1.0);
 }
 
@@ -54,7 +53,7 @@ mesh::VertexFieldTable vertex_fields(const surface_features::SurfaceData& data, 
   if (features != nullptr && policy != nullptr) {
     Eigen::VectorXd value;
     Eigen::VectorXi best;
-    vertex_values(*features, policy->theta, value, best);
+    vertex_values(features->at_vertices(), policy->theta, value, best);
     Eigen::VectorXd psi(n), speed(n);
     for (Eigen::Index i = 0; i < n; ++i) {
       psi(i) = policy->grid.psi_deg(best(i));

@@ -10,21 +10,6 @@
 
 namespace hopnav::surface_features {
 
-mesh::Vertices area_weighted_vertex_normals(const mesh::TriMesh& mesh) {
-  Eigen::MatrixX3d face_normals;
-  Eigen::VectorXd areas;
-  mesh::face_normals_and_areas(mesh, face_normals, areas);
-  mesh::Vertices n = mesh::Vertices::Zero(mesh.num_vertices(), 3);
-  for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
-    for (int c = 0; c < 3; ++c) n.row(mesh.faces(f, c)) += areas(f) * face_normals.row(f);
-  }
-  for (Eigen::Index v = 0; v < n.rows(); ++v) {
-    const double len = n.row(v).norm();
-    n.row(v) = len > 0.0 ? Eigen::RowVector3d(n.row(v) / len) : Eigen::RowVector3d(0.0, 0.0, 1.0);
-  }
-  return n;
-}
-
 Eigen::VectorXd slope_against(const mesh::Vertices& normals, const mesh::Vertices& g_eff) {
   if (normals.rows() != g_eff.rows()) throw InputError("slope", "normals and gravity differ in length");
   Eigen::VectorXd slope(normals.rows());
@@ -40,7 +25,7 @@ SlopeFields compute_slope_fields(const mesh::TriMesh& mesh, const dynamics::Grav
                                  const dynamics::Rotation& rotation, const SlopeOptions& options) {
   if (!(options.offset_m >= 0.0)) throw InputError("slope", "offset must be non-negative");
   SlopeFields out;
-  out.normal = area_weighted_vertex_normals(mesh);
+  out.normal = mesh::area_weighted_vertex_normals(mesh);
   const Eigen::Index n = mesh.num_vertices();
   out.g_eff.resize(n, 3);
   out.geopotential.resize(n);

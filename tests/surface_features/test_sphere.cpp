@@ -104,7 +104,7 @@ TEST(Sphere, LaplacianSpectrumIsLTimesLPlusOneOverRSquared) {
 }
 
 TEST(Sphere, JetNormalsAreRadialAndTheSurfaceIsSmooth) {
-  const mesh::Vertices area = area_weighted_vertex_normals(sphere());
+  const mesh::Vertices area = mesh::area_weighted_vertex_normals(sphere());
   const MultiscaleOptions options;  // 2, 5, 10 m
   const std::vector<mesh::Vertices> jets = jet_normals(sphere(), area, options);
   ASSERT_EQ(jets.size(), 3u);

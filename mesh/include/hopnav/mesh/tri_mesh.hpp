@@ -58,5 +58,7 @@ std::string mesh_digest(const TriMesh& mesh);
 
 /// Area-weighted unit face normals (m×3, dimensionless) and face areas [m²].
 void face_normals_and_areas(const TriMesh& mesh, Eigen::MatrixX3d& normals, Eigen::VectorXd& areas);
+/// Area-weighted vertex normals (unit, outward for an outward mesh; a vertex with no area gets +z).
+Vertices area_weighted_vertex_normals(const TriMesh& mesh);
 
 }  // namespace hopnav::mesh

@@ -23,8 +23,9 @@ void check_policy_body(const PolicyFile& policy, const std::string& policy_path,
 std::unique_ptr<surface_features::FeatureMap> policy_feature_map(const PolicyFile& policy, const std::string& policy_path,
                                                                  const surface_features::BodyFile& body, const raycast::Scene& scene);
 
-/// V = clamp(max_a φᵀθ_a, 0, 1) at every vertex of the body, and the best action.
-void vertex_values(const surface_features::FeatureMap& features, const Eigen::MatrixXd& theta, Eigen::VectorXd& value,
+/// V = clamp(max_a φᵀθ_a, 0, 1) for each row of `phi` (features at the vertices, FeatureMap::at_vertices),
+/// and the best action.
+void vertex_values(const Eigen::MatrixXd& phi, const Eigen::MatrixXd& theta, Eigen::VectorXd& value,
                    Eigen::VectorXi& best_action);
 
 /// Every per-vertex field, SI (column names carry the unit): with a policy value [–],

@@ -22,9 +22,6 @@ struct SlopeFields {
   Eigen::VectorXd slope_deg;       ///< angle between the outward normal and −g_eff [deg], 0–180
 };
 
-/// Area-weighted vertex normals (unit; a vertex with no area gets +z).
-mesh::Vertices area_weighted_vertex_normals(const mesh::TriMesh& mesh);
-
 /// Slope of each direction field `normals` (rows, unit) against −g_eff [deg].
 Eigen::VectorXd slope_against(const mesh::Vertices& normals, const mesh::Vertices& g_eff);
 
