@@ -33,9 +33,9 @@ const Body* body() {
     auto s = std::make_unique<Body>();
     s->file = surface_features::load_body_file(path);
     const auto& p = s->file.parameters;
-    s->exact = std::make_unique<dynamics::PolyhedralGravity>(s->file.data.mesh, p.density_kg_m3, p.G);
+    s->exact = std::make_unique<dynamics::PolyhedralGravity>(s->file.gravity_mesh(), p.density_kg_m3, p.G);
     if (!s->file.has_cached_field) return nullptr;
-    s->cached = std::make_unique<dynamics::CachedField>(surface_features::load_cached_field(path, *s->exact));
+    s->cached = std::make_unique<dynamics::CachedField>(surface_features::load_cached_field(path, *s->exact, s->file.data.mesh));
     s->sim = std::make_unique<dynamics::HopSimulator>(s->file.data.mesh, *s->cached, dynamics::Rotation::from_period(p.period_s, p.spin_axis));
     s->grid = rl::default_action_grid(s->file.data);
     return s;

@@ -17,9 +17,9 @@ BodyContext open_body(const std::string& path, bool simulator) {
 
 void add_simulator(BodyContext& c, const std::string& path, const dynamics::HopOptions& options) {
   const auto& p = c.body.parameters;
-  c.exact = std::make_unique<dynamics::PolyhedralGravity>(c.body.data.mesh, p.density_kg_m3, p.G);
+  c.exact = std::make_unique<dynamics::PolyhedralGravity>(c.body.gravity_mesh(), p.density_kg_m3, p.G);
   if (c.body.has_cached_field) {
-    c.cached = std::make_unique<dynamics::CachedField>(surface_features::load_cached_field(path, *c.exact));
+    c.cached = std::make_unique<dynamics::CachedField>(surface_features::load_cached_field(path, *c.exact, c.body.data.mesh));
   } else {
     status(path + ": no cached gravity field: every step uses the exact model (slow; rerun preprocess)");
   }

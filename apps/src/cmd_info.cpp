@@ -147,6 +147,12 @@ void print_body_file(const InfoArgs& args) {
     j["vertices"] = d.mesh.num_vertices();
     j["faces"] = d.mesh.num_faces();
     j["cached_field"] = b.has_cached_field;
+    j["gravity_faces"] = b.gravity ? b.gravity->mesh.num_faces() : d.mesh.num_faces();
+    if (b.gravity) {
+      const auto& e = b.gravity->error;
+      j["gravity_mesh_error"] = {{"points", e.points}, {"height_m", e.height_m}, {"max_relative", e.max_relative},
+                                 {"rms_relative", e.rms_relative}, {"max_angle_deg", e.max_angle_deg}};
+    }
     j["eigenfunctions"] = d.spectral.eigenvalues.size();
     j["scales_m"] = d.scales_m;
     j["uv"] = d.uv.rows() > 0;
@@ -164,7 +170,16 @@ void print_body_file(const InfoArgs& args) {
     << "source               " << p.source_file << " (digest " << p.source_digest << ")\n"
     << "density              " << p.density_kg_m3 << " kg/m^3, G " << p.G << " m^3 kg^-1 s^-2, mass " << mp.mass_kg << " kg\n"
     << "rotation period      " << p.period_s / 3600.0 << " h about (" << p.spin_axis.transpose() << ")\n"
-    << "mesh                 " << d.mesh.num_vertices() << " vertices, " << d.mesh.num_faces() << " faces\n"
+    << "mesh                 " << d.mesh.num_vertices() << " vertices, " << d.mesh.num_faces() << " faces\n";
+  if (b.gravity) {
+    const auto& e = b.gravity->error;
+    s << "gravity mesh         " << b.gravity->mesh.num_faces() << " faces (simplified; at " << e.points << " points " << e.height_m
+      << " m above the surface max relative g error " << e.max_relative << ", rms " << e.rms_relative << ", max angle "
+      << e.max_angle_deg << " deg)\n";
+  } else {
+    s << "gravity mesh         the mesh itself\n";
+  }
+  s
     << "stages               cached field " << yes_no(b.has_cached_field) << ", slope yes, multi-scale (" << d.scales_m.size()
     << " scales) yes, eigenfunctions " << d.spectral.eigenvalues.size() << ", parametrization " << yes_no(d.uv.rows() > 0) << "\n";
   if (d.uv.rows() > 0) {

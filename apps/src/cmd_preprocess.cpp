@@ -1,14 +1,17 @@
 // hopnav preprocess SHAPE: everything later stages need about one body, in one HDF5 file.
 #include <chrono>
 #include <cstdio>
+#include <optional>
 
 #include <fmt/format.h>
 
 #include "cli.hpp"
 #include "hopnav/dynamics/cached_field.hpp"
+#include "hopnav/dynamics/gravity_mesh.hpp"
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
 #include "hopnav/mesh/error.hpp"
 #include "hopnav/mesh/file_io.hpp"
+#include "hopnav/mesh/remesh.hpp"
 #include "hopnav/mesh/repair.hpp"
 #include "hopnav/mesh/validate.hpp"
 #include "hopnav/surface_features/body_file.hpp"
@@ -24,6 +27,7 @@ struct PreprocessArgs {
   int eigenfunctions = 64;
   bool repair = false, no_cached_field = false;
   double field_cell_m = -1.0;
+  std::int64_t gravity_faces = 0;
 };
 
 std::string seconds(double s) { return fmt::format("{:.1f} s", s); }
@@ -46,6 +50,10 @@ Command add_preprocess(CLI::App& root) {
                   "Edge of the cached field's cells next to the surface [m] (default: volume-equivalent radius / 40, "
                   "max relative g error 1e-3; larger is faster to build and less accurate)")
       ->check(finite_number())->check(CLI::PositiveNumber);
+  app->add_option("--gravity-faces", a->gravity_faces,
+                  "Build gravity from a copy of the shape simplified to about N faces (quadric edge collapse; contact stays "
+                  "on the full shape; the error it costs is measured 1 m above the surface and stored); default: the shape itself")
+      ->check(CLI::PositiveNumber);
   app->add_flag("--no-cached-field", a->no_cached_field, "Skip the cached gravity tables (later stages then use the exact model)");
   app->add_option("--out", a->out, "Body file to write (HDF5, layout in docs/formats.md)")->required();
   a->units.add_to(*app);
@@ -84,20 +92,45 @@ Command add_preprocess(CLI::App& root) {
             p.source_file = a->shape;
             p.source_digest = mesh::mesh_digest(body);
             p.units_line = loaded.units.line();
-            const dynamics::PolyhedralGravity exact(body, a->density, a->G);
+            std::optional<surface_features::GravityMesh> gravity;
+            if (a->gravity_faces > 0 && a->gravity_faces < body.num_faces()) {
+              const auto t = std::chrono::steady_clock::now();
+              surface_features::GravityMesh g;
+              try {
+                g.mesh = mesh::simplify_mesh(body, a->gravity_faces);
+              } catch (const InputError& e) {
+                throw InputError("--gravity-faces", e.problem());
+              }
+              const dynamics::PolyhedralGravity full(body, a->density, a->G);
+              const dynamics::PolyhedralGravity coarse(g.mesh, a->density, a->G);
+              g.error = dynamics::compare_gravity_models(full, coarse, body, 1.0);
+              p.gravity_digest = mesh::mesh_digest(g.mesh);
+              p.gravity_faces = g.mesh.num_faces();
+              timings["gravity_mesh"] = since(t);
+              status(fmt::format("      gravity mesh {} faces (contact {}): at {} points 1 m above the surface max relative g error "
+                                 "{:.2e}, rms {:.2e}, max angle {:.3f} deg, {}",
+                                 g.mesh.num_faces(), body.num_faces(), g.error.points, g.error.max_relative, g.error.rms_relative,
+                                 g.error.max_angle_deg, seconds(timings["gravity_mesh"])));
+              gravity = std::move(g);
+            } else if (a->gravity_faces > 0) {
+              status(fmt::format("      --gravity-faces {} is not below the shape's {} faces: the shape is the gravity mesh",
+                                 a->gravity_faces, body.num_faces()));
+            }
+            const dynamics::PolyhedralGravity exact(gravity ? gravity->mesh : body, a->density, a->G);
             std::unique_ptr<dynamics::CachedField> cached;
             if (!a->no_cached_field) {
-              status("[2/6] cached gravity field (" + std::to_string(body.num_faces()) + " faces) ...");
+              status("[2/6] cached gravity field (" + std::to_string(exact.num_faces()) + " faces) ...");
               const auto t = std::chrono::steady_clock::now();
               dynamics::CachedFieldOptions co;
               co.outer_radius_m = -1.0;  // tables out to the hop simulator's escape radius
               if (a->field_cell_m > 0.0) co.surface_cell_m = a->field_cell_m;
-              cached = std::make_unique<dynamics::CachedField>(exact, co);
+              cached = std::make_unique<dynamics::CachedField>(exact, co, &body);
               timings["cached_field"] = since(t);
               const auto& st = cached->stats();
               status("      " + std::to_string(st.nodes) + " nodes, " + std::to_string(st.hermite_cells) + " Hermite and " +
                      std::to_string(st.fitted_cells) + " fitted cells, " + std::to_string(st.bytes / 1000000) + " MB, " +
-                     seconds(timings["cached_field"]));
+                     seconds(timings["cached_field"]) + " (exact nodes " + seconds(st.node_seconds) + ", fitted cells " +
+                     seconds(st.fit_seconds) + ", kernel " + dynamics::PolyhedralGravity::kernel_name() + ")");
             }
             const dynamics::GravityField& field = cached ? static_cast<const dynamics::GravityField&>(*cached) : exact;
             surface_features::SurfaceDataOptions so;
@@ -108,7 +141,7 @@ Command add_preprocess(CLI::App& root) {
                   status("[" + std::to_string(step++) + "/6] " + stage + " ...");
                 });
             timings["total"] = since(start);
-            surface_features::save_body_file(a->out, p, data, cached.get(), timings);
+            surface_features::save_body_file(a->out, p, data, cached.get(), timings, gravity ? &*gravity : nullptr);
             std::string line = "wrote " + a->out + ":";
             for (const auto& [stage, s] : timings) line += " " + stage + " " + seconds(s) + ";";
             status(line);

@@ -4,6 +4,7 @@
 #include <oneapi/tbb/parallel_for.h>
 
 #include <algorithm>
+#include <optional>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -66,10 +67,13 @@ struct RootTree {
 
 }  // namespace
 
-CachedField::CachedField(const PolyhedralGravity& exact, const CachedFieldOptions& options)
+CachedField::CachedField(const PolyhedralGravity& exact, const CachedFieldOptions& options, const mesh::TriMesh* surface)
     : exact_(&exact), options_(options) {
   const auto start = std::chrono::steady_clock::now();
-  const mesh::TriMesh& body = exact.mesh();
+  // The flight region, inside tests and fit samples follow the contact surface; the values come
+  // from `exact`, whose own (gravity) mesh may be a simplified copy of it.
+  const mesh::TriMesh& body = surface ? *surface : exact.mesh();
+  const bool separate = surface && mesh::mesh_digest(*surface) != mesh::mesh_digest(exact.mesh());
   const double r_eq = std::cbrt(3.0 * exact.volume() / (4.0 * std::numbers::pi));
   const double altitude = options.altitude_m >= 0.0 ? options.altitude_m : r_eq;
   const double surface_cell = options.surface_cell_m > 0.0 ? options.surface_cell_m : r_eq / 40.0;
@@ -97,7 +101,8 @@ CachedField::CachedField(const PolyhedralGravity& exact, const CachedFieldOption
   stats_.surface_cell_m = surface_cell;
   stats_.altitude_m = altitude;
   stats_.outer_radius_m = outer;
-  digest_ = mesh::mesh_digest(body);
+  digest_ = mesh::mesh_digest(exact.mesh());
+  if (separate) surface_digest_ = mesh::mesh_digest(body);
 
   const mesh::Box3 box = mesh::bounding_box(body.vertices);
   const Eigen::Vector3d lo_corner = box.min.cwiseMin(com - Eigen::Vector3d::Constant(outer));
@@ -110,6 +115,8 @@ CachedField::CachedField(const PolyhedralGravity& exact, const CachedFieldOption
   const int L = depth_;
 
   const raycast::Scene scene(body);
+  std::optional<raycast::Scene> gravity_scene;  // the gravity mesh's faces, when it is not the contact mesh
+  if (separate) gravity_scene.emplace(exact.mesh());
 
   // 1. The Hermite octree, root by root (in parallel; joined in root order, so deterministic).
   //    Cells the surface may cross stop at the surface-cell level as "fit roots".
@@ -145,7 +152,10 @@ CachedField::CachedField(const PolyhedralGravity& exact, const CachedFieldOption
         return first;
       }
       const auto local = static_cast<std::int64_t>(t.leaves.size());
-      t.leaves.push_back({i, j, k, level, std::abs(sd) <= half_diagonal});
+      // A cell either surface crosses is fitted (the exact field is not smooth across the gravity mesh).
+      const bool crossed = std::abs(sd) <= half_diagonal ||
+                           (gravity_scene && std::abs(gravity_scene->closest_point(centre)->signed_distance) <= half_diagonal);
+      t.leaves.push_back({i, j, k, level, crossed});
       return -1 - static_cast<std::int32_t>(local);  // re-coded when joined
     };
     t.root_entry = visit(visit, ri << L, rj << L, rk << L, 0);
@@ -227,7 +237,9 @@ CachedField::CachedField(const PolyhedralGravity& exact, const CachedFieldOption
     out[4] = s.gradient(0, 1);
     out[5] = s.gradient(0, 2);
     out[6] = s.gradient(1, 2);
-    out[7] = s.laplacian < -0.75 * four_pi_g_rho ? 1.0 : 0.0;  // inside the body
+    // Inside the gravity body (or the contact body, when they differ): not a fit anchor.
+    const bool inside = s.laplacian < -0.75 * four_pi_g_rho || (separate && scene.closest_point(x)->signed_distance <= 0.0);
+    out[7] = inside ? 1.0 : 0.0;
   });
   auto node_of = [&](std::uint64_t key) {
     return static_cast<std::int32_t>(std::lower_bound(keys.begin(), keys.end(), key) - keys.begin());
@@ -351,8 +363,9 @@ CachedField::CachedField(const PolyhedralGravity& exact, const CachedFieldOption
     const Eigen::Vector3d lo = origin_ + cell_ * Eigen::Vector3d(static_cast<double>(leaf.i), static_cast<double>(leaf.j), static_cast<double>(leaf.k));
     const Eigen::Vector3d centre = lo + Eigen::Vector3d::Constant(0.5 * size);
     std::vector<std::int32_t> near;
-    scene.faces_within(centre, (options.near_radius_cells + 0.5 * std::sqrt(3.0)) * size, near);
+    (gravity_scene ? *gravity_scene : scene).faces_within(centre, (options.near_radius_cells + 0.5 * std::sqrt(3.0)) * size, near);
     std::sort(near.begin(), near.end());
+    const PolyhedralGravity::FacePatch patch = exact.face_patch(near.data(), near.size());
     // The far part (all but the near faces) is smooth here: a cubic through the corner values
     // and gradients (consistent per-face potentials, so gradient = ∇ value).
     std::uint64_t k[8];
@@ -368,7 +381,7 @@ CachedField::CachedField(const PolyhedralGravity& exact, const CachedFieldOption
       if (node[7] == 0.0) outside_corners.emplace_back(corner, node);
       double un = 0.0;
       Eigen::Vector3d gn;
-      exact.face_potentials(corner, near.data(), near.size(), un, gn);
+      exact.face_potentials(corner, patch, un, gn);
       detail::monomials(far_exponents, (corner - centre) / size, mono, mono_grad);
       a_far.row(4 * c) = mono.transpose();
       b_far(4 * c) = node[0] - un;
@@ -379,7 +392,7 @@ CachedField::CachedField(const PolyhedralGravity& exact, const CachedFieldOption
     }
     const Eigen::VectorXd far = a_far.colPivHouseholderQr().solve(b_far);
     auto field_at = [&](const Eigen::Vector3d& p, double& u, Eigen::Vector3d& g) {
-      exact.face_potentials(p, near.data(), near.size(), u, g);
+      exact.face_potentials(p, patch, u, g);
       detail::monomials(far_exponents, (p - centre) / size, mono, mono_grad);
       u += mono.dot(far);
       g += mono_grad.transpose() * far / size;

@@ -22,6 +22,7 @@ void CachedField::save(mesh::H5File& file, const std::string& group) const {
   file.set_attribute(group, "format", std::string(kFormat));
   file.set_attribute(group, "format_version", kFormatVersion);
   file.set_attribute(group, "mesh_digest", digest_);
+  if (!surface_digest_.empty()) file.set_attribute(group, "surface_digest", surface_digest_);
   file.set_attribute(group, "density_kg_m3", exact_->density());
   file.set_attribute(group, "G", exact_->gravitational_constant());
   file.set_attribute(group, "origin_m", std::vector<double>{origin_(0), origin_(1), origin_(2)});
@@ -54,7 +55,8 @@ void CachedField::save(mesh::H5File& file, const std::string& group) const {
   if (!far_coefficients_.empty()) file.write(group + "/far_coefficients", far_coefficients_.data(), {far_coefficients_.size()});
 }
 
-CachedField CachedField::load(const mesh::H5File& file, const PolyhedralGravity& exact, const std::string& group) {
+CachedField CachedField::load(const mesh::H5File& file, const PolyhedralGravity& exact, const std::string& group,
+                              const mesh::TriMesh* surface) {
   const std::string name = file.path().string();
   auto fail = [&](const std::string& what) -> CachedField { throw InputError(name, what); };
   if (!file.exists(group)) fail("no cached gravity field at " + group + " (run hopnav preprocess)");
@@ -65,6 +67,11 @@ CachedField CachedField::load(const mesh::H5File& file, const PolyhedralGravity&
   f.digest_ = file.string_attribute(group, "mesh_digest").value_or("");
   if (f.digest_ != mesh::mesh_digest(exact.mesh())) {
     fail("the cached gravity field was built for another gravity mesh; rebuild it (hopnav preprocess)");
+  }
+  f.surface_digest_ = file.string_attribute(group, "surface_digest").value_or("");
+  const std::string surface_digest = surface ? mesh::mesh_digest(*surface) : f.digest_;
+  if ((f.surface_digest_.empty() ? f.digest_ : f.surface_digest_) != surface_digest) {
+    fail("the cached gravity field was built for another contact surface; rebuild it (hopnav preprocess)");
   }
   const double density = file.double_attribute(group, "density_kg_m3").value_or(-1.0);
   const double G = file.double_attribute(group, "G").value_or(-1.0);

@@ -64,4 +64,44 @@ void kernel_scalar(const KernelData& k, const double x[3], bool tensor, KernelSu
   }
 }
 
+void patch_scalar(const double* values, std::size_t faces, const double x[3], double out[4]) {
+  auto at = [&](int a, std::size_t f) { return values[static_cast<std::size_t>(a) * faces + f]; };
+  double u = 0.0, gx = 0.0, gy = 0.0, gz = 0.0;
+  for (std::size_t f = 0; f < faces; ++f) {
+    double r[3][3], d[3];
+    for (int k = 0; k < 3; ++k) {
+      for (int c = 0; c < 3; ++c) r[k][c] = at(3 * k + c, f) - x[c];
+      d[k] = std::sqrt(r[k][0] * r[k][0] + r[k][1] * r[k][1] + r[k][2] * r[k][2]);
+    }
+    auto dot = [](const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
+    const double cross[3] = {r[1][1] * r[2][2] - r[1][2] * r[2][1], r[1][2] * r[2][0] - r[1][0] * r[2][2],
+                             r[1][0] * r[2][1] - r[1][1] * r[2][0]};
+    const double num = dot(r[0], cross);
+    const double dabc = d[0] * d[1] * d[2];
+    const double den = dabc + d[0] * dot(r[1], r[2]) + d[1] * dot(r[2], r[0]) + d[2] * dot(r[0], r[1]);
+    const double omega = std::abs(num) <= 1e-14 * dabc ? 0.0 : 2.0 * std::atan2(num, den);
+    const double n[3] = {at(9, f), at(10, f), at(11, f)};
+    const double h = dot(n, r[0]);
+    double phi = -h * omega;  // single-layer potential Φ_f
+    double dphi[3] = {omega * n[0], omega * n[1], omega * n[2]};
+    for (int k = 0; k < 3; ++k) {
+      const double sum = d[k] + d[(k + 1) % 3];
+      const double len = at(21 + k, f);
+      if (!(sum - len > 1e-15 * sum)) continue;
+      const double L = std::log((sum + len) / (sum - len));
+      const double m[3] = {at(12 + 3 * k, f), at(13 + 3 * k, f), at(14 + 3 * k, f)};
+      phi += dot(m, r[k]) * L;
+      for (int c = 0; c < 3; ++c) dphi[c] -= m[c] * L;
+    }
+    u += h * phi;
+    gx += -phi * n[0] + h * dphi[0];
+    gy += -phi * n[1] + h * dphi[1];
+    gz += -phi * n[2] + h * dphi[2];
+  }
+  out[0] = u;
+  out[1] = gx;
+  out[2] = gy;
+  out[3] = gz;
+}
+
 }  // namespace hopnav::dynamics::detail

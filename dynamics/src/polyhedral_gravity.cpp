@@ -122,8 +122,8 @@ PolyhedralGravity::PolyhedralGravity(const mesh::TriMesh& mesh, double density, 
     kd.n[1].push_back(ny_[f]);
     kd.n[2].push_back(nz_[f]);
   }
-  // Pad to a multiple of four with entries that contribute exactly zero.
-  while (kd.length.size() % 4 != 0) {
+  // Pad to a multiple of eight (the widest kernel's step) with entries that contribute exactly zero.
+  while (kd.length.size() % 8 != 0) {
     for (int c = 0; c < 3; ++c) {
       kd.p[c].push_back(0.0);
       kd.q[c].push_back(0.0);
@@ -131,7 +131,7 @@ PolyhedralGravity::PolyhedralGravity(const mesh::TriMesh& mesh, double density, 
     kd.length.push_back(0.0);
     for (auto& e : kd.e) e.push_back(0.0);
   }
-  while (kd.n[0].size() % 4 != 0) {
+  while (kd.n[0].size() % 8 != 0) {
     for (auto& v : kd.v) v.push_back(0.0);
     for (auto& n : kd.n) n.push_back(0.0);
   }
@@ -141,26 +141,45 @@ PolyhedralGravity::PolyhedralGravity(const mesh::TriMesh& mesh, double density, 
 }
 
 namespace {
-bool use_avx2() {
-  static const bool yes = [] {
-    const char* env = std::getenv("HOPNAV_SCALAR_KERNEL");
-    return detail::avx2_available() && !(env && std::string(env) == "1");
+
+enum class Kernel { scalar, avx2, avx512 };
+
+/// The widest kernel the CPU runs, unless HOPNAV_KERNEL=scalar|avx2|avx512 (or the older
+/// HOPNAV_SCALAR_KERNEL=1) asks for a narrower one; chosen once per process.
+Kernel chosen_kernel() {
+  static const Kernel kernel = [] {
+    Kernel best = detail::avx512_available() ? Kernel::avx512 : detail::avx2_available() ? Kernel::avx2 : Kernel::scalar;
+    const char* legacy = std::getenv("HOPNAV_SCALAR_KERNEL");
+    if (legacy && std::string(legacy) == "1") return Kernel::scalar;
+    const char* env = std::getenv("HOPNAV_KERNEL");
+    const std::string want = env ? env : "";
+    if (want == "scalar") return Kernel::scalar;
+    if (want == "avx2" && best != Kernel::scalar) return Kernel::avx2;
+    return best;
   }();
-  return yes;
+  return kernel;
 }
+
 }  // namespace
 
-const char* PolyhedralGravity::kernel_name() { return use_avx2() ? "avx2" : "scalar"; }
+const char* PolyhedralGravity::kernel_name() {
+  switch (chosen_kernel()) {
+    case Kernel::avx512: return "avx512";
+    case Kernel::avx2: return "avx2";
+    case Kernel::scalar: break;
+  }
+  return "scalar";
+}
 
 template <bool kGradient>
 void PolyhedralGravity::accumulate(const Eigen::Vector3d& x, double& potential, Eigen::Vector3d& acceleration,
                                    Eigen::Matrix3d* gradient, double* omega_sum) const {
   detail::KernelSums sums;
   const double point[3] = {x(0), x(1), x(2)};
-  if (use_avx2()) {
-    detail::kernel_avx2(*kernel_, point, kGradient, sums);
-  } else {
-    detail::kernel_scalar(*kernel_, point, kGradient, sums);
+  switch (chosen_kernel()) {
+    case Kernel::avx512: detail::kernel_avx512(*kernel_, point, kGradient, sums); break;
+    case Kernel::avx2: detail::kernel_avx2(*kernel_, point, kGradient, sums); break;
+    case Kernel::scalar: detail::kernel_scalar(*kernel_, point, kGradient, sums); break;
   }
   // U = ½Gρ (Σ_e L r·E r − Σ_f ω h²), g = Gρ (−Σ_e L E r + Σ_f ω h n), ∇∇U = Gρ (Σ_e L E − Σ_f ω n nᵀ).
   const double gr = G_ * density_;
@@ -212,6 +231,45 @@ void PolyhedralGravity::face_potentials(const Eigen::Vector3d& x, const std::int
   const double half = 0.5 * G_ * density_;
   potential = half * u;
   gradient = half * grad;
+}
+
+PolyhedralGravity::FacePatch PolyhedralGravity::face_patch(const std::int32_t* faces, std::size_t count) const {
+  FacePatch patch;
+  patch.faces = (count + 7) / 8 * 8;
+  patch.values.assign(static_cast<std::size_t>(detail::kPatchArrays) * patch.faces, 0.0);
+  auto at = [&](int a, std::size_t q) -> double& { return patch.values[static_cast<std::size_t>(a) * patch.faces + q]; };
+  for (std::size_t q = 0; q < count; ++q) {
+    const auto f = static_cast<std::size_t>(faces[q]);
+    if (f >= num_faces()) throw Error("face_patch: face index out of range");
+    Eigen::Vector3d v[3];
+    for (int k = 0; k < 3; ++k) {
+      const auto i = static_cast<std::size_t>(face_v_[k][f]);
+      v[k] = Eigen::Vector3d(vx_[i], vy_[i], vz_[i]);
+      for (int c = 0; c < 3; ++c) at(3 * k + c, q) = v[k](c);
+    }
+    at(9, q) = nx_[f];
+    at(10, q) = ny_[f];
+    at(11, q) = nz_[f];
+    for (int k = 0; k < 3; ++k) {
+      for (int c = 0; c < 3; ++c) at(12 + 3 * k + c, q) = edge_normals_[f](k, c);
+      at(21 + k, q) = (v[(k + 1) % 3] - v[k]).norm();
+    }
+  }
+  return patch;
+}
+
+void PolyhedralGravity::face_potentials(const Eigen::Vector3d& x, const FacePatch& patch, double& potential,
+                                        Eigen::Vector3d& gradient) const {
+  double sums[4];
+  const double point[3] = {x(0), x(1), x(2)};
+  if (chosen_kernel() == Kernel::avx512) {
+    detail::patch_avx512(patch.values.data(), patch.faces, point, sums);
+  } else {
+    detail::patch_scalar(patch.values.data(), patch.faces, point, sums);
+  }
+  const double half = 0.5 * G_ * density_;
+  potential = half * sums[0];
+  gradient = half * Eigen::Vector3d(sums[1], sums[2], sums[3]);
 }
 
 void PolyhedralGravity::potential_acceleration(const Eigen::Vector3d& x, double& potential,

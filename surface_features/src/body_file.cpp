@@ -17,6 +17,7 @@ std::string body_physics(const BodyParameters& p) {
   s.precision(17);
   s << "density " << p.density_kg_m3 << " kg/m3, G " << p.G << ", period " << p.period_s << " s, spin axis (" << p.spin_axis(0) << ", "
     << p.spin_axis(1) << ", " << p.spin_axis(2) << ")";
+  if (!p.gravity_digest.empty()) s << ", gravity mesh " << p.gravity_faces << " faces " << p.gravity_digest;
   return s.str();
 }
 
@@ -53,7 +54,10 @@ Eigen::MatrixXd read_matrix(const mesh::H5File& f, const std::string& name, Eige
 }  // namespace
 
 void save_body_file(const std::filesystem::path& path, const BodyParameters& p, const SurfaceData& d,
-                    const dynamics::CachedField* cached, const StageTimings& timings) {
+                    const dynamics::CachedField* cached, const StageTimings& timings, const GravityMesh* gravity) {
+  if (gravity ? p.gravity_digest != mesh::mesh_digest(gravity->mesh) : !p.gravity_digest.empty()) {
+    throw Error("save_body_file: the gravity digest does not describe the gravity mesh");
+  }
   mesh::AtomicFile out(path);
   {
     mesh::H5File f(out.temp_path(), mesh::H5File::Mode::create);
@@ -70,6 +74,20 @@ void save_body_file(const std::filesystem::path& path, const BodyParameters& p, 
     f.set_attribute("/body", "units", p.units_line);
     f.write("/body/vertices", d.mesh.vertices.data(), {static_cast<std::uint64_t>(d.mesh.num_vertices()), 3});
     f.write("/body/faces", d.mesh.faces.data(), {static_cast<std::uint64_t>(d.mesh.num_faces()), 3});
+    if (gravity) {
+      f.create_group("/gravity");
+      f.create_group("/gravity/mesh");
+      f.set_attribute("/body", "gravity_digest", p.gravity_digest);
+      f.set_attribute("/body", "gravity_faces", p.gravity_faces);
+      f.write("/gravity/mesh/vertices", gravity->mesh.vertices.data(), {static_cast<std::uint64_t>(gravity->mesh.num_vertices()), 3});
+      f.write("/gravity/mesh/faces", gravity->mesh.faces.data(), {static_cast<std::uint64_t>(gravity->mesh.num_faces()), 3});
+      const dynamics::GravityMeshError& e = gravity->error;
+      f.set_attribute("/gravity/mesh", "compared_points", static_cast<std::int64_t>(e.points));
+      f.set_attribute("/gravity/mesh", "compared_height_m", e.height_m);
+      f.set_attribute("/gravity/mesh", "max_relative_error", e.max_relative);
+      f.set_attribute("/gravity/mesh", "rms_relative_error", e.rms_relative);
+      f.set_attribute("/gravity/mesh", "max_angle_deg", e.max_angle_deg);
+    }
     if (cached) cached->save(f, "/gravity/cached_field");
     f.create_group("/surface");
     write_matrix(f, "/surface/vertex_normals", d.slope.normal);
@@ -179,15 +197,37 @@ BodyFile load_body_file(const std::filesystem::path& path) {
     q.fill = f.double_attribute("/surface/corner_uv", "fill").value_or(0.0);
   }
   b.has_cached_field = f.exists("/gravity/cached_field");
-  for (const char* stage : {"load", "cached_field", "slope", "multiscale", "spectral", "parametrization", "total"}) {
+  p.gravity_digest = f.string_attribute("/body", "gravity_digest").value_or("");
+  p.gravity_faces = f.int_attribute("/body", "gravity_faces").value_or(0);
+  if (!p.gravity_digest.empty()) {
+    std::vector<std::uint64_t> gvs, gfs;
+    const std::vector<double> gv = f.read_doubles("/gravity/mesh/vertices", &gvs);
+    const std::vector<std::int32_t> gf = f.read_int32("/gravity/mesh/faces", &gfs);
+    if (gvs.size() != 2 || gvs[1] != 3 || gfs.size() != 2 || gfs[1] != 3) throw InputError(name, "/gravity/mesh has the wrong shape");
+    GravityMesh g;
+    g.mesh.vertices = Eigen::Map<const mesh::Vertices>(gv.data(), static_cast<Eigen::Index>(gvs[0]), 3);
+    g.mesh.faces = Eigen::Map<const mesh::Faces>(gf.data(), static_cast<Eigen::Index>(gfs[0]), 3);
+    if ((g.mesh.faces.array() < 0).any() || (g.mesh.faces.array() >= static_cast<std::int32_t>(g.mesh.num_vertices())).any() ||
+        !g.mesh.vertices.allFinite() || mesh::mesh_digest(g.mesh) != p.gravity_digest || g.mesh.num_faces() != p.gravity_faces) {
+      throw InputError(name, "the stored gravity mesh does not match its digest (corrupt file)");
+    }
+    g.error.points = f.int_attribute("/gravity/mesh", "compared_points").value_or(0);
+    g.error.height_m = f.double_attribute("/gravity/mesh", "compared_height_m").value_or(0.0);
+    g.error.max_relative = f.double_attribute("/gravity/mesh", "max_relative_error").value_or(0.0);
+    g.error.rms_relative = f.double_attribute("/gravity/mesh", "rms_relative_error").value_or(0.0);
+    g.error.max_angle_deg = f.double_attribute("/gravity/mesh", "max_angle_deg").value_or(0.0);
+    b.gravity = std::move(g);
+  }
+  for (const char* stage : {"load", "gravity_mesh", "cached_field", "slope", "multiscale", "spectral", "parametrization", "total"}) {
     if (const auto s = f.double_attribute("/timings", stage)) b.timings[stage] = *s;
   }
   return b;
 }
 
-dynamics::CachedField load_cached_field(const std::filesystem::path& path, const dynamics::PolyhedralGravity& exact) {
+dynamics::CachedField load_cached_field(const std::filesystem::path& path, const dynamics::PolyhedralGravity& exact,
+                                        const mesh::TriMesh& surface) {
   const mesh::H5File f(path, mesh::H5File::Mode::read);
-  return dynamics::CachedField::load(f, exact, "/gravity/cached_field");
+  return dynamics::CachedField::load(f, exact, "/gravity/cached_field", &surface);
 }
 
 }  // namespace hopnav::surface_features

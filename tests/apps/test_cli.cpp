@@ -260,3 +260,40 @@ TEST(Cli, PreprocessWritesABodyFileThatInfoSummarizes) {
   EXPECT_EQ(not_body.code, 1);
   EXPECT_NE(not_body.err.find("ellipsoid.obj"), std::string::npos) << not_body.err;
 }
+
+TEST(Cli, PreprocessWithASimplifiedGravityMesh) {
+  // --gravity-faces: gravity (exact model and cached tables) from a simplified copy, contact on
+  // the full shape; the body file carries both and later stages use them.
+  TempDir dir;
+  const std::string body = (dir / "ellipsoid.obj").string();
+  ASSERT_EQ(hopnav_run("generate --kind ellipsoid --faces 2000 --out " + body).code, 0);
+  const std::string out = (dir / "body.h5").string();
+  const Result r = hopnav_run("preprocess " + body + " --units m --density 2000 --period-hours 5 --eigenfunctions 8 --gravity-faces 500 "
+                              "--field-cell-m 40 --out " + out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find(" faces (contact 2000): at 2000 points 1 m above the surface max relative g error"), std::string::npos) << r.err;
+  const Result info = hopnav_run("info " + out + " --json");
+  ASSERT_EQ(info.code, 0) << info.err;
+  const auto j = nlohmann::json::parse(info.out);
+  EXPECT_EQ(j["faces"], 2000);
+  const int gravity_faces = j["gravity_faces"].get<int>();  // "about N": edge collapses remove two faces each
+  EXPECT_GE(gravity_faces, 490);
+  EXPECT_LE(gravity_faces, 500);
+  EXPECT_NE(r.err.find("cached gravity field (" + std::to_string(gravity_faces) + " faces)"), std::string::npos) << r.err;
+  EXPECT_TRUE(j["cached_field"].get<bool>());
+  const double max_rel = j["gravity_mesh_error"]["max_relative"].get<double>();
+  EXPECT_GT(max_rel, 0.0);
+  EXPECT_LT(max_rel, 0.05);
+  EXPECT_NE(hopnav_run("info " + out).out.find("gravity mesh         " + std::to_string(gravity_faces) + " faces (simplified"),
+            std::string::npos);
+  const std::string samples = (dir / "samples.h5").string();
+  const Result sampled = hopnav_run("sample " + out + " --n 16 --chunk 8 --seed 2 --out " + samples);
+  ASSERT_EQ(sampled.code, 0) << sampled.err;
+  EXPECT_EQ(sampled.err.find("no cached gravity field"), std::string::npos) << sampled.err;
+  // A target the simplifier cannot reach is one line naming the option, and nothing is written.
+  const std::string other = (dir / "other.h5").string();
+  const Result bad = hopnav_run("preprocess " + body + " --units m --density 2000 --period-hours 5 --gravity-faces 2 --out " + other);
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.err.find("--gravity-faces"), std::string::npos) << bad.err;
+  EXPECT_FALSE(std::filesystem::exists(other));
+}

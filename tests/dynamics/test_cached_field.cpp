@@ -12,6 +12,7 @@
 #include "hopnav/mesh/hdf5_file.hpp"
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/mesh/random.hpp"
+#include "hopnav/mesh/remesh.hpp"
 #include "hopnav/raycast/scene.hpp"
 #include "itokawa_q32.hpp"
 #include "test_support.hpp"
@@ -169,6 +170,71 @@ TEST(CachedField, SavesAndLoadsIdentically) {
   const PolyhedralGravity shifted(moved, 1900.0);
   EXPECT_THROW(CachedField::load(file, shifted), InputError);
   EXPECT_THROW(CachedField::load(file, exact, "/nothing/here"), InputError);
+}
+
+TEST(CachedField, SimplifiedGravityMeshUnderTheFullContactSurface) {
+  // preprocess --gravity-faces: values from a simplified gravity mesh, geometry from the contact
+  // mesh. The tables must reproduce the gravity mesh's exact field outside the contact surface —
+  // including where the gravity mesh bulges out of it (its interior field there) — and be tied to
+  // both meshes when loaded.
+  HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell_q16_3072f.obj");
+  const mesh::TriMesh body = mesh::load_mesh(path).mesh;
+  const mesh::TriMesh coarse = mesh::simplify_mesh(body, 800);
+  const PolyhedralGravity gravity(coarse, 1900.0);
+  CachedFieldOptions options;
+  options.surface_cell_m = 8.0;
+  options.altitude_m = 30.0;
+  options.fit_levels = 1;
+  const CachedField built(gravity, options, &body);
+  std::printf("gravity %lld faces under contact %lld: %lld nodes, %lld fitted (%lld splits), worst fit %.2e, %.1f s\n",
+              static_cast<long long>(coarse.num_faces()), static_cast<long long>(body.num_faces()),
+              static_cast<long long>(built.stats().nodes), static_cast<long long>(built.stats().fitted_cells),
+              static_cast<long long>(built.stats().split_fits), built.stats().worst_fit_residual, built.stats().build_seconds);
+  const raycast::Scene contact(body), gravity_scene(coarse);
+  const PointRows near = region_points(contact, body, 0.1, 5.0, 5000, 4);
+  std::int64_t in_gravity_body = 0;
+  for (Eigen::Index i = 0; i < near.rows(); ++i) {
+    in_gravity_body += gravity_scene.closest_point(near.row(i).transpose())->signed_distance < 0.0 ? 1 : 0;
+  }
+  const Errors e = compare(built, gravity, near);
+  const Errors region = compare(built, gravity, region_points(contact, body, 0.1, 30.0, 5000, 5));
+  // Against the full shape's exact field: the tables add little to what the simplification costs.
+  const PolyhedralGravity full(body, 1900.0);
+  const Errors total = compare(built, full, near);
+  Eigen::VectorXd u_full, u_coarse;
+  PointRows g_full, g_coarse;
+  full.evaluate_batch(near, u_full, g_full);
+  gravity.evaluate_batch(near, u_coarse, g_coarse);
+  double simplification_max = 0.0, simplification_ss = 0.0;
+  for (Eigen::Index i = 0; i < near.rows(); ++i) {
+    const double rel = (g_coarse.row(i) - g_full.row(i)).norm() / g_full.row(i).norm();
+    simplification_max = std::max(simplification_max, rel);
+    simplification_ss += rel * rel;
+  }
+  const double simplification_rms = std::sqrt(simplification_ss / static_cast<double>(near.rows()));
+  std::printf("5k points 0.1-5 m above the contact surface (%lld inside the gravity mesh): tables vs gravity mesh max rel %.3e, "
+              "rms %.3e; vs the full shape max %.3e, rms %.3e (simplification alone max %.3e, rms %.3e); 0.1-30 m: max %.3e, "
+              "rms %.3e\n",
+              static_cast<long long>(in_gravity_body), e.max, e.rms, total.max, total.rms, simplification_max, simplification_rms,
+              region.max, region.rms);
+  EXPECT_GT(in_gravity_body, 50);  // the case this is about occurs
+  EXPECT_EQ(e.covered, e.count);
+  EXPECT_LE(e.rms, 1.5e-3);
+  EXPECT_LE(region.rms, 1e-3);
+  EXPECT_LE(total.rms, 1.1 * simplification_rms);
+  EXPECT_LE(total.max, 1.5 * simplification_max);
+  hopnav::test::TempDir dir;
+  {
+    mesh::H5File file(dir / "field.h5", mesh::H5File::Mode::create);
+    built.save(file);
+  }
+  const mesh::H5File file(dir / "field.h5", mesh::H5File::Mode::read);
+  const CachedField loaded = CachedField::load(file, gravity, "/gravity/cached_field", &body);
+  const Eigen::Vector3d x = near.row(0).transpose();
+  EXPECT_EQ(loaded.acceleration(x), built.acceleration(x));
+  // Another contact surface, or none (the gravity mesh itself), is refused.
+  EXPECT_THROW(CachedField::load(file, gravity), InputError);
+  EXPECT_THROW(CachedField::load(file, gravity, "/gravity/cached_field", &coarse), InputError);
 }
 
 TEST(CachedField, MultipoleSeriesBeyondTheTablesAndPointMassInside) {

@@ -141,6 +141,32 @@ TEST(PolyhedralGravity, FacePotentialsSumToTheFieldAndAreConsistent) {
   }
 }
 
+TEST(PolyhedralGravity, FacePatchesMatchThePerFaceSums) {
+  // The gathered patch (vectorized where the CPU allows; dynamics_scalar_kernel runs the portable
+  // loop) against the per-face loop: near the faces, on a face, on an edge and at a vertex, far.
+  HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell_q16_3072f.obj");
+  const PolyhedralGravity g(mesh::load_mesh(path).mesh, 1900.0);
+  const mesh::TriMesh& m = g.mesh();
+  std::vector<std::int32_t> some;
+  for (std::int32_t f = 5; f < static_cast<std::int32_t>(g.num_faces()); f += 37) some.push_back(f);  // 83: not a multiple of 8
+  const PolyhedralGravity::FacePatch patch = g.face_patch(some.data(), some.size());
+  EXPECT_EQ(patch.faces % 8, 0U);
+  const Eigen::Vector3d a = m.vertices.row(m.faces(5, 0)).transpose(), b = m.vertices.row(m.faces(5, 1)).transpose(),
+                        c = m.vertices.row(m.faces(5, 2)).transpose();
+  for (const Eigen::Vector3d& x : {Eigen::Vector3d(350, 20, -30), Eigen::Vector3d(10, 5, 3), Eigen::Vector3d((a + b + c) / 3.0),
+                                   Eigen::Vector3d(0.5 * (a + b)), a, Eigen::Vector3d(a + 0.3 * (b - a) + Eigen::Vector3d(0.01, 0, 0))}) {
+    double u_loop = 0.0, u_patch = 0.0;
+    Eigen::Vector3d g_loop, g_patch;
+    g.face_potentials(x, some.data(), some.size(), u_loop, g_loop);
+    g.face_potentials(x, patch, u_patch, g_patch);
+    EXPECT_NEAR(u_patch, u_loop, 1e-12 * std::abs(u_loop) + 1e-18) << x.transpose();
+    EXPECT_LT((g_patch - g_loop).norm(), 1e-10 * g_loop.norm() + 1e-18) << x.transpose();
+    EXPECT_TRUE(std::isfinite(u_patch) && g_patch.allFinite());
+  }
+  const std::int32_t bad = static_cast<std::int32_t>(g.num_faces());
+  EXPECT_THROW((void)g.face_patch(&bad, 1), Error);
+}
+
 TEST(PolyhedralGravity, SimplifiedGravityMeshErrorIsReported) {
   HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell_q32_12288f.obj");
   const mesh::TriMesh body = mesh::load_mesh(path).mesh;

@@ -5,6 +5,7 @@
 #include "hopnav/mesh/error.hpp"
 #include "hopnav/mesh/hdf5_file.hpp"
 #include "hopnav/mesh/load.hpp"
+#include "hopnav/mesh/remesh.hpp"
 #include "hopnav/surface_features/body_file.hpp"
 #include "test_support.hpp"
 
@@ -48,7 +49,7 @@ TEST(BodyFile, RoundTripsAndRefusesTampering) {
   EXPECT_EQ(b.data.uv, data.uv);
   EXPECT_EQ(b.data.parametrization.corner_uv, data.parametrization.corner_uv);
   EXPECT_EQ(b.data.parametrization.method, data.parametrization.method);
-  const dynamics::CachedField again = load_cached_field(file, exact);
+  const dynamics::CachedField again = load_cached_field(file, exact, m);
   const Eigen::Vector3d x(0.0, 0.0, 150.0);
   EXPECT_EQ(again.acceleration(x), cached.acceleration(x));
   // A file whose mesh was changed behind its digest is refused.
@@ -71,4 +72,50 @@ TEST(BodyFile, RoundTripsAndRefusesTampering) {
   EXPECT_THROW((void)load_body_file(file), InputError);
   EXPECT_FALSE(is_body_file(dir.write("other.h5", "plain text")));
   EXPECT_THROW((void)load_body_file(dir / "missing.h5"), InputError);
+}
+
+TEST(BodyFile, CarriesASimplifiedGravityMesh) {
+  HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell_q8_768f.obj");
+  const mesh::TriMesh m = mesh::load_mesh(path).mesh;
+  GravityMesh g;
+  g.mesh = mesh::simplify_mesh(m, 300);
+  const dynamics::PolyhedralGravity full(m, 1900.0), coarse(g.mesh, 1900.0);
+  g.error = dynamics::compare_gravity_models(full, coarse, m, 1.0);
+  dynamics::CachedFieldOptions co;
+  co.surface_cell_m = 16.0;
+  co.altitude_m = 40.0;
+  co.fit_levels = 0;
+  const dynamics::CachedField cached(coarse, co, &m);
+  SurfaceDataOptions so;
+  so.spectral.count = 6;
+  const SurfaceData data = compute_surface_data(m, cached, dynamics::Rotation::from_period(12.1324 * 3600.0), so);
+  BodyParameters p;
+  p.density_kg_m3 = 1900.0;
+  p.G = coarse.gravitational_constant();
+  p.period_s = 12.1324 * 3600.0;
+  p.source_digest = mesh::mesh_digest(m);
+  hopnav::test::TempDir dir;
+  const auto file = dir / "body.h5";
+  EXPECT_THROW(save_body_file(file, p, data, &cached, {}, &g), Error);  // the digest must name the gravity mesh
+  p.gravity_digest = mesh::mesh_digest(g.mesh);
+  p.gravity_faces = g.mesh.num_faces();
+  save_body_file(file, p, data, &cached, {}, &g);
+  const BodyFile b = load_body_file(file);
+  ASSERT_TRUE(b.gravity.has_value());
+  EXPECT_EQ(b.gravity_mesh().faces, g.mesh.faces);
+  EXPECT_EQ(b.gravity_mesh().vertices, g.mesh.vertices);
+  EXPECT_EQ(b.gravity->error.max_relative, g.error.max_relative);
+  EXPECT_NE(body_physics(b.parameters).find("gravity mesh " + std::to_string(g.mesh.num_faces()) + " faces"), std::string::npos);
+  const dynamics::PolyhedralGravity again(b.gravity_mesh(), 1900.0);
+  const Eigen::Vector3d x(0.0, 0.0, 150.0);
+  EXPECT_EQ(load_cached_field(file, again, b.data.mesh).acceleration(x), cached.acceleration(x));
+  EXPECT_THROW((void)load_cached_field(file, again, g.mesh), InputError);  // not the contact surface it was built for
+  {
+    mesh::H5File f(file, mesh::H5File::Mode::readwrite);
+    std::vector<double> v = f.read_doubles("/gravity/mesh/vertices");
+    v[4] += 0.5;
+    f.remove("/gravity/mesh/vertices");
+    f.write("/gravity/mesh/vertices", v.data(), {v.size() / 3, 3});
+  }
+  EXPECT_THROW((void)load_body_file(file), InputError);
 }

@@ -83,7 +83,12 @@ struct CachedFieldStats {
 class CachedField final : public GravityField {
  public:
   /// Builds the field in parallel (TBB). Deterministic for given options, whatever the threads.
-  CachedField(const PolyhedralGravity& exact, const CachedFieldOptions& options = {});
+  /// `surface` (metres, body frame; null: exact's own mesh) is the contact mesh when the gravity
+  /// model uses a simplified copy of it (preprocess --gravity-faces): the flight region, inside
+  /// tests and fit samples then follow the contact surface, the values the gravity mesh's exact
+  /// field (where the gravity mesh bulges out of the contact surface that is its interior field,
+  /// fitted like the rest). `surface` is only read during construction.
+  CachedField(const PolyhedralGravity& exact, const CachedFieldOptions& options = {}, const mesh::TriMesh* surface = nullptr);
 
   void potential_acceleration(const Eigen::Vector3d& x, double& potential,
                               Eigen::Vector3d& acceleration) const override;
@@ -98,9 +103,10 @@ class CachedField final : public GravityField {
   /// options, so that load() can refuse a mismatching body.
   void save(mesh::H5File& file, const std::string& group = "/gravity/cached_field") const;
   /// Reads tables written by save(). Throws InputError naming the file when they are absent,
-  /// corrupt, or were built for another mesh, density or G (it never rebuilds silently).
+  /// corrupt, or were built for another gravity mesh, contact surface (`surface` as in the
+  /// constructor), density or G (it never rebuilds silently).
   static CachedField load(const mesh::H5File& file, const PolyhedralGravity& exact,
-                          const std::string& group = "/gravity/cached_field");
+                          const std::string& group = "/gravity/cached_field", const mesh::TriMesh* surface = nullptr);
 
  private:
   CachedField() = default;
@@ -115,7 +121,8 @@ class CachedField final : public GravityField {
   const PolyhedralGravity* exact_ = nullptr;
   CachedFieldOptions options_;
   CachedFieldStats stats_;
-  std::string digest_;
+  std::string digest_;          // the gravity mesh
+  std::string surface_digest_;  // the contact surface, when it is not the gravity mesh
   Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
   double cell_ = 1.0;   // finest lattice step [m] (the smallest fitted cell)
   double root_ = 1.0;   // root cell edge [m]

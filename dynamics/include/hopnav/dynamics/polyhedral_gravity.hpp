@@ -56,6 +56,19 @@ class PolyhedralGravity final : public GravityField {
   void face_potentials(const Eigen::Vector3d& x, const std::int32_t* faces, std::size_t count, double& potential,
                        Eigen::Vector3d& gradient) const;
 
+  /// The listed faces gathered into flat arrays for many face_potentials() calls at nearby points
+  /// (the cached field's fitted cells evaluate one patch at hundreds of samples). Opaque: only
+  /// this class reads its values.
+  struct FacePatch {
+    std::size_t faces = 0;       ///< padded count (a multiple of 8)
+    std::vector<double> values;  ///< 24 arrays of `faces` values each
+  };
+  [[nodiscard]] FacePatch face_patch(const std::int32_t* faces, std::size_t count) const;
+  /// face_potentials() of the patch's faces at x [m] (the same sums, vectorized where the CPU
+  /// allows; equal to the per-face loop to rounding).
+  void face_potentials(const Eigen::Vector3d& x, const FacePatch& patch, double& potential,
+                       Eigen::Vector3d& gradient) const;
+
   [[nodiscard]] double density() const { return density_; }
   [[nodiscard]] double gravitational_constant() const { return G_; }
   [[nodiscard]] double volume() const { return volume_; }            ///< [m³]
@@ -65,8 +78,9 @@ class PolyhedralGravity final : public GravityField {
   [[nodiscard]] std::size_t num_faces() const { return face_v_[0].size(); }
   [[nodiscard]] std::size_t num_edges() const { return num_edges_; }
   [[nodiscard]] const mesh::TriMesh& mesh() const { return mesh_; }
-  /// "avx2" when the vectorized kernel runs (CPUs with AVX2 and FMA, unless the environment sets
-  /// HOPNAV_SCALAR_KERNEL=1), else "scalar".
+  /// The kernel that runs: "avx512" on CPUs with AVX-512F, "avx2" on CPUs with AVX2 and FMA, else
+  /// "scalar"; the environment may ask for a narrower one (HOPNAV_KERNEL=scalar|avx2, or the older
+  /// HOPNAV_SCALAR_KERNEL=1). Chosen once per process.
   [[nodiscard]] static const char* kernel_name();
 
  private:
