@@ -101,6 +101,7 @@ CachedField::CachedField(const PolyhedralGravity& exact, const CachedFieldOption
   stats_.surface_cell_m = surface_cell;
   stats_.altitude_m = altitude;
   stats_.outer_radius_m = outer;
+  stats_.kernel = PolyhedralGravity::kernel_name();
   digest_ = mesh::mesh_digest(exact.mesh());
   if (separate) surface_digest_ = mesh::mesh_digest(body);
 
@@ -405,20 +406,28 @@ CachedField::CachedField(const PolyhedralGravity& exact, const CachedFieldOption
       mesh::Rng rng(options.seed, (static_cast<std::uint64_t>(f) << 24) ^ path);
       std::vector<std::pair<Eigen::Vector3d, std::pair<double, Eigen::Vector3d>>> data;
       const auto wanted = static_cast<std::size_t>(options.fit_samples);
-      for (int attempt = 0; attempt < 40 * options.fit_samples && data.size() < wanted; ++attempt) {
-        // Samples outside the body in the cell (inflated by 10%), some pushed just off the surface.
-        Eigen::Vector3d p = c0 + 0.55 * edge * Eigen::Vector3d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
-        const auto sp = scene.closest_point(p);
-        if (sp->signed_distance <= 0.0) {
-          if (sp->distance <= 0.0) continue;
-          p = sp->point + (sp->point - p).normalized() * edge * rng.uniform(0.005, 0.3);
-          if (((p - c0).array().abs() > 0.55 * edge).any()) continue;
-          if (scene.closest_point(p)->signed_distance <= 0.0) continue;
+      // With a separate gravity mesh the samples are taken outside both bodies, so that the fit is
+      // harmonic and continues the gravity mesh's exterior field into the thin gaps where that mesh
+      // bulges out of the contact surface (no mass is there); only a cell with no such sample
+      // falls back to the gravity mesh's interior field.
+      for (int pass = 0; pass < (gravity_scene ? 2 : 1) && data.empty(); ++pass) {
+        const bool outside_gravity = gravity_scene && pass == 0;
+        for (int attempt = 0; attempt < 40 * options.fit_samples && data.size() < wanted; ++attempt) {
+          // Samples outside the body in the cell (inflated by 10%), some pushed just off the surface.
+          Eigen::Vector3d p = c0 + 0.55 * edge * Eigen::Vector3d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+          const auto sp = scene.closest_point(p);
+          if (sp->signed_distance <= 0.0) {
+            if (sp->distance <= 0.0) continue;
+            p = sp->point + (sp->point - p).normalized() * edge * rng.uniform(0.005, 0.3);
+            if (((p - c0).array().abs() > 0.55 * edge).any()) continue;
+            if (scene.closest_point(p)->signed_distance <= 0.0) continue;
+          }
+          if (outside_gravity && gravity_scene->closest_point(p)->signed_distance <= 0.0) continue;
+          double u = 0.0;
+          Eigen::Vector3d g;
+          field_at(p, u, g);
+          data.push_back({p, {u, g}});
         }
-        double u = 0.0;
-        Eigen::Vector3d g;
-        field_at(p, u, g);
-        data.push_back({p, {u, g}});
       }
       for (const auto& [corner, node] : outside_corners) {  // exact corners anchor the fit
         if (((corner - c0).array().abs() <= 0.5 * edge * (1.0 + 1e-9)).all()) {

@@ -43,6 +43,7 @@ void CachedField::save(mesh::H5File& file, const std::string& group) const {
   file.set_attribute(group, "near_radius_cells", options_.near_radius_cells);
   file.set_attribute(group, "seed", static_cast<std::int64_t>(options_.seed));
   file.set_attribute(group, "build_seconds", stats_.build_seconds);
+  file.set_attribute(group, "kernel", stats_.kernel);
   file.write(group + "/roots", roots_.data(), {roots_.size()});
   file.write(group + "/tree", tree_.data(), {tree_.size()});
   file.write(group + "/hermite_nodes", hermite_nodes_.data(), rows_of(hermite_nodes_, 8));
@@ -103,6 +104,7 @@ CachedField CachedField::load(const mesh::H5File& file, const PolyhedralGravity&
   f.stats_.altitude_m = f.options_.altitude_m;
   f.stats_.surface_cell_m = f.options_.surface_cell_m;
   f.stats_.build_seconds = file.double_attribute(group, "build_seconds").value_or(0.0);
+  f.stats_.kernel = file.string_attribute(group, "kernel").value_or("");
   if (!(f.cell_ > 0.0) || !(f.root_ > 0.0) || f.depth_ < 0 || f.depth_ > 16 || f.options_.fit_degree < 2 ||
       f.options_.fit_degree > 8 || f.dims_[0] <= 0 || f.dims_[1] <= 0 || f.dims_[2] <= 0) {
     fail(group + ": corrupt cached-field attributes");

@@ -174,9 +174,10 @@ TEST(CachedField, SavesAndLoadsIdentically) {
 
 TEST(CachedField, SimplifiedGravityMeshUnderTheFullContactSurface) {
   // preprocess --gravity-faces: values from a simplified gravity mesh, geometry from the contact
-  // mesh. The tables must reproduce the gravity mesh's exact field outside the contact surface —
-  // including where the gravity mesh bulges out of it (its interior field there) — and be tied to
-  // both meshes when loaded.
+  // mesh. Outside both bodies the tables must reproduce the gravity mesh's exact field; where the
+  // gravity mesh bulges out of the contact surface they continue its exterior field; against the
+  // full shape they must add little to what the simplification itself costs. Loading ties them
+  // to both meshes.
   HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell_q16_3072f.obj");
   const mesh::TriMesh body = mesh::load_mesh(path).mesh;
   const mesh::TriMesh coarse = mesh::simplify_mesh(body, 800);
@@ -192,11 +193,14 @@ TEST(CachedField, SimplifiedGravityMeshUnderTheFullContactSurface) {
               static_cast<long long>(built.stats().split_fits), built.stats().worst_fit_residual, built.stats().build_seconds);
   const raycast::Scene contact(body), gravity_scene(coarse);
   const PointRows near = region_points(contact, body, 0.1, 5.0, 5000, 4);
-  std::int64_t in_gravity_body = 0;
+  std::vector<Eigen::Index> outside_both;
   for (Eigen::Index i = 0; i < near.rows(); ++i) {
-    in_gravity_body += gravity_scene.closest_point(near.row(i).transpose())->signed_distance < 0.0 ? 1 : 0;
+    if (gravity_scene.closest_point(near.row(i).transpose())->signed_distance > 0.0) outside_both.push_back(i);
   }
-  const Errors e = compare(built, gravity, near);
+  const auto in_gravity_body = static_cast<long long>(near.rows()) - static_cast<long long>(outside_both.size());
+  PointRows clear(static_cast<Eigen::Index>(outside_both.size()), 3);
+  for (std::size_t k = 0; k < outside_both.size(); ++k) clear.row(static_cast<Eigen::Index>(k)) = near.row(outside_both[k]);
+  const Errors e = compare(built, gravity, clear);
   const Errors region = compare(built, gravity, region_points(contact, body, 0.1, 30.0, 5000, 5));
   // Against the full shape's exact field: the tables add little to what the simplification costs.
   const PolyhedralGravity full(body, 1900.0);
@@ -212,14 +216,15 @@ TEST(CachedField, SimplifiedGravityMeshUnderTheFullContactSurface) {
     simplification_ss += rel * rel;
   }
   const double simplification_rms = std::sqrt(simplification_ss / static_cast<double>(near.rows()));
-  std::printf("5k points 0.1-5 m above the contact surface (%lld inside the gravity mesh): tables vs gravity mesh max rel %.3e, "
-              "rms %.3e; vs the full shape max %.3e, rms %.3e (simplification alone max %.3e, rms %.3e); 0.1-30 m: max %.3e, "
-              "rms %.3e\n",
-              static_cast<long long>(in_gravity_body), e.max, e.rms, total.max, total.rms, simplification_max, simplification_rms,
+  std::printf("5k points 0.1-5 m above the contact surface (%lld inside the gravity mesh): tables vs gravity mesh outside both "
+              "max rel %.3e, rms %.3e; vs the full shape max %.3e, rms %.3e (simplification alone max %.3e, rms %.3e); 0.1-30 m: "
+              "max %.3e, rms %.3e\n",
+              in_gravity_body, e.max, e.rms, total.max, total.rms, simplification_max, simplification_rms,
               region.max, region.rms);
   EXPECT_GT(in_gravity_body, 50);  // the case this is about occurs
   EXPECT_EQ(e.covered, e.count);
-  EXPECT_LE(e.rms, 1.5e-3);
+  EXPECT_LE(e.max, 5e-3);
+  EXPECT_LE(e.rms, 3e-4);
   EXPECT_LE(region.rms, 1e-3);
   EXPECT_LE(total.rms, 1.1 * simplification_rms);
   EXPECT_LE(total.max, 1.5 * simplification_max);

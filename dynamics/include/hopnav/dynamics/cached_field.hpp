@@ -67,6 +67,9 @@ struct CachedFieldStats {
   double surface_cell_m = 0.0;
   double altitude_m = 0.0;
   double outer_radius_m = 0.0;
+  /// The exact kernel the node values came from (PolyhedralGravity::kernel_name() at build time):
+  /// kernels agree to rounding, so tables built on CPUs of another width differ in the last bits.
+  std::string kernel;
 };
 
 /// U and g from an adaptive octree over the flight region (from the surface up to `altitude_m`):
@@ -84,10 +87,11 @@ class CachedField final : public GravityField {
  public:
   /// Builds the field in parallel (TBB). Deterministic for given options, whatever the threads.
   /// `surface` (metres, body frame; null: exact's own mesh) is the contact mesh when the gravity
-  /// model uses a simplified copy of it (preprocess --gravity-faces): the flight region, inside
-  /// tests and fit samples then follow the contact surface, the values the gravity mesh's exact
-  /// field (where the gravity mesh bulges out of the contact surface that is its interior field,
-  /// fitted like the rest). `surface` is only read during construction.
+  /// model uses a simplified copy of it (preprocess --gravity-faces): the flight region and inside
+  /// tests then follow the contact surface, the values the gravity mesh's exact field outside both
+  /// bodies; in the thin gaps where the gravity mesh bulges out of the contact surface the fitted
+  /// cells continue its exterior field (no mass is really there). `surface` is only read during
+  /// construction.
   CachedField(const PolyhedralGravity& exact, const CachedFieldOptions& options = {}, const mesh::TriMesh* surface = nullptr);
 
   void potential_acceleration(const Eigen::Vector3d& x, double& potential,
