@@ -32,6 +32,36 @@ struct PreprocessArgs {
 
 std::string seconds(double s) { return fmt::format("{:.1f} s", s); }
 
+/// The simplified gravity mesh --gravity-faces asks for (none when it is absent or not below the
+/// shape's face count), with its measured cost; records its digest in `p`.
+std::optional<surface_features::GravityMesh> gravity_mesh(const mesh::TriMesh& body, const PreprocessArgs& a,
+                                                          surface_features::BodyParameters& p, surface_features::StageTimings& timings) {
+  if (a.gravity_faces <= 0) return std::nullopt;
+  if (a.gravity_faces >= body.num_faces()) {
+    status(fmt::format("      --gravity-faces {} is not below the shape's {} faces: the shape is the gravity mesh", a.gravity_faces,
+                       body.num_faces()));
+    return std::nullopt;
+  }
+  const auto start = std::chrono::steady_clock::now();
+  surface_features::GravityMesh g;
+  try {
+    g.mesh = mesh::simplify_mesh(body, a.gravity_faces);
+  } catch (const InputError& e) {
+    throw InputError("--gravity-faces", e.problem());
+  }
+  const dynamics::PolyhedralGravity full(body, a.density, a.G);
+  const dynamics::PolyhedralGravity coarse(g.mesh, a.density, a.G);
+  g.error = dynamics::compare_gravity_models(full, coarse, body, 1.0);
+  p.gravity_digest = mesh::mesh_digest(g.mesh);
+  p.gravity_faces = g.mesh.num_faces();
+  timings["gravity_mesh"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  status(fmt::format("      gravity mesh {} faces (contact {}): at {} points 1 m above the surface max relative g error {:.2e}, "
+                     "rms {:.2e}, max angle {:.3f} deg, {}",
+                     g.mesh.num_faces(), body.num_faces(), g.error.points, g.error.max_relative, g.error.rms_relative,
+                     g.error.max_angle_deg, seconds(timings["gravity_mesh"])));
+  return g;
+}
+
 }  // namespace
 
 Command add_preprocess(CLI::App& root) {
@@ -92,30 +122,7 @@ Command add_preprocess(CLI::App& root) {
             p.source_file = a->shape;
             p.source_digest = mesh::mesh_digest(body);
             p.units_line = loaded.units.line();
-            std::optional<surface_features::GravityMesh> gravity;
-            if (a->gravity_faces > 0 && a->gravity_faces < body.num_faces()) {
-              const auto t = std::chrono::steady_clock::now();
-              surface_features::GravityMesh g;
-              try {
-                g.mesh = mesh::simplify_mesh(body, a->gravity_faces);
-              } catch (const InputError& e) {
-                throw InputError("--gravity-faces", e.problem());
-              }
-              const dynamics::PolyhedralGravity full(body, a->density, a->G);
-              const dynamics::PolyhedralGravity coarse(g.mesh, a->density, a->G);
-              g.error = dynamics::compare_gravity_models(full, coarse, body, 1.0);
-              p.gravity_digest = mesh::mesh_digest(g.mesh);
-              p.gravity_faces = g.mesh.num_faces();
-              timings["gravity_mesh"] = since(t);
-              status(fmt::format("      gravity mesh {} faces (contact {}): at {} points 1 m above the surface max relative g error "
-                                 "{:.2e}, rms {:.2e}, max angle {:.3f} deg, {}",
-                                 g.mesh.num_faces(), body.num_faces(), g.error.points, g.error.max_relative, g.error.rms_relative,
-                                 g.error.max_angle_deg, seconds(timings["gravity_mesh"])));
-              gravity = std::move(g);
-            } else if (a->gravity_faces > 0) {
-              status(fmt::format("      --gravity-faces {} is not below the shape's {} faces: the shape is the gravity mesh",
-                                 a->gravity_faces, body.num_faces()));
-            }
+            const std::optional<surface_features::GravityMesh> gravity = gravity_mesh(body, *a, p, timings);
             const dynamics::PolyhedralGravity exact(gravity ? gravity->mesh : body, a->density, a->G);
             std::unique_ptr<dynamics::CachedField> cached;
             if (!a->no_cached_field) {

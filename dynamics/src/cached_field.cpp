@@ -225,22 +225,34 @@ CachedField::CachedField(const PolyhedralGravity& exact, const CachedFieldOption
   stats_.nodes = static_cast<std::int64_t>(keys.size());
   nodes_.assign(keys.size() * kNodeStride, 0.0);
   const double four_pi_g_rho = 4.0 * std::numbers::pi * exact.gravitational_constant() * exact.density();
-  tbb::parallel_for(std::size_t{0}, keys.size(), [&](std::size_t n) {
-    const std::uint64_t key = keys[n];
-    const Eigen::Vector3d x = origin_ + cell_ * Eigen::Vector3d(static_cast<double>(key >> 42), static_cast<double>((key >> 21) & 0x1fffff),
-                                                               static_cast<double>(key & 0x1fffff));
-    const GravitySample s = exact.evaluate(x);
-    double* out = &nodes_[n * kNodeStride];
-    out[0] = s.potential;
-    out[1] = s.acceleration(0);
-    out[2] = s.acceleration(1);
-    out[3] = s.acceleration(2);
-    out[4] = s.gradient(0, 1);
-    out[5] = s.gradient(0, 2);
-    out[6] = s.gradient(1, 2);
-    // Inside the gravity body (or the contact body, when they differ): not a fit anchor.
-    const bool inside = s.laplacian < -0.75 * four_pi_g_rho || (separate && scene.closest_point(x)->signed_distance <= 0.0);
-    out[7] = inside ? 1.0 : 0.0;
+  // Nodes in batches of 32: evaluate_many reads the face arrays once per batch (same values).
+  constexpr std::size_t kBatch = 32;
+  tbb::parallel_for(std::size_t{0}, (keys.size() + kBatch - 1) / kBatch, [&](std::size_t batch) {
+    const std::size_t first = batch * kBatch, count = std::min(kBatch, keys.size() - first);
+    std::vector<Eigen::Vector3d> xs(count);
+    std::vector<GravitySample> samples(count);
+    for (std::size_t q = 0; q < count; ++q) {
+      const std::uint64_t key = keys[first + q];
+      xs[q] = origin_ + cell_ * Eigen::Vector3d(static_cast<double>(key >> 42), static_cast<double>((key >> 21) & 0x1fffff),
+                                                static_cast<double>(key & 0x1fffff));
+    }
+    exact.evaluate_many(xs.data(), count, samples.data());
+    for (std::size_t q = 0; q < count; ++q) {
+      const std::size_t n = first + q;
+      const Eigen::Vector3d& x = xs[q];
+      const GravitySample& s = samples[q];
+      double* out = &nodes_[n * kNodeStride];
+      out[0] = s.potential;
+      out[1] = s.acceleration(0);
+      out[2] = s.acceleration(1);
+      out[3] = s.acceleration(2);
+      out[4] = s.gradient(0, 1);
+      out[5] = s.gradient(0, 2);
+      out[6] = s.gradient(1, 2);
+      // Inside the gravity body (or the contact body, when they differ): not a fit anchor.
+      const bool inside = s.laplacian < -0.75 * four_pi_g_rho || (separate && scene.closest_point(x)->signed_distance <= 0.0);
+      out[7] = inside ? 1.0 : 0.0;
+    }
   });
   auto node_of = [&](std::uint64_t key) {
     return static_cast<std::int32_t>(std::lower_bound(keys.begin(), keys.end(), key) - keys.begin());

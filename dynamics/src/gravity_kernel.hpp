@@ -40,6 +40,9 @@ void kernel_avx2(const KernelData& k, const double x[3], bool tensor, KernelSums
 bool avx2_available();
 /// AVX-512F kernel (8-wide libmvec log/atan2); call only when avx512_available().
 void kernel_avx512(const KernelData& k, const double x[3], bool tensor, KernelSums out);
+/// kernel_avx512 for `count` points (x: count × 3), the arrays read block by block for all of
+/// them; out[q] equals kernel_avx512 at point q bit for bit.
+void kernel_avx512_many(const KernelData& k, const double* x, std::size_t count, bool tensor, KernelSums* out);
 bool avx512_available();
 
 }  // namespace hopnav::dynamics::detail

@@ -5,6 +5,9 @@
 // term; a given machine always takes the same path, so runs are reproducible.
 #include <immintrin.h>
 
+#include <algorithm>
+#include <vector>
+
 // GCC 12 flags the deliberately undefined pass-through operand of its own AVX-512 intrinsics
 // (_mm512_undefined_pd inside _mm512_sqrt_pd) as maybe-uninitialized once they are inlined here.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
@@ -38,17 +41,17 @@ double reduce(__m512d v) {
   return ((t[0] + t[1]) + (t[2] + t[3])) + ((t[4] + t[5]) + (t[6] + t[7]));
 }
 
-}  // namespace
-
-void kernel_avx512(const KernelData& k, const double x[3], bool tensor, KernelSums out) {
+// Edges [begin, end) and faces [begin, end) of the padded arrays (multiples of eight; padding
+// contributes exactly zero), added lane by lane to `sums` (21 × 8 lanes, the KernelSums order). Split
+// so that many points can share one cache-resident block of the arrays: each lane still adds its
+// terms in array order, so the result is the same, bit for bit, however the ranges are cut.
+void edges_avx512(const KernelData& k, const double x[3], bool tensor, std::size_t begin, std::size_t end, double* sums) {
   const __m512d px = _mm512_set1_pd(x[0]), py = _mm512_set1_pd(x[1]), pz = _mm512_set1_pd(x[2]);
-  const __m512d zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0), two = _mm512_set1_pd(2.0);
-  const __m512d tiny_edge = _mm512_set1_pd(1e-15), tiny_face = _mm512_set1_pd(1e-14);
+  const __m512d one = _mm512_set1_pd(1.0);
+  const __m512d tiny_edge = _mm512_set1_pd(1e-15);
   __m512d acc[21];
-  for (auto& a : acc) a = zero;
-
-  // The arrays are padded to a multiple of eight with entries that contribute exactly zero.
-  for (std::size_t e = 0; e < k.edges; e += 8) {
+  for (int i = 0; i < 21; ++i) acc[i] = _mm512_loadu_pd(sums + 8 * i);
+  for (std::size_t e = begin; e < end; e += 8) {
     const __m512d ax = _mm512_sub_pd(_mm512_loadu_pd(&k.p[0][e]), px);
     const __m512d ay = _mm512_sub_pd(_mm512_loadu_pd(&k.p[1][e]), py);
     const __m512d az = _mm512_sub_pd(_mm512_loadu_pd(&k.p[2][e]), pz);
@@ -83,7 +86,16 @@ void kernel_avx512(const KernelData& k, const double x[3], bool tensor, KernelSu
     }
   }
 
-  for (std::size_t f = 0; f < k.faces; f += 8) {
+  for (int i = 0; i < 21; ++i) _mm512_storeu_pd(sums + 8 * i, acc[i]);
+}
+
+void faces_avx512(const KernelData& k, const double x[3], bool tensor, std::size_t begin, std::size_t end, double* sums) {
+  const __m512d px = _mm512_set1_pd(x[0]), py = _mm512_set1_pd(x[1]), pz = _mm512_set1_pd(x[2]);
+  const __m512d two = _mm512_set1_pd(2.0);
+  const __m512d tiny_face = _mm512_set1_pd(1e-14);
+  __m512d acc[21];
+  for (int i = 0; i < 21; ++i) acc[i] = _mm512_loadu_pd(sums + 8 * i);
+  for (std::size_t f = begin; f < end; f += 8) {
     const __m512d ax = _mm512_sub_pd(_mm512_loadu_pd(&k.v[0][f]), px);
     const __m512d ay = _mm512_sub_pd(_mm512_loadu_pd(&k.v[1][f]), py);
     const __m512d az = _mm512_sub_pd(_mm512_loadu_pd(&k.v[2][f]), pz);
@@ -124,7 +136,33 @@ void kernel_avx512(const KernelData& k, const double x[3], bool tensor, KernelSu
       acc[20] = _mm512_fmadd_pd(ony, nz, acc[20]);
     }
   }
-  for (int i = 0; i < 21; ++i) out[i] = reduce(acc[i]);
+  for (int i = 0; i < 21; ++i) _mm512_storeu_pd(sums + 8 * i, acc[i]);
+}
+
+}  // namespace
+
+void kernel_avx512(const KernelData& k, const double x[3], bool tensor, KernelSums out) {
+  alignas(64) double acc[21 * 8] = {};
+  edges_avx512(k, x, tensor, 0, k.edges, acc);
+  faces_avx512(k, x, tensor, 0, k.faces, acc);
+  for (int i = 0; i < 21; ++i) out[i] = reduce(_mm512_load_pd(acc + 8 * i));
+}
+
+void kernel_avx512_many(const KernelData& k, const double* x, std::size_t count, bool tensor, KernelSums* out) {
+  // Blocks of about 300 kB stay in L2 while every point passes over them: the arrays (12 MB for
+  // 49k faces) stream from memory once per batch instead of once per point, which is what keeps
+  // two threads from halving each other's speed.
+  constexpr std::size_t kBlock = 3072;
+  std::vector<double> acc(21 * 8 * count, 0.0);
+  for (std::size_t b = 0; b < k.edges; b += kBlock) {
+    for (std::size_t q = 0; q < count; ++q) edges_avx512(k, x + 3 * q, tensor, b, std::min(b + kBlock, k.edges), &acc[21 * 8 * q]);
+  }
+  for (std::size_t b = 0; b < k.faces; b += kBlock) {
+    for (std::size_t q = 0; q < count; ++q) faces_avx512(k, x + 3 * q, tensor, b, std::min(b + kBlock, k.faces), &acc[21 * 8 * q]);
+  }
+  for (std::size_t q = 0; q < count; ++q) {
+    for (std::size_t i = 0; i < 21; ++i) out[q][i] = reduce(_mm512_loadu_pd(&acc[8 * (21 * q + i)]));
+  }
 }
 
 void patch_avx512(const double* values, std::size_t faces, const double x[3], double out[4]) {

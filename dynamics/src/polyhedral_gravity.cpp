@@ -285,6 +285,33 @@ GravitySample PolyhedralGravity::evaluate(const Eigen::Vector3d& x) const {
   return s;
 }
 
+void PolyhedralGravity::evaluate_many(const Eigen::Vector3d* points, std::size_t count, GravitySample* out) const {
+  if (chosen_kernel() != Kernel::avx512) {
+    for (std::size_t q = 0; q < count; ++q) out[q] = evaluate(points[q]);
+    return;
+  }
+  std::vector<double> x(3 * count);
+  for (std::size_t q = 0; q < count; ++q) {
+    for (int c = 0; c < 3; ++c) x[3 * q + static_cast<std::size_t>(c)] = points[q](c);
+  }
+  std::vector<detail::KernelSums> sums(count);
+  detail::kernel_avx512_many(*kernel_, x.data(), count, true, sums.data());
+  const double gr = G_ * density_;
+  for (std::size_t q = 0; q < count; ++q) {
+    const double* s = sums[q];
+    GravitySample& g = out[q];
+    // As accumulate<true> (the same sums, bit for bit).
+    g.potential = 0.5 * gr * (s[0] - s[4]);
+    g.acceleration = gr * Eigen::Vector3d(-s[1] + s[5], -s[2] + s[6], -s[3] + s[7]);
+    Eigen::Matrix3d t;
+    t << s[9] - s[15], s[12] - s[18], s[13] - s[19],  //
+        s[12] - s[18], s[10] - s[16], s[14] - s[20],  //
+        s[13] - s[19], s[14] - s[20], s[11] - s[17];
+    g.gradient = gr * t;
+    g.laplacian = -G_ * density_ * s[8];
+  }
+}
+
 double PolyhedralGravity::solid_angle(const Eigen::Vector3d& x) const {
   double u = 0.0, omega = 0.0;
   Eigen::Vector3d g;
@@ -298,7 +325,25 @@ void PolyhedralGravity::evaluate_batch(const PointRows& points, Eigen::VectorXd&
   potential.resize(n);
   acceleration.resize(n, 3);
   if (laplacian) laplacian->resize(n);
+  const double gr = G_ * density_;
   tbb::parallel_for(tbb::blocked_range<Eigen::Index>(0, n, 16), [&](const tbb::blocked_range<Eigen::Index>& range) {
+    if (chosen_kernel() == Kernel::avx512) {  // the arrays read once per range (same values as one by one)
+      const auto count = static_cast<std::size_t>(range.size());
+      std::vector<double> x(3 * count);
+      for (std::size_t q = 0; q < count; ++q) {
+        for (int c = 0; c < 3; ++c) x[3 * q + static_cast<std::size_t>(c)] = points(range.begin() + static_cast<Eigen::Index>(q), c);
+      }
+      std::vector<detail::KernelSums> sums(count);
+      detail::kernel_avx512_many(*kernel_, x.data(), count, false, sums.data());
+      for (std::size_t q = 0; q < count; ++q) {
+        const double* s = sums[q];
+        const Eigen::Index i = range.begin() + static_cast<Eigen::Index>(q);
+        potential(i) = 0.5 * gr * (s[0] - s[4]);
+        acceleration.row(i) = gr * Eigen::RowVector3d(-s[1] + s[5], -s[2] + s[6], -s[3] + s[7]);
+        if (laplacian) (*laplacian)(i) = -G_ * density_ * s[8];
+      }
+      return;
+    }
     for (Eigen::Index i = range.begin(); i < range.end(); ++i) {
       double u = 0.0, omega = 0.0;
       Eigen::Vector3d g;

@@ -10,6 +10,7 @@
 #include "hopnav/mesh/generate.hpp"
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/mesh/mass_properties.hpp"
+#include "hopnav/mesh/random.hpp"
 #include "mesh_builders.hpp"
 #include "test_support.hpp"
 
@@ -138,6 +139,38 @@ TEST(PolyhedralGravity, FacePotentialsSumToTheFieldAndAreConsistent) {
       g.face_potentials(x - dx, some.data(), some.size(), um, dummy);
       EXPECT_NEAR((up - um) / 2e-3, gs(k), 1e-7 * gs.norm() + 1e-15);
     }
+  }
+}
+
+TEST(PolyhedralGravity, BatchesEqualSinglePointsBitForBit) {
+  // evaluate_many / evaluate_batch read the arrays block by block for many points; every lane
+  // adds its terms in the same order, so the values must be identical, not just close.
+  HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell_q32_12288f.obj");
+  const PolyhedralGravity g(mesh::load_mesh(path).mesh, 1900.0);
+  mesh::Rng rng(11);
+  std::vector<Eigen::Vector3d> xs;
+  for (int i = 0; i < 45; ++i) xs.emplace_back(rng.uniform(-400, 400), rng.uniform(-300, 300), rng.uniform(-250, 250));
+  xs.push_back(g.mesh().vertices.row(7).transpose());  // on a vertex
+  std::vector<GravitySample> many(xs.size());
+  g.evaluate_many(xs.data(), xs.size(), many.data());
+  PointRows rows(static_cast<Eigen::Index>(xs.size()), 3);
+  for (std::size_t q = 0; q < xs.size(); ++q) rows.row(static_cast<Eigen::Index>(q)) = xs[q].transpose();
+  Eigen::VectorXd u, lap;
+  PointRows acc;
+  g.evaluate_batch(rows, u, acc, &lap);
+  for (std::size_t q = 0; q < xs.size(); ++q) {
+    const GravitySample one = g.evaluate(xs[q]);
+    ASSERT_EQ(many[q].potential, one.potential) << q;
+    ASSERT_EQ(many[q].acceleration, one.acceleration) << q;
+    ASSERT_EQ(many[q].gradient, one.gradient) << q;
+    ASSERT_EQ(many[q].laplacian, one.laplacian) << q;
+    double up = 0.0;
+    Eigen::Vector3d gp;
+    g.potential_acceleration(xs[q], up, gp);
+    const auto i = static_cast<Eigen::Index>(q);
+    ASSERT_EQ(u(i), up) << q;
+    ASSERT_EQ(Eigen::Vector3d(acc.row(i).transpose()), gp) << q;
+    ASSERT_EQ(lap(i), one.laplacian) << q;
   }
 }
 

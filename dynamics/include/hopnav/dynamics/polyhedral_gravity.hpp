@@ -39,6 +39,10 @@ class PolyhedralGravity final : public GravityField {
                               Eigen::Vector3d& acceleration) const override;
   /// U, g, gradient tensor and Laplacian at x [m].
   [[nodiscard]] GravitySample evaluate(const Eigen::Vector3d& x) const;
+  /// evaluate() at `count` points [m] into `out` (serial; the same values bit for bit). Faster per
+  /// point for a few dozen points at once: the face and edge arrays are read block by block for
+  /// all of them instead of once per point.
+  void evaluate_many(const Eigen::Vector3d* points, std::size_t count, GravitySample* out) const;
   /// Σ_f ω_f [sr] at x: 4π inside, 2π on a face, 0 outside (the solid-angle inside test).
   [[nodiscard]] double solid_angle(const Eigen::Vector3d& x) const;
   /// True when x lies inside the body (solid angle above 2π).
