@@ -44,14 +44,14 @@ std::optional<surface_features::GravityMesh> gravity_mesh(const mesh::TriMesh& b
   }
   const auto start = std::chrono::steady_clock::now();
   surface_features::GravityMesh g;
+  const dynamics::PolyhedralGravity full(body, a.density, a.G);
   try {
     g.mesh = mesh::simplify_mesh(body, a.gravity_faces);
+    const dynamics::PolyhedralGravity coarse(g.mesh, a.density, a.G);
+    g.error = dynamics::compare_gravity_models(full, coarse, body, 1.0);
   } catch (const InputError& e) {
-    throw InputError("--gravity-faces", e.problem());
+    throw InputError("--gravity-faces", "the simplified gravity mesh: " + e.problem());
   }
-  const dynamics::PolyhedralGravity full(body, a.density, a.G);
-  const dynamics::PolyhedralGravity coarse(g.mesh, a.density, a.G);
-  g.error = dynamics::compare_gravity_models(full, coarse, body, 1.0);
   p.gravity_digest = mesh::mesh_digest(g.mesh);
   p.gravity_faces = g.mesh.num_faces();
   timings["gravity_mesh"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -10,7 +10,9 @@
 
 // GCC 12 flags the deliberately undefined pass-through operand of its own AVX-512 intrinsics
 // (_mm512_undefined_pd inside _mm512_sqrt_pd) as maybe-uninitialized once they are inlined here.
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 
 #include "gravity_kernel.hpp"
 
@@ -149,9 +151,16 @@ void kernel_avx512(const KernelData& k, const double x[3], bool tensor, KernelSu
 }
 
 void kernel_avx512_many(const KernelData& k, const double* x, std::size_t count, bool tensor, KernelSums* out) {
-  // Blocks of about 300 kB stay in L2 while every point passes over them: the arrays (12 MB for
-  // 49k faces) stream from memory once per batch instead of once per point, which is what keeps
-  // two threads from halving each other's speed.
+  // Blocks of about 300 kB stay in L2 while every point of a batch passes over them: the arrays
+  // (12 MB for 49k faces) stream from memory once per batch of 32 instead of once per point, which
+  // is what keeps two threads from halving each other's speed.
+  constexpr std::size_t kBatch = 32;
+  if (count > kBatch) {
+    for (std::size_t first = 0; first < count; first += kBatch) {
+      kernel_avx512_many(k, x + 3 * first, std::min(kBatch, count - first), tensor, out + first);
+    }
+    return;
+  }
   constexpr std::size_t kBlock = 3072;
   std::vector<double> acc(21 * 8 * count, 0.0);
   for (std::size_t b = 0; b < k.edges; b += kBlock) {

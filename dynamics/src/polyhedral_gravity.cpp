@@ -154,7 +154,7 @@ Kernel chosen_kernel() {
     const char* env = std::getenv("HOPNAV_KERNEL");
     const std::string want = env ? env : "";
     if (want == "scalar") return Kernel::scalar;
-    if (want == "avx2" && best != Kernel::scalar) return Kernel::avx2;
+    if (want == "avx2" && detail::avx2_available()) return Kernel::avx2;
     return best;
   }();
   return kernel;

@@ -55,8 +55,9 @@ Eigen::MatrixXd read_matrix(const mesh::H5File& f, const std::string& name, Eige
 
 void save_body_file(const std::filesystem::path& path, const BodyParameters& p, const SurfaceData& d,
                     const dynamics::CachedField* cached, const StageTimings& timings, const GravityMesh* gravity) {
-  if (gravity ? p.gravity_digest != mesh::mesh_digest(gravity->mesh) : !p.gravity_digest.empty()) {
-    throw Error("save_body_file: the gravity digest does not describe the gravity mesh");
+  if (gravity ? p.gravity_digest != mesh::mesh_digest(gravity->mesh) || p.gravity_faces != gravity->mesh.num_faces()
+              : !p.gravity_digest.empty() || p.gravity_faces != 0) {
+    throw Error("save_body_file: gravity_digest and gravity_faces do not describe the gravity mesh");
   }
   mesh::AtomicFile out(path);
   {

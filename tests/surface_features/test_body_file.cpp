@@ -98,6 +98,7 @@ TEST(BodyFile, CarriesASimplifiedGravityMesh) {
   const auto file = dir / "body.h5";
   EXPECT_THROW(save_body_file(file, p, data, &cached, {}, &g), Error);  // the digest must name the gravity mesh
   p.gravity_digest = mesh::mesh_digest(g.mesh);
+  EXPECT_THROW(save_body_file(file, p, data, &cached, {}, &g), Error);  // ... and its face count
   p.gravity_faces = g.mesh.num_faces();
   save_body_file(file, p, data, &cached, {}, &g);
   const BodyFile b = load_body_file(file);

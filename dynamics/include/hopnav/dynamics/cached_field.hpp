@@ -90,8 +90,10 @@ class CachedField final : public GravityField {
   /// model uses a simplified copy of it (preprocess --gravity-faces): the flight region and inside
   /// tests then follow the contact surface, the values the gravity mesh's exact field outside both
   /// bodies; in the thin gaps where the gravity mesh bulges out of the contact surface the fitted
-  /// cells continue its exterior field (no mass is really there). `surface` is only read during
-  /// construction.
+  /// cells continue its exterior field (no mass is really there). The gaps must be thin against
+  /// the surface cells: a cell none of whose samples lies outside both bodies fits the interior
+  /// field instead, and a Hermite cell wholly inside a gap interpolates interior values. `surface`
+  /// is only read during construction.
   CachedField(const PolyhedralGravity& exact, const CachedFieldOptions& options = {}, const mesh::TriMesh* surface = nullptr);
 
   void potential_acceleration(const Eigen::Vector3d& x, double& potential,

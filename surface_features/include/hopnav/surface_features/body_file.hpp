@@ -52,7 +52,8 @@ std::string body_physics(const BodyParameters& p);
 
 /// Writes a complete body file atomically (temporary file, renamed when complete): parameters,
 /// mesh, the gravity mesh and the cached gravity field (if given), surface data, stage timings.
-/// `parameters.gravity_digest` must describe `gravity` (both set or both empty).
+/// `parameters.gravity_digest` and `gravity_faces` must describe `gravity` (set with it, empty and 0
+/// without it); otherwise throws Error.
 void save_body_file(const std::filesystem::path& path, const BodyParameters& parameters, const SurfaceData& data,
                     const dynamics::CachedField* cached, const StageTimings& timings, const GravityMesh* gravity = nullptr);
 
