@@ -171,6 +171,28 @@ const char* PolyhedralGravity::kernel_name() {
   return "scalar";
 }
 
+namespace {
+
+/// The field from a kernel's sums (Gρ = `gr`): U = ½Gρ (Σ_e L r·E r − Σ_f ω h²),
+/// g = Gρ (−Σ_e L E r + Σ_f ω h n), ∇∇U = Gρ (Σ_e L E − Σ_f ω n nᵀ) (only when `tensor`: the sums
+/// are set then), ∇²U = −Gρ Σ_f ω.
+GravitySample field_from_sums(const double* s, double gr, bool tensor) {
+  GravitySample f;
+  f.potential = 0.5 * gr * (s[0] - s[4]);
+  f.acceleration = gr * Eigen::Vector3d(-s[1] + s[5], -s[2] + s[6], -s[3] + s[7]);
+  f.laplacian = -gr * s[8];
+  if (tensor) {
+    Eigen::Matrix3d t;
+    t << s[9] - s[15], s[12] - s[18], s[13] - s[19],  //
+        s[12] - s[18], s[10] - s[16], s[14] - s[20],  //
+        s[13] - s[19], s[14] - s[20], s[11] - s[17];
+    f.gradient = gr * t;
+  }
+  return f;
+}
+
+}  // namespace
+
 template <bool kGradient>
 void PolyhedralGravity::accumulate(const Eigen::Vector3d& x, double& potential, Eigen::Vector3d& acceleration,
                                    Eigen::Matrix3d* gradient, double* omega_sum) const {
@@ -181,18 +203,11 @@ void PolyhedralGravity::accumulate(const Eigen::Vector3d& x, double& potential, 
     case Kernel::avx2: detail::kernel_avx2(*kernel_, point, kGradient, sums); break;
     case Kernel::scalar: detail::kernel_scalar(*kernel_, point, kGradient, sums); break;
   }
-  // U = ½Gρ (Σ_e L r·E r − Σ_f ω h²), g = Gρ (−Σ_e L E r + Σ_f ω h n), ∇∇U = Gρ (Σ_e L E − Σ_f ω n nᵀ).
-  const double gr = G_ * density_;
-  potential = 0.5 * gr * (sums[0] - sums[4]);
-  acceleration = gr * Eigen::Vector3d(-sums[1] + sums[5], -sums[2] + sums[6], -sums[3] + sums[7]);
+  const GravitySample f = field_from_sums(sums, G_ * density_, kGradient);
+  potential = f.potential;
+  acceleration = f.acceleration;
   if (omega_sum) *omega_sum = sums[8];
-  if constexpr (kGradient) {
-    Eigen::Matrix3d t;
-    t << sums[9] - sums[15], sums[12] - sums[18], sums[13] - sums[19],  //
-        sums[12] - sums[18], sums[10] - sums[16], sums[14] - sums[20],  //
-        sums[13] - sums[19], sums[14] - sums[20], sums[11] - sums[17];
-    *gradient = gr * t;
-  }
+  if constexpr (kGradient) *gradient = f.gradient;
 }
 
 void PolyhedralGravity::face_potentials(const Eigen::Vector3d& x, const std::int32_t* faces, std::size_t count,
@@ -296,20 +311,7 @@ void PolyhedralGravity::evaluate_many(const Eigen::Vector3d* points, std::size_t
   }
   std::vector<detail::KernelSums> sums(count);
   detail::kernel_avx512_many(*kernel_, x.data(), count, true, sums.data());
-  const double gr = G_ * density_;
-  for (std::size_t q = 0; q < count; ++q) {
-    const double* s = sums[q];
-    GravitySample& g = out[q];
-    // As accumulate<true> (the same sums, bit for bit).
-    g.potential = 0.5 * gr * (s[0] - s[4]);
-    g.acceleration = gr * Eigen::Vector3d(-s[1] + s[5], -s[2] + s[6], -s[3] + s[7]);
-    Eigen::Matrix3d t;
-    t << s[9] - s[15], s[12] - s[18], s[13] - s[19],  //
-        s[12] - s[18], s[10] - s[16], s[14] - s[20],  //
-        s[13] - s[19], s[14] - s[20], s[11] - s[17];
-    g.gradient = gr * t;
-    g.laplacian = -G_ * density_ * s[8];
-  }
+  for (std::size_t q = 0; q < count; ++q) out[q] = field_from_sums(sums[q], G_ * density_, true);
 }
 
 double PolyhedralGravity::solid_angle(const Eigen::Vector3d& x) const {
@@ -336,11 +338,11 @@ void PolyhedralGravity::evaluate_batch(const PointRows& points, Eigen::VectorXd&
       std::vector<detail::KernelSums> sums(count);
       detail::kernel_avx512_many(*kernel_, x.data(), count, false, sums.data());
       for (std::size_t q = 0; q < count; ++q) {
-        const double* s = sums[q];
+        const GravitySample f = field_from_sums(sums[q], gr, false);
         const Eigen::Index i = range.begin() + static_cast<Eigen::Index>(q);
-        potential(i) = 0.5 * gr * (s[0] - s[4]);
-        acceleration.row(i) = gr * Eigen::RowVector3d(-s[1] + s[5], -s[2] + s[6], -s[3] + s[7]);
-        if (laplacian) (*laplacian)(i) = -G_ * density_ * s[8];
+        potential(i) = f.potential;
+        acceleration.row(i) = f.acceleration.transpose();
+        if (laplacian) (*laplacian)(i) = f.laplacian;
       }
       return;
     }

@@ -12,14 +12,24 @@
 using namespace hopnav;
 using namespace hopnav::surface_features;
 
-TEST(BodyFile, RoundTripsAndRefusesTampering) {
-  HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell_q8_768f.obj");
-  const mesh::TriMesh m = mesh::load_mesh(path).mesh;
-  const dynamics::PolyhedralGravity exact(m, 1900.0);
+namespace {
+
+/// A cached field coarse enough to build in a second on the q8 model.
+dynamics::CachedFieldOptions coarse_field() {
   dynamics::CachedFieldOptions co;
   co.surface_cell_m = 16.0;
   co.altitude_m = 40.0;
   co.fit_levels = 0;
+  return co;
+}
+
+}  // namespace
+
+TEST(BodyFile, RoundTripsAndRefusesTampering) {
+  HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell_q8_768f.obj");
+  const mesh::TriMesh m = mesh::load_mesh(path).mesh;
+  const dynamics::PolyhedralGravity exact(m, 1900.0);
+  const dynamics::CachedFieldOptions co = coarse_field();
   const dynamics::CachedField cached(exact, co);
   SurfaceDataOptions so;
   so.spectral.count = 12;
@@ -81,10 +91,7 @@ TEST(BodyFile, CarriesASimplifiedGravityMesh) {
   g.mesh = mesh::simplify_mesh(m, 300);
   const dynamics::PolyhedralGravity full(m, 1900.0), coarse(g.mesh, 1900.0);
   g.error = dynamics::compare_gravity_models(full, coarse, m, 1.0);
-  dynamics::CachedFieldOptions co;
-  co.surface_cell_m = 16.0;
-  co.altitude_m = 40.0;
-  co.fit_levels = 0;
+  const dynamics::CachedFieldOptions co = coarse_field();
   const dynamics::CachedField cached(coarse, co, &m);
   SurfaceDataOptions so;
   so.spectral.count = 6;
