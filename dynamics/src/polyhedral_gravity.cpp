@@ -212,40 +212,7 @@ void PolyhedralGravity::accumulate(const Eigen::Vector3d& x, double& potential, 
 
 void PolyhedralGravity::face_potentials(const Eigen::Vector3d& x, const std::int32_t* faces, std::size_t count,
                                         double& potential, Eigen::Vector3d& gradient) const {
-  double u = 0.0;
-  Eigen::Vector3d grad = Eigen::Vector3d::Zero();
-  for (std::size_t q = 0; q < count; ++q) {
-    const auto f = static_cast<std::size_t>(faces[q]);
-    Eigen::Vector3d r[3];
-    double d[3];
-    for (int k = 0; k < 3; ++k) {
-      const auto v = static_cast<std::size_t>(face_v_[k][f]);
-      r[k] = Eigen::Vector3d(vx_[v], vy_[v], vz_[v]) - x;
-      d[k] = r[k].norm();
-    }
-    const Eigen::Vector3d n(nx_[f], ny_[f], nz_[f]);
-    const double num = r[0].dot(r[1].cross(r[2]));
-    const double den = d[0] * d[1] * d[2] + d[0] * r[1].dot(r[2]) + d[1] * r[2].dot(r[0]) + d[2] * r[0].dot(r[1]);
-    const double omega = std::abs(num) <= 1e-14 * d[0] * d[1] * d[2] ? 0.0 : 2.0 * std::atan2(num, den);
-    const double h = n.dot(r[0]);
-    double phi = -h * omega;          // single-layer potential Φ_f
-    Eigen::Vector3d dphi = omega * n;  // ∇Φ_f
-    for (int k = 0; k < 3; ++k) {
-      const int k1 = (k + 1) % 3;
-      const double len = (r[k1] - r[k]).norm();
-      const double sum = d[k] + d[k1];
-      if (!(sum - len > 1e-15 * sum)) continue;
-      const double L = std::log((sum + len) / (sum - len));
-      const Eigen::Vector3d m = edge_normals_[f].row(k).transpose();
-      phi += m.dot(r[k]) * L;
-      dphi -= m * L;
-    }
-    u += h * phi;
-    grad += -phi * n + h * dphi;
-  }
-  const double half = 0.5 * G_ * density_;
-  potential = half * u;
-  gradient = half * grad;
+  face_potentials(x, face_patch(faces, count), potential, gradient);
 }
 
 PolyhedralGravity::FacePatch PolyhedralGravity::face_patch(const std::int32_t* faces, std::size_t count) const {

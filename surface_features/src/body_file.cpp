@@ -51,6 +51,30 @@ Eigen::MatrixXd read_matrix(const mesh::H5File& f, const std::string& name, Eige
   return m;
 }
 
+void write_mesh(mesh::H5File& f, const std::string& group, const mesh::TriMesh& m) {
+  f.write(group + "/vertices", m.vertices.data(), {static_cast<std::uint64_t>(m.num_vertices()), 3});
+  f.write(group + "/faces", m.faces.data(), {static_cast<std::uint64_t>(m.num_faces()), 3});
+}
+
+/// The mesh under `group` (vertices n × 3, faces m × 3 int32), checked against `digest` before
+/// anything uses it: shapes, indices in range, finite vertices.
+mesh::TriMesh read_mesh(const mesh::H5File& f, const std::string& group, const std::string& digest, const std::string& file) {
+  std::vector<std::uint64_t> vs, fs;
+  const std::vector<double> v = f.read_doubles(group + "/vertices", &vs);
+  const std::vector<std::int32_t> fc = f.read_int32(group + "/faces", &fs);
+  if (vs.size() != 2 || vs[1] != 3 || fs.size() != 2 || fs[1] != 3) {
+    throw InputError(file, group + "/vertices or " + group + "/faces has the wrong shape");
+  }
+  mesh::TriMesh m;
+  m.vertices = Eigen::Map<const mesh::Vertices>(v.data(), static_cast<Eigen::Index>(vs[0]), 3);
+  m.faces = Eigen::Map<const mesh::Faces>(fc.data(), static_cast<Eigen::Index>(fs[0]), 3);
+  if ((m.faces.array() < 0).any() || (m.faces.array() >= static_cast<std::int32_t>(m.num_vertices())).any() || !m.vertices.allFinite()) {
+    throw InputError(file, group + "/faces indexes outside " + group + "/vertices, or a vertex is not finite");
+  }
+  if (mesh::mesh_digest(m) != digest) throw InputError(file, "the mesh stored at " + group + " does not match its digest (corrupt file)");
+  return m;
+}
+
 }  // namespace
 
 void save_body_file(const std::filesystem::path& path, const BodyParameters& p, const SurfaceData& d,
@@ -73,15 +97,13 @@ void save_body_file(const std::filesystem::path& path, const BodyParameters& p, 
     f.set_attribute("/body", "source_file", p.source_file);
     f.set_attribute("/body", "source_digest", p.source_digest);
     f.set_attribute("/body", "units", p.units_line);
-    f.write("/body/vertices", d.mesh.vertices.data(), {static_cast<std::uint64_t>(d.mesh.num_vertices()), 3});
-    f.write("/body/faces", d.mesh.faces.data(), {static_cast<std::uint64_t>(d.mesh.num_faces()), 3});
+    write_mesh(f, "/body", d.mesh);
     if (gravity) {
       f.create_group("/gravity");
       f.create_group("/gravity/mesh");
       f.set_attribute("/body", "gravity_digest", p.gravity_digest);
       f.set_attribute("/body", "gravity_faces", p.gravity_faces);
-      f.write("/gravity/mesh/vertices", gravity->mesh.vertices.data(), {static_cast<std::uint64_t>(gravity->mesh.num_vertices()), 3});
-      f.write("/gravity/mesh/faces", gravity->mesh.faces.data(), {static_cast<std::uint64_t>(gravity->mesh.num_faces()), 3});
+      write_mesh(f, "/gravity/mesh", gravity->mesh);
       const dynamics::GravityMeshError& e = gravity->error;
       f.set_attribute("/gravity/mesh", "compared_points", static_cast<std::int64_t>(e.points));
       f.set_attribute("/gravity/mesh", "compared_height_m", e.height_m);
@@ -154,18 +176,9 @@ BodyFile load_body_file(const std::filesystem::path& path) {
   p.source_file = f.string_attribute("/body", "source_file").value_or("");
   p.source_digest = f.string_attribute("/body", "source_digest").value_or("");
   p.units_line = f.string_attribute("/body", "units").value_or("");
-  std::vector<std::uint64_t> vs, fs;
-  const std::vector<double> v = f.read_doubles("/body/vertices", &vs);
-  const std::vector<std::int32_t> fc = f.read_int32("/body/faces", &fs);
-  if (vs.size() != 2 || vs[1] != 3 || fs.size() != 2 || fs[1] != 3) throw InputError(name, "/body/vertices or /body/faces has the wrong shape");
   SurfaceData& d = b.data;
-  d.mesh.vertices = Eigen::Map<const mesh::Vertices>(v.data(), static_cast<Eigen::Index>(vs[0]), 3);
-  d.mesh.faces = Eigen::Map<const mesh::Faces>(fc.data(), static_cast<Eigen::Index>(fs[0]), 3);
+  d.mesh = read_mesh(f, "/body", p.source_digest, name);
   const Eigen::Index n = d.mesh.num_vertices();
-  if ((d.mesh.faces.array() < 0).any() || (d.mesh.faces.array() >= static_cast<std::int32_t>(n)).any() || !d.mesh.vertices.allFinite()) {
-    throw InputError(name, "/body/faces indexes outside /body/vertices, or a vertex is not finite");
-  }
-  if (mesh::mesh_digest(d.mesh) != p.source_digest) throw InputError(name, "the stored mesh does not match its digest (corrupt file)");
   d.slope.normal = read_matrix(f, "/surface/vertex_normals", n, name, 3);
   d.slope.g_eff = read_matrix(f, "/surface/g_eff", n, name, 3);
   d.slope.geopotential = read_matrix(f, "/surface/geopotential", n, name, 1).col(0);
@@ -201,17 +214,9 @@ BodyFile load_body_file(const std::filesystem::path& path) {
   p.gravity_digest = f.string_attribute("/body", "gravity_digest").value_or("");
   p.gravity_faces = f.int_attribute("/body", "gravity_faces").value_or(0);
   if (!p.gravity_digest.empty()) {
-    std::vector<std::uint64_t> gvs, gfs;
-    const std::vector<double> gv = f.read_doubles("/gravity/mesh/vertices", &gvs);
-    const std::vector<std::int32_t> gf = f.read_int32("/gravity/mesh/faces", &gfs);
-    if (gvs.size() != 2 || gvs[1] != 3 || gfs.size() != 2 || gfs[1] != 3) throw InputError(name, "/gravity/mesh has the wrong shape");
     GravityMesh g;
-    g.mesh.vertices = Eigen::Map<const mesh::Vertices>(gv.data(), static_cast<Eigen::Index>(gvs[0]), 3);
-    g.mesh.faces = Eigen::Map<const mesh::Faces>(gf.data(), static_cast<Eigen::Index>(gfs[0]), 3);
-    if ((g.mesh.faces.array() < 0).any() || (g.mesh.faces.array() >= static_cast<std::int32_t>(g.mesh.num_vertices())).any() ||
-        !g.mesh.vertices.allFinite() || mesh::mesh_digest(g.mesh) != p.gravity_digest || g.mesh.num_faces() != p.gravity_faces) {
-      throw InputError(name, "the stored gravity mesh does not match its digest (corrupt file)");
-    }
+    g.mesh = read_mesh(f, "/gravity/mesh", p.gravity_digest, name);
+    if (g.mesh.num_faces() != p.gravity_faces) throw InputError(name, "/body gravity_faces does not match /gravity/mesh (corrupt file)");
     g.error.points = f.int_attribute("/gravity/mesh", "compared_points").value_or(0);
     g.error.height_m = f.double_attribute("/gravity/mesh", "compared_height_m").value_or(0.0);
     g.error.max_relative = f.double_attribute("/gravity/mesh", "max_relative_error").value_or(0.0);

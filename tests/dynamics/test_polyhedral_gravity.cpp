@@ -174,27 +174,34 @@ TEST(PolyhedralGravity, BatchesEqualSinglePointsBitForBit) {
   }
 }
 
-TEST(PolyhedralGravity, FacePatchesMatchThePerFaceSums) {
-  // The gathered patch (vectorized where the CPU allows; dynamics_scalar_kernel runs the portable
-  // loop) against the per-face loop: near the faces, on a face, on an edge and at a vertex, far.
+TEST(PolyhedralGravity, FacePatchesSumToTheFieldOnAndOffTheSurface) {
+  // Per-face potentials (vectorized where the CPU allows; dynamics_scalar_kernel runs the portable
+  // loop) against the edge/face Werner–Scheeres sums: all faces give U and g near the body, on a
+  // face, on an edge, at a vertex and far; a patch padded to a multiple of 8 plus the rest of the
+  // faces gives the same.
   HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell_q16_3072f.obj");
   const PolyhedralGravity g(mesh::load_mesh(path).mesh, 1900.0);
   const mesh::TriMesh& m = g.mesh();
-  std::vector<std::int32_t> some;
-  for (std::int32_t f = 5; f < static_cast<std::int32_t>(g.num_faces()); f += 37) some.push_back(f);  // 83: not a multiple of 8
-  const PolyhedralGravity::FacePatch patch = g.face_patch(some.data(), some.size());
-  EXPECT_EQ(patch.faces % 8, 0U);
+  std::vector<std::int32_t> all(g.num_faces()), some, rest;
+  std::iota(all.begin(), all.end(), 0);
+  for (const std::int32_t f : all) (f % 37 == 5 ? some : rest).push_back(f);  // 83 faces: not a multiple of 8
+  const PolyhedralGravity::FacePatch whole = g.face_patch(all.data(), all.size()), part = g.face_patch(some.data(), some.size()),
+                                     others = g.face_patch(rest.data(), rest.size());
+  EXPECT_EQ(part.faces % 8, 0U);
   const Eigen::Vector3d a = m.vertices.row(m.faces(5, 0)).transpose(), b = m.vertices.row(m.faces(5, 1)).transpose(),
                         c = m.vertices.row(m.faces(5, 2)).transpose();
   for (const Eigen::Vector3d& x : {Eigen::Vector3d(350, 20, -30), Eigen::Vector3d(10, 5, 3), Eigen::Vector3d((a + b + c) / 3.0),
                                    Eigen::Vector3d(0.5 * (a + b)), a, Eigen::Vector3d(a + 0.3 * (b - a) + Eigen::Vector3d(0.01, 0, 0))}) {
-    double u_loop = 0.0, u_patch = 0.0;
-    Eigen::Vector3d g_loop, g_patch;
-    g.face_potentials(x, some.data(), some.size(), u_loop, g_loop);
-    g.face_potentials(x, patch, u_patch, g_patch);
-    EXPECT_NEAR(u_patch, u_loop, 1e-12 * std::abs(u_loop) + 1e-18) << x.transpose();
-    EXPECT_LT((g_patch - g_loop).norm(), 1e-10 * g_loop.norm() + 1e-18) << x.transpose();
-    EXPECT_TRUE(std::isfinite(u_patch) && g_patch.allFinite());
+    const GravitySample s = g.evaluate(x);
+    double u = 0.0, u_part = 0.0, u_rest = 0.0;
+    Eigen::Vector3d grad, g_part, g_rest;
+    g.face_potentials(x, whole, u, grad);
+    EXPECT_NEAR(u, s.potential, 1e-11 * s.potential) << x.transpose();
+    EXPECT_LT((grad - s.acceleration).norm(), 1e-9 * s.acceleration.norm()) << x.transpose();
+    g.face_potentials(x, part, u_part, g_part);
+    g.face_potentials(x, others, u_rest, g_rest);
+    EXPECT_NEAR(u_part + u_rest, u, 1e-12 * std::abs(u)) << x.transpose();
+    EXPECT_LT((g_part + g_rest - grad).norm(), 1e-10 * grad.norm()) << x.transpose();
   }
   const std::int32_t bad = static_cast<std::int32_t>(g.num_faces());
   EXPECT_THROW((void)g.face_patch(&bad, 1), Error);

@@ -23,6 +23,17 @@ dynamics::CachedFieldOptions coarse_field() {
   return co;
 }
 
+/// Itokawa's physical parameters for the shape `m` read from `path`.
+BodyParameters itokawa_parameters(const std::filesystem::path& path, const mesh::TriMesh& m) {
+  BodyParameters p;
+  p.density_kg_m3 = 1900.0;
+  p.G = dynamics::kGravitationalConstant;
+  p.period_s = 12.1324 * 3600.0;
+  p.source_file = path.string();
+  p.source_digest = mesh::mesh_digest(m);
+  return p;
+}
+
 }  // namespace
 
 TEST(BodyFile, RoundTripsAndRefusesTampering) {
@@ -36,12 +47,7 @@ TEST(BodyFile, RoundTripsAndRefusesTampering) {
   StageTimings timings;
   const SurfaceData data = compute_surface_data(m, cached, dynamics::Rotation::from_period(12.1324 * 3600.0), so, &timings);
   EXPECT_EQ(timings.size(), 4u);
-  BodyParameters p;
-  p.density_kg_m3 = 1900.0;
-  p.G = exact.gravitational_constant();
-  p.period_s = 12.1324 * 3600.0;
-  p.source_file = path.string();
-  p.source_digest = mesh::mesh_digest(m);
+  const BodyParameters p = itokawa_parameters(path, m);
   hopnav::test::TempDir dir;
   const auto file = dir / "body.h5";
   save_body_file(file, p, data, &cached, timings);
@@ -96,11 +102,7 @@ TEST(BodyFile, CarriesASimplifiedGravityMesh) {
   SurfaceDataOptions so;
   so.spectral.count = 6;
   const SurfaceData data = compute_surface_data(m, cached, dynamics::Rotation::from_period(12.1324 * 3600.0), so);
-  BodyParameters p;
-  p.density_kg_m3 = 1900.0;
-  p.G = coarse.gravitational_constant();
-  p.period_s = 12.1324 * 3600.0;
-  p.source_digest = mesh::mesh_digest(m);
+  BodyParameters p = itokawa_parameters(path, m);
   hopnav::test::TempDir dir;
   const auto file = dir / "body.h5";
   EXPECT_THROW(save_body_file(file, p, data, &cached, {}, &g), Error);  // the digest must name the gravity mesh

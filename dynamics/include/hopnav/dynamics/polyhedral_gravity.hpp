@@ -57,6 +57,7 @@ class PolyhedralGravity final : public GravityField {
   /// height of the face plane above x, Φ_f the single-layer potential of the face), and its exact
   /// gradient. Summed over all faces these give U and g; each U_f is smooth away from its own face,
   /// which is what the cached field uses to split near and far parts. Units as potential_acceleration.
+  /// Gathers the faces on each call: for many points near one set of faces use face_patch().
   void face_potentials(const Eigen::Vector3d& x, const std::int32_t* faces, std::size_t count, double& potential,
                        Eigen::Vector3d& gradient) const;
 
@@ -68,8 +69,8 @@ class PolyhedralGravity final : public GravityField {
     std::vector<double> values;  ///< 24 arrays of `faces` values each
   };
   [[nodiscard]] FacePatch face_patch(const std::int32_t* faces, std::size_t count) const;
-  /// face_potentials() of the patch's faces at x [m] (the same sums, vectorized where the CPU
-  /// allows; equal to the per-face loop to rounding).
+  /// face_potentials() of the patch's faces at x [m] (eight faces per step where the CPU has
+  /// AVX-512, else one by one; the two agree to rounding).
   void face_potentials(const Eigen::Vector3d& x, const FacePatch& patch, double& potential,
                        Eigen::Vector3d& gradient) const;
 
