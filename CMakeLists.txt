@@ -15,7 +15,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 option(HOPNAV_WERROR "Treat compiler warnings as errors" OFF)
 option(HOPNAV_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(HOPNAV_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
-option(HOPNAV_FUZZ "Build only the libFuzzer targets of the hand-written parsers (clang)" OFF)
+option(HOPNAV_FUZZ "Build only the libraries, instrumented, and the libFuzzer targets of every reader (clang)" OFF)
 set(HOPNAV_SHAPES_DIR "${PROJECT_SOURCE_DIR}/../shared/shapes" CACHE PATH
   "Folder with the real shape models used by tests and benchmarks")
 
@@ -23,8 +23,11 @@ list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(HopnavWarnings)
 
 if(HOPNAV_FUZZ)
-  # The fuzz build compiles only the parsers, so it needs none of the heavy dependencies.
-  find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+  # The fuzz build (tests/fuzz/CMakeLists.txt): the readers' sources compiled again with the
+  # fuzzer's instrumentation, linked with the libraries of the normal build.
+  set(HOPNAV_BUILD_TESTS OFF)
+  set(HOPNAV_BUILD_BENCHMARKS OFF)
+  include(HopnavDependencies)
   add_subdirectory(tests/fuzz)
   return()
 endif()

@@ -6,3 +6,4 @@ target_compile_options(hopnav_warnings INTERFACE
 if(HOPNAV_WERROR)
   target_compile_options(hopnav_warnings INTERFACE $<$<CXX_COMPILER_ID:GNU,Clang>:-Werror>)
 endif()
+

@@ -17,11 +17,15 @@ add_library(hopnav_mesh STATIC
   src/distance.cpp
   src/field_ply.cpp
   src/file_io.cpp
+  src/format_checks.cpp
   src/generate.cpp
   src/hdf5_file.cpp
+  src/isolated.cpp
+  src/limits.cpp
   src/load.cpp
   src/mass_properties.cpp
   src/point_cloud.cpp
+  src/ply_format.cpp
   src/point_orientation.cpp
   src/remesh.cpp
   src/repair.cpp
@@ -35,7 +39,8 @@ target_include_directories(hopnav_mesh PUBLIC
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(hopnav_mesh
   PUBLIC Eigen3::Eigen
-  PRIVATE hopnav_warnings hopnav_mesh_cgal TBB::tbb assimp::assimp hopnav_pcl hopnav_hdf5)
+  PRIVATE hopnav_warnings hopnav_mesh_cgal TBB::tbb assimp::assimp hopnav_pcl hopnav_hdf5 $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
+# nlohmann_json is header-only: needed to build (glTF checks), not by users of the installed package.
 # CGAL uses TBB for its parallel algorithms only when told so.
 target_compile_definitions(hopnav_mesh PRIVATE CGAL_LINKED_WITH_TBB)
 

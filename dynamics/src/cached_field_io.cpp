@@ -1,5 +1,6 @@
 // Saving and loading the cached field's tables (HDF5, through mesh::H5File).
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "hopnav/dynamics/cached_field.hpp"
@@ -15,6 +16,36 @@ template <class T>
 std::vector<std::uint64_t> rows_of(const std::vector<T>& v, std::size_t width) {
   return {static_cast<std::uint64_t>(v.size() / width), static_cast<std::uint64_t>(width)};
 }
+/// The octree must be a tree that locate() can walk: each block of 8 entries reached at most once,
+/// from a root or from an earlier block (the builder appends children after their parent, so a
+/// link backwards or to itself can only come from a corrupt or crafted file, and would make
+/// locate() loop forever), and no block deeper than the stored depth (locate() uses one bit of the
+/// lattice index per level). Throws InputError naming `file`.
+void check_tree(const std::vector<std::int32_t>& roots, const std::vector<std::int32_t>& tree, int depth, const std::string& file,
+                const std::string& group) {
+  const std::size_t blocks = tree.size() / 8;
+  std::vector<std::uint8_t> level(blocks, 0);  // 0: not reached
+  for (const std::int32_t e : roots) {
+    if (e < 0) continue;
+    const auto b = static_cast<std::size_t>(e) / 8;
+    if (level[b] != 0) throw InputError(file, group + ": octree block " + std::to_string(b) + " is the child of two roots");
+    if (depth < 1) throw InputError(file, group + ": octree deeper than its stored depth " + std::to_string(depth));
+    level[b] = 1;
+  }
+  for (std::size_t b = 0; b < blocks; ++b) {
+    for (std::size_t c = 8 * b; c < 8 * b + 8; ++c) {
+      const std::int32_t e = tree[c];
+      if (e < 0) continue;
+      const auto child = static_cast<std::size_t>(e) / 8;
+      if (child <= b) throw InputError(file, group + ": octree block " + std::to_string(b) + " links back to block " + std::to_string(child) + " (a cycle)");
+      if (level[b] == 0) continue;  // unreachable: never walked
+      if (level[child] != 0) throw InputError(file, group + ": octree block " + std::to_string(child) + " has two parents");
+      if (level[b] >= depth) throw InputError(file, group + ": octree deeper than its stored depth " + std::to_string(depth));
+      level[child] = static_cast<std::uint8_t>(level[b] + 1);
+    }
+  }
+}
+
 }  // namespace
 
 void CachedField::save(mesh::H5File& file, const std::string& group) const {
@@ -84,6 +115,10 @@ CachedField CachedField::load(const mesh::H5File& file, const PolyhedralGravity&
   const auto dims = file.doubles_attribute(group, "root_dims");
   if (!origin || origin->size() != 3 || !dims || dims->size() != 3) fail(group + ": missing geometry attributes");
   f.origin_ = Eigen::Vector3d((*origin)[0], (*origin)[1], (*origin)[2]);
+  for (const double d : *dims) {
+    if (!(d >= 1.0 && d <= double{1 << 20}) || d != std::floor(d)) fail(group + ": corrupt root_dims");
+  }
+  if (!f.origin_.allFinite()) fail(group + ": corrupt origin_m");
   for (int a = 0; a < 3; ++a) f.dims_[static_cast<std::size_t>(a)] = static_cast<std::int32_t>((*dims)[static_cast<std::size_t>(a)]);
   f.cell_ = file.double_attribute(group, "lattice_step_m").value_or(0.0);
   f.root_ = file.double_attribute(group, "root_cell_m").value_or(0.0);
@@ -105,7 +140,7 @@ CachedField CachedField::load(const mesh::H5File& file, const PolyhedralGravity&
   f.stats_.surface_cell_m = f.options_.surface_cell_m;
   f.stats_.build_seconds = file.double_attribute(group, "build_seconds").value_or(0.0);
   f.stats_.kernel = file.string_attribute(group, "kernel").value_or("");
-  if (!(f.cell_ > 0.0) || !(f.root_ > 0.0) || f.depth_ < 0 || f.depth_ > 16 || f.options_.fit_degree < 2 ||
+  if (!(f.cell_ > 0.0) || !(f.root_ > 0.0) || !std::isfinite(f.cell_) || !std::isfinite(f.root_) || f.depth_ < 0 || f.depth_ > 16 || f.options_.fit_degree < 2 ||
       f.options_.fit_degree > 8 || f.dims_[0] <= 0 || f.dims_[1] <= 0 || f.dims_[2] <= 0) {
     fail(group + ": corrupt cached-field attributes");
   }
@@ -148,6 +183,14 @@ CachedField CachedField::load(const mesh::H5File& file, const PolyhedralGravity&
   for (std::size_t i = 0; ok && i < f.tree_.size(); ++i) ok = entry_ok(f.tree_[i]);
   for (std::size_t i = 0; ok && i < f.hermite_nodes_.size(); ++i) ok = f.hermite_nodes_[i] >= 0 && f.hermite_nodes_[i] < nodes;
   if (!ok) fail(group + ": corrupt cached-field tables");
+  check_tree(f.roots_, f.tree_, f.depth_, name, group);
+  auto finite = [](const std::vector<double>& v) {
+    return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+  };
+  if (!finite(f.hermite_uxyz_) || !finite(f.nodes_) || !finite(f.fits_) || !finite(f.far_coefficients_) || !f.far_centre_.allFinite() ||
+      !std::isfinite(f.far_radius_)) {
+    fail(group + ": the cached-field tables hold non-finite values");
+  }
   f.stats_.nodes = nodes;
   f.stats_.hermite_cells = hermite;
   f.stats_.fitted_cells = fits;

@@ -1,24 +1,32 @@
 #include "assimp_io.hpp"
 
+#include <assimp/BaseImporter.h>
 #include <assimp/Exporter.hpp>
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
 #include <memory>
+#include <set>
 
 #include "hopnav/mesh/error.hpp"
 
 namespace hopnav::mesh::detail {
 
-bool assimp_reads_extension(const std::string& ext) {
+TriMesh read_with_assimp(const std::filesystem::path& path, const std::string& ext,
+                         std::vector<std::string>& notes, bool& points_only) {
   Assimp::Importer importer;
-  return !ext.empty() && importer.IsExtensionSupported("." + ext);
-}
-
-TriMesh read_with_assimp(const std::filesystem::path& path, std::vector<std::string>& notes,
-                         bool& points_only) {
-  Assimp::Importer importer;
+  // assimp falls back to every importer whose signature check accepts the content when the
+  // extension's importer declines: keep only the importers of this extension.
+  for (std::size_t i = importer.GetImporterCount(); i-- > 0;) {
+    Assimp::BaseImporter* candidate = importer.GetImporter(i);
+    std::set<std::string> extensions;
+    candidate->GetExtensionList(extensions);
+    if (extensions.count(ext) == 0) {
+      importer.UnregisterLoader(candidate);
+      delete candidate;  // no longer owned by the importer
+    }
+  }
   // No joining or cleaning here: hopnav welds and validates itself so that it can report what
   // it changed. ValidateDataStructure rejects out-of-range indices.
   const unsigned flags = aiProcess_Triangulate | aiProcess_PreTransformVertices |

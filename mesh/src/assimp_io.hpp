@@ -8,13 +8,13 @@
 
 namespace hopnav::mesh::detail {
 
-/// True when assimp has an importer for this extension (without the dot, lower case).
-bool assimp_reads_extension(const std::string& ext);
-
-/// Triangles of every mesh in the file, node transforms applied, in file units. Point and line
-/// primitives are skipped; `points_only` is set when the file has points but no triangles.
-TriMesh read_with_assimp(const std::filesystem::path& path, std::vector<std::string>& notes,
-                         bool& points_only);
+/// Triangles of every mesh in the file, node transforms applied, in file units, read by assimp's
+/// importers for extension `ext` only (so that no other importer ever guesses at the content).
+/// Point and line primitives are skipped; `points_only` is set when the file has points but no
+/// triangles. Called inside run_isolated (load.cpp): assimp may abort on what the format checks
+/// did not catch.
+TriMesh read_with_assimp(const std::filesystem::path& path, const std::string& ext,
+                         std::vector<std::string>& notes, bool& points_only);
 
 /// Encodes `mesh` with an assimp exporter ("objnomtl", "plyb", "stlb"); returns the file bytes.
 std::string encode_with_assimp(const TriMesh& mesh, const std::string& format_id,

@@ -15,6 +15,7 @@
 #include <system_error>
 
 #include "hopnav/mesh/error.hpp"
+#include "hopnav/mesh/limits.hpp"
 
 namespace hopnav::mesh {
 
@@ -39,6 +40,7 @@ std::string read_file(const fs::path& path, std::uintmax_t max_bytes) {
     throw InputError(name, "file of " + std::to_string(size) + " bytes exceeds the limit of " +
                                std::to_string(max_bytes) + " bytes");
   }
+  check_input_allocation(name, size, "reading the whole file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(name, std::string("cannot open: ") + std::strerror(errno));
   std::string bytes(static_cast<std::size_t>(size), '\0');

@@ -3,9 +3,11 @@
 
 #include <hdf5.h>
 
+#include <filesystem>
 #include <mutex>
 
 #include "hopnav/mesh/error.hpp"
+#include "hopnav/mesh/limits.hpp"
 
 namespace hopnav::mesh {
 
@@ -151,6 +153,25 @@ void write_dataset(const H5File::Impl& impl, const std::string& name, const T* d
   }
 }
 
+/// A dataset's declared size must be backed by the file before anything is allocated for it:
+/// an uncompressed dataset stores every byte it declares; a compressed one can be at most 1032
+/// times smaller (deflate's limit), plus chunk overhead; neither can be larger than the file.
+void check_stored_size(const H5File::Impl& impl, const std::string& name, hid_t set, hid_t type, std::uint64_t count) {
+  const std::uint64_t declared = saturating_mul(count, H5Tget_size(type));
+  if (declared == 0) return;
+  const auto stored = static_cast<std::uint64_t>(H5Dget_storage_size(set));
+  std::error_code ec;
+  const auto file_bytes = static_cast<std::uint64_t>(std::filesystem::file_size(impl.path, ec));
+  Handle plist(H5Dget_create_plist(set), H5Pclose);
+  const int filters = plist.valid() ? H5Pget_nfilters(plist.get()) : -1;
+  if (filters < 0) impl.fail("dataset " + name + " has an unreadable layout (corrupt file?)");
+  const bool backed = filters == 0 ? stored >= declared : saturating_mul(stored, 1032) + 65536 >= declared;
+  if (!backed || (!ec && stored > file_bytes)) {
+    impl.fail("dataset " + name + " declares " + std::to_string(declared) + " bytes but the file holds " + std::to_string(stored) +
+              " for it (truncated or corrupt file)");
+  }
+}
+
 template <class T>
 std::vector<T> read_dataset(const H5File::Impl& impl, const std::string& name, std::vector<std::uint64_t>* shape_out) {
   std::lock_guard lock(h5_lock());
@@ -165,8 +186,9 @@ std::vector<T> read_dataset(const H5File::Impl& impl, const std::string& name, s
   std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
   H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr);
   std::uint64_t count = 1;
-  for (auto d : dims) count *= d;
-  if (count > (std::uint64_t{1} << 36)) impl.fail("dataset " + name + " is implausibly large");
+  for (auto d : dims) count = saturating_mul(count, d);
+  check_stored_size(impl, name, set.get(), type.get(), count);
+  check_input_allocation(impl.path.string(), saturating_mul(count, sizeof(T)), "dataset " + name);
   std::vector<T> out(static_cast<std::size_t>(count));
   if (count > 0 && H5Dread(set.get(), native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0) {
     impl.fail("cannot read dataset " + name + " (corrupt file?)");

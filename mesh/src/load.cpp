@@ -1,11 +1,14 @@
 #include "hopnav/mesh/load.hpp"
 
 #include <array>
+#include <cctype>
 #include <cstring>
 #include <cmath>
 #include <sstream>
 
 #include "assimp_io.hpp"
+#include "format_checks.hpp"
+#include "isolated.hpp"
 #include "hopnav/mesh/error.hpp"
 #include "hopnav/mesh/file_io.hpp"
 #include "hopnav/mesh/parsers.hpp"
@@ -92,6 +95,46 @@ bool looks_binary(std::string_view text) {
   return false;
 }
 
+/// A file of one of the formats assimp reads for hopnav: checked first (format_checks.hpp), then
+/// read by assimp in a child process; a PLY assimp declines goes to PCL's reader the same way.
+TriMesh read_assimp_format(const fs::path& path, const std::string& ext, const std::string& text, ParseNotes& notes,
+                           std::string& format) {
+  const std::string name = path.string();
+  detail::check_before_assimp(ext, text, name);
+  std::string upper = ext;
+  for (char& c : upper) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  bool points_only = false;
+  TriMesh mesh;
+  format = ext + " (assimp)";
+  try {
+    const std::string reply = detail::run_isolated(name, text.size(), "assimp's " + upper + " importer", [&] {
+      std::vector<std::string> child_notes;
+      bool child_points = false;
+      const TriMesh m = detail::read_with_assimp(path, ext, child_notes, child_points);
+      return detail::pack_mesh(m, child_notes, child_points);
+    });
+    mesh = detail::unpack_mesh(reply, notes, points_only);
+  } catch (const InputError& e) {
+    // assimp's PLY reader has data-dependent bugs (e.g. a first byte 0x0a after the header);
+    // PCL reads PLY polygon meshes independently.
+    if (ext != "ply") throw;
+    const std::string reply = detail::run_isolated(name, text.size(), "PCL's PLY reader", [&] {
+      auto read = read_ply_with_pcl(path);
+      if (!read) throw InputError(name, e.problem());
+      return detail::pack_mesh(*read, {}, false);
+    });
+    bool unused = false;
+    mesh = detail::unpack_mesh(reply, notes, unused);
+    notes.push_back(std::string("read with PCL's PLY reader (assimp: ") + e.problem() + ")");
+    format = "ply (pcl)";
+  }
+  if (points_only) {
+    throw InputError(name, "has " + std::to_string(mesh.num_vertices()) +
+                               " points but no faces: a point cloud (reconstruct a surface with `hopnav convert`)");
+  }
+  return mesh;
+}
+
 }  // namespace
 
 LoadedMesh load_mesh(const fs::path& path, const LoadOptions& options) {
@@ -113,12 +156,10 @@ LoadedMesh load_mesh(const fs::path& path, const LoadOptions& options) {
     Format format = Format::unknown;
     if (ext == "icq") {
       format = Format::icq;
-    } else if (ext == "tab" || ext == "txt" || ext == "dat" || ext == "plt" || ext == "shape" ||
-               ext.empty() || !detail::assimp_reads_extension(ext)) {
-      format = looks_binary(text) ? Format::unknown : sniff(text);
-      if (format == Format::unknown && detail::assimp_reads_extension(ext)) format = Format::assimp;
-    } else {
+    } else if (detail::is_assimp_format(ext)) {
       format = Format::assimp;
+    } else if (!looks_binary(text)) {
+      format = sniff(text);
     }
     switch (format) {
       case Format::pds_tab:
@@ -133,39 +174,17 @@ LoadedMesh load_mesh(const fs::path& path, const LoadOptions& options) {
         out.mesh = parse_icq(text, name, notes);
         out.format = "icq";
         break;
-      case Format::assimp: {
-        if (is_point_cloud_file(path)) {
-          throw InputError(name, "declares points but no faces: a point cloud (reconstruct a surface "
-                                 "with `hopnav convert`)");
-        }
-        bool points_only = false;
-        try {
-          out.mesh = detail::read_with_assimp(path, notes, points_only);
-        } catch (const InputError& e) {
-          // assimp's PLY reader has data-dependent bugs (e.g. a first byte 0x0a after the header);
-          // PCL reads PLY polygon meshes independently.
-          if (ext != "ply") throw;
-          auto read = read_ply_with_pcl(path);
-          if (!read) throw;
-          out.mesh = std::move(*read);
-          notes.push_back(std::string("read with PCL's PLY reader (assimp: ") + e.problem() + ")");
-          out.format = "ply (pcl)";
-          break;
-        }
-        if (points_only) {
-          throw InputError(name, "has " + std::to_string(out.mesh.num_vertices()) +
-                                     " points but no faces: a point cloud (reconstruct a surface "
-                                     "with `hopnav convert`)");
-        }
-        out.format = ext + " (assimp)";
+      case Format::assimp:
+        out.mesh = read_assimp_format(path, ext, text, notes, out.format);
         break;
-      }
       case Format::tetgen:
       case Format::unknown:
         throw InputError(name, "unrecognized shape format" +
                                    (ext.empty() ? std::string(" (no extension)")
                                                 : " for extension '." + ext + "'") +
-                                   (looks_binary(text) ? " (binary content)" : ""));
+                                   (looks_binary(text) ? " (binary content)" : "") + "; hopnav reads " +
+                                   detail::assimp_format_list() +
+                                   ", PDS .tab, plate (nv nf), TetGen .node/.face and ICQ");
     }
   }
   TriMesh& mesh = out.mesh;

@@ -11,6 +11,7 @@
 #include <pcl/point_types.h>
 #include <pcl/surface/poisson.h>
 
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -18,8 +19,11 @@
 
 #include "hopnav/mesh/error.hpp"
 #include "hopnav/mesh/file_io.hpp"
+#include "hopnav/mesh/limits.hpp"
 #include "hopnav/mesh/repair.hpp"
 #include "hopnav/mesh/validate.hpp"
+#include "isolated.hpp"
+#include "ply_format.hpp"
 #include "point_orientation.hpp"
 
 namespace hopnav::mesh {
@@ -27,19 +31,6 @@ namespace hopnav::mesh {
 namespace {
 
 void quiet_pcl() { pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS); }
-
-/// Counts "element vertex" / "element face" in a PLY header without reading the body.
-bool ply_has_no_faces(const std::string& head) {
-  if (head.rfind("ply", 0) != 0) return false;
-  const std::size_t end = head.find("end_header");
-  const std::string header = head.substr(0, end);
-  const std::size_t face = header.find("element face");
-  if (face == std::string::npos) return header.find("element vertex") != std::string::npos;
-  std::istringstream line(header.substr(face + 12, header.find('\n', face) - face - 12));
-  long long count = -1;
-  line >> count;
-  return count == 0;
-}
 
 /// PCL 1.13's PCD reader crashes on some malformed headers, so the header is checked here first:
 /// the fields PCL relies on must be present and consistent, and the declared points must fit in
@@ -98,6 +89,25 @@ void check_pcd_header(const std::filesystem::path& path) {
   if (data != "ascii" && data != "binary" && data != "binary_compressed") {
     throw InputError(name, "PCD header: unknown DATA kind '" + data + "'");
   }
+  // PCL sizes its buffers by the header (a compressed body can claim anything).
+  check_input_allocation(name, saturating_mul(saturating_mul(static_cast<std::uint64_t>(points), std::max<std::size_t>(row_bytes, 1)), 4),
+                         "reading the PCD's " + std::to_string(points) + " points");
+}
+
+/// A point-only PLY's body checked against its header before PCL reads it (ply_format.hpp).
+void check_ply_points(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  const std::string bytes = read_file(path);
+  const detail::PlyHeader header = detail::parse_ply_header(bytes, name);
+  const int v = header.find("vertex");
+  if (v < 0 || header.elements[static_cast<std::size_t>(v)].find("x") < 0) throw InputError(name, "the PLY has no vertex element with x, y, z");
+  detail::walk_ply_body(bytes, header, name, [](const detail::PlyValue&) {});
+  check_input_allocation(name, saturating_mul(header.elements[static_cast<std::size_t>(v)].count, 256), "reading the PLY's points");
+}
+
+std::string upper(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  return s;
 }
 
 }  // namespace
@@ -107,12 +117,12 @@ bool is_point_cloud_file(const std::filesystem::path& path) {
   if (ext == "pcd") return true;
   if (ext != "ply") return false;
   std::ifstream in(path, std::ios::binary);
-  std::string head(4096, '\0');
+  std::string head(1u << 16, '\0');
   in.read(head.data(), static_cast<std::streamsize>(head.size()));
   head.resize(static_cast<std::size_t>(in.gcount()));
   try {
-    return ply_has_no_faces(head);
-  } catch (const std::exception&) {
+    return detail::ply_is_point_cloud(detail::parse_ply_header(head, path.string()));
+  } catch (const InputError&) {
     return false;
   }
 }
@@ -122,40 +132,52 @@ LoadedPointCloud load_point_cloud(const std::filesystem::path& path, const LoadO
   const std::string name = path.string();
   require_regular_file(path);
   const std::string ext = lower_extension(path);
-  pcl::PCLPointCloud2 blob;
-  int status = -1;
-  try {
-    if (ext == "pcd") {
-      check_pcd_header(path);
-      pcl::PCDReader reader;
-      status = reader.read(name, blob);
-    } else if (ext == "ply") {
-      pcl::PLYReader reader;
-      status = reader.read(name, blob);
-    } else {
-      throw InputError(name, "not a point-cloud format (use .pcd or a point-only .ply)");
-    }
-  } catch (const InputError&) {
-    throw;
-  } catch (const std::exception& e) {
-    throw InputError(name, std::string("cannot read point cloud: ") + e.what());
+  if (ext == "pcd") {
+    check_pcd_header(path);
+  } else if (ext == "ply") {
+    check_ply_points(path);
+  } else {
+    throw InputError(name, "not a point-cloud format (use .pcd or a point-only .ply)");
   }
-  if (status < 0) throw InputError(name, "cannot read point cloud (malformed " + ext + " file)");
-  bool has_xyz = false;
-  for (const auto& field : blob.fields) has_xyz |= field.name == "x";
-  if (!has_xyz) throw InputError(name, "the point cloud has no x, y, z fields");
-  pcl::PointCloud<pcl::PointXYZ> cloud;
-  pcl::fromPCLPointCloud2(blob, cloud);
-  if (cloud.empty()) throw InputError(name, "the point cloud holds no points");
-  LoadedPointCloud out;
-  out.format = ext + " (pcl)";
-  out.points.resize(static_cast<Eigen::Index>(cloud.size()), 3);
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    const auto& p = cloud[i];
-    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
-      throw InputError(name, "point " + std::to_string(i) + " has a non-finite coordinate");
+  std::error_code ec;
+  const auto bytes = static_cast<std::uint64_t>(std::filesystem::file_size(path, ec));
+  // PCL's readers crash on some malformed files that pass the checks above (PCL 1.13): they run
+  // in a child process (isolated.hpp).
+  const std::string reply = detail::run_isolated(name, bytes, "PCL's " + upper(ext) + " reader", [&] {
+    pcl::PCLPointCloud2 blob;
+    int status = -1;
+    try {
+      if (ext == "pcd") {
+        pcl::PCDReader reader;
+        status = reader.read(name, blob);
+      } else {
+        pcl::PLYReader reader;
+        status = reader.read(name, blob);
+      }
+    } catch (const std::exception& e) {
+      throw InputError(name, std::string("cannot read point cloud: ") + e.what());
     }
-    out.points.row(static_cast<Eigen::Index>(i)) << p.x, p.y, p.z;
+    if (status < 0) throw InputError(name, "cannot read point cloud (malformed " + ext + " file)");
+    bool has_xyz = false;
+    for (const auto& field : blob.fields) has_xyz |= field.name == "x";
+    if (!has_xyz) throw InputError(name, "the point cloud has no x, y, z fields");
+    pcl::PointCloud<pcl::PointXYZ> cloud;
+    pcl::fromPCLPointCloud2(blob, cloud);
+    TriMesh points;
+    points.vertices.resize(static_cast<Eigen::Index>(cloud.size()), 3);
+    for (std::size_t i = 0; i < cloud.size(); ++i) {
+      points.vertices.row(static_cast<Eigen::Index>(i)) << cloud[i].x, cloud[i].y, cloud[i].z;
+    }
+    return detail::pack_mesh(points, {}, false);
+  });
+  std::vector<std::string> unused_notes;
+  bool unused = false;
+  LoadedPointCloud out;
+  out.points = detail::unpack_mesh(reply, unused_notes, unused).vertices;
+  if (out.points.rows() == 0) throw InputError(name, "the point cloud holds no points");
+  out.format = ext + " (pcl)";
+  for (Eigen::Index i = 0; i < out.points.rows(); ++i) {
+    if (!out.points.row(i).allFinite()) throw InputError(name, "point " + std::to_string(i) + " has a non-finite coordinate");
   }
   const Eigen::RowVector3d extent = out.points.colwise().maxCoeff() - out.points.colwise().minCoeff();
   out.units = choose_units(extent.maxCoeff(), options);

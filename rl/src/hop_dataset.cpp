@@ -309,6 +309,19 @@ bool run_sampling(const dynamics::HopSimulator& sim, const surface_features::Sur
 
 HopSamples read_samples(const std::filesystem::path& path) { return read_sample_file(path); }
 
+ActionGrid checked_action_grid(std::int64_t headings, std::int64_t speeds, double v_min_m_s, double v_max_m_s, const std::string& file) {
+  if (headings < 1 || headings > 360 || speeds < 1 || speeds > 1000 || !std::isfinite(v_min_m_s) || !std::isfinite(v_max_m_s) || v_min_m_s < 0.0 ||
+      v_min_m_s > v_max_m_s) {
+    throw InputError(file, "bad action grid attributes (headings 1-360, speeds 1-1000, 0 <= v_min <= v_max)");
+  }
+  ActionGrid grid;
+  grid.headings = static_cast<int>(headings);
+  grid.speeds = static_cast<int>(speeds);
+  grid.v_min_m_s = v_min_m_s;
+  grid.v_max_m_s = v_max_m_s;
+  return grid;
+}
+
 SampleFileInfo read_sample_info(const std::filesystem::path& path) {
   const std::string file = path.string();
   const mesh::H5File f(path, mesh::H5File::Mode::read);
@@ -317,14 +330,11 @@ SampleFileInfo read_sample_info(const std::filesystem::path& path) {
              count = f.int_attribute("/", "count");
   const auto v_min = f.double_attribute("/", "v_min_m_s"), v_max = f.double_attribute("/", "v_max_m_s");
   const auto digest = f.string_attribute("/", "body_digest");
-  if (!headings || !speeds || !seed || !count || !v_min || !v_max || !digest || *headings < 1 || *speeds < 1) {
+  if (!headings || !speeds || !seed || !count || !v_min || !v_max || !digest) {
     throw InputError(file, "sample file lacks its action grid, seed or body digest (not written by a complete run)");
   }
   SampleFileInfo info;
-  info.grid.headings = static_cast<int>(*headings);
-  info.grid.speeds = static_cast<int>(*speeds);
-  info.grid.v_min_m_s = *v_min;
-  info.grid.v_max_m_s = *v_max;
+  info.grid = checked_action_grid(*headings, *speeds, *v_min, *v_max, file);
   info.seed = static_cast<std::uint64_t>(*seed);
   info.count = *count;
   info.body_digest = *digest;

@@ -134,10 +134,7 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
   p.transitions = integer("transitions");
   p.features = text("features");
   p.feature_names = split(text("feature_names"));
-  p.grid.headings = static_cast<int>(integer("headings"));
-  p.grid.speeds = static_cast<int>(integer("speeds"));
-  p.grid.v_min_m_s = number("v_min_m_s");
-  p.grid.v_max_m_s = number("v_max_m_s");
+  p.grid = checked_action_grid(integer("headings"), integer("speeds"), number("v_min_m_s"), number("v_max_m_s"), name);
   p.gamma = number("gamma");
   p.t_max_s = number("t_max_s");
   p.fqi.ridge = number("fqi_ridge");
@@ -146,10 +143,6 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
   p.fqi.holdout_fraction = number("fqi_holdout");
   p.fqi.goal_radial_init = text("fqi_init") == "goal-radial";
   p.converged = integer("converged") != 0;
-  if (p.grid.headings < 1 || p.grid.headings > 360 || p.grid.speeds < 1 || p.grid.speeds > 1000 || !std::isfinite(p.grid.v_min_m_s) ||
-      !std::isfinite(p.grid.v_max_m_s) || p.grid.v_min_m_s < 0.0 || p.grid.v_min_m_s > p.grid.v_max_m_s) {
-    throw InputError(name, "bad action grid attributes");
-  }
   if (!(p.gamma > 0.0 && p.gamma < 1.0) || !(p.t_max_s > 0.0)) throw InputError(name, "bad gamma or t_max_s");
   const auto site_values = f.doubles_attribute("/", "sites_xyz_radius");
   if (!site_values) throw InputError(name, "missing attribute sites_xyz_radius");
@@ -191,7 +184,9 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
   const std::vector<double> cand = f.read_doubles("/selection/features_iterations_train_holdout", &shape);
   if (cand.size() != 4 * specs.size()) throw InputError(name, "/selection does not match its specs");
   for (std::size_t i = 0; i < specs.size(); ++i) {
-    p.candidates.push_back({specs[i], static_cast<int>(cand[4 * i]), static_cast<int>(cand[4 * i + 1]), cand[4 * i + 2], cand[4 * i + 3]});
+    const double count = cand[4 * i], iterations = cand[4 * i + 1];
+    if (!(count >= 0.0 && count <= 1e9 && iterations >= 0.0 && iterations <= 1e9)) throw InputError(name, "/selection holds a bad feature count or iteration count");
+    p.candidates.push_back({specs[i], static_cast<int>(count), static_cast<int>(iterations), cand[4 * i + 2], cand[4 * i + 3]});
   }
   const std::vector<std::int32_t> best = f.read_int32("/table/best_action");
   const std::vector<double> value = f.read_doubles("/table/value");

@@ -188,9 +188,10 @@ std::vector<std::string> scenario_names(const std::filesystem::path& file) {
 
 Scenario load_scenario(const std::string& reference) {
   std::string path = reference, name;
+  std::error_code exists_error;  // a name too long for the file system is simply not a file
   // FILE:NAME, unless the colon belongs to the path (no scenario name contains '/').
   if (const auto colon = reference.rfind(':'); colon != std::string::npos && reference.find('/', colon) == std::string::npos &&
-                                               !std::filesystem::exists(reference)) {
+                                               !std::filesystem::exists(reference, exists_error)) {
     path = reference.substr(0, colon);
     name = reference.substr(colon + 1);
   }

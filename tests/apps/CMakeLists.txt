@@ -36,3 +36,11 @@ if(hopnav_python)
   add_test(NAME demo_quick COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/demo_quick.sh $<TARGET_FILE:hopnav> ${hopnav_python})
   set_tests_properties(demo_quick PROPERTIES LABELS apps TIMEOUT 300)
 endif()
+
+# The hostile corpus (tests/hostile): every bad file refused by the CLI with one line, exit 1,
+# nothing written, shape files within 1 s + 1 s per 100 MB (about 20 s).
+if(hopnav_python)
+  add_test(NAME hostile_inputs
+    COMMAND ${hopnav_python} ${PROJECT_SOURCE_DIR}/tests/hostile/run_hostile.py $<TARGET_FILE:hopnav> "${HOPNAV_SHAPES_DIR}")
+  set_tests_properties(hostile_inputs PROPERTIES LABELS "apps;robustness" TIMEOUT 300)
+endif()

@@ -6,6 +6,7 @@ add_executable(mesh_tests
   test_point_cloud.cpp
   test_random.cpp
   test_remesh.cpp
+  test_robustness.cpp
   test_surface_sampling.cpp
   test_textured_export.cpp
   test_validate_repair.cpp)

@@ -58,7 +58,7 @@ TEST(BadInput, BinaryGarbage) {
   std::string bytes(4096, '\0');
   for (char& c : bytes) c = static_cast<char>(gen() & 0xff);
   expect_error(d.write("garbage.tab", bytes), "binary content");
-  expect_error(d.write("garbage.obj", bytes), "cannot read");
+  expect_error(d.write("garbage.obj", bytes), "control character");
 }
 
 TEST(BadInput, TruncatedFile) {
@@ -160,8 +160,8 @@ TEST(BadInput, HugeCountsInHeader) {
 
 TEST(BadInput, WrongExtension) {
   TempDir d;
-  // PDS text under a PLY name: assimp's PLY reader refuses it.
-  expect_error(d.write("table.ply", box_tab()), "cannot read");
+  // PDS text under a PLY name: refused before assimp sees it.
+  expect_error(d.write("table.ply", box_tab()), "not a PLY file");
   // An unknown extension whose content is not a known table.
   expect_error(d.write("shape.xyz", "hello world\n"), "unrecognized shape format for extension '.xyz'");
 }

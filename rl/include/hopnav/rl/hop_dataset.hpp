@@ -27,6 +27,10 @@ struct ActionGrid {
   }
 };
 
+/// The action grid a file declares, checked before use: 1-360 headings, 1-1000 speeds (the CLI's
+/// own limits), 0 ≤ v_min ≤ v_max finite [m/s]. Throws InputError naming `file` otherwise.
+ActionGrid checked_action_grid(std::int64_t headings, std::int64_t speeds, double v_min_m_s, double v_max_m_s, const std::string& file);
+
 /// Speeds from 5 % to 80 % of the body's mean surface escape speed √(2 U_eff) (from the vertex
 /// geopotential): slow hops that stay local up to fast ones that cross the body.
 ActionGrid default_action_grid(const surface_features::SurfaceData& data, int headings = 8, int speeds = 10);
