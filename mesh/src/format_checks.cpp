@@ -489,6 +489,13 @@ class GltfCheck {
         }
         if (!attributes->contains("POSITION")) fail(pw + " has no POSITION attribute");
         const std::int64_t indices = reference(prim, "indices", "accessors", pw);
+        // Enough corners for the mode (assimp sizes its faces as count - 2 for strips and fans:
+        // a count below 3 wraps around to 2^32 faces).
+        const std::int64_t corners = indices >= 0 ? accessor_count_[static_cast<std::size_t>(indices)] : vertices;
+        const std::int64_t least = mode == 0 ? 1 : mode <= 3 ? 2 : 3;
+        if (corners < least || (mode == 4 && corners % 3 != 0) || (mode == 1 && corners % 2 != 0)) {
+          fail(pw + ": " + std::to_string(corners) + " corners do not make primitives of mode " + std::to_string(mode));
+        }
         if (indices >= 0) {
           const auto k = static_cast<std::size_t>(indices);
           if (accessor_type_[k] != "SCALAR" || (accessor_component_[k] != 5121 && accessor_component_[k] != 5123 && accessor_component_[k] != 5125)) {

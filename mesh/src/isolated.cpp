@@ -196,7 +196,10 @@ std::string run_isolated(const std::string& file, std::uint64_t file_bytes, cons
   switch (reply[0]) {
     case 'R': return reply.substr(1);
     case 'E': throw InputError(file, reply.substr(1));
-    case 'M': check_input_allocation(file, UINT64_MAX, reader); break;
+    case 'M':
+      throw InputError(file, reader + " ran out of memory within the input memory limit of " + format_bytes(limit) +
+                                 " (a malformed file can claim any size; for a genuine large file raise --max-input-memory or "
+                                 "HOPNAV_MAX_INPUT_MEMORY)");
     default: break;
   }
   throw InternalError(file + ": " + reader + ": " + reply.substr(1));

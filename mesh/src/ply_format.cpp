@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstring>
@@ -116,8 +117,18 @@ PlyHeader parse_ply_header(std::string_view bytes, const std::string& file) {
   if (const std::size_t at = find_control_character(bytes.substr(0, header_end)); at != std::string_view::npos) {
     fail("PLY header: control character at byte " + std::to_string(at));
   }
+  for (std::size_t i = 0; i < header_end; ++i) {
+    if (static_cast<unsigned char>(bytes[i]) > 126) fail("PLY header: a byte that is not ASCII at byte " + std::to_string(i));
+  }
+  // Element and property names are identifiers: assimp and PCL recognize elements by prefix and
+  // would read other names differently from this check.
+  auto identifier = [](std::string_view n) {
+    if (n.empty() || std::isdigit(static_cast<unsigned char>(n[0]))) return false;
+    return std::all_of(n.begin(), n.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; });
+  };
   PlyHeader h;
   bool format_seen = false;
+  std::size_t line_number = 0;
   std::size_t pos = 0;
   std::vector<std::string_view> tokens;
   while (true) {
@@ -128,9 +139,17 @@ PlyHeader parse_ply_header(std::string_view bytes, const std::string& file) {
     pos = end + 1;
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     split_words(line, tokens);
-    if (tokens.empty()) continue;
+    ++line_number;
+    // "ply" first and only there, "format" next, no blank lines: PCL's and assimp's header
+    // parsers differ on anything looser.
+    if (tokens.empty()) fail("PLY header: blank line " + std::to_string(line_number));
     const std::string_view key = tokens[0];
-    if (key == "ply" || key == "comment" || key == "obj_info") continue;
+    if (line_number == 1) {
+      if (key != "ply" || tokens.size() != 1) fail("not a PLY file (it does not start with a 'ply' line)");
+      continue;
+    }
+    if (line_number == 2 && key != "format") fail("PLY header: the format line must follow 'ply'");
+    if (key == "comment" || key == "obj_info") continue;
     if (key == "end_header") {
       if (tokens.size() != 1) fail("PLY header: text after end_header");
       break;
@@ -142,11 +161,13 @@ PlyHeader parse_ply_header(std::string_view bytes, const std::string& file) {
       else if (tokens[1] == "binary_big_endian") h.encoding = PlyHeader::Encoding::binary_big_endian;
       else fail("PLY header: unknown format '" + printable(tokens[1]) + "'");
       if (tokens[2] != "1.0" && tokens[2] != "1") fail("PLY header: unsupported version '" + printable(tokens[2]) + "'");
+      if (format_seen) fail("PLY header: a second format line");
       format_seen = true;
     } else if (key == "element") {
       if (tokens.size() != 3) fail("PLY header: bad element line '" + printable(line) + "'");
       PlyElement e;
       e.name = std::string(tokens[1]);
+      if (!identifier(e.name)) fail("PLY header: element name '" + printable(e.name) + "' is not an identifier");
       const auto [ptr, ec] = std::from_chars(tokens[2].data(), tokens[2].data() + tokens[2].size(), e.count);
       if (ec != std::errc() || ptr != tokens[2].data() + tokens[2].size()) {
         fail("PLY header: element '" + printable(tokens[1]) + "' has a bad count '" + printable(tokens[2]) + "'");
@@ -167,6 +188,7 @@ PlyHeader parse_ply_header(std::string_view bytes, const std::string& file) {
       } else {
         fail("PLY header: bad property line '" + printable(line) + "'");
       }
+      if (!identifier(p.name)) fail("PLY header: property name '" + printable(p.name) + "' is not an identifier");
       PlyElement& e = h.elements.back();
       if (e.find(p.name) >= 0) fail("PLY header: property '" + printable(p.name) + "' of '" + printable(e.name) + "' declared twice");
       e.properties.push_back(std::move(p));
@@ -199,25 +221,20 @@ void walk_ply_body(std::string_view bytes, const PlyHeader& header, const std::s
       fail("control character at byte " + std::to_string(pos + at) + " of an ASCII PLY body");
     }
     std::vector<std::string_view> tokens;
-    std::size_t line_number = static_cast<std::size_t>(std::count(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(pos), '\n'));
+    Lines lines(bytes, pos, static_cast<std::size_t>(std::count(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(pos), '\n')));
+    std::string_view line;
     for (std::size_t ei = 0; ei < header.elements.size(); ++ei) {
       const PlyElement& e = header.elements[ei];
       v.element = static_cast<int>(ei);
       for (std::uint64_t row = 0; row < e.count; ++row) {
-        // The next non-blank line.
-        do {
-          if (pos >= bytes.size()) {
+        do {  // the next line with values
+          if (!lines.next(line)) {
             fail("truncated: the header declares " + std::to_string(e.count) + " " + printable(e.name) + " rows, the file ends in row " +
                  std::to_string(row));
           }
-          std::size_t end = bytes.find('\n', pos);
-          if (end == std::string_view::npos) end = bytes.size();
-          std::string_view line = bytes.substr(pos, end - pos);
-          pos = end + 1;
-          ++line_number;
-          if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
           split_words(line, tokens);
         } while (tokens.empty());
+        const std::size_t line_number = lines.number();
         v.row = row;
         std::size_t t = 0;
         auto where = [&] { return "line " + std::to_string(line_number) + " (" + printable(e.name) + " " + std::to_string(row) + "): "; };
@@ -226,8 +243,9 @@ void walk_ply_body(std::string_view bytes, const PlyHeader& header, const std::s
           const std::string_view s = tokens[t++];
           double x = 0.0;
           if (is_integer(type)) {
+            // assimp reads unsigned values without a sign: "+3" would be 0 there.
             std::int64_t i = 0;
-            if (!parse_integer(s, i)) fail(where() + "not an integer: '" + printable(s) + "'");
+            if (s.front() == '+' || !parse_integer(s, i)) fail(where() + "not an integer: '" + printable(s) + "'");
             x = static_cast<double>(i);
             const auto [lo, hi] = integer_range(type);
             if (x < lo || x > hi) fail(where() + "integer out of its type's range: '" + printable(s) + "'");

@@ -13,6 +13,8 @@
 
 #include <cctype>
 #include <cmath>
+#include <cstring>
+#include <map>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -24,6 +26,7 @@
 #include "hopnav/mesh/validate.hpp"
 #include "isolated.hpp"
 #include "ply_format.hpp"
+#include "text_lines.hpp"
 #include "point_orientation.hpp"
 
 namespace hopnav::mesh {
@@ -32,66 +35,155 @@ namespace {
 
 void quiet_pcl() { pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS); }
 
-/// PCL 1.13's PCD reader crashes on some malformed headers, so the header is checked here first:
-/// the fields PCL relies on must be present and consistent, and the declared points must fit in
-/// the file. Throws InputError naming the file.
+/// PCL 1.13's PCD reader crashes on some malformed headers and bodies, so the header is checked
+/// here first, strictly: each key once, every value of the kind PCL assumes, sizes that add up,
+/// and a body that holds the points declared (binary: bytes; compressed: its size words; ASCII:
+/// one line per point with one number per field). Throws InputError naming the file.
 void check_pcd_header(const std::filesystem::path& path) {
   const std::string name = path.string();
   const std::string text = read_file(path);
-  std::istringstream in(text);
-  std::string line;
-  std::size_t fields = 0, sizes = 0, types = 0, counts = 0;
-  long long width = -1, height = -1, points = -1;
-  std::string data;
-  std::size_t row_bytes = 0;
-  bool has_x = false;
-  while (data.empty() && std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::istringstream words(line);
-    std::string key;
-    words >> key;
-    std::vector<std::string> values;
-    for (std::string v; words >> v;) values.push_back(v);
-    if (key == "FIELDS") {
-      fields = values.size();
-      for (const auto& v : values) has_x |= v == "x";
-    } else if (key == "SIZE") {
-      sizes = values.size();
-      for (const auto& v : values) row_bytes += static_cast<std::size_t>(std::max(0, std::atoi(v.c_str())));
-    } else if (key == "TYPE") {
-      types = values.size();
-    } else if (key == "COUNT") {
-      counts = values.size();
-    } else if (key == "WIDTH" && values.size() == 1) {
-      width = std::atoll(values[0].c_str());
-    } else if (key == "HEIGHT" && values.size() == 1) {
-      height = std::atoll(values[0].c_str());
-    } else if (key == "POINTS" && values.size() == 1) {
-      points = std::atoll(values[0].c_str());
-    } else if (key == "DATA" && values.size() == 1) {
-      data = values[0];
-    } else if (key != "VERSION" && key != "VIEWPOINT") {
-      throw InputError(name, "not a PCD file (unexpected header line '" + line.substr(0, 40) + "')");
+  auto fail = [&](const std::string& what) { throw InputError(name, what); };
+  auto integer = [&](std::string_view t, std::int64_t lo, std::int64_t hi, const char* what) {
+    std::int64_t v = 0;
+    if (!detail::parse_integer(t, v) || v < lo || v > hi) fail(std::string("PCD header: bad ") + what + " '" + detail::printable(t) + "'");
+    return v;
+  };
+  std::map<std::string, std::vector<std::string_view>> keys;
+  detail::Lines lines(text);
+  std::string_view line;
+  std::vector<std::string_view> words;
+  std::size_t body_start = text.size();
+  while (lines.next(line)) {
+    // PCL splits header lines at every blank: one that starts with one, or holds nothing else,
+    // reads as a key of its own there.
+    if (line.empty() || line.front() == ' ' || line.front() == '\t') fail("PCD header: line " + std::to_string(lines.number()) + " is blank or indented");
+    if (detail::find_control_character(line) != std::string_view::npos ||
+        std::any_of(line.begin(), line.end(), [](char c) { return static_cast<unsigned char>(c) > 126; })) {
+      fail("PCD header: a byte that is not printable ASCII in line " + std::to_string(lines.number()));
+    }
+    detail::split_words(line, words);
+    if (words.empty() || words[0][0] == '#') continue;
+    const std::string key(words[0]);
+    static const char* known[] = {"VERSION", "FIELDS", "SIZE", "TYPE", "COUNT", "WIDTH", "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
+    if (std::none_of(std::begin(known), std::end(known), [&](const char* k) { return key == k; })) {
+      fail("not a PCD file (unexpected header line '" + detail::printable(line, 40) + "')");
+    }
+    if (keys.count(key)) fail("PCD header: " + key + " given twice");
+    keys[key].assign(words.begin() + 1, words.end());
+    if (key == "DATA") {
+      body_start = lines.position();
+      break;
     }
   }
-  if (data.empty()) throw InputError(name, "not a PCD file (no DATA line)");
-  if (fields == 0 || !has_x) throw InputError(name, "PCD header has no x, y, z FIELDS");
-  if (sizes != fields || types != fields || (counts != 0 && counts != fields)) {
-    throw InputError(name, "PCD header: FIELDS, SIZE, TYPE and COUNT disagree in length");
+  for (const char* k : {"FIELDS", "SIZE", "TYPE", "WIDTH", "HEIGHT", "POINTS", "DATA"}) {
+    if (!keys.count(k)) fail(std::string("not a PCD file (no ") + k + " line)");
   }
-  if (width < 0 || height < 1 || points < 0 || width * height != points) {
-    throw InputError(name, "PCD header: WIDTH x HEIGHT does not equal POINTS");
+  const auto& fields = keys["FIELDS"];
+  const auto& sizes = keys["SIZE"];
+  const auto& types = keys["TYPE"];
+  std::vector<std::string_view> counts = keys.count("COUNT") ? keys["COUNT"] : std::vector<std::string_view>(fields.size(), "1");
+  if (fields.empty() || sizes.size() != fields.size() || types.size() != fields.size() || counts.size() != fields.size()) {
+    fail("PCD header: FIELDS, SIZE, TYPE and COUNT disagree in length");
   }
-  const auto body = static_cast<std::size_t>(text.size() - std::min<std::size_t>(text.size(), static_cast<std::size_t>(in.tellg())));
-  if (data == "binary" && static_cast<std::size_t>(points) * row_bytes > body) {
-    throw InputError(name, "truncated: PCD header declares " + std::to_string(points) + " points");
+  std::uint64_t row_bytes = 0, values_per_point = 0;
+  int xyz = 0;
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    const std::int64_t size = integer(sizes[i], 1, 8, "SIZE");
+    if (size != 1 && size != 2 && size != 4 && size != 8) fail("PCD header: bad SIZE '" + detail::printable(sizes[i]) + "'");
+    if (types[i] != "F" && types[i] != "I" && types[i] != "U") fail("PCD header: bad TYPE '" + detail::printable(types[i]) + "'");
+    if (types[i] == "F" && size != 4 && size != 8) fail("PCD header: a float field of " + std::to_string(size) + " bytes");
+    const std::int64_t count = integer(counts[i], 1, 1 << 20, "COUNT");
+    row_bytes += static_cast<std::uint64_t>(size * count);
+    values_per_point += static_cast<std::uint64_t>(count);
+    if (fields[i] == "x" || fields[i] == "y" || fields[i] == "z") ++xyz;
   }
-  if (data != "ascii" && data != "binary" && data != "binary_compressed") {
-    throw InputError(name, "PCD header: unknown DATA kind '" + data + "'");
+  if (xyz != 3) fail("PCD header has no x, y, z FIELDS");
+  if (keys["WIDTH"].size() != 1 || keys["HEIGHT"].size() != 1 || keys["POINTS"].size() != 1 || keys["DATA"].size() != 1) {
+    fail("PCD header: WIDTH, HEIGHT, POINTS and DATA take one value each");
+  }
+  const std::int64_t width = integer(keys["WIDTH"][0], 0, std::int64_t{1} << 40, "WIDTH");
+  const std::int64_t height = integer(keys["HEIGHT"][0], 1, std::int64_t{1} << 40, "HEIGHT");
+  const std::int64_t points = integer(keys["POINTS"][0], 0, std::int64_t{1} << 40, "POINTS");
+  if (saturating_mul(static_cast<std::uint64_t>(width), static_cast<std::uint64_t>(height)) != static_cast<std::uint64_t>(points)) {
+    fail("PCD header: WIDTH x HEIGHT does not equal POINTS");
+  }
+  const std::string_view data = keys["DATA"][0];
+  const std::string_view body = std::string_view(text).substr(body_start);
+  const std::uint64_t bytes = saturating_mul(static_cast<std::uint64_t>(points), row_bytes);
+  if (data == "binary") {
+    if (bytes > body.size()) fail("truncated: PCD header declares " + std::to_string(points) + " points");
+  } else if (data == "binary_compressed") {
+    if (body.size() < 8) fail("truncated: a compressed PCD body without its sizes");
+    std::uint32_t compressed = 0, uncompressed = 0;
+    std::memcpy(&compressed, body.data(), 4);
+    std::memcpy(&uncompressed, body.data() + 4, 4);
+    if (uncompressed != bytes || 8 + std::uint64_t{compressed} > body.size()) {
+      fail("truncated or corrupt compressed PCD body (" + std::to_string(compressed) + " bytes for " + std::to_string(uncompressed) + ")");
+    }
+  } else if (data == "ascii") {
+    detail::Lines rows(body);
+    std::int64_t seen = 0;
+    double x = 0.0;
+    while (seen < points && rows.next(line)) {
+      detail::split_words(line, words);
+      if (words.empty()) continue;
+      if (words.size() != values_per_point) fail("PCD point " + std::to_string(seen) + ": expected " + std::to_string(values_per_point) + " values");
+      for (const std::string_view w : words) {
+        if (!detail::parse_number(w, x)) fail("PCD point " + std::to_string(seen) + ": not a number: '" + detail::printable(w) + "'");
+      }
+      ++seen;
+    }
+    if (seen < points) fail("truncated: PCD header declares " + std::to_string(points) + " points, the file holds " + std::to_string(seen));
+  } else {
+    fail("PCD header: unknown DATA kind '" + detail::printable(data) + "'");
   }
   // PCL sizes its buffers by the header (a compressed body can claim anything).
-  check_input_allocation(name, saturating_mul(saturating_mul(static_cast<std::uint64_t>(points), std::max<std::size_t>(row_bytes, 1)), 4),
-                         "reading the PCD's " + std::to_string(points) + " points");
+  check_input_allocation(name, saturating_mul(bytes, 4), "reading the PCD's " + std::to_string(points) + " points");
+}
+
+/// x, y, z of every point of a cloud PCL has read, each field's offset, type and extent checked
+/// against the point layout first (pcl::fromPCLPointCloud2 trusts them and overruns its buffer
+/// when they disagree).
+TriMesh points_of(const pcl::PCLPointCloud2& blob, const std::string& name) {
+  const std::uint64_t n = std::uint64_t{blob.width} * blob.height;
+  if (blob.point_step == 0 || blob.data.size() / blob.point_step < n) throw InputError(name, "the point cloud's data is shorter than its points");
+  const pcl::PCLPointField* axis[3] = {nullptr, nullptr, nullptr};
+  for (const auto& f : blob.fields) {
+    if (f.name.size() == 1 && f.name[0] >= 'x' && f.name[0] <= 'z') axis[f.name[0] - 'x'] = &f;
+  }
+  for (const auto* f : axis) {
+    if (!f) throw InputError(name, "the point cloud has no x, y, z fields");
+    const int size = pcl::getFieldSize(f->datatype);
+    if (size == 0 || std::uint64_t{f->offset} + static_cast<std::uint64_t>(size) > blob.point_step) {
+      throw InputError(name, "the point cloud's field " + f->name + " lies outside its points");
+    }
+  }
+  TriMesh points;
+  points.vertices.resize(static_cast<Eigen::Index>(n), 3);
+  for (std::uint64_t i = 0; i < n; ++i) {
+    for (int a = 0; a < 3; ++a) {
+      const std::uint8_t* p = blob.data.data() + i * blob.point_step + axis[a]->offset;
+      double v = 0.0;
+      auto get = [&]<typename T>(T) {
+        T t;
+        std::memcpy(&t, p, sizeof t);
+        v = static_cast<double>(t);
+      };
+      switch (axis[a]->datatype) {
+        case pcl::PCLPointField::INT8: get(std::int8_t{}); break;
+        case pcl::PCLPointField::UINT8: get(std::uint8_t{}); break;
+        case pcl::PCLPointField::INT16: get(std::int16_t{}); break;
+        case pcl::PCLPointField::UINT16: get(std::uint16_t{}); break;
+        case pcl::PCLPointField::INT32: get(std::int32_t{}); break;
+        case pcl::PCLPointField::UINT32: get(std::uint32_t{}); break;
+        case pcl::PCLPointField::FLOAT32: get(float{}); break;
+        case pcl::PCLPointField::FLOAT64: get(double{}); break;
+        default: throw InputError(name, "the point cloud's field " + axis[a]->name + " has an unknown type");
+      }
+      points.vertices(static_cast<Eigen::Index>(i), a) = v;
+    }
+  }
+  return points;
 }
 
 /// A point-only PLY's body checked against its header before PCL reads it (ply_format.hpp).
@@ -100,7 +192,20 @@ void check_ply_points(const std::filesystem::path& path) {
   const std::string bytes = read_file(path);
   const detail::PlyHeader header = detail::parse_ply_header(bytes, name);
   const int v = header.find("vertex");
-  if (v < 0 || header.elements[static_cast<std::size_t>(v)].find("x") < 0) throw InputError(name, "the PLY has no vertex element with x, y, z");
+  if (v < 0) throw InputError(name, "the PLY has no vertex element");
+  const detail::PlyElement& vertex = header.elements[static_cast<std::size_t>(v)];
+  for (const char* axis : {"x", "y", "z"}) {
+    const int p = vertex.find(axis);
+    if (p < 0 || vertex.properties[static_cast<std::size_t>(p)].list) throw InputError(name, std::string("the PLY's vertices have no scalar ") + axis);
+  }
+  if (vertex.count == 0) throw InputError(name, "the point cloud holds no points");
+  // PCL's PLY reader asserts on list properties of vertices and on elements it does not know.
+  for (const detail::PlyProperty& p : vertex.properties) {
+    if (p.list) throw InputError(name, "the PLY's vertices have a list property (" + p.name + ")");
+  }
+  for (const detail::PlyElement& e : header.elements) {
+    if (&e != &vertex && e.count > 0) throw InputError(name, "a point cloud PLY holds only vertices, not " + e.name + " rows");
+  }
   detail::walk_ply_body(bytes, header, name, [](const detail::PlyValue&) {});
   check_input_allocation(name, saturating_mul(header.elements[static_cast<std::size_t>(v)].count, 256), "reading the PLY's points");
 }
@@ -154,21 +259,13 @@ LoadedPointCloud load_point_cloud(const std::filesystem::path& path, const LoadO
         pcl::PLYReader reader;
         status = reader.read(name, blob);
       }
+    } catch (const std::bad_alloc&) {
+      throw;  // reported as the memory limit by run_isolated
     } catch (const std::exception& e) {
       throw InputError(name, std::string("cannot read point cloud: ") + e.what());
     }
     if (status < 0) throw InputError(name, "cannot read point cloud (malformed " + ext + " file)");
-    bool has_xyz = false;
-    for (const auto& field : blob.fields) has_xyz |= field.name == "x";
-    if (!has_xyz) throw InputError(name, "the point cloud has no x, y, z fields");
-    pcl::PointCloud<pcl::PointXYZ> cloud;
-    pcl::fromPCLPointCloud2(blob, cloud);
-    TriMesh points;
-    points.vertices.resize(static_cast<Eigen::Index>(cloud.size()), 3);
-    for (std::size_t i = 0; i < cloud.size(); ++i) {
-      points.vertices.row(static_cast<Eigen::Index>(i)) << cloud[i].x, cloud[i].y, cloud[i].z;
-    }
-    return detail::pack_mesh(points, {}, false);
+    return detail::pack_mesh(points_of(blob, name), {}, false);
   });
   std::vector<std::string> unused_notes;
   bool unused = false;

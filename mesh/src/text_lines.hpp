@@ -1,5 +1,6 @@
 #pragma once
 // Private: the line and word splitting that the format checks and the PLY reader share.
+#include <algorithm>
 #include <charconv>
 #include <cstdint>
 #include <string>
@@ -40,6 +41,8 @@ class Lines {
   }
   /// 1-based number of the line last returned.
   [[nodiscard]] std::size_t number() const { return number_; }
+  /// Offset of the first byte after the line last returned and its line end.
+  [[nodiscard]] std::size_t position() const { return std::min(pos_, text_.size()); }
 
  private:
   std::string_view text_;

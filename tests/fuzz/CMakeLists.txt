@@ -35,7 +35,13 @@ add_library(hopnav_fuzz_readers OBJECT
   ${PROJECT_SOURCE_DIR}/rl/src/hop_dataset.cpp
   ${PROJECT_SOURCE_DIR}/rl/src/policy_file.cpp
   ${PROJECT_SOURCE_DIR}/rl/src/scenario.cpp)
+option(HOPNAV_FUZZ_COVERAGE "Also instrument for source-based coverage (scripts/fuzz_coverage.sh)" OFF)
 set(instrument -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g -O1)
+set(coverage)
+if(HOPNAV_FUZZ_COVERAGE)
+  set(coverage -fprofile-instr-generate -fcoverage-mapping)
+endif()
+list(APPEND instrument ${coverage})
 target_compile_options(hopnav_fuzz_readers PUBLIC ${instrument})
 target_include_directories(hopnav_fuzz_readers PUBLIC
   ${PROJECT_SOURCE_DIR}/mesh/include ${PROJECT_SOURCE_DIR}/raycast/include ${PROJECT_SOURCE_DIR}/dynamics/include
@@ -50,7 +56,7 @@ function(hopnav_fuzz_target name source)
     ${link_build}/rl/libhopnav_rl.a ${link_build}/surface_features/libhopnav_surface_features.a
     ${link_build}/dynamics/libhopnav_dynamics.a ${link_build}/raycast/libhopnav_raycast.a ${link_build}/mesh/libhopnav_mesh.a
     CGAL::CGAL embree assimp::assimp hopnav_pcl hopnav_hdf5 TBB::tbb tomlplusplus::tomlplusplus fmt::fmt Spectra::Spectra mvec ${ARGN})
-  target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined ${coverage})
 endfunction()
 
 # The hand-written shape parsers, called directly.

@@ -193,6 +193,13 @@ def replace(f, name, values, **kw):
         f[name].attrs[k] = v
 
 
+def set_flat(f, name, index, value):
+    """Element `index` (in row-major order) of dataset `name` set to `value`."""
+    a = f[name][()]
+    a.flat[index] = value
+    replace(f, name, a)
+
+
 cf = "/gravity/cached_field"
 
 
@@ -224,8 +231,7 @@ body_cases = [
     ("octree_shared.h5", tree_edit("shared"), "child of two roots"),
     ("octree_too_deep.h5", tree_edit("depth"), "deeper than its stored depth"),
     ("root_dims_huge.h5", lambda f: f[cf].attrs.__setitem__("root_dims", np.array([1e300, 1.0, 1.0])), "root_dims"),
-    ("nodes_nan.h5", lambda f: replace(f, cf + "/nodes", np.where(np.arange(f[cf + "/nodes"].size).reshape(f[cf + "/nodes"].shape) == 5,
-                                                                   np.nan, f[cf + "/nodes"][()])), "non-finite"),
+    ("nodes_nan.h5", lambda f: set_flat(f, cf + "/nodes", 5, np.nan), "non-finite"),
     ("fits_beyond_file.h5", lambda f: (f.__delitem__(cf + "/fits"), f.create_dataset(cf + "/fits", shape=(10**9, 56), dtype="f8", chunks=(4096, 56))),
      "the file holds"),
     ("faces_out_of_range.h5", lambda f: replace(f, "/body/faces", np.where(f["/body/faces"][()] == 3, 10**6, f["/body/faces"][()]).astype(np.int32)),
@@ -244,6 +250,11 @@ sample_cases = [
     ("samples_beyond_file.h5", lambda f: (f.__delitem__("/samples/start"), f.create_dataset("/samples/start", shape=(10**10, 3), dtype="f8", chunks=(4096, 3))),
      "the file holds"),
 ]
+sample_cases += [
+    # Fuzzer findings: an action grid whose size overflowed int (UBSan in ActionGrid::size).
+    ("samples_headings_2e31.h5", lambda f: f.attrs.__setitem__("headings", np.int64(2**31 - 7)), "bad action grid"),
+    ("samples_v_max_nan.h5", lambda f: f.attrs.__setitem__("v_max_m_s", np.float64("nan")), "bad action grid"),
+]
 for name, edit, expected in sample_cases:
     path = crafted(samples, name, edit)
     out = os.path.join(work, "out.h5")
@@ -254,6 +265,10 @@ policy_cases = [
     ("policy_theta_shape.h5", lambda f: replace(f, "/theta", f["/theta"][()][:, :-1]), "theta"),
     ("policy_best_action.h5", lambda f: replace(f, "/table/best_action", np.full(f["/table/best_action"].shape, -5, np.int32)), "action grid"),
 ]
+policy_cases += [
+    # Fuzzer finding: a candidate's iteration count of 1e300 was cast to int (UBSan).
+    ("policy_selection_1e300.h5", lambda f: set_flat(f, "/selection/features_iterations_train_holdout", 1, 1e300), "/selection holds a bad"),
+]
 for name, edit, expected in policy_cases:
     path = crafted(policy, name, edit)
     expect_error(["evaluate", body, "--scenario", scenario, "--policy", path, "--runs", "2"], path, expected)
@@ -261,6 +276,9 @@ for name, edit, expected in policy_cases:
 
 # ---- the committed scenario, points and paths cases, now that a body exists ----------------------
 committed_cases("train", lambda path, out: ["train", body, samples, "--scenario", path, "--out", out, "--quiet"])
+# Fuzzer finding: a scenario name too long for a file name made std::filesystem::exists throw.
+long = scenario + ":" + "s" * 5000
+expect_error(["train", body, samples, "--scenario", long, "--out", os.path.join(work, "out.h5"), "--quiet"], scenario, "no scenario")
 committed_cases("gravity", lambda path, out: ["gravity", shape, "--units", "m", "--density", "1900", "--points", path, "--out", out])
 committed_cases("render", lambda path, out: ["render", body, "--paths", path, "--out", out])
 

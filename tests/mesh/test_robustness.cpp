@@ -200,7 +200,7 @@ TEST(Isolated, AReaderThatAllocatesWithoutBoundMeetsTheMemoryLimit) {
     });
   });
   set_input_memory_limit(0);
-  EXPECT_NE(std::string(e.what()).find("above the input memory limit of 256 MiB"), std::string::npos) << e.what();
+  EXPECT_NE(std::string(e.what()).find("ran out of memory within the input memory limit of 256 MiB"), std::string::npos) << e.what();
 }
 
 TEST(Formats, OnlyTheFuzzedAssimpFormatsAreRead) {
