@@ -2,7 +2,8 @@
 # Measures how much of each reader the fuzz corpora reach (docs/robustness.md): rebuilds the fuzz
 # targets with clang's source-based coverage in build-fuzz-cov, runs every input of each
 # target's corpus once (build-fuzz/corpus/<target>, grown by scripts/fuzz.sh; run that first),
-# and prints, per target, the lines of its reader functions that ran / that exist. Code run in
+# and prints, per target, the share of its reader functions' code regions and branch directions
+# that ran. Code run in
 # the isolated child (assimp's and PCL's own) is not counted: it is theirs, and uninstrumented.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -45,9 +46,9 @@ readers = {
                    r"check_stored_size"],
     "policy_h5": [r"load_policy_file", r"checked_action_grid", r"read_dataset", r"check_stored_size", r"H5File::.*attribute"],
 }
-# Lines: those holding a code region that ran (a line with regions both run and not run counts as
-# reached); branches: each direction of each branch.
-print("| target | reader functions | lines reached | branches reached |")
+# Regions: the code regions (clang's unit of coverage: a block of statements, a branch arm) of the
+# reader's functions that ran for some input; branches: each direction of each condition.
+print("| target | reader functions | regions reached | branch directions reached |")
 print("|---|---|---|---|")
 for t in sorted(readers):
     path = os.path.join(sys.argv[1], t + ".json")
@@ -56,23 +57,20 @@ for t in sorted(readers):
     data = json.load(open(path))["data"][0]
     mangled = [f["name"] for f in data["functions"]]
     demangled = subprocess.run(["c++filt"], input="\n".join(mangled), capture_output=True, text=True).stdout.split("\n")
-    lines_hit, lines_all, br_hit, br_all, names = set(), set(), 0, 0, set()
+    regions_hit = regions_all = br_hit = br_all = 0
+    names = set()
     for f, name in zip(data["functions"], demangled):
         if not any(re.search(p, name) for p in readers[t]):
             continue
-        names.add(name.split("(")[0])
+        names.add(name)
         for r in f["regions"]:  # [line_start, col_start, line_end, col_end, count, file_id, expanded_file_id, kind]
-            if r[7] != 0:
-                continue
-            for line in range(r[0], r[2] + 1):
-                key = (f["filenames"][r[5]], line)
-                lines_all.add(key)
-                if r[4] > 0:
-                    lines_hit.add(key)
-        for b in f.get("branches", []):  # [ls, cs, le, ce, true_count, false_count, ...]
+            if r[7] == 0:
+                regions_all += 1
+                regions_hit += r[4] > 0
+        for b in f.get("branches", []):  # [line_start, col_start, line_end, col_end, true_count, false_count, ...]
             br_all += 2
             br_hit += (b[4] > 0) + (b[5] > 0)
-    if lines_all:
-        print(f"| {t} | {len(names)} | {100 * len(lines_hit) / len(lines_all):.0f} % of {len(lines_all)} | "
+    if regions_all:
+        print(f"| {t} | {len(names)} | {100 * regions_hit / regions_all:.0f} % of {regions_all} | "
               f"{(100 * br_hit / br_all if br_all else 0):.0f} % of {br_all} |")
 EOF

@@ -293,7 +293,9 @@ std::int64_t base64_length(std::string_view s) {
 
 class GltfCheck {
  public:
-  GltfCheck(const Json& doc, const std::string& file, std::int64_t bin_chunk) : doc_(doc), file_(file), bin_chunk_(bin_chunk) {}
+  /// `bin`: the .glb's binary chunk (empty for .gltf); `bin_chunk` its length, or -1 without one.
+  GltfCheck(const Json& doc, const std::string& file, std::string_view bin, std::int64_t bin_chunk)
+      : bin_(bin), doc_(doc), file_(file), bin_chunk_(bin_chunk) {}
 
   void run() {
     if (!doc_.is_object()) fail("the glTF JSON is not an object");
@@ -645,10 +647,8 @@ class GltfCheck {
     }
   }
 
- public:
-  std::string_view bin_;
-
  private:
+  std::string_view bin_;
   const Json& doc_;
   const std::string& file_;
   std::int64_t bin_chunk_;
@@ -694,9 +694,7 @@ void check_gltf(std::string_view bytes, const std::string& file, bool binary) {
     }
   }
   const Json doc = parse_json(json, file);
-  GltfCheck check(doc, file, bin_chunk);
-  check.bin_ = bin;
-  check.run();
+  GltfCheck(doc, file, bin, bin_chunk).run();
 }
 
 }  // namespace
@@ -726,6 +724,14 @@ void check_before_assimp(const std::string& ext, std::string_view bytes, const s
   } else {
     throw InputError(path, "'." + ext + "' is not a format hopnav reads through assimp (" + assimp_format_list() + ")");
   }
+}
+
+bool assimp_misreads(const std::string& ext, std::string_view bytes, const std::string& path) {
+  if (ext != "ply") return false;
+  const PlyHeader header = parse_ply_header(bytes, path);
+  if (header.encoding == PlyHeader::Encoding::ascii || header.body_offset >= bytes.size()) return false;
+  const char first = bytes[header.body_offset];
+  return first == '\n' || first == '\r';
 }
 
 }  // namespace hopnav::mesh::detail

@@ -107,6 +107,7 @@ TriMesh read_assimp_format(const fs::path& path, const std::string& ext, const s
   TriMesh mesh;
   format = ext + " (assimp)";
   try {
+    if (detail::assimp_misreads(ext, text, name)) throw InputError(name, "binary data starting with a line-end byte (assimp issue #5341)");
     const std::string reply = detail::run_isolated(name, text.size(), "assimp's " + upper + " importer", [&] {
       std::vector<std::string> child_notes;
       bool child_points = false;
@@ -115,7 +116,7 @@ TriMesh read_assimp_format(const fs::path& path, const std::string& ext, const s
     });
     mesh = detail::unpack_mesh(reply, notes, points_only);
   } catch (const InputError& e) {
-    // assimp's PLY reader has data-dependent bugs (e.g. a first byte 0x0a after the header);
+    // assimp's PLY reader has data-dependent bugs (a first byte 0x0a after the header, above);
     // PCL reads PLY polygon meshes independently.
     if (ext != "ply") throw;
     const std::string reply = detail::run_isolated(name, text.size(), "PCL's PLY reader", [&] {
