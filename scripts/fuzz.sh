@@ -30,18 +30,7 @@ templates=$out/templates
 if [[ ! -f $templates/policy.h5 || build/bin/hopnav -nt $templates/policy.h5 ]]; then
   rm -rf "$templates" && mkdir -p "$templates"
   hopnav=build/bin/hopnav
-  cat > "$templates/scenario.toml" <<'TOML'
-[scenarios.fuzz]
-start_m = [-55.0, 0.0, 10.0]
-goals = [{ centre_m = [55.0, 0.0, 10.0], radius_m = 20.0 }]
-hazards = [{ centre_m = [0.0, 0.0, 30.0], radius_m = 10.0 }]
-headings = 4
-speeds = 3
-min_speed_m_s = 0.0
-features = "geodesic-sites+slope"
-[scenarios.fuzz.fqi]
-max_iterations = 6
-TOML
+  cp tests/fuzz/template_scenario.toml "$templates/scenario.toml"
   "$hopnav" generate --kind ellipsoid --faces 80 --axes 60,40,30 --out "$templates/tiny.obj" 2>/dev/null
   "$hopnav" preprocess "$templates/tiny.obj" --units m --density 1900 --period-hours 12 --eigenfunctions 4 --field-cell-m 100 \
     --gravity-faces 60 --out "$templates/body.h5" 2>/dev/null

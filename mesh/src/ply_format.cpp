@@ -209,12 +209,32 @@ void walk_ply_body(std::string_view bytes, const PlyHeader& header, const std::s
   auto fail = [&](const std::string& what) { throw InputError(file, what); };
   std::size_t pos = header.body_offset;
   PlyValue v;
-  auto report_count = [&] {
-    v.is_count = true;
-    v.entry = 0;
-    v.value = v.entries;
-    visit(v);
-    v.is_count = false;
+  // One row of element `e`: every property in order, a list as its length, then its entries;
+  // `read(type)` gives the next value, `where()` the row for messages.
+  auto visit_row = [&](const PlyElement& e, auto&& read, auto&& where) {
+    for (std::size_t pi = 0; pi < e.properties.size(); ++pi) {
+      const PlyProperty& p = e.properties[pi];
+      v.property = static_cast<int>(pi);
+      v.entry = 0;
+      if (!p.list) {
+        v.entries = 0;
+        v.value = read(p.type);
+        visit(v);
+        continue;
+      }
+      const double n = read(p.count_type);
+      if (n < 0.0 || n > static_cast<double>(max_list)) fail(where() + "list length " + std::to_string(static_cast<long long>(n)) + " out of range");
+      v.entries = static_cast<std::uint32_t>(n);
+      v.is_count = true;
+      v.value = n;
+      visit(v);
+      v.is_count = false;
+      for (std::uint32_t k = 0; k < v.entries; ++k) {
+        v.entry = k;
+        v.value = read(p.type);
+        visit(v);
+      }
+    }
   };
   if (header.encoding == PlyHeader::Encoding::ascii) {
     if (const std::size_t at = find_control_character(bytes.substr(std::min(pos, bytes.size()))); at != std::string_view::npos) {
@@ -254,26 +274,7 @@ void walk_ply_body(std::string_view bytes, const PlyHeader& header, const std::s
           }
           return x;
         };
-        for (std::size_t pi = 0; pi < e.properties.size(); ++pi) {
-          const PlyProperty& p = e.properties[pi];
-          v.property = static_cast<int>(pi);
-          if (!p.list) {
-            v.entry = 0;
-            v.entries = 0;
-            v.value = number(p.type);
-            visit(v);
-            continue;
-          }
-          const double n = number(p.count_type);
-          if (n < 0.0 || n > static_cast<double>(max_list)) fail(where() + "list length " + std::to_string(static_cast<long long>(n)) + " out of range");
-          v.entries = static_cast<std::uint32_t>(n);
-          report_count();
-          for (std::uint32_t k = 0; k < v.entries; ++k) {
-            v.entry = k;
-            v.value = number(p.type);
-            visit(v);
-          }
-        }
+        visit_row(e, number, where);
         if (t != tokens.size()) fail(where() + "more values than the header declares");
       }
     }
@@ -297,38 +298,17 @@ void walk_ply_body(std::string_view bytes, const PlyHeader& header, const std::s
     }
     for (std::uint64_t row = 0; row < e.count; ++row) {
       v.row = row;
-      for (std::size_t pi = 0; pi < e.properties.size(); ++pi) {
-        const PlyProperty& p = e.properties[pi];
-        v.property = static_cast<int>(pi);
-        auto take = [&](PlyType type) {
-          const auto n = static_cast<std::size_t>(ply_type_size(type));
-          if (pos + n > bytes.size()) {
-            fail("truncated: the header declares " + std::to_string(e.count) + " " + printable(e.name) + " rows, the file ends in row " +
-                 std::to_string(row));
-          }
-          const double x = binary_value(bytes.data() + pos, type, swap);
-          pos += n;
-          return x;
-        };
-        if (!p.list) {
-          v.entry = 0;
-          v.entries = 0;
-          v.value = take(p.type);
-          visit(v);
-          continue;
+      auto take = [&](PlyType type) {
+        const auto n = static_cast<std::size_t>(ply_type_size(type));
+        if (pos + n > bytes.size()) {
+          fail("truncated: the header declares " + std::to_string(e.count) + " " + printable(e.name) + " rows, the file ends in row " +
+               std::to_string(row));
         }
-        const double n = take(p.count_type);
-        if (n < 0.0 || n > static_cast<double>(max_list)) {
-          fail(printable(e.name) + " " + std::to_string(row) + ": list length " + std::to_string(static_cast<long long>(n)) + " out of range");
-        }
-        v.entries = static_cast<std::uint32_t>(n);
-        report_count();
-        for (std::uint32_t k = 0; k < v.entries; ++k) {
-          v.entry = k;
-          v.value = take(p.type);
-          visit(v);
-        }
-      }
+        const double x = binary_value(bytes.data() + pos, type, swap);
+        pos += n;
+        return x;
+      };
+      visit_row(e, take, [&] { return printable(e.name) + " " + std::to_string(row) + ": "; });
     }
   }
 }

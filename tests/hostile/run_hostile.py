@@ -156,25 +156,15 @@ body = os.path.join(work, "tiny.h5")
 samples = os.path.join(work, "tiny_samples.h5")
 policy = os.path.join(work, "tiny_policy.h5")
 scenario = os.path.join(work, "tiny.toml")
-with open(scenario, "w") as f:
-    f.write("""[scenarios.s]
-start_m = [-150.0, 0.0, 60.0]
-goals = [{ centre_m = [150.0, 0.0, 60.0], radius_m = 60.0 }]
-headings = 4
-speeds = 3
-min_speed_m_s = 0.0
-features = "geodesic-sites+slope"
-[scenarios.s.fqi]
-max_iterations = 4
-""")
-for args in (["generate", "--kind", "contact-binary", "--faces", "320", "--out", shape],
-             ["preprocess", shape, "--units", "m", "--density", "1900", "--period-hours", "12", "--eigenfunctions", "8",
-              "--field-cell-m", "120", "--out", body],
+shutil.copy(os.path.join(here, "..", "fuzz", "template_scenario.toml"), scenario)
+# The body of the fuzz templates (scripts/fuzz.sh): small, so that every case takes a fraction of a second.
+for args in (["generate", "--kind", "ellipsoid", "--faces", "80", "--axes", "60,40,30", "--out", shape],
+             ["preprocess", shape, "--units", "m", "--density", "1900", "--period-hours", "12", "--eigenfunctions", "4",
+              "--field-cell-m", "100", "--gravity-faces", "60", "--out", body],
              ["sample", body, "--n", "300", "--chunk", "300", "--headings", "4", "--speeds", "3", "--out", samples, "--quiet"],
              ["train", body, samples, "--scenario", scenario, "--out", policy, "--quiet"]):
     p, _ = run(args)
     assert p.returncode == 0, f"{args}: {p.stderr}"
-made = set(os.listdir(work))
 
 
 def crafted(source, name, edit):

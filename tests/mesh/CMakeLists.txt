@@ -10,5 +10,5 @@ add_executable(mesh_tests
   test_surface_sampling.cpp
   test_textured_export.cpp
   test_validate_repair.cpp)
-target_link_libraries(mesh_tests PRIVATE hopnav::mesh hopnav_test_support assimp::assimp)
+target_link_libraries(mesh_tests PRIVATE hopnav::mesh hopnav_test_support assimp::assimp nlohmann_json::nlohmann_json)
 gtest_discover_tests(mesh_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS mesh)

@@ -3,16 +3,18 @@
 // made before assimp; and that valid files load exactly as before (docs/robustness.md).
 #include <gtest/gtest.h>
 
-#include <assimp/Exporter.hpp>
-#include <assimp/scene.h>
-
 #include <chrono>
 #include <csignal>
+#include <cstring>
 #include <sstream>
 #include <cstdlib>
 #include <thread>
 
+#include <nlohmann/json.hpp>
+
+#include "../../mesh/src/assimp_io.hpp"
 #include "../../mesh/src/isolated.hpp"
+#include "hopnav/mesh/file_io.hpp"
 #include "hopnav/mesh/error.hpp"
 #include "hopnav/mesh/generate.hpp"
 #include "hopnav/mesh/limits.hpp"
@@ -59,32 +61,32 @@ class ScopedEnv {
 };
 
 /// `mesh` written by one of assimp's exporters (the formats hopnav reads, written by another
-/// program than hopnav's own writers).
+/// program than hopnav's own parsers read). "gltf2" is the .glb with its BIN chunk moved into a
+/// base64 data URI (assimp's own .gltf export names a side file only its blob interface knows).
 void export_with_assimp(const TriMesh& mesh, const std::string& format, const std::filesystem::path& path) {
-  aiScene scene;
-  scene.mRootNode = new aiNode();
-  scene.mMaterials = new aiMaterial*[1]{new aiMaterial()};
-  scene.mNumMaterials = 1;
-  scene.mMeshes = new aiMesh*[1]{new aiMesh()};
-  scene.mNumMeshes = 1;
-  scene.mRootNode->mMeshes = new unsigned[1]{0};
-  scene.mRootNode->mNumMeshes = 1;
-  aiMesh* m = scene.mMeshes[0];
-  m->mPrimitiveTypes = aiPrimitiveType_TRIANGLE;
-  m->mNumVertices = static_cast<unsigned>(mesh.num_vertices());
-  m->mVertices = new aiVector3D[m->mNumVertices];
-  for (unsigned i = 0; i < m->mNumVertices; ++i) {
-    m->mVertices[i] = aiVector3D(static_cast<float>(mesh.vertices(i, 0)), static_cast<float>(mesh.vertices(i, 1)), static_cast<float>(mesh.vertices(i, 2)));
+  if (format != "gltf2") {
+    write_file_atomically(path, detail::encode_with_assimp(mesh, format, path.string()));
+    return;
   }
-  m->mNumFaces = static_cast<unsigned>(mesh.num_faces());
-  m->mFaces = new aiFace[m->mNumFaces];
-  for (unsigned f = 0; f < m->mNumFaces; ++f) {
-    m->mFaces[f].mNumIndices = 3;
-    m->mFaces[f].mIndices = new unsigned[3];
-    for (int c = 0; c < 3; ++c) m->mFaces[f].mIndices[c] = static_cast<unsigned>(mesh.faces(f, c));
+  const std::string glb = detail::encode_with_assimp(mesh, "glb2", path.string());
+  std::uint32_t json_length = 0, bin_length = 0;
+  std::memcpy(&json_length, glb.data() + 12, 4);
+  std::memcpy(&bin_length, glb.data() + 20 + json_length, 4);
+  nlohmann::json doc = nlohmann::json::parse(glb.substr(20, json_length));
+  const std::string bin = glb.substr(28 + json_length, bin_length);
+  static const char* digits = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string b64;
+  auto byte = [&](std::size_t i) { return static_cast<std::uint32_t>(static_cast<unsigned char>(bin[i])); };
+  for (std::size_t i = 0; i < bin.size(); i += 3) {
+    const std::size_t left = bin.size() - i;
+    const std::uint32_t n = byte(i) << 16 | (left > 1 ? byte(i + 1) << 8 : 0) | (left > 2 ? byte(i + 2) : 0);
+    b64 += digits[(n >> 18) & 63];
+    b64 += digits[(n >> 12) & 63];
+    b64 += left > 1 ? digits[(n >> 6) & 63] : '=';
+    b64 += left > 2 ? digits[n & 63] : '=';
   }
-  Assimp::Exporter exporter;
-  ASSERT_EQ(exporter.Export(&scene, format, path.string()), aiReturn_SUCCESS) << format << ": " << exporter.GetErrorString();
+  doc["buffers"][0]["uri"] = "data:application/octet-stream;base64," + b64;
+  write_file_atomically(path, doc.dump());
 }
 
 }  // namespace
