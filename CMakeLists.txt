@@ -1,6 +1,6 @@
 cmake_minimum_required(VERSION 3.20)
 # C is enabled because VTK (pulled in by PCL) needs MPI::MPI_C.
-project(hopnav VERSION 0.1.0 LANGUAGES C CXX
+project(hopnav VERSION 0.2.0 LANGUAGES C CXX
   DESCRIPTION "Planning for hopping rovers on small bodies")
 
 set(CMAKE_CXX_STANDARD 20)
@@ -21,6 +21,7 @@ set(HOPNAV_SHAPES_DIR "${PROJECT_SOURCE_DIR}/../shared/shapes" CACHE PATH
 
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(HopnavWarnings)
+include(HopnavModule)
 
 if(HOPNAV_FUZZ)
   # The fuzz build (tests/fuzz/CMakeLists.txt): the readers' sources compiled again with the
@@ -34,6 +35,7 @@ endif()
 
 include(HopnavDependencies)
 
+add_subdirectory(core)
 add_subdirectory(mesh)
 add_subdirectory(raycast)
 add_subdirectory(dynamics)

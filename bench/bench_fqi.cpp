@@ -4,13 +4,13 @@
 // an iteration depends only on the sizes.
 #include <benchmark/benchmark.h>
 
-#include "hopnav/mesh/random.hpp"
+#include "hopnav/core/random.hpp"
 #include "hopnav/rl/fqi.hpp"
 
 namespace {
 
 hopnav::rl::FqiData synthetic(Eigen::Index n, Eigen::Index f, int actions) {
-  hopnav::mesh::Rng rng(7);
+  hopnav::core::Rng rng(7);
   hopnav::rl::FqiData d;
   d.phi.resize(n, f);
   for (Eigen::Index j = 0; j < f; ++j) {

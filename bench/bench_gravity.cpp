@@ -10,7 +10,7 @@
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
 #include "hopnav/raycast/scene.hpp"
 #include "hopnav/mesh/load.hpp"
-#include "hopnav/mesh/random.hpp"
+#include "hopnav/core/random.hpp"
 
 using namespace hopnav;
 
@@ -22,10 +22,10 @@ std::filesystem::path shape(const char* name) {
 }
 
 /// Points on a shell 1.05-2 x the bounding radius around the body (outside, like flight).
-dynamics::PointRows shell_points(const dynamics::PolyhedralGravity& g, int n) {
+Points3 shell_points(const dynamics::PolyhedralGravity& g, int n) {
   const double radius = g.mesh().vertices.rowwise().norm().maxCoeff();
-  mesh::Rng rng(3);
-  dynamics::PointRows p(n, 3);
+  core::Rng rng(3);
+  Points3 p(n, 3);
   for (int i = 0; i < n; ++i) {
     Eigen::Vector3d d(rng.normal(), rng.normal(), rng.normal());
     p.row(i) = (d.normalized() * radius * rng.uniform(1.05, 2.0)).transpose();
@@ -42,9 +42,9 @@ void exact_batch(benchmark::State& state, const char* file) {
   const int threads = static_cast<int>(state.range(0));
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
   const dynamics::PolyhedralGravity g(mesh::load_mesh(path).mesh, 2000.0);
-  const dynamics::PointRows points = shell_points(g, 2000);
+  const Points3 points = shell_points(g, 2000);
   Eigen::VectorXd u;
-  dynamics::PointRows a;
+  Points3 a;
   for (auto _ : state) {
     g.evaluate_batch(points, u, a);
     benchmark::DoNotOptimize(u.data());
@@ -61,7 +61,7 @@ struct CachedSetup {
   mesh::TriMesh body;
   std::unique_ptr<dynamics::PolyhedralGravity> exact;
   std::unique_ptr<dynamics::CachedField> cached;
-  dynamics::PointRows points;
+  Points3 points;
 };
 
 const CachedSetup* cached_setup() {
@@ -75,7 +75,7 @@ const CachedSetup* cached_setup() {
     const raycast::Scene scene(s->body);
     const mesh::Box3 box = mesh::bounding_box(s->body.vertices);
     const double top = s->cached->stats().altitude_m;
-    mesh::Rng rng(5);
+    core::Rng rng(5);
     s->points.resize(100000, 3);
     for (Eigen::Index n = 0; n < s->points.rows();) {
       const Eigen::Vector3d x(rng.uniform(box.min(0) - top, box.max(0) + top), rng.uniform(box.min(1) - top, box.max(1) + top),
@@ -89,7 +89,7 @@ const CachedSetup* cached_setup() {
 }
 
 /// One U + g query per iteration, cycling through `points`; reports ns per query.
-void time_queries(benchmark::State& state, const dynamics::GravityField& field, const dynamics::PointRows& points) {
+void time_queries(benchmark::State& state, const dynamics::GravityField& field, const Points3& points) {
   double sink = 0.0;
   Eigen::Index i = 0;
   for (auto _ : state) {
@@ -121,9 +121,9 @@ void cached_query_along_paths(benchmark::State& state) {
     state.SkipWithError("shape data not found");
     return;
   }
-  static const dynamics::PointRows path = [&] {
+  static const Points3 path = [&] {
     std::vector<Eigen::Vector3d> pts;
-    mesh::Rng rng(8);
+    core::Rng rng(8);
     for (Eigen::Index i = 0; i < 5000; ++i) {
       const Eigen::Vector3d dir = Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()).normalized();
       for (int k = 0; k < 40; ++k) {
@@ -131,7 +131,7 @@ void cached_query_along_paths(benchmark::State& state) {
         if (s->cached->covers(x)) pts.push_back(x);
       }
     }
-    dynamics::PointRows p(static_cast<Eigen::Index>(pts.size()), 3);
+    Points3 p(static_cast<Eigen::Index>(pts.size()), 3);
     for (std::size_t k = 0; k < pts.size(); ++k) p.row(static_cast<Eigen::Index>(k)) = pts[k].transpose();
     return p;
   }();

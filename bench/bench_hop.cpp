@@ -16,7 +16,7 @@
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/mesh/remesh.hpp"
-#include "hopnav/mesh/random.hpp"
+#include "hopnav/core/random.hpp"
 #include "hopnav/mesh/surface_sampling.hpp"
 #include "hopnav/raycast/scene.hpp"
 
@@ -57,9 +57,9 @@ const HopSetup* hop_setup() {
     options.outer_radius_m = -1.0;
     s->cached = std::make_unique<dynamics::CachedField>(*s->exact, options);
     s->sim = std::make_unique<dynamics::HopSimulator>(s->contact, *s->cached, dynamics::Rotation::from_period(12.1324 * 3600.0));
-    const mesh::Vertices p = mesh::sample_surface(s->contact, 400, 17).points;
+    const Points3 p = mesh::sample_surface(s->contact, 400, 17).points;
     // The reference work's action set: 8 headings x speeds up to about 80 % of escape speed.
-    mesh::Rng rng(23);
+    core::Rng rng(23);
     for (Eigen::Index i = 0; i < p.rows(); ++i) {
       s->starts.push_back(s->sim->rest_point_near(p.row(i).transpose()));
       s->headings.push_back(45.0 * static_cast<double>(rng.below(8)));
@@ -102,7 +102,7 @@ void hops(benchmark::State& state) {
   const std::vector<dynamics::RestPoint>& starts = fine ? fine->starts : s->starts;
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
   // Chords of real hops for the raw-query floor.
-  static std::map<int, std::pair<dynamics::PointRows, dynamics::PointRows>> chord_cache;
+  static std::map<int, std::pair<Points3, Points3>> chord_cache;
   if (!chord_cache.count(levels)) chord_cache[levels] = [&] {
     dynamics::HopOptions o;
     o.record_path = true;
@@ -115,7 +115,7 @@ void hops(benchmark::State& state) {
         b.emplace_back(r.path.row(k).tail<3>().transpose());
       }
     }
-    dynamics::PointRows from(static_cast<Eigen::Index>(a.size()), 3), to(static_cast<Eigen::Index>(a.size()), 3);
+    Points3 from(static_cast<Eigen::Index>(a.size()), 3), to(static_cast<Eigen::Index>(a.size()), 3);
     for (std::size_t k = 0; k < a.size(); ++k) {
       from.row(static_cast<Eigen::Index>(k)) = a[k].transpose();
       to.row(static_cast<Eigen::Index>(k)) = b[k].transpose();

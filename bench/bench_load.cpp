@@ -7,7 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 
-#include "hopnav/mesh/file_io.hpp"
+#include "hopnav/core/file_io.hpp"
 #include "hopnav/mesh/load.hpp"
 
 namespace {

@@ -9,35 +9,28 @@
 #include <cstdlib>
 #include <filesystem>
 
-#include "hopnav/dynamics/cached_field.hpp"
-#include "hopnav/dynamics/polyhedral_gravity.hpp"
 #include "hopnav/rl/hop_dataset.hpp"
-#include "hopnav/surface_features/body_file.hpp"
+#include "hopnav/surface_features/body.hpp"
 
 using namespace hopnav;
 
 namespace {
 
-struct Body {
-  surface_features::BodyFile file;
-  std::unique_ptr<dynamics::PolyhedralGravity> exact;
-  std::unique_ptr<dynamics::CachedField> cached;
-  std::unique_ptr<dynamics::HopSimulator> sim;
+struct Opened {
+  std::shared_ptr<const surface_features::Body> body;
+  std::shared_ptr<const dynamics::HopSimulator> sim;
   rl::ActionGrid grid;
 };
 
-const Body* body() {
-  static std::unique_ptr<Body> b = []() -> std::unique_ptr<Body> {
+const Opened* body() {
+  static std::unique_ptr<Opened> b = []() -> std::unique_ptr<Opened> {
     const char* path = std::getenv("HOPNAV_BODY_FILE");
     if (!path || !*path || !std::filesystem::exists(path)) return nullptr;
-    auto s = std::make_unique<Body>();
-    s->file = surface_features::load_body_file(path);
-    const auto& p = s->file.parameters;
-    s->exact = std::make_unique<dynamics::PolyhedralGravity>(s->file.gravity_mesh(), p.density_kg_m3, p.G);
-    if (!s->file.has_cached_field) return nullptr;
-    s->cached = std::make_unique<dynamics::CachedField>(surface_features::load_cached_field(path, *s->exact, s->file.data.mesh));
-    s->sim = std::make_unique<dynamics::HopSimulator>(s->file.data.mesh, *s->cached, dynamics::Rotation::from_period(p.period_s, p.spin_axis));
-    s->grid = rl::default_action_grid(s->file.data);
+    auto s = std::make_unique<Opened>();
+    s->body = surface_features::Body::open(path);
+    if (!s->body->cached_field()) return nullptr;
+    s->sim = s->body->simulator();
+    s->grid = rl::default_action_grid(s->body->data());
     return s;
   }();
   return b.get();
@@ -45,7 +38,7 @@ const Body* body() {
 
 /// One 4096-sample chunk (start draw, hop, packing) on `threads` threads; counter: samples/s.
 void BM_SampleChunk(benchmark::State& state) {
-  const Body* b = body();
+  const Opened* b = body();
   if (!b) {
     state.SkipWithError("set HOPNAV_BODY_FILE to a body file with a cached field (hopnav preprocess)");
     return;
@@ -56,7 +49,7 @@ void BM_SampleChunk(benchmark::State& state) {
   o.seed = 1;
   std::int64_t first = 0, done = 0;
   for (auto _ : state) {
-    const rl::HopSamples s = rl::simulate_samples(*b->sim, b->file.data, b->grid, o, first, 4096);
+    const rl::HopSamples s = rl::simulate_samples(*b->sim, b->body->data(), b->grid, o, first, 4096);
     benchmark::DoNotOptimize(s.end.data());
     first += 4096;
     done += 4096;
@@ -68,7 +61,7 @@ BENCHMARK(BM_SampleChunk)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRea
 /// A whole run of 50,000 samples through run_sampling: chunks written atomically, merged, the
 /// output file written (into a scratch folder); counter: samples/s including the writing.
 void BM_RunSampling(benchmark::State& state) {
-  const Body* b = body();
+  const Opened* b = body();
   if (!b) {
     state.SkipWithError("set HOPNAV_BODY_FILE to a body file with a cached field (hopnav preprocess)");
     return;
@@ -80,7 +73,7 @@ void BM_RunSampling(benchmark::State& state) {
   o.seed = 3;
   std::int64_t done = 0;
   for (auto _ : state) {
-    rl::run_sampling(*b->sim, b->file.data, b->grid, o, dir / "samples.h5", false, {});
+    rl::run_sampling(*b->sim, b->body->data(), b->grid, o, dir / "samples.h5", false, {});
     done += o.count;
   }
   std::filesystem::remove_all(dir);

@@ -7,15 +7,17 @@
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
-set(hopnav_modules mesh raycast dynamics surface_features rl)
+# Every module added by hopnav_add_module (cmake/HopnavModule.cmake), in dependency order.
+get_property(hopnav_modules GLOBAL PROPERTY HOPNAV_MODULES)
+set(hopnav_module_targets)
 foreach(m ${hopnav_modules})
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/${m}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-  set_target_properties(hopnav_${m} PROPERTIES EXPORT_NAME ${m})
+  list(APPEND hopnav_module_targets hopnav_${m})
 endforeach()
-install(FILES ${PROJECT_BINARY_DIR}/generated/include/hopnav/mesh/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/hopnav/mesh)
+install(FILES ${PROJECT_BINARY_DIR}/generated/include/hopnav/core/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/hopnav/core)
 install(TARGETS hopnav RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # The helper INTERFACE targets the libraries link privately travel in the same export set.
-install(TARGETS hopnav_mesh hopnav_raycast hopnav_dynamics hopnav_surface_features hopnav_rl
+install(TARGETS ${hopnav_module_targets}
                 hopnav_warnings hopnav_mesh_cgal hopnav_pcl hopnav_hdf5 hopnav_stb
         EXPORT hopnavTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -10,18 +10,16 @@ add_library(hopnav_mesh_cgal INTERFACE)
 target_include_directories(hopnav_mesh_cgal INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/detail>)
 target_link_libraries(hopnav_mesh_cgal INTERFACE CGAL::CGAL)
 
-add_library(hopnav_mesh STATIC
+hopnav_add_module(mesh
+  SOURCES
   ${HOPNAV_MESH_PARSER_SOURCES}
   src/assimp_io.cpp
   src/cgal_checks.cpp
   src/distance.cpp
   src/field_ply.cpp
-  src/file_io.cpp
   src/format_checks.cpp
   src/generate.cpp
-  src/hdf5_file.cpp
   src/isolated.cpp
-  src/limits.cpp
   src/load.cpp
   src/mass_properties.cpp
   src/point_cloud.cpp
@@ -31,18 +29,9 @@ add_library(hopnav_mesh STATIC
   src/repair.cpp
   src/surface_sampling.cpp
   src/textured_export.cpp
-  src/validate.cpp)
-add_library(hopnav::mesh ALIAS hopnav_mesh)
-target_include_directories(hopnav_mesh PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated/include>
-  $<INSTALL_INTERFACE:include>)
-target_link_libraries(hopnav_mesh
-  PUBLIC Eigen3::Eigen
-  PRIVATE hopnav_warnings hopnav_mesh_cgal TBB::tbb assimp::assimp hopnav_pcl hopnav_hdf5 $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
+  src/validate.cpp
+  PUBLIC hopnav::core Eigen3::Eigen
+  PRIVATE hopnav_mesh_cgal TBB::tbb assimp::assimp hopnav_pcl $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 # nlohmann_json is header-only: needed to build (glTF checks), not by users of the installed package.
 # CGAL uses TBB for its parallel algorithms only when told so.
 target_compile_definitions(hopnav_mesh PRIVATE CGAL_LINKED_WITH_TBB)
-
-configure_file(${CMAKE_CURRENT_SOURCE_DIR}/version.hpp.in
-  ${PROJECT_BINARY_DIR}/generated/include/hopnav/mesh/version.hpp @ONLY)

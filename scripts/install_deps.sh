@@ -7,7 +7,7 @@ packages=(
   libcgal-dev libgmp-dev libmpfr-dev libboost-dev
   libembree-dev libassimp-dev libeigen3-dev libtbb-dev
   libhdf5-dev hdf5-tools
-  libcli11-dev libtomlplusplus-dev libspdlog-dev libfmt-dev libspectra-dev libstb-dev
+  libcli11-dev libtomlplusplus-dev libfmt-dev libspectra-dev libstb-dev
   libopenmpi-dev openmpi-bin
   libpcl-dev
   libgtest-dev libgmock-dev libbenchmark-dev

@@ -119,10 +119,12 @@ def main():
     p.add_argument("--work", default="results_work")
     p.add_argument("--out", default="docs/results.md")
     a = p.parse_args()
-    # Cached results live in a folder named after everything they depend on (the scenarios file,
-    # the body and dataset files, runs, seed), so changed inputs never reuse stale policies.
+    # Cached results live in a folder named after everything they depend on (the hopnav version,
+    # the scenarios file, the body and dataset files, runs, seed), so changed inputs or another
+    # hopnav never reuse stale policies.
     import hashlib
     h = hashlib.sha1()
+    h.update(run([a.hopnav, "--version"]).strip().encode())
     for path in (a.scenarios, a.body, a.samples):
         st = os.stat(path)
         h.update(f"{os.path.abspath(path)}:{st.st_size}:{st.st_mtime_ns}".encode())

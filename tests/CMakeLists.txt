@@ -8,6 +8,7 @@ target_compile_definitions(hopnav_test_support INTERFACE
   HOPNAV_BINARY="$<TARGET_FILE:hopnav>")
 target_link_libraries(hopnav_test_support INTERFACE GTest::gtest GTest::gtest_main hopnav_warnings)
 
+add_subdirectory(core)
 add_subdirectory(mesh)
 add_subdirectory(raycast)
 add_subdirectory(dynamics)

@@ -1,28 +1,15 @@
 #pragma once
-// A body file opened for simulation: its data, its gravity field (cached when the file has
-// one) and the hop simulator over its mesh. Shared by the commands that fly hops.
+// What the commands that fly hops add to surface_features::Body: telling the user when a body
+// file has no cached field.
 #include <memory>
-#include <string>
 
-#include "hopnav/dynamics/cached_field.hpp"
 #include "hopnav/dynamics/hop.hpp"
-#include "hopnav/dynamics/polyhedral_gravity.hpp"
-#include "hopnav/surface_features/body_file.hpp"
+#include "hopnav/surface_features/body.hpp"
 
 namespace hopnav::app {
 
-struct BodyContext {
-  surface_features::BodyFile body;
-  std::unique_ptr<dynamics::PolyhedralGravity> exact;
-  std::unique_ptr<dynamics::CachedField> cached;
-  std::unique_ptr<dynamics::HopSimulator> sim;  ///< null unless asked for
-  [[nodiscard]] const dynamics::GravityField& field() const;
-};
-
-/// Loads the body file; with `simulator` also the cached field (a status line says when the file
-/// has none) and the hop simulator.
-BodyContext open_body(const std::string& path, bool simulator);
-/// Adds the cached field and the hop simulator to a context opened without them.
-void add_simulator(BodyContext& context, const std::string& path, const dynamics::HopOptions& options = {});
+/// The body's hop simulator (loading its cached field); prints a status line when the file has
+/// none, since every step then uses the exact model.
+std::shared_ptr<const dynamics::HopSimulator> simulator_of(const surface_features::Body& body, const dynamics::HopOptions& options = {});
 
 }  // namespace hopnav::app

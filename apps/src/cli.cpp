@@ -8,7 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/mesh/validate.hpp"
 
 namespace hopnav::app {

@@ -3,7 +3,7 @@
 #include <sstream>
 
 #include "cli.hpp"
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/mesh/point_cloud.hpp"
 #include "hopnav/mesh/remesh.hpp"

@@ -14,9 +14,9 @@
 
 #include "cli.hpp"
 #include "commands.hpp"
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/file_io.hpp"
-#include "hopnav/mesh/version.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/file_io.hpp"
+#include "hopnav/core/version.hpp"
 #include "hopnav/rl/site_rules.hpp"
 #include "hopnav/surface_features/body_file.hpp"
 
@@ -106,7 +106,7 @@ Command add_demo(CLI::App& root) {
             // The stamp names the options and the user's shape file (size and modification time).
             std::string shape_id = "built-in";
             if (!a->shape.empty()) {
-              mesh::require_regular_file(a->shape);
+              core::require_regular_file(a->shape);
               shape_id = fmt::format("{} ({} bytes, modified {})", a->shape, fs::file_size(a->shape),
                                      fs::last_write_time(a->shape).time_since_epoch().count());
             }
@@ -114,7 +114,7 @@ Command add_demo(CLI::App& root) {
                                                   hopnav::kVersion, shape_id, a->units.text, a->density, a->period_hours, samples, runs, faces,
                                                   a->seed, a->quick);
             const fs::path stamp_file = dir / "demo_options.txt";
-            const bool resume = fs::exists(stamp_file) && mesh::read_file(stamp_file) == stamp;
+            const bool resume = fs::exists(stamp_file) && core::read_file(stamp_file) == stamp;
             if (resume) {
               status("continuing the demo in " + dir.string() + " (same options): finished stages are skipped");
             } else {
@@ -130,7 +130,7 @@ Command add_demo(CLI::App& root) {
                 if (ours && !users) fs::remove_all(entry.path(), ec);
               }
             }
-            mesh::write_file_atomically(stamp_file, stamp);
+            core::write_file_atomically(stamp_file, stamp);
             const fs::path log = dir / "stages.log";
             int step = 0;
             auto stage = [&](std::vector<std::string> args, const std::string& output) {
@@ -164,7 +164,7 @@ Command add_demo(CLI::App& root) {
                                     : s.name == "uphill" ? "geodesic-sites+geodesic-bearing+laplacian:63+slope+geopotential"
                                                          : "geodesic-sites+geodesic-bearing+laplacian:32+slope+geopotential";
             }
-            mesh::write_file_atomically(path("scenarios.toml"),
+            core::write_file_atomically(path("scenarios.toml"),
                                         rl::scenarios_toml(scenarios, fs::path(shape).filename().string(),
                                                            "Scenarios placed by hopnav demo's rule (rl::place_scenarios) on " +
                                                                fs::path(shape).filename().string() + "; coordinates in metres, body frame."));
@@ -225,8 +225,8 @@ Command add_demo(CLI::App& root) {
               verdict[rows[k].scenario] = b;
               md << "- " << rows[k].scenario << ": learned beats the heuristic: " << (b ? "yes" : "no") << "\n";
             }
-            mesh::write_file_atomically(path("results.md"), md.str());
-            mesh::write_file_atomically(path("results.json"), nlohmann::json{{"rows", out}, {"learned_beats_heuristic", verdict}}.dump(2) + "\n");
+            core::write_file_atomically(path("results.md"), md.str());
+            core::write_file_atomically(path("results.json"), nlohmann::json{{"rows", out}, {"learned_beats_heuristic", verdict}}.dump(2) + "\n");
             std::cout << md.str();
             const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
             status(fmt::format("demo finished in {:.0f} s; everything is in {}/:", seconds, dir.string()));

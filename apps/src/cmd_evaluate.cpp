@@ -10,8 +10,8 @@
 
 #include "body_context.hpp"
 #include "cli.hpp"
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/file_io.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/file_io.hpp"
 #include "hopnav/rl/evaluate.hpp"
 #include "hopnav/rl/policy_file.hpp"
 #include "hopnav/rl/value_maps.hpp"
@@ -58,21 +58,20 @@ Command add_evaluate(CLI::App& root) {
             if (!a->json.empty()) require_output_folder(a->json);
             ThreadLimit limit(a->threads.threads);
             const rl::Scenario scenario = rl::load_scenario(a->scenario);
-            BodyContext ctx = open_body(a->body, false);
-            rl::check_scenario_body(scenario, ctx.body.parameters.source_file);
-            const surface_features::SurfaceData& data = ctx.body.data;
+            const auto body = surface_features::Body::open(a->body);
+            rl::check_scenario_body(scenario, body->parameters().source_file);
+            const surface_features::SurfaceData& data = body->data();
             // A policy file is checked against the body before the (slow) simulator is built.
             std::unique_ptr<rl::PolicyFile> trained;
             if (a->policy != "heuristic" && a->policy != "random") {
               trained = std::make_unique<rl::PolicyFile>(rl::load_policy_file(a->policy));
               const rl::PolicyFile& p = *trained;
-              rl::check_policy_body(p, a->policy, ctx.body, a->body);
+              rl::check_policy_body(p, a->policy, body->file(), a->body);
               if (!same_sites(p.sites, scenario.sites())) {
                 throw InputError(a->policy, "was trained for scenario '" + p.scenario + "', whose goals and hazards differ from '" + scenario.name + "'");
               }
             }
-            add_simulator(ctx, a->body);
-            std::unique_ptr<surface_features::FeatureMap> features;
+            const auto sim = simulator_of(*body);
             std::unique_ptr<rl::Policy> policy;
             if (!trained) {
               const rl::ActionGrid grid = rl::default_action_grid(data, scenario.headings, scenario.speeds);
@@ -80,22 +79,21 @@ Command add_evaluate(CLI::App& root) {
                 policy = std::make_unique<rl::RandomPolicy>(grid);
               } else {
                 std::vector<Eigen::Vector3d> goals;
-                for (const auto& g : scenario.goals) goals.push_back(ctx.sim->rest_point_near(g.centre).surface);
+                for (const auto& g : scenario.goals) goals.push_back(sim->rest_point_near(g.centre).surface);
                 rl::HeuristicOptions h;
                 h.v_max_m_s = grid.v_max_m_s;
-                policy = std::make_unique<rl::HeuristicPolicy>(*ctx.sim, goals, h);
+                policy = std::make_unique<rl::HeuristicPolicy>(sim, goals, h);
               }
             } else {
               const rl::PolicyFile& p = *trained;
-              features = rl::policy_feature_map(p, a->policy, ctx.body, ctx.sim->scene());
-              policy = std::make_unique<rl::LearnedPolicy>(*features, p.theta, p.grid);
+              policy = std::make_unique<rl::LearnedPolicy>(rl::policy_feature_map(p, a->policy, body), p.theta, p.grid);
             }
             status(fmt::format("{}: scenario {} ({} goal, {} hazard regions), {} runs, seed {}, horizon {:.1f} h", a->policy, scenario.name,
                                scenario.goals.size(), scenario.hazards.size(), a->runs, a->seed, scenario.horizon_s / 3600.0));
             rl::EvaluationOptions options;
             options.runs = a->runs;
             options.seed = a->seed;
-            const rl::Episodes episodes = rl::run_episodes(*ctx.sim, scenario, *policy, options);
+            const rl::Episodes episodes = rl::run_episodes(*sim, scenario, *policy, options);
             const rl::EvaluationSummary s = rl::summarize(episodes);
             std::cout << "| scenario | policy | runs | success | mean time (h) | median time (h) | hazard | escape | timeout | mean hops |\n"
                       << "|---|---|---|---|---|---|---|---|---|---|\n"
@@ -115,7 +113,7 @@ Command add_evaluate(CLI::App& root) {
                 j[key] = number(e->value);
                 j[ci_key] = interval(*e);
               }
-              mesh::write_file_atomically(a->json, j.dump(2) + "\n");
+              core::write_file_atomically(a->json, j.dump(2) + "\n");
             }
           }};
 }

@@ -8,8 +8,8 @@
 
 #include "body_context.hpp"
 #include "cli.hpp"
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/file_io.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/file_io.hpp"
 #include "hopnav/mesh/textured_export.hpp"
 #include "hopnav/raycast/scene.hpp"
 #include "hopnav/rl/onboard_table.hpp"
@@ -44,18 +44,18 @@ Command add_export(CLI::App& root) {
   app->add_option("--prefix", a->prefix, "Identifier prefix in the C header")->default_val("hopnav");
   a->threads.add_to(*app);
   return {app, [a] {
-            const std::string ext = mesh::lower_extension(a->out);
+            const std::string ext = core::lower_extension(a->out);
             const bool mesh_out = ext == "glb" || ext == "obj" || ext == "ply", table_out = ext == "csv" || ext == "h5" || ext == "h";
             if (!mesh_out && !table_out) throw InputError(a->out, "unknown output type (.glb, .obj, .ply, .csv, .h5 or .h)");
             if (table_out && a->policy.empty()) throw InputError("--policy", "the onboard table needs a policy file");
             require_output_folder(a->out);
             ThreadLimit limit(a->threads.threads);
-            const BodyContext ctx = open_body(a->body, false);
-            const surface_features::SurfaceData& data = ctx.body.data;
+            const auto body = surface_features::Body::open(a->body, {.cached_field = false});
+            const surface_features::SurfaceData& data = body->data();
             std::unique_ptr<rl::PolicyFile> policy;
             if (!a->policy.empty()) {
               policy = std::make_unique<rl::PolicyFile>(rl::load_policy_file(a->policy));
-              rl::check_policy_body(*policy, a->policy, ctx.body, a->body);
+              rl::check_policy_body(*policy, a->policy, body->file(), a->body);
             }
             if (table_out) {
               const rl::OnboardTable table = rl::onboard_table(*policy, data.mesh);
@@ -70,9 +70,8 @@ Command add_export(CLI::App& root) {
                                  table.grid.size()));
               return;
             }
-            const raycast::Scene scene(data.mesh);
-            std::unique_ptr<surface_features::FeatureMap> features;
-            if (policy) features = rl::policy_feature_map(*policy, a->policy, ctx.body, scene);
+            std::shared_ptr<const surface_features::FeatureMap> features;
+            if (policy) features = rl::policy_feature_map(*policy, a->policy, body);
             const mesh::VertexFieldTable fields = rl::vertex_fields(data, features.get(), policy.get());
             if (ext == "ply") {
               mesh::save_ply_with_fields(data.mesh, fields, a->out);

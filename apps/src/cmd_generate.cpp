@@ -1,6 +1,6 @@
 // hopnav generate: synthetic closed, outward bodies (the project's own default body).
 #include "cli.hpp"
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/mesh/generate.hpp"
 #include "hopnav/mesh/load.hpp"
 

@@ -10,8 +10,8 @@
 #include "hopnav/dynamics/gravity_mesh.hpp"
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
 #include "hopnav/dynamics/rotation.hpp"
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/file_io.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/file_io.hpp"
 #include "hopnav/mesh/remesh.hpp"
 
 namespace hopnav::app {
@@ -72,28 +72,28 @@ Command add_gravity(CLI::App& root) {
                      ", rms " + fmt6(e.rms_relative) + ", max angle " + fmt6(e.max_angle_deg) + " deg");
             }
             if (!a->points.empty()) {
-              const auto points = mesh::read_points_csv(a->points);
+              const auto points = core::read_points_csv(a->points);
               status(a->points + ": " + std::to_string(points.rows()) + " points (metres, body frame)");
               Eigen::VectorXd u, laplacian;
-              dynamics::PointRows acc;
+              Points3 acc;
               g.evaluate_batch(points, u, acc, &laplacian);
               Eigen::MatrixXd rows(points.rows(), 8);
               rows.leftCols(3) = points;
               rows.col(3) = u;
               rows.block(0, 4, points.rows(), 3) = acc;
               rows.col(7) = laplacian;
-              mesh::write_csv(a->out, "x,y,z,U,gx,gy,gz,laplacian", rows);
+              core::write_csv(a->out, "x,y,z,U,gx,gy,gz,laplacian", rows);
               status("wrote " + a->out);
               return;
             }
             // Summary: mass and |g| over the face centroids (on the surface).
-            dynamics::PointRows centroids(body.num_faces(), 3);
+            Points3 centroids(body.num_faces(), 3);
             for (Eigen::Index f = 0; f < body.num_faces(); ++f) {
               centroids.row(f) = (body.vertices.row(body.faces(f, 0)) + body.vertices.row(body.faces(f, 1)) +
                                   body.vertices.row(body.faces(f, 2))) / 3.0;
             }
             Eigen::VectorXd u;
-            dynamics::PointRows acc;
+            Points3 acc;
             g.evaluate_batch(centroids, u, acc);
             const dynamics::Rotation spin = dynamics::Rotation::from_period(a->period_hours * 3600.0);
             Eigen::VectorXd mag(acc.rows()), eff(acc.rows());

@@ -8,8 +8,8 @@
 #include <sstream>
 
 #include "cli.hpp"
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/file_io.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/file_io.hpp"
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/mesh/mass_properties.hpp"
 #include "hopnav/mesh/validate.hpp"
@@ -216,7 +216,7 @@ Command add_info(CLI::App& root) {
       ->check(CLI::PositiveNumber);
   return {app, [args] {
             ThreadLimit limit(args->threads.threads);
-            if (mesh::lower_extension(args->shape) == "h5" && surface_features::is_body_file(args->shape)) {
+            if (core::lower_extension(args->shape) == "h5" && surface_features::is_body_file(args->shape)) {
               print_body_file(*args);
               return;
             }

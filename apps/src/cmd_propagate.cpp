@@ -5,8 +5,8 @@
 #include "hopnav/dynamics/cached_field.hpp"
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
 #include "hopnav/dynamics/propagate.hpp"
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/file_io.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/file_io.hpp"
 
 namespace hopnav::app {
 namespace {
@@ -66,7 +66,7 @@ Command add_propagate(CLI::App& root) {
             options.absolute_tolerance = a->atol;
             dynamics::PropagationStats stats;
             const dynamics::TrajectoryRows path = dynamics::propagate(*field, spin, y0, a->duration, a->dt_out, options, &stats);
-            mesh::write_csv(a->out, "t,x,y,z,vx,vy,vz", path);
+            core::write_csv(a->out, "t,x,y,z,vx,vy,vz", path);
             const Eigen::Index last = path.rows() - 1;
             const Eigen::Vector3d r(path(last, 1), path(last, 2), path(last, 3)), v(path(last, 4), path(last, 5), path(last, 6));
             const double j0 = spin.jacobi(y0.head<3>(), y0.tail<3>(), field->potential(y0.head<3>()));

@@ -10,8 +10,8 @@
 
 #include "body_context.hpp"
 #include "cli.hpp"
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/file_io.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/file_io.hpp"
 #include "hopnav/raycast/scene.hpp"
 #include "hopnav/rl/figures.hpp"
 #include "hopnav/rl/value_maps.hpp"
@@ -98,7 +98,7 @@ Command add_render(CLI::App& root) {
   app->add_option("--seed", a->seed, "For --figure hops: seed of the hop noise")->default_val(1);
   a->threads.add_to(*app);
   return {app, [a, app] {
-            if (mesh::lower_extension(a->out) != "png") throw InputError(a->out, "renders are written as .png");
+            if (core::lower_extension(a->out) != "png") throw InputError(a->out, "renders are written as .png");
             require_output_folder(a->out);
             if ((a->figure == "hops" || a->figure == "sites") && a->sites.empty()) throw InputError("--sites", "--figure " + a->figure + " needs a scenario");
             if (a->figure == "convergence" && a->policy.empty()) throw InputError("--policy", "--figure convergence needs a policy file");
@@ -123,21 +123,21 @@ Command add_render(CLI::App& root) {
             }
             // Figures about sites look at them unless the user placed the camera.
             const bool camera_given = !a->view.empty() || app->count("--azimuth") > 0 || app->count("--elevation") > 0;
-            BodyContext ctx = open_body(a->body, false);
-            const surface_features::SurfaceData& data = ctx.body.data;
+            const auto body = surface_features::Body::open(a->body);
+            const surface_features::SurfaceData& data = body->data();
             std::unique_ptr<rl::PolicyFile> policy;
             if (!a->policy.empty()) {
               policy = std::make_unique<rl::PolicyFile>(rl::load_policy_file(a->policy));
-              rl::check_policy_body(*policy, a->policy, ctx.body, a->body);
+              rl::check_policy_body(*policy, a->policy, body->file(), a->body);
             }
             std::unique_ptr<rl::Scenario> scenario;
             if (!a->sites.empty()) {
               scenario = std::make_unique<rl::Scenario>(rl::load_scenario(a->sites));
-              rl::check_scenario_body(*scenario, ctx.body.parameters.source_file);
+              rl::check_scenario_body(*scenario, body->parameters().source_file);
             }
-            const raycast::Scene scene(data.mesh);
-            std::unique_ptr<surface_features::FeatureMap> features;
-            if (policy) features = rl::policy_feature_map(*policy, a->policy, ctx.body, scene);
+            const raycast::Scene& scene = *body->scene();
+            std::shared_ptr<const surface_features::FeatureMap> features;
+            if (policy) features = rl::policy_feature_map(*policy, a->policy, body);
             Eigen::Vector3d centre;
             double radius = 0.0;
             rl::bounding_sphere(data.mesh, centre, radius);
@@ -147,7 +147,7 @@ Command add_render(CLI::App& root) {
             if (a->figure == "convergence") {
               image = rl::convergence_figure(scene, *features, *policy, parse_iterations(a->iterations), rings, view);
             } else {
-              std::vector<rl::PathRows> paths;
+              std::vector<Points3> paths;
               if (!a->paths.empty()) paths = rl::load_paths_csv(a->paths);
               std::string title;
               if (a->figure == "sites") {
@@ -157,8 +157,8 @@ Command add_render(CLI::App& root) {
               if (a->figure == "hops") {
                 dynamics::HopOptions options;
                 options.record_path = true;
-                add_simulator(ctx, a->body, options);
-                const dynamics::RestPoint start = ctx.sim->rest_point_near(scenario->start);
+                const auto sim = simulator_of(*body, options);
+                const dynamics::RestPoint start = sim->rest_point_near(scenario->start);
                 double psi = 0.0, speed = 0.0;
                 if (!a->hop.empty()) {
                   const Eigen::VectorXd h = parse_numbers(a->hop, 2, "--hop");
@@ -168,14 +168,14 @@ Command add_render(CLI::App& root) {
                 } else {
                   Eigen::VectorXd value;
                   Eigen::VectorXi best;
-                  surface_features::StateRows s(1, 3);
+                  Points3 s(1, 3);
                   s.row(0) = start.surface.transpose();
                   rl::greedy(features->evaluate(s), policy->theta, value, best);
                   psi = policy->grid.psi_deg(best(0));
                   speed = policy->grid.speed_m_s(best(0));
                 }
                 std::vector<dynamics::HopResult> results(static_cast<std::size_t>(a->runs));
-                tbb::parallel_for(std::size_t{0}, results.size(), [&](std::size_t k) { results[k] = ctx.sim->hop(start, psi, speed, a->seed, k); });
+                tbb::parallel_for(std::size_t{0}, results.size(), [&](std::size_t k) { results[k] = sim->hop(start, psi, speed, a->seed, k); });
                 for (const auto& r : results) paths.push_back(r.path.rightCols<3>());
                 if (!camera_given) rl::view_toward(start.surface, centre, view.azimuth_deg, view.elevation_deg);
                 title = fmt::format("{} hops, psi {:.0f} deg, {:.1f} cm/s", a->runs, psi, 100.0 * speed);

@@ -7,9 +7,7 @@
 #include <exception>
 #include <filesystem>
 
-#ifdef HOPNAV_WITH_MPI
 #include <mpi.h>
-#endif
 
 #include <fmt/format.h>
 
@@ -17,7 +15,7 @@
 #include "cli.hpp"
 #include "hopnav/dynamics/cached_field.hpp"
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/rl/hop_dataset.hpp"
 #include "hopnav/surface_features/body_file.hpp"
 
@@ -40,7 +38,6 @@ struct SampleArgs {
 class MpiSession {
  public:
   MpiSession() {
-#ifdef HOPNAV_WITH_MPI
     const bool launched = std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE") || std::getenv("PMIX_RANK");
     if (!launched) return;
     int provided = 0;
@@ -48,28 +45,21 @@ class MpiSession {
     active_ = true;
     MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
     MPI_Comm_size(MPI_COMM_WORLD, &size_);
-#endif
   }
   ~MpiSession() {
-#ifdef HOPNAV_WITH_MPI
     if (active_) MPI_Finalize();
-#endif
   }
   MpiSession(const MpiSession&) = delete;
   MpiSession& operator=(const MpiSession&) = delete;
   [[nodiscard]] int rank() const { return rank_; }
   [[nodiscard]] int size() const { return size_; }
   void barrier() const {
-#ifdef HOPNAV_WITH_MPI
     if (active_) MPI_Barrier(MPI_COMM_WORLD);
-#endif
   }
   /// A failing rank must not leave the others waiting at a barrier.
   [[noreturn]] void abort(const std::string& message) const {
     std::fprintf(stderr, "hopnav: error: %s\n", message.c_str());
-#ifdef HOPNAV_WITH_MPI
     if (active_) MPI_Abort(MPI_COMM_WORLD, 1);
-#endif
     std::exit(1);
   }
 
@@ -102,10 +92,11 @@ Command add_sample(CLI::App& root) {
             const MpiSession mpi;
             ThreadLimit limit(a->threads.threads);
             if (mpi.size() > 1) status("rank " + std::to_string(mpi.rank()) + " of " + std::to_string(mpi.size()));
-            const BodyContext ctx = open_body(a->body, true);
-            const surface_features::BodyFile& body = ctx.body;
+            const auto opened = surface_features::Body::open(a->body);
+            const surface_features::BodyFile& body = opened->file();
             const auto& p = body.parameters;
-            const dynamics::HopSimulator& sim = *ctx.sim;
+            const auto simulator = simulator_of(*opened);
+            const dynamics::HopSimulator& sim = *simulator;
             const rl::ActionGrid grid = rl::default_action_grid(body.data, a->headings, a->speeds);
             char line[200];
             std::snprintf(line, sizeof line, "%d headings x %d speeds from %.4f to %.4f m/s; %lld samples in chunks of %lld", grid.headings,
@@ -137,7 +128,7 @@ Command add_sample(CLI::App& root) {
             // Every physical and simulator parameter, so a dataset documents how it was made.
             const std::vector<std::pair<std::string, std::string>> attributes = {
                 {"body_file", a->body}, {"body_source", p.source_file}, {"body_physics", surface_features::body_physics(p)}, {"density_kg_m3", num(p.density_kg_m3)}, {"G", num(p.G)},
-                {"period_s", num(p.period_s)}, {"gravity", ctx.cached ? "cached field" : "exact polyhedron"},
+                {"period_s", num(p.period_s)}, {"gravity", opened->cached_field() ? "cached field" : "exact polyhedron"},
                 {"elevation_deg", num(h.elevation_deg)}, {"sigma_psi_deg", num(h.sigma_psi_deg)},
                 {"sigma_elevation_deg", num(h.sigma_elevation_deg)}, {"sigma_speed_rel", num(h.sigma_speed_rel)},
                 {"restitution_normal", num(h.restitution_normal_min) + " " + num(h.restitution_normal_max)},

@@ -11,8 +11,8 @@
 #include "hopnav/dynamics/cached_field.hpp"
 #include "hopnav/dynamics/hop.hpp"
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/file_io.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/file_io.hpp"
 #include "hopnav/raycast/scene.hpp"
 
 namespace hopnav::app {
@@ -109,7 +109,7 @@ Command add_simulate(CLI::App& root) {
   a->threads.add_to(*app);
   return {app, [a] {
             if (a->out.empty() && a->summary.empty()) throw InputError("--summary", "give --summary and/or --out");
-            if (!a->out.empty() && mesh::lower_extension(a->out) != "csv" && mesh::lower_extension(a->out) != "ply") {
+            if (!a->out.empty() && core::lower_extension(a->out) != "csv" && core::lower_extension(a->out) != "ply") {
               throw InputError(a->out, "paths are written as .csv or .ply");
             }
             if (!a->out.empty()) require_output_folder(a->out);
@@ -120,11 +120,12 @@ Command add_simulate(CLI::App& root) {
             if (!(action(1) >= 0.0)) throw InputError("--hop", "speed must be non-negative");
             status("--from in metres (body frame); --hop heading in degrees, speed in m/s; --period-hours in hours");
             const mesh::TriMesh body = load_body(a->shape, a->units);
+            // One scene of the shape for the check below, the cached field and the simulator.
+            const auto scene = std::make_shared<const raycast::Scene>(body);
             {
               // Checked before any long set-up.
-              const raycast::Scene probe(body);
               const double size = (body.vertices.colwise().maxCoeff() - body.vertices.colwise().minCoeff()).norm();
-              const double gap = probe.closest_point(from)->distance;
+              const double gap = scene->closest_point(from)->distance;
               if (gap > 0.05 * size) {
                 throw InputError("--from", "the point is " + fmt::format("{:.3g}", gap) + " m from the surface (more than 5% of the body's size)");
               }
@@ -135,7 +136,7 @@ Command add_simulate(CLI::App& root) {
               status("building the cached field ...");
               dynamics::CachedFieldOptions co;
               co.outer_radius_m = -1.0;  // tables out to the escape radius
-              cached = std::make_unique<dynamics::CachedField>(exact, co);
+              cached = std::make_unique<dynamics::CachedField>(exact, co, nullptr, scene.get());
               status("cached field built in " + fmt::format("{:.1f}", cached->stats().build_seconds) + " s");
             }
             const dynamics::GravityField& field = cached ? static_cast<const dynamics::GravityField&>(*cached) : exact;
@@ -143,7 +144,7 @@ Command add_simulate(CLI::App& root) {
             options.elevation_deg = a->elevation_deg;
             options.max_time_s = a->max_hours * 3600.0;
             options.record_path = !a->out.empty();
-            const dynamics::HopSimulator sim(body, field, dynamics::Rotation::from_period(a->period_hours * 3600.0), options);
+            const dynamics::HopSimulator sim(scene, field, dynamics::Rotation::from_period(a->period_hours * 3600.0), options);
             const double snap = sim.scene().closest_point(from)->distance;
             const dynamics::RestPoint start = sim.rest_point_near(from);
             status("start snapped " + fmt::format("{:.3g}", std::abs(snap)) + " m onto facet " + std::to_string(start.facet) + " at " +
@@ -158,9 +159,9 @@ Command add_simulate(CLI::App& root) {
               ++counts[static_cast<int>(r.outcome)];
               time += r.time_s;
             }
-            if (!a->summary.empty()) mesh::write_file_atomically(a->summary, summary_csv(results));
+            if (!a->summary.empty()) core::write_file_atomically(a->summary, summary_csv(results));
             if (!a->out.empty()) {
-              mesh::write_file_atomically(a->out, mesh::lower_extension(a->out) == "csv" ? paths_csv(results) : paths_ply(results));
+              core::write_file_atomically(a->out, core::lower_extension(a->out) == "csv" ? paths_csv(results) : paths_ply(results));
             }
             status(std::to_string(a->runs) + " hops: " + std::to_string(counts[0]) + " settled, " + std::to_string(counts[1]) +
                    " escaped, " + std::to_string(counts[2]) + " timed out; mean time " + fmt::format("{:.1f}", time / a->runs) + " s");

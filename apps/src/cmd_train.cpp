@@ -8,11 +8,11 @@
 #include <fmt/format.h>
 
 #include "cli.hpp"
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/mesh/tri_mesh.hpp"
-#include "hopnav/raycast/scene.hpp"
+
 #include "hopnav/rl/train.hpp"
-#include "hopnav/surface_features/body_file.hpp"
+#include "hopnav/surface_features/body.hpp"
 
 namespace hopnav::app {
 namespace {
@@ -57,29 +57,16 @@ Command add_train(CLI::App& root) {
             rl::Scenario scenario = rl::load_scenario(a->scenario);
             if (a->max_iterations > 0) scenario.fqi.max_iterations = a->max_iterations;
             if (a->ridge >= 0.0) scenario.fqi.ridge = a->ridge;
-            const surface_features::BodyFile body = surface_features::load_body_file(a->body);
-            rl::check_scenario_body(scenario, body.parameters.source_file);
-            const rl::SampleFileInfo info = rl::read_sample_info(a->samples);
-            if (info.body_digest != mesh::mesh_digest(body.data.mesh)) {
-              throw InputError(a->samples, "was simulated on another body than " + a->body + " (mesh digests differ)");
-            }
-            if (!info.body_physics.empty() && info.body_physics != surface_features::body_physics(body.parameters)) {
-              throw InputError(a->samples, "was simulated with " + info.body_physics + "; " + a->body + " has " +
-                                               surface_features::body_physics(body.parameters));
-            }
-            const rl::HopSamples samples = rl::read_samples(a->samples);
-            rl::validate_samples(samples, info.grid, a->samples);
-            status(fmt::format("{}: {} samples (seed {}), {} x {} actions, {:.4f}-{:.4f} m/s", a->samples, samples.rows(), info.seed,
-                               info.grid.headings, info.grid.speeds, info.grid.v_min_m_s, info.grid.v_max_m_s));
-            const raycast::Scene scene(body.data.mesh);
+            const auto body = surface_features::Body::open(a->body, {.cached_field = false});
             auto progress = [&](const std::string& spec, const rl::FqiIteration& it) {
               if (a->quiet || (it.iteration % 10 != 0 && it.iteration != 1)) return;
               status(fmt::format("{}: iteration {}: max |dtheta| {:.3e}, Bellman residual train {:.4f} held-out {:.4f} ({:.2f} s)", spec,
                                  it.iteration, it.max_delta, it.train_residual, it.holdout_residual, it.seconds));
             };
-            rl::PolicyFile p = rl::train_policy(body.data, scene, samples, info, scenario, surface_features::heading_axis(body.parameters), split_specs(a->features), progress);
-            p.samples_file = a->samples;
-            p.body_physics = surface_features::body_physics(body.parameters);
+            rl::TrainOptions options;
+            options.feature_specs = split_specs(a->features);
+            options.status = status;
+            const rl::PolicyFile p = rl::train_policy(body, std::filesystem::path(a->samples), scenario, options, progress);
             rl::save_policy_file(a->out, p);
             std::cout << "| features | count | iterations | train residual | held-out residual |\n|---|---|---|---|---|\n";
             for (const rl::FeatureCandidate& c : p.candidates) {

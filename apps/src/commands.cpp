@@ -2,21 +2,21 @@
 
 #include <algorithm>
 
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/limits.hpp"
-#include "hopnav/mesh/version.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/limits.hpp"
+#include "hopnav/core/version.hpp"
 
 namespace hopnav::app {
 
 std::vector<Command> add_commands(CLI::App& root) {
   root.set_version_flag("--version", std::string("hopnav ") + hopnav::kVersion);
   root.add_option_function<std::string>(
-          "--max-input-memory", [](const std::string& text) { mesh::set_input_memory_limit(mesh::parse_byte_size(text, "--max-input-memory")); },
+          "--max-input-memory", [](const std::string& text) { core::set_input_memory_limit(core::parse_byte_size(text, "--max-input-memory")); },
           "Refuse input files that would need more memory than this to read, e.g. 512M or 16G (default: $HOPNAV_MAX_INPUT_MEMORY, else 8G)")
       ->check(CLI::Validator(
           [](std::string& text) {
             try {
-              mesh::parse_byte_size(text, "--max-input-memory");
+              core::parse_byte_size(text, "--max-input-memory");
               return std::string();
             } catch (const InputError& e) {
               return e.problem();

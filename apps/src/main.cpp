@@ -7,7 +7,8 @@
 
 #include "cli.hpp"
 #include "commands.hpp"
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/raycast/scene.hpp"
 
 namespace {
 
@@ -18,6 +19,14 @@ int fail(int code, const std::string& message) {
   }
   std::fprintf(stderr, "hopnav: error: %s\n", line.c_str());
   return code;
+}
+
+/// With HOPNAV_DEBUG_SCENE_BUILDS=1: one line per mesh a scene (BVH) was built of, and how many
+/// times, so that tests can check that no command builds the same BVH twice.
+void report_scene_builds() {
+  for (const auto& [digest, count] : hopnav::raycast::Scene::builds_by_mesh()) {
+    std::fprintf(stderr, "hopnav: debug: scene builds %s %d\n", digest.c_str(), count);
+  }
 }
 
 }  // namespace
@@ -41,6 +50,7 @@ int main(int argc, char** argv) {
     for (const Command& command : commands) {
       if (command.app->parsed()) command.run();
     }
+    report_scene_builds();
   } catch (const hopnav::InputError& e) {
     return fail(kBadInput, e.what());
   } catch (const hopnav::Error& e) {

@@ -10,8 +10,8 @@
 #include <limits>
 #include <numbers>
 
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/random.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/random.hpp"
 #include "hopnav/raycast/scene.hpp"
 #include "exterior_expansion.hpp"
 #include "polynomial.hpp"
@@ -67,7 +67,8 @@ struct RootTree {
 
 }  // namespace
 
-CachedField::CachedField(const PolyhedralGravity& exact, const CachedFieldOptions& options, const mesh::TriMesh* surface)
+CachedField::CachedField(const PolyhedralGravity& exact, const CachedFieldOptions& options, const mesh::TriMesh* surface,
+                         const raycast::Scene* surface_scene)
     : exact_(&exact), options_(options) {
   const auto start = std::chrono::steady_clock::now();
   // The flight region, inside tests and fit samples follow the contact surface; the values come
@@ -115,7 +116,9 @@ CachedField::CachedField(const PolyhedralGravity& exact, const CachedFieldOption
   if (lattice_max >= (std::int64_t{1} << 21)) throw InputError("cached field", "too many cells: raise surface_cell_m");
   const int L = depth_;
 
-  const raycast::Scene scene(body);
+  if (surface_scene && surface_scene->mesh().num_faces() != body.num_faces()) throw Error("CachedField: the scene is not of the surface");
+  std::optional<raycast::Scene> own_scene;
+  const raycast::Scene& scene = surface_scene ? *surface_scene : own_scene.emplace(body);
   std::optional<raycast::Scene> gravity_scene;  // the gravity mesh's faces, when it is not the contact mesh
   if (separate) gravity_scene.emplace(exact.mesh());
 
@@ -415,7 +418,7 @@ CachedField::CachedField(const PolyhedralGravity& exact, const CachedFieldOption
     auto fit_cell = [&](auto&& self, const Eigen::Vector3d& cell_lo, double edge, int depth, std::uint64_t path) -> std::int32_t {
       const Eigen::Vector3d c0 = cell_lo + Eigen::Vector3d::Constant(0.5 * edge);
       if (scene.closest_point(c0)->signed_distance < -0.5 * std::sqrt(3.0) * edge) return kInside;
-      mesh::Rng rng(options.seed, (static_cast<std::uint64_t>(f) << 24) ^ path);
+      core::Rng rng(options.seed, (static_cast<std::uint64_t>(f) << 24) ^ path);
       std::vector<std::pair<Eigen::Vector3d, std::pair<double, Eigen::Vector3d>>> data;
       const auto wanted = static_cast<std::size_t>(options.fit_samples);
       // With a separate gravity mesh the samples are taken outside both bodies, so that the fit is

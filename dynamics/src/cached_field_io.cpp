@@ -1,16 +1,15 @@
-// Saving and loading the cached field's tables (HDF5, through mesh::H5File).
+// Saving and loading the cached field's tables (HDF5, through core::H5File).
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
 #include "hopnav/dynamics/cached_field.hpp"
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 
 namespace hopnav::dynamics {
 
 namespace {
-constexpr const char* kFormat = "hopnav-cached-field";
-constexpr std::int64_t kFormatVersion = 2;
+const core::FileFormat kFormat{"hopnav-cached-field", 2, "cached field", ""};
 
 template <class T>
 std::vector<std::uint64_t> rows_of(const std::vector<T>& v, std::size_t width) {
@@ -48,10 +47,9 @@ void check_tree(const std::vector<std::int32_t>& roots, const std::vector<std::i
 
 }  // namespace
 
-void CachedField::save(mesh::H5File& file, const std::string& group) const {
+void CachedField::save(core::H5File& file, const std::string& group) const {
   file.create_group(group);
-  file.set_attribute(group, "format", std::string(kFormat));
-  file.set_attribute(group, "format_version", kFormatVersion);
+  core::stamp_format(file, kFormat, group);
   file.set_attribute(group, "mesh_digest", digest_);
   if (!surface_digest_.empty()) file.set_attribute(group, "surface_digest", surface_digest_);
   file.set_attribute(group, "density_kg_m3", exact_->density());
@@ -87,13 +85,12 @@ void CachedField::save(mesh::H5File& file, const std::string& group) const {
   if (!far_coefficients_.empty()) file.write(group + "/far_coefficients", far_coefficients_.data(), {far_coefficients_.size()});
 }
 
-CachedField CachedField::load(const mesh::H5File& file, const PolyhedralGravity& exact, const std::string& group,
+CachedField CachedField::load(const core::H5File& file, const PolyhedralGravity& exact, const std::string& group,
                               const mesh::TriMesh* surface) {
   const std::string name = file.path().string();
   auto fail = [&](const std::string& what) -> CachedField { throw InputError(name, what); };
   if (!file.exists(group)) fail("no cached gravity field at " + group + " (run hopnav preprocess)");
-  if (file.string_attribute(group, "format").value_or("") != kFormat) fail(group + " is not a hopnav cached field");
-  if (file.int_attribute(group, "format_version").value_or(0) != kFormatVersion) fail(group + ": unsupported cached-field version");
+  core::check_format(file, kFormat, group);
   CachedField f;
   f.exact_ = &exact;
   f.digest_ = file.string_attribute(group, "mesh_digest").value_or("");

@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
-#include "hopnav/mesh/random.hpp"
+#include "hopnav/core/random.hpp"
 #include "polynomial.hpp"
 
 namespace hopnav::dynamics::detail {
@@ -76,14 +76,14 @@ ExteriorExpansion fit_exterior_expansion(const PolyhedralGravity& exact, double 
   const auto exponents = monomial_exponents(degree);
   const Eigen::MatrixXd basis = harmonic_basis(degree);
   // Directions uniform on the sphere, radii log-uniform over [R, 8R].
-  mesh::Rng rng(0x4d756c7469706f6cULL);
-  PointRows points(samples, 3);
+  core::Rng rng(core::stream_tag::kExteriorExpansion);
+  Points3 points(samples, 3);
   for (int i = 0; i < samples; ++i) {
     const Eigen::Vector3d dir = Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()).normalized();
     points.row(i) = (e.centre + radius_m * std::exp(rng.uniform(0.0, std::log(8.0))) * dir).transpose();
   }
   Eigen::VectorXd u;
-  PointRows g;
+  Points3 g;
   exact.evaluate_batch(points, u, g);
   Eigen::MatrixXd a(4 * samples, basis.cols());
   Eigen::VectorXd b(4 * samples);

@@ -12,7 +12,7 @@ GravityMeshError compare_gravity_models(const PolyhedralGravity& fine, const Pol
   mesh::face_normals_and_areas(surface, normals, areas);
   const std::int64_t faces = surface.num_faces();
   const std::int64_t count = std::min(faces, max_points);
-  PointRows points(count, 3);
+  Points3 points(count, 3);
   for (std::int64_t k = 0; k < count; ++k) {
     const Eigen::Index f = static_cast<Eigen::Index>(k * faces / count);
     const Eigen::RowVector3d centroid =
@@ -20,7 +20,7 @@ GravityMeshError compare_gravity_models(const PolyhedralGravity& fine, const Pol
     points.row(k) = centroid + height_m * normals.row(f);
   }
   Eigen::VectorXd u_fine, u_coarse;
-  PointRows g_fine, g_coarse;
+  Points3 g_fine, g_coarse;
   fine.evaluate_batch(points, u_fine, g_fine);
   coarse.evaluate_batch(points, u_coarse, g_coarse);
   GravityMeshError e;

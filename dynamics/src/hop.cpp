@@ -7,9 +7,9 @@
 #include <optional>
 
 #include "hopnav/dynamics/equations_of_motion.hpp"
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/mesh/mass_properties.hpp"
-#include "hopnav/mesh/random.hpp"
+#include "hopnav/core/random.hpp"
 #include "hopnav/raycast/clearance_grid.hpp"
 #include "hopnav/raycast/scene.hpp"
 
@@ -38,11 +38,11 @@ const char* to_string(HopOutcome outcome) {
   return "unknown";
 }
 
-mesh::Vertices smoothed_vertex_normals(const mesh::TriMesh& mesh, const raycast::Scene& scene, double radius_m) {
+Points3 smoothed_vertex_normals(const mesh::TriMesh& mesh, const raycast::Scene& scene, double radius_m) {
   Eigen::MatrixX3d face_normals;
   Eigen::VectorXd areas;
   mesh::face_normals_and_areas(mesh, face_normals, areas);
-  mesh::Vertices normals(mesh.num_vertices(), 3);
+  Points3 normals(mesh.num_vertices(), 3);
   std::vector<std::int32_t> near;
   for (Eigen::Index v = 0; v < mesh.num_vertices(); ++v) {
     near.clear();
@@ -90,7 +90,13 @@ const HopOptions& checked(const HopOptions& o) {
 
 HopSimulator::HopSimulator(const mesh::TriMesh& contact, const GravityField& field, const Rotation& rotation,
                            const HopOptions& options)
-    : scene_((checked(options), std::make_unique<raycast::Scene>(contact))), field_(&field), rotation_(rotation), options_(options) {
+    : HopSimulator((checked(options), std::make_shared<const raycast::Scene>(contact)), field, rotation, options) {}
+
+HopSimulator::HopSimulator(std::shared_ptr<const raycast::Scene> scene, const GravityField& field, const Rotation& rotation,
+                           const HopOptions& options)
+    : scene_((checked(options), std::move(scene))), field_(&field), rotation_(rotation), options_(options) {
+  if (!scene_) throw Error("HopSimulator: no scene");
+  const mesh::TriMesh& contact = scene_->mesh();
   clearance_ = std::make_unique<raycast::ClearanceGrid>(*scene_);
   vertex_normals_ = smoothed_vertex_normals(contact, *scene_, options.normal_smoothing_m);
   centre_ = mesh::mass_properties(contact, 1.0).centroid_m;
@@ -122,21 +128,25 @@ RestPoint HopSimulator::rest_point_near(const Eigen::Vector3d& p) const {
   return r;
 }
 
-LaunchFrame HopSimulator::launch_frame(const RestPoint& rest) const {
+LaunchFrame launch_frame(const Eigen::Vector3d& normal, const Eigen::Vector3d& reference) {
   LaunchFrame f;
-  f.normal = rest.normal;
-  const Eigen::Vector3d candidates[3] = {rotation_.omega.norm() > 0.0 ? Eigen::Vector3d(rotation_.omega.normalized())
-                                                                        : Eigen::Vector3d::UnitX(),
-                                         Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY()};
-  for (const Eigen::Vector3d& a : candidates) {
-    const Eigen::Vector3d t = a - a.dot(f.normal) * f.normal;
+  f.normal = normal;
+  f.e1 = Eigen::Vector3d::UnitX();
+  for (const Eigen::Vector3d& a : {reference, Eigen::Vector3d(Eigen::Vector3d::UnitX()), Eigen::Vector3d(Eigen::Vector3d::UnitY())}) {
+    const Eigen::Vector3d t = a - a.dot(normal) * normal;
     if (t.norm() > 1e-3) {
       f.e1 = t.normalized();
       break;
     }
   }
-  f.e2 = f.normal.cross(f.e1);
+  f.e2 = normal.cross(f.e1);
   return f;
+}
+
+LaunchFrame HopSimulator::launch_frame(const RestPoint& rest) const {
+  const Eigen::Vector3d reference =
+      rotation_.omega.norm() > 0.0 ? Eigen::Vector3d(rotation_.omega.normalized()) : Eigen::Vector3d(Eigen::Vector3d::UnitX());
+  return dynamics::launch_frame(rest.normal, reference);
 }
 
 Eigen::Vector3d HopSimulator::launch_velocity(const RestPoint& rest, double psi_deg, double elevation_deg, double speed) const {
@@ -150,7 +160,7 @@ namespace {
 /// Everything one hop needs while it runs.
 class Flight {
  public:
-  Flight(const HopSimulator& sim, mesh::Rng& rng, HopResult& out) : sim_(sim), rng_(rng), out_(out) {}
+  Flight(const HopSimulator& sim, core::Rng& rng, HopResult& out) : sim_(sim), rng_(rng), out_(out) {}
 
   void run(const RestPoint& start, const Eigen::Vector3d& launch) {
     const HopOptions& o = sim_.options();
@@ -334,14 +344,14 @@ class Flight {
   }
 
   const HopSimulator& sim_;
-  mesh::Rng& rng_;
+  core::Rng& rng_;
   HopResult& out_;
 };
 
 }  // namespace
 
 HopResult HopSimulator::hop(const RestPoint& start, double psi_deg, double speed, std::uint64_t seed, std::uint64_t index) const {
-  mesh::Rng rng(seed, index);
+  core::Rng rng(seed, index);
   HopResult out;
   out.psi_deg = psi_deg + options_.sigma_psi_deg * rng.normal();
   out.elevation_deg = options_.elevation_deg + options_.sigma_elevation_deg * rng.normal();
@@ -356,7 +366,7 @@ HopResult HopSimulator::hop(const RestPoint& start, double psi_deg, double speed
 }
 
 HopResult HopSimulator::fly(const RestPoint& start, const Eigen::Vector3d& v0, std::uint64_t seed, std::uint64_t index) const {
-  mesh::Rng rng(seed, index);
+  core::Rng rng(seed, index);
   HopResult out;
   out.speed_m_s = v0.norm();
   const LaunchFrame f = launch_frame(start);

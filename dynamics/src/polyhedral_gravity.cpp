@@ -10,7 +10,7 @@
 #include <numbers>
 
 #include "gravity_kernel.hpp"
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/mesh/mass_properties.hpp"
 #include "hopnav/mesh/validate.hpp"
 
@@ -288,8 +288,8 @@ double PolyhedralGravity::solid_angle(const Eigen::Vector3d& x) const {
   return omega;
 }
 
-void PolyhedralGravity::evaluate_batch(const PointRows& points, Eigen::VectorXd& potential,
-                                       PointRows& acceleration, Eigen::VectorXd* laplacian) const {
+void PolyhedralGravity::evaluate_batch(const Points3& points, Eigen::VectorXd& potential,
+                                       Points3& acceleration, Eigen::VectorXd* laplacian) const {
   const Eigen::Index n = points.rows();
   potential.resize(n);
   acceleration.resize(n, 3);

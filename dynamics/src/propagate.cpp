@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "hopnav/dynamics/equations_of_motion.hpp"
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 
 namespace hopnav::dynamics {
 

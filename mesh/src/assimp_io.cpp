@@ -9,7 +9,7 @@
 #include <memory>
 #include <set>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 
 namespace hopnav::mesh::detail {
 

@@ -3,7 +3,7 @@
 #include <CGAL/Polygon_mesh_processing/distance.h>
 
 #include "hopnav/mesh/detail/cgal_mesh.hpp"
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 
 namespace hopnav::mesh {
 

@@ -5,9 +5,9 @@
 #include <cstring>
 #include <sstream>
 
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/file_io.hpp"
-#include "hopnav/mesh/limits.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/file_io.hpp"
+#include "hopnav/core/limits.hpp"
 #include "hopnav/mesh/textured_export.hpp"
 #include "ply_format.hpp"
 
@@ -56,11 +56,11 @@ void save_ply_with_fields(const TriMesh& mesh, const VertexFieldTable& fields, c
     put(out, std::uint8_t{3});
     for (int k = 0; k < 3; ++k) put(out, static_cast<std::int32_t>(mesh.faces(f, k)));
   }
-  write_file_atomically(path, out);
+  core::write_file_atomically(path, out);
 }
 
 TriMesh load_ply_with_fields(const std::filesystem::path& path, VertexFieldTable& fields) {
-  const std::string bytes = read_file(path);
+  const std::string bytes = core::read_file(path);
   const std::string where = path.string();
   const detail::PlyHeader header = detail::parse_ply_header(bytes, where);
   const int vi = header.find("vertex");
@@ -93,7 +93,7 @@ TriMesh load_ply_with_fields(const std::filesystem::path& path, VertexFieldTable
   }
   // The body is walked once to check it against the header before anything is sized by it.
   detail::walk_ply_body(bytes, header, where, [](const detail::PlyValue&) {});
-  check_input_allocation(where, saturating_mul(vertex.count, 8 * (3 + fields.names.size())) + saturating_mul(face_count, 12),
+  core::check_input_allocation(where, core::saturating_mul(vertex.count, 8 * (3 + fields.names.size())) + core::saturating_mul(face_count, 12),
                          "the PLY's " + std::to_string(vertex.count) + " vertices and " + std::to_string(face_count) + " faces");
   TriMesh mesh;
   mesh.vertices.resize(static_cast<Eigen::Index>(vertex.count), 3);

@@ -10,8 +10,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/limits.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/limits.hpp"
 #include "ply_format.hpp"
 #include "text_lines.hpp"
 
@@ -56,7 +56,7 @@ void check_stl(std::string_view bytes, const std::string& file) {
     const std::uint64_t n = read_u32(bytes, 80);
     if (84 + 50 * n == bytes.size()) {
       if (n == 0) fail("binary STL with no triangles");
-      check_input_allocation(file, saturating_mul(n, 160), "importing the STL's " + std::to_string(n) + " triangles");
+      core::check_input_allocation(file, core::saturating_mul(n, 160), "importing the STL's " + std::to_string(n) + " triangles");
       return;
     }
   }
@@ -131,7 +131,7 @@ void check_stl(std::string_view bytes, const std::string& file) {
   }
   if (state != State::outside) fail("truncated ASCII STL: it ends inside a " + std::string(state == State::solid ? "solid" : "facet") + " (no endsolid)");
   if (facets == 0) fail("ASCII STL with no facets");
-  check_input_allocation(file, saturating_mul(facets, 200), "importing the STL's " + std::to_string(facets) + " facets");
+  core::check_input_allocation(file, core::saturating_mul(facets, 200), "importing the STL's " + std::to_string(facets) + " facets");
 }
 
 // ---- OFF -------------------------------------------------------------------------------------
@@ -201,7 +201,7 @@ void check_off(std::string_view bytes, const std::string& file) {
     }
     corners += static_cast<std::uint64_t>(k);
   }
-  check_input_allocation(file, saturating_mul(static_cast<std::uint64_t>(nv), 64) + saturating_mul(corners, 48),
+  core::check_input_allocation(file, core::saturating_mul(static_cast<std::uint64_t>(nv), 64) + core::saturating_mul(corners, 48),
                          "importing the OFF's " + std::to_string(nv) + " vertices and " + std::to_string(nf) + " faces");
 }
 
@@ -271,7 +271,7 @@ void check_obj(std::string_view bytes, const std::string& file) {
     }
   }
   if (seen[0] == 0) fail(lines.number(), "no vertices");
-  check_input_allocation(file, saturating_mul(static_cast<std::uint64_t>(total[0] + total[1] + total[2]), 64) + saturating_mul(corners, 64),
+  core::check_input_allocation(file, core::saturating_mul(static_cast<std::uint64_t>(total[0] + total[1] + total[2]), 64) + core::saturating_mul(corners, 64),
                          "importing the OBJ's " + std::to_string(total[0]) + " vertices");
 }
 
@@ -313,7 +313,7 @@ class GltfCheck {
     check_meshes();
     check_nodes();
     check_references();
-    check_input_allocation(file_, saturating_mul(static_cast<std::uint64_t>(buffer_bytes_), 4) + saturating_mul(elements_, 64),
+    core::check_input_allocation(file_, core::saturating_mul(static_cast<std::uint64_t>(buffer_bytes_), 4) + core::saturating_mul(elements_, 64),
                            "importing the glTF's buffers");
   }
 

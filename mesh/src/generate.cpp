@@ -6,9 +6,9 @@
 #include <numbers>
 #include <vector>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/mesh/mass_properties.hpp"
-#include "hopnav/mesh/random.hpp"
+#include "hopnav/core/random.hpp"
 
 namespace hopnav::mesh {
 
@@ -127,7 +127,7 @@ struct Bump {
   }
 };
 
-Eigen::Vector3d random_direction(Rng& rng) {
+Eigen::Vector3d random_direction(core::Rng& rng) {
   const double z = rng.uniform(-1.0, 1.0);
   const double a = rng.uniform(0.0, 2.0 * std::numbers::pi);
   const double s = std::sqrt(1.0 - z * z);
@@ -145,7 +145,7 @@ TriMesh contact_binary(const GenerateOptions& o) {
   const Eigen::Vector3d star_centre(90.0, 0.0, 0.0);  // inside both lobes
   auto field = [&](const Eigen::Vector3d& x) { return smooth_min(body.field(x), head.field(x), 25.0); };
 
-  Rng rng(o.seed, 0xb0d1);
+  core::Rng rng(o.seed, core::stream_tag::kBodyShape);
   std::vector<Bump> bumps;
   for (int k = 0; k < 24; ++k) {  // large relief: ±8 m over 60-120 m
     const double size = rng.uniform(60.0, 120.0);

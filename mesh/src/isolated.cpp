@@ -15,8 +15,8 @@
 #include <fstream>
 #include <new>
 
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/limits.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/limits.hpp"
 
 #if defined(__SANITIZE_ADDRESS__)
 #define HOPNAV_ASAN 1
@@ -74,7 +74,7 @@ constexpr int kChildSanitizerExit = 86;
 #if defined(HOPNAV_ASAN)
   __sanitizer_set_death_callback([] { ::_exit(kChildSanitizerExit); });
 #else
-  const std::uint64_t cap = address_space_bytes() + input_memory_limit();
+  const std::uint64_t cap = address_space_bytes() + core::input_memory_limit();
   const rlimit limit{static_cast<rlim_t>(cap), static_cast<rlim_t>(cap)};
   ::setrlimit(RLIMIT_AS, &limit);
 #endif
@@ -113,8 +113,8 @@ std::string last_line(const std::string& text) {
 std::string run_isolated(const std::string& file, std::uint64_t file_bytes, const std::string& reader,
                          const std::function<std::string()>& work) {
   if (!isolation_enabled()) return work();
-  const double timeout_s = reader_timeout_s(file_bytes);
-  const std::uint64_t limit = input_memory_limit();
+  const double timeout_s = core::reader_timeout_s(file_bytes);
+  const std::uint64_t limit = core::input_memory_limit();
   int out[2], err[2];
   if (::pipe2(out, O_CLOEXEC) != 0) throw InternalError(file + ": cannot start the reader process (pipe: " + std::strerror(errno) + ")");
   if (::pipe2(err, O_CLOEXEC) != 0) {
@@ -183,7 +183,7 @@ std::string run_isolated(const std::string& file, std::uint64_t file_bytes, cons
                                " s, so the file was refused (a malformed file can make it loop; for a genuine large file raise "
                                "HOPNAV_READER_TIMEOUT_S)");
   }
-  if (too_big) check_input_allocation(file, reply.size(), reader + "'s result");
+  if (too_big) core::check_input_allocation(file, reply.size(), reader + "'s result");
   if (WIFSIGNALED(status)) {
     const char* name = ::sigabbrev_np(WTERMSIG(status));
     throw InputError(file, reader + " crashed on this file (SIG" + std::string(name ? name : "?") + ")" + quoted +
@@ -197,7 +197,7 @@ std::string run_isolated(const std::string& file, std::uint64_t file_bytes, cons
     case 'R': return reply.substr(1);
     case 'E': throw InputError(file, reply.substr(1));
     case 'M':
-      throw InputError(file, reader + " ran out of memory within the input memory limit of " + format_bytes(limit) +
+      throw InputError(file, reader + " ran out of memory within the input memory limit of " + core::format_bytes(limit) +
                                  " (a malformed file can claim any size; for a genuine large file raise --max-input-memory or "
                                  "HOPNAV_MAX_INPUT_MEMORY)");
     default: break;

@@ -9,8 +9,8 @@
 #include "assimp_io.hpp"
 #include "format_checks.hpp"
 #include "isolated.hpp"
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/file_io.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/file_io.hpp"
 #include "hopnav/mesh/parsers.hpp"
 #include "hopnav/mesh/point_cloud.hpp"
 
@@ -140,19 +140,19 @@ TriMesh read_assimp_format(const fs::path& path, const std::string& ext, const s
 
 LoadedMesh load_mesh(const fs::path& path, const LoadOptions& options) {
   const std::string name = path.string();
-  const std::string ext = lower_extension(path);
+  const std::string ext = core::lower_extension(path);
   LoadedMesh out;
   ParseNotes notes;
 
   if (ext == "node" || ext == "face") {
     fs::path base = path;
     base.replace_extension();
-    const std::string node_text = read_file(fs::path(base).replace_extension(".node"));
-    const std::string face_text = read_file(fs::path(base).replace_extension(".face"));
+    const std::string node_text = core::read_file(fs::path(base).replace_extension(".node"));
+    const std::string face_text = core::read_file(fs::path(base).replace_extension(".face"));
     out.mesh = parse_tetgen(node_text, face_text, base.string(), notes);
     out.format = "tetgen";
   } else {
-    const std::string text = read_file(path);  // checks existence, directory, size
+    const std::string text = core::read_file(path);  // checks existence, directory, size
     if (text.empty()) throw InputError(name, "empty file");
     Format format = Format::unknown;
     if (ext == "icq") {
@@ -209,7 +209,7 @@ LoadedMesh load_mesh(const fs::path& path, const LoadOptions& options) {
 }
 
 void save_mesh(const TriMesh& mesh, const fs::path& path) {
-  const std::string ext = lower_extension(path);
+  const std::string ext = core::lower_extension(path);
   std::string format_id;
   if (ext == "obj") {
     format_id = "objnomtl";
@@ -239,7 +239,7 @@ void save_mesh(const TriMesh& mesh, const fs::path& path) {
             }
           }
         }
-        write_file_atomically(path, detail::encode_with_assimp(copy, format_id, path.string()));
+        core::write_file_atomically(path, detail::encode_with_assimp(copy, format_id, path.string()));
         return;
       }
     }
@@ -248,7 +248,7 @@ void save_mesh(const TriMesh& mesh, const fs::path& path) {
   } else {
     throw InputError(path.string(), "cannot write '." + ext + "': use .obj, .ply or .stl");
   }
-  write_file_atomically(path, detail::encode_with_assimp(mesh, format_id, path.string()));
+  core::write_file_atomically(path, detail::encode_with_assimp(mesh, format_id, path.string()));
 }
 
 }  // namespace hopnav::mesh

@@ -11,8 +11,9 @@
 #include <numeric>
 #include <string>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/mesh/parsers.hpp"
+#include "union_find.hpp"
 
 namespace hopnav::mesh {
 namespace {
@@ -170,8 +171,8 @@ std::int64_t read_index(const LineCursor& in, std::size_t i) {
   return k;
 }
 
-Vertices to_vertices(const std::vector<std::array<double, 3>>& rows) {
-  Vertices v(static_cast<Eigen::Index>(rows.size()), 3);
+Points3 to_vertices(const std::vector<std::array<double, 3>>& rows) {
+  Points3 v(static_cast<Eigen::Index>(rows.size()), 3);
   for (std::size_t i = 0; i < rows.size(); ++i) {
     for (int c = 0; c < 3; ++c) v(static_cast<Eigen::Index>(i), c) = rows[i][static_cast<std::size_t>(c)];
   }
@@ -335,30 +336,6 @@ TriMesh parse_tetgen(std::string_view node_text, std::string_view face_text,
   return mesh;
 }
 
-namespace {
-
-/// Union-find over raw ICQ rows, joined by the ICQ edge identification rules.
-struct DisjointSets {
-  std::vector<std::int32_t> parent;
-  explicit DisjointSets(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  std::int32_t find(std::int32_t x) {
-    while (parent[static_cast<std::size_t>(x)] != x) {
-      parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
-      x = parent[static_cast<std::size_t>(x)];
-    }
-    return x;
-  }
-  void join(std::int32_t a, std::int32_t b) {
-    a = find(a);
-    b = find(b);
-    if (a == b) return;
-    if (b < a) std::swap(a, b);
-    parent[static_cast<std::size_t>(b)] = a;  // the smallest row represents its class
-  }
-};
-
-}  // namespace
-
 TriMesh parse_icq(std::string_view text, const std::string& source, ParseNotes& notes) {
   LineCursor in(text, source, false);
   if (!in.next()) throw InputError(source, "empty file");
@@ -373,7 +350,7 @@ TriMesh parse_icq(std::string_view text, const std::string& source, ParseNotes& 
   }
   const std::int64_t n = q + 1;
   const std::int64_t rows = 6 * n * n;
-  Vertices raw(rows, 3);
+  Points3 raw(rows, 3);
   for (std::int64_t r = 0; r < rows; ++r) {
     if (!in.next()) {
       throw InputError(source, "truncated: expected " + std::to_string(rows) + " vertex rows, found " + std::to_string(r));
@@ -386,7 +363,7 @@ TriMesh parse_icq(std::string_view text, const std::string& source, ParseNotes& 
   auto v = [n](std::int64_t i, std::int64_t j, std::int64_t f) {
     return static_cast<std::int32_t>(f * n * n + j * n + i);
   };
-  DisjointSets sets(static_cast<std::size_t>(rows));
+  detail::DisjointSets sets(static_cast<std::size_t>(rows));
   for (std::int64_t k = 0; k <= q; ++k) {
     sets.join(v(k, q, 5), v(q - k, q, 3));
     sets.join(v(k, 0, 5), v(k, q, 1));
@@ -405,7 +382,7 @@ TriMesh parse_icq(std::string_view text, const std::string& source, ParseNotes& 
   std::int32_t count = 0;
   double mismatch = 0.0;
   for (std::int64_t r = 0; r < rows; ++r) {
-    const std::int32_t root = sets.find(static_cast<std::int32_t>(r));
+    const auto root = static_cast<std::int32_t>(sets.find(r));
     if (root == r) compact[static_cast<std::size_t>(r)] = count++;
     mismatch = std::max(mismatch, (raw.row(r) - raw.row(root)).norm());
   }

@@ -8,8 +8,8 @@
 #include <cstring>
 #include <limits>
 
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/limits.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/limits.hpp"
 #include "text_lines.hpp"
 
 namespace hopnav::mesh::detail {
@@ -292,7 +292,7 @@ void walk_ply_body(std::string_view bytes, const PlyHeader& header, const std::s
       row_bytes += static_cast<std::uint64_t>(p.list ? ply_type_size(p.count_type) : ply_type_size(p.type));
     }
     const std::uint64_t left = bytes.size() - std::min(pos, bytes.size());
-    if (e.count > 0 && (fixed ? saturating_mul(e.count, row_bytes) > left : e.count > left / std::max<std::uint64_t>(row_bytes, 1))) {
+    if (e.count > 0 && (fixed ? core::saturating_mul(e.count, row_bytes) > left : e.count > left / std::max<std::uint64_t>(row_bytes, 1))) {
       fail("truncated: the header declares " + std::to_string(e.count) + " " + printable(e.name) + " rows, more than the " +
            std::to_string(left) + " bytes left hold");
     }
@@ -354,9 +354,9 @@ void check_ply_mesh(std::string_view bytes, const PlyHeader& header, const std::
   std::uint64_t rows = 0, values = 0;
   for (const PlyElement& e : header.elements) {
     rows += e.count;
-    values = std::min<std::uint64_t>(UINT64_MAX / 2, values + saturating_mul(e.count, e.properties.size()));
+    values = std::min<std::uint64_t>(UINT64_MAX / 2, values + core::saturating_mul(e.count, e.properties.size()));
   }
-  check_input_allocation(file, std::min<std::uint64_t>(UINT64_MAX / 2, saturating_mul(rows, 128)) + saturating_mul(values, 32),
+  core::check_input_allocation(file, std::min<std::uint64_t>(UINT64_MAX / 2, core::saturating_mul(rows, 128)) + core::saturating_mul(values, 32),
                          "importing the PLY's " + std::to_string(rows) + " rows");
 }
 

@@ -19,9 +19,9 @@
 #include <sstream>
 #include <thread>
 
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/file_io.hpp"
-#include "hopnav/mesh/limits.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/file_io.hpp"
+#include "hopnav/core/limits.hpp"
 #include "hopnav/mesh/repair.hpp"
 #include "hopnav/mesh/validate.hpp"
 #include "isolated.hpp"
@@ -41,7 +41,7 @@ void quiet_pcl() { pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS); }
 /// one line per point with one number per field). Throws InputError naming the file.
 void check_pcd_header(const std::filesystem::path& path) {
   const std::string name = path.string();
-  const std::string text = read_file(path);
+  const std::string text = core::read_file(path);
   auto fail = [&](const std::string& what) { throw InputError(name, what); };
   auto integer = [&](std::string_view t, std::int64_t lo, std::int64_t hi, const char* what) {
     std::int64_t v = 0;
@@ -104,12 +104,12 @@ void check_pcd_header(const std::filesystem::path& path) {
   const std::int64_t width = integer(keys["WIDTH"][0], 0, std::int64_t{1} << 40, "WIDTH");
   const std::int64_t height = integer(keys["HEIGHT"][0], 1, std::int64_t{1} << 40, "HEIGHT");
   const std::int64_t points = integer(keys["POINTS"][0], 0, std::int64_t{1} << 40, "POINTS");
-  if (saturating_mul(static_cast<std::uint64_t>(width), static_cast<std::uint64_t>(height)) != static_cast<std::uint64_t>(points)) {
+  if (core::saturating_mul(static_cast<std::uint64_t>(width), static_cast<std::uint64_t>(height)) != static_cast<std::uint64_t>(points)) {
     fail("PCD header: WIDTH x HEIGHT does not equal POINTS");
   }
   const std::string_view data = keys["DATA"][0];
   const std::string_view body = std::string_view(text).substr(body_start);
-  const std::uint64_t bytes = saturating_mul(static_cast<std::uint64_t>(points), row_bytes);
+  const std::uint64_t bytes = core::saturating_mul(static_cast<std::uint64_t>(points), row_bytes);
   if (data == "binary") {
     if (bytes > body.size()) fail("truncated: PCD header declares " + std::to_string(points) + " points");
   } else if (data == "binary_compressed") {
@@ -138,7 +138,7 @@ void check_pcd_header(const std::filesystem::path& path) {
     fail("PCD header: unknown DATA kind '" + detail::printable(data) + "'");
   }
   // PCL sizes its buffers by the header (a compressed body can claim anything).
-  check_input_allocation(name, saturating_mul(bytes, 4), "reading the PCD's " + std::to_string(points) + " points");
+  core::check_input_allocation(name, core::saturating_mul(bytes, 4), "reading the PCD's " + std::to_string(points) + " points");
 }
 
 /// x, y, z of every point of a cloud PCL has read, each field's offset, type and extent checked
@@ -189,7 +189,7 @@ TriMesh points_of(const pcl::PCLPointCloud2& blob, const std::string& name) {
 /// A point-only PLY's body checked against its header before PCL reads it (ply_format.hpp).
 void check_ply_points(const std::filesystem::path& path) {
   const std::string name = path.string();
-  const std::string bytes = read_file(path);
+  const std::string bytes = core::read_file(path);
   const detail::PlyHeader header = detail::parse_ply_header(bytes, name);
   const int v = header.find("vertex");
   if (v < 0) throw InputError(name, "the PLY has no vertex element");
@@ -207,7 +207,7 @@ void check_ply_points(const std::filesystem::path& path) {
     if (&e != &vertex && e.count > 0) throw InputError(name, "a point cloud PLY holds only vertices, not " + e.name + " rows");
   }
   detail::walk_ply_body(bytes, header, name, [](const detail::PlyValue&) {});
-  check_input_allocation(name, saturating_mul(header.elements[static_cast<std::size_t>(v)].count, 256), "reading the PLY's points");
+  core::check_input_allocation(name, core::saturating_mul(header.elements[static_cast<std::size_t>(v)].count, 256), "reading the PLY's points");
 }
 
 std::string upper(std::string s) {
@@ -218,7 +218,7 @@ std::string upper(std::string s) {
 }  // namespace
 
 bool is_point_cloud_file(const std::filesystem::path& path) {
-  const std::string ext = lower_extension(path);
+  const std::string ext = core::lower_extension(path);
   if (ext == "pcd") return true;
   if (ext != "ply") return false;
   std::ifstream in(path, std::ios::binary);
@@ -235,8 +235,8 @@ bool is_point_cloud_file(const std::filesystem::path& path) {
 LoadedPointCloud load_point_cloud(const std::filesystem::path& path, const LoadOptions& options) {
   quiet_pcl();
   const std::string name = path.string();
-  require_regular_file(path);
-  const std::string ext = lower_extension(path);
+  core::require_regular_file(path);
+  const std::string ext = core::lower_extension(path);
   if (ext == "pcd") {
     check_pcd_header(path);
   } else if (ext == "ply") {
@@ -311,7 +311,7 @@ std::optional<TriMesh> read_ply_with_pcl(const std::filesystem::path& path) {
   return mesh;
 }
 
-ReconstructionResult reconstruct_surface(const Points& points, const ReconstructionOptions& options) {
+ReconstructionResult reconstruct_surface(const Points3& points, const ReconstructionOptions& options) {
   quiet_pcl();
   ReconstructionResult result;
   result.input_points = points.rows();
@@ -344,7 +344,7 @@ ReconstructionResult reconstruct_surface(const Points& points, const Reconstruct
   pcl::PointCloud<pcl::Normal> normals;
   estimator.compute(normals);
 
-  Points kept(static_cast<Eigen::Index>(filtered->size()), 3);
+  Points3 kept(static_cast<Eigen::Index>(filtered->size()), 3);
   Eigen::MatrixX3d n(static_cast<Eigen::Index>(filtered->size()), 3);
   for (std::size_t i = 0; i < filtered->size(); ++i) {
     const auto& p = (*filtered)[i];

@@ -12,7 +12,7 @@
 
 namespace hopnav::mesh::detail {
 
-void orient_normals_outward(const Points& points, Eigen::MatrixX3d& normals, int neighbours) {
+void orient_normals_outward(const Points3& points, Eigen::MatrixX3d& normals, int neighbours) {
   using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
   using Point = Kernel::Point_3;
   using Vector = Kernel::Vector_3;

@@ -18,8 +18,8 @@
 #include <vector>
 
 #include "hopnav/mesh/detail/cgal_mesh.hpp"
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/random.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/random.hpp"
 #include "hopnav/mesh/validate.hpp"
 
 namespace hopnav::mesh {
@@ -120,7 +120,7 @@ TriMesh subdivide_mesh(const TriMesh& mesh, const SubdivideOptions& options) {
         for (auto h : CGAL::halfedges_around_target(sm.halfedge(v), sm)) {
           shortest = std::min(shortest, std::sqrt(CGAL::squared_distance(sm.point(sm.source(h)), sm.point(v))));
         }
-        Rng rng(options.seed, (static_cast<std::uint64_t>(level) << 40) ^ v.idx());
+        core::Rng rng(options.seed, (static_cast<std::uint64_t>(level) << 40) ^ v.idx());
         const double cap = 0.25 * shortest;
         const double d = std::clamp(amplitude * rng.normal(), -cap, cap);
         moves.emplace_back(v, normals[v] * d);

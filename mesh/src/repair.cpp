@@ -16,7 +16,8 @@
 #include <unordered_map>
 
 #include "hopnav/mesh/detail/cgal_mesh.hpp"
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
+#include "union_find.hpp"
 
 namespace hopnav::mesh {
 
@@ -26,15 +27,6 @@ using detail::Polygon;
 using detail::SurfaceMesh;
 
 namespace {
-
-std::int64_t find_root(std::vector<std::int64_t>& parent, std::int64_t x) {
-  while (parent[static_cast<std::size_t>(x)] != x) {
-    auto& p = parent[static_cast<std::size_t>(x)];
-    p = parent[static_cast<std::size_t>(p)];
-    x = p;
-  }
-  return x;
-}
 
 struct CellHash {
   std::size_t operator()(const std::array<std::int64_t, 3>& c) const {
@@ -56,8 +48,7 @@ std::string sci(double x) {
 std::int64_t weld_vertices(TriMesh& mesh, double tolerance_m) {
   const Eigen::Index n = mesh.num_vertices();
   if (n == 0 || !(tolerance_m > 0.0)) return 0;
-  std::vector<std::int64_t> parent(static_cast<std::size_t>(n));
-  std::iota(parent.begin(), parent.end(), 0);
+  detail::DisjointSets sets(static_cast<std::size_t>(n));
   // Cells of size tol: two points closer than tol lie in the same or adjacent cells.
   std::unordered_map<std::array<std::int64_t, 3>, std::vector<std::int64_t>, CellHash> grid;
   grid.reserve(static_cast<std::size_t>(n));
@@ -76,8 +67,7 @@ std::int64_t weld_vertices(TriMesh& mesh, double tolerance_m) {
           if (it == grid.end()) continue;
           for (std::int64_t j : it->second) {
             if ((mesh.vertices.row(i) - mesh.vertices.row(j)).squaredNorm() <= tol2) {
-              const std::int64_t a = find_root(parent, i), b = find_root(parent, j);
-              if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+              sets.join(i, j);
             }
           }
         }
@@ -87,30 +77,28 @@ std::int64_t weld_vertices(TriMesh& mesh, double tolerance_m) {
   }
   std::vector<std::int32_t> remap(static_cast<std::size_t>(n), -1);
   std::int32_t count = 0;
-  Vertices kept(n, 3);
+  Points3 kept(n, 3);
   for (Eigen::Index i = 0; i < n; ++i) {
-    const std::int64_t root = find_root(parent, i);
+    const std::int64_t root = sets.find(i);
     if (root == i) {
       kept.row(count) = mesh.vertices.row(i);
       remap[static_cast<std::size_t>(i)] = count++;
     }
   }
   for (Eigen::Index i = 0; i < n; ++i) {
-    remap[static_cast<std::size_t>(i)] = remap[static_cast<std::size_t>(find_root(parent, i))];
+    remap[static_cast<std::size_t>(i)] = remap[static_cast<std::size_t>(sets.find(i))];
   }
   if (count == n) return 0;
   for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
     for (int c = 0; c < 3; ++c) mesh.faces(f, c) = remap[static_cast<std::size_t>(mesh.faces(f, c))];
   }
   mesh.vertices = kept.topRows(count);
-  mesh.attributes.clear();
   return n - count;
 }
 
 RepairResult repair_mesh(const TriMesh& input, const RepairOptions& options) {
   RepairResult r;
   TriMesh mesh = input;
-  mesh.attributes.clear();
   for (Eigen::Index i = 0; i < mesh.num_vertices(); ++i) {
     if (!mesh.vertices.row(i).allFinite()) {
       throw InputError("", "vertex " + std::to_string(i) + " has a non-finite coordinate; cannot repair");

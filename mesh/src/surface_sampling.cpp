@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <vector>
 
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/random.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/random.hpp"
 
 namespace hopnav::mesh {
 
@@ -16,7 +16,7 @@ SurfaceSamples sample_surface(const TriMesh& mesh, Eigen::Index count, std::uint
   std::vector<double> cumulative(static_cast<std::size_t>(areas.size()));
   double total = 0.0;
   for (Eigen::Index f = 0; f < areas.size(); ++f) cumulative[static_cast<std::size_t>(f)] = total += areas(f);
-  Rng rng(seed);
+  core::Rng rng(seed);
   SurfaceSamples out;
   out.points.resize(count, 3);
   out.faces.resize(count);

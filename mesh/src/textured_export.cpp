@@ -12,8 +12,8 @@
 #include <system_error>
 #include <utility>
 
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/file_io.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/file_io.hpp"
 
 namespace hopnav::mesh {
 
@@ -57,7 +57,7 @@ namespace {
 
 /// An aiScene of one textured mesh with smooth normals; the scene owns everything (aiScene's
 /// destructor frees its arrays).
-std::unique_ptr<aiScene> textured_scene(const UvMesh& m, const Vertices& normals, const std::string& texture_path, const std::string& png,
+std::unique_ptr<aiScene> textured_scene(const UvMesh& m, const Points3& normals, const std::string& texture_path, const std::string& png,
                                         bool embed) {
   auto scene = std::make_unique<aiScene>();
   scene->mRootNode = new aiNode();
@@ -117,16 +117,16 @@ std::unique_ptr<aiScene> textured_scene(const UvMesh& m, const Vertices& normals
 
 std::vector<std::filesystem::path> save_textured_mesh(const TriMesh& mesh, const Eigen::MatrixX2d& corner_uv, const std::string& png,
                                                       const std::filesystem::path& path) {
-  const std::string ext = lower_extension(path);
+  const std::string ext = core::lower_extension(path);
   if (ext != "glb" && ext != "obj") throw InputError(path.string(), "textured meshes are written as .glb or .obj");
   const UvMesh m = split_by_uv(mesh, corner_uv);
-  const Vertices normals = area_weighted_vertex_normals(mesh);
+  const Points3 normals = area_weighted_vertex_normals(mesh);
   Assimp::Exporter exporter;
   if (ext == "glb") {
     const auto scene = textured_scene(m, normals, "", png, true);
     const aiExportDataBlob* blob = exporter.ExportToBlob(scene.get(), "glb2");
     if (blob == nullptr) throw InternalError(path.string() + ": assimp glTF export failed: " + exporter.GetErrorString());
-    write_file_atomically(path, std::string_view(static_cast<const char*>(blob->data), blob->size));
+    core::write_file_atomically(path, std::string_view(static_cast<const char*>(blob->data), blob->size));
     return {path};
   }
   // OBJ: assimp writes the .obj and its .mtl side by side; export into a fresh folder beside the
@@ -155,7 +155,7 @@ std::vector<std::filesystem::path> save_textured_mesh(const TriMesh& mesh, const
   if (exporter.Export(scene.get(), "obj", staged_obj.string()) != AI_SUCCESS) {
     throw InternalError(path.string() + ": assimp OBJ export failed: " + exporter.GetErrorString());
   }
-  write_file_atomically(staging / png_name, png);
+  core::write_file_atomically(staging / png_name, png);
   std::vector<std::filesystem::path> written;
   for (const std::string& name : {png_name, stem + ".mtl", path.filename().string()}) {
     const std::filesystem::path from = staging / name, to = folder / name;

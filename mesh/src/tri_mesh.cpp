@@ -7,7 +7,7 @@
 
 namespace hopnav::mesh {
 
-Box3 bounding_box(const Vertices& vertices) {
+Box3 bounding_box(const Points3& vertices) {
   Box3 box;
   bool first = true;
   for (Eigen::Index i = 0; i < vertices.rows(); ++i) {
@@ -43,7 +43,7 @@ struct PositionHash {
   }
 };
 
-PositionKey key_of(const Vertices& v, Eigen::Index i) {
+PositionKey key_of(const Points3& v, Eigen::Index i) {
   PositionKey k{};
   for (int c = 0; c < 3; ++c) {
     double x = v(i, c);
@@ -60,7 +60,7 @@ Eigen::Index weld_exact_duplicates(TriMesh& mesh) {
   std::unordered_map<PositionKey, std::int32_t, PositionHash> first_index;
   first_index.reserve(static_cast<std::size_t>(n));
   std::vector<std::int32_t> remap(static_cast<std::size_t>(n));
-  Vertices kept(n, 3);
+  Points3 kept(n, 3);
   std::int32_t count = 0;
   for (Eigen::Index i = 0; i < n; ++i) {
     auto [it, inserted] = first_index.try_emplace(key_of(mesh.vertices, i), count);
@@ -78,7 +78,6 @@ Eigen::Index weld_exact_duplicates(TriMesh& mesh) {
     }
   }
   mesh.vertices = kept.topRows(count);
-  mesh.attributes.clear();
   return removed;
 }
 
@@ -94,26 +93,16 @@ Eigen::Index drop_unused_vertices(TriMesh& mesh) {
   }
   const Eigen::Index removed = n - count;
   if (removed == 0) return 0;
-  Vertices kept(count, 3);
-  std::vector<Eigen::Index> kept_rows;
-  kept_rows.reserve(static_cast<std::size_t>(count));
+  Points3 kept(count, 3);
   for (Eigen::Index i = 0; i < n; ++i) {
     if (remap[static_cast<std::size_t>(i)] >= 0) {
       kept.row(remap[static_cast<std::size_t>(i)]) = mesh.vertices.row(i);
-      kept_rows.push_back(i);
     }
   }
   for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
     for (int c = 0; c < 3; ++c) {
       mesh.faces(f, c) = remap[static_cast<std::size_t>(mesh.faces(f, c))];
     }
-  }
-  for (auto& attribute : mesh.attributes) {
-    Eigen::MatrixXd values(count, attribute.values.cols());
-    for (Eigen::Index r = 0; r < count; ++r) {
-      values.row(r) = attribute.values.row(kept_rows[static_cast<std::size_t>(r)]);
-    }
-    attribute.values = std::move(values);
   }
   mesh.vertices = std::move(kept);
   return removed;
@@ -156,11 +145,11 @@ void face_normals_and_areas(const TriMesh& mesh, Eigen::MatrixX3d& normals,
   }
 }
 
-Vertices area_weighted_vertex_normals(const TriMesh& mesh) {
+Points3 area_weighted_vertex_normals(const TriMesh& mesh) {
   Eigen::MatrixX3d face_normals;
   Eigen::VectorXd areas;
   face_normals_and_areas(mesh, face_normals, areas);
-  Vertices n = Vertices::Zero(mesh.num_vertices(), 3);
+  Points3 n = Points3::Zero(mesh.num_vertices(), 3);
   for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
     for (int c = 0; c < 3; ++c) n.row(mesh.faces(f, c)) += areas(f) * face_normals.row(f);
   }

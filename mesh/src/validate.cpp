@@ -5,29 +5,13 @@
 #include <numeric>
 #include <sstream>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/mesh/validate.hpp"
+#include "union_find.hpp"
 
 namespace hopnav::mesh {
 namespace {
 
-struct UnionFind {
-  std::vector<std::int64_t> parent;
-  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  std::int64_t find(std::int64_t x) {
-    while (parent[static_cast<std::size_t>(x)] != x) {
-      auto& p = parent[static_cast<std::size_t>(x)];
-      p = parent[static_cast<std::size_t>(p)];
-      x = p;
-    }
-    return x;
-  }
-  void join(std::int64_t a, std::int64_t b) {
-    a = find(a);
-    b = find(b);
-    if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
-  }
-};
 
 struct HalfEdge {
   std::uint64_t key;  // (min vertex << 32) | max vertex
@@ -98,9 +82,9 @@ MeshReport validate_mesh(const TriMesh& mesh, const ValidationOptions& options) 
     return x.key < y.key || (x.key == y.key && x.face < y.face);
   });
 
-  UnionFind components(nf);
+  detail::DisjointSets components(nf);
   // Corners (face, local vertex) of the same vertex joined across manifold edges form its fans.
-  UnionFind corners(3 * nf);
+  detail::DisjointSets corners(3 * nf);
   auto corner_of = [&mesh](std::int64_t face, std::int32_t vertex) {
     for (int c = 0; c < 3; ++c) {
       if (mesh.faces(face, c) == vertex) return 3 * face + c;

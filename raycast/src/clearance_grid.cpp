@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/raycast/scene.hpp"
 
 namespace hopnav::raycast {

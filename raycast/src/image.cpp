@@ -4,8 +4,8 @@
 #include <cmath>
 #include <cstring>
 
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/file_io.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/file_io.hpp"
 
 // stb's implementations, private to this file (static functions: no clash with Debian's libstb).
 #define STB_IMAGE_WRITE_STATIC
@@ -65,10 +65,10 @@ std::string encode_png(const Image& image) {
   return bytes;
 }
 
-void write_png(const Image& image, const std::filesystem::path& path) { mesh::write_file_atomically(path, encode_png(image)); }
+void write_png(const Image& image, const std::filesystem::path& path) { core::write_file_atomically(path, encode_png(image)); }
 
 Image read_png(const std::filesystem::path& path) {
-  const std::string bytes = mesh::read_file(path);
+  const std::string bytes = core::read_file(path);
   int w = 0, h = 0, channels = 0;
   stbi_uc* data = stbi_load_from_memory(reinterpret_cast<const stbi_uc*>(bytes.data()), static_cast<int>(bytes.size()), &w, &h,
                                         &channels, 3);

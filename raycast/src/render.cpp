@@ -7,7 +7,7 @@
 #include <limits>
 #include <numbers>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 
 namespace hopnav::raycast {
 namespace {
@@ -78,7 +78,7 @@ Frame render(const Scene& scene, const Camera& camera, const Eigen::MatrixX3f& v
                                    std::to_string(vertex_colour.rows()));
   }
   const Basis b = basis(camera, options.width, options.height);
-  const mesh::Vertices normals = mesh::area_weighted_vertex_normals(m);
+  const Points3 normals = mesh::area_weighted_vertex_normals(m);
   const Eigen::Vector3d lo = m.vertices.colwise().minCoeff(), hi = m.vertices.colwise().maxCoeff();
   const double far = (camera.eye - 0.5 * (lo + hi)).norm() + 2.0 * (hi - lo).norm();
   const Eigen::Vector3d light = options.light_direction.squaredNorm() > 0.0 ? Eigen::Vector3d(options.light_direction.normalized())

@@ -1,6 +1,11 @@
 // The only file that sees Embree.
 #include "hopnav/raycast/scene.hpp"
 
+#include <atomic>
+#include <cstdlib>
+#include <map>
+#include <mutex>
+
 #include <embree3/rtcore.h>
 #include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/parallel_for.h>
@@ -10,7 +15,7 @@
 #include <string>
 #include <unordered_map>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 
 namespace hopnav::raycast {
 
@@ -143,11 +148,44 @@ bool within_callback(RTCPointQueryFunctionArguments* args) {
 
 }  // namespace
 
+namespace {
+
+std::atomic<std::uint64_t> g_scene_builds{0};
+std::mutex g_build_log_mutex;
+std::map<std::string, int>& build_log() {
+  static std::map<std::string, int> log;
+  return log;
+}
+bool build_log_enabled() {
+  static const bool on = [] {
+    const char* v = std::getenv("HOPNAV_DEBUG_SCENE_BUILDS");
+    return v && *v && std::string(v) != "0";
+  }();
+  return on;
+}
+
+void record_scene_build(const mesh::TriMesh& mesh) {
+  g_scene_builds.fetch_add(1, std::memory_order_relaxed);
+  if (!build_log_enabled()) return;
+  const std::string digest = mesh::mesh_digest(mesh);  // only when asked: hashing costs ~1 ms per 50k faces
+  const std::lock_guard lock(g_build_log_mutex);
+  ++build_log()[digest];
+}
+
+}  // namespace
+
+std::uint64_t Scene::builds() { return g_scene_builds.load(std::memory_order_relaxed); }
+
+std::map<std::string, int> Scene::builds_by_mesh() {
+  const std::lock_guard lock(g_build_log_mutex);
+  return build_log();
+}
+
 Scene::Scene(const mesh::TriMesh& mesh) : impl_(std::make_unique<Impl>()) {
   if (mesh.num_faces() == 0) throw InputError("", "cannot build a ray-casting scene of an empty mesh");
   Impl& s = *impl_;
   s.mesh = mesh;
-  s.mesh.attributes.clear();
+  record_scene_build(mesh);
   const auto nv = static_cast<std::size_t>(mesh.num_vertices());
   const auto nf = static_cast<std::size_t>(mesh.num_faces());
   s.vertices.resize(3 * nv + 4, 0.0f);  // Embree reads 16 bytes past the last vertex
@@ -319,8 +357,8 @@ void Scene::faces_within(const Vector3d& p, double radius, std::vector<std::int3
   rtcPointQuery(impl_->scene, &query, &context, within_callback, &q);
 }
 
-void Scene::first_hits(const Rows& from, const Rows& to, Eigen::VectorXd& t, Eigen::VectorXi& face, Rows& point,
-                       Rows& normal) const {
+void Scene::first_hits(const Points3& from, const Points3& to, Eigen::VectorXd& t, Eigen::VectorXi& face, Points3& point,
+                       Points3& normal) const {
   const Eigen::Index n = from.rows();
   if (to.rows() != n) throw InputError("", "first_hits: segment start and end counts differ");
   t.resize(n);
@@ -338,7 +376,7 @@ void Scene::first_hits(const Rows& from, const Rows& to, Eigen::VectorXd& t, Eig
   });
 }
 
-void Scene::closest_points(const Rows& p, Rows& point, Eigen::VectorXd& signed_distance, Eigen::VectorXi& face) const {
+void Scene::closest_points(const Points3& p, Points3& point, Eigen::VectorXd& signed_distance, Eigen::VectorXi& face) const {
   const Eigen::Index n = p.rows();
   point.resize(n, 3);
   signed_distance.resize(n);

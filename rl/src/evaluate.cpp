@@ -6,13 +6,11 @@
 #include <tbb/parallel_for.h>
 #include <vector>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 
 namespace hopnav::rl {
 namespace {
 
-constexpr std::uint64_t kEvaluationTag = 0xe7a1'0a7e'5eed'0001ULL;
-constexpr std::uint64_t kPolicyTag = 0x9011'c7a9'0000'0002ULL;
 constexpr double kZ = 1.959963984540054;  // two-sided 95 %
 
 Estimate wilson(Eigen::Index k, Eigen::Index n) {
@@ -61,14 +59,14 @@ Episodes run_episodes(const dynamics::HopSimulator& sim, const Scenario& scenari
   if (inside_any(scenario.goals, start.surface) || inside_any(scenario.hazards, start.surface)) {
     throw InputError(scenario.file, "scenario '" + scenario.name + "': the start point lies in a goal or hazard region");
   }
-  const std::uint64_t hop_seed = mesh::mix64(options.seed ^ kEvaluationTag);
+  const std::uint64_t hop_seed = core::mix64(options.seed ^ core::stream_tag::kEvaluationHops);
   const auto max_hops = static_cast<std::uint64_t>(options.max_hops);
   Episodes e;
   e.event.resize(options.runs);
   e.time_s.resize(options.runs);
   e.hops.resize(options.runs);
   tbb::parallel_for(0, options.runs, [&](int r) {
-    mesh::Rng rng(options.seed ^ kPolicyTag, static_cast<std::uint64_t>(r));
+    core::Rng rng(options.seed ^ core::stream_tag::kEvaluationPolicy, static_cast<std::uint64_t>(r));
     dynamics::RestPoint rest = start;
     double t = 0.0;
     HopEvent end = HopEvent::timeout;

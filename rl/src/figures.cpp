@@ -7,13 +7,13 @@
 
 #include <fmt/format.h>
 
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/file_io.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/file_io.hpp"
 
 namespace hopnav::rl {
 
-std::vector<PathRows> load_paths_csv(const std::filesystem::path& path) {
-  const std::string text = mesh::read_file(path);
+std::vector<Points3> load_paths_csv(const std::filesystem::path& path) {
+  const std::string text = core::read_file(path);
   std::istringstream in(text);
   std::string line;
   std::getline(in, line);
@@ -46,9 +46,9 @@ std::vector<PathRows> load_paths_csv(const std::filesystem::path& path) {
     runs[run].emplace_back(v[2], v[3], v[4]);
   }
   if (runs.empty()) throw InputError(path.string(), "no path rows");
-  std::vector<PathRows> out;
+  std::vector<Points3> out;
   for (const auto& r : runs) {
-    PathRows p(static_cast<Eigen::Index>(r.size()), 3);
+    Points3 p(static_cast<Eigen::Index>(r.size()), 3);
     for (std::size_t k = 0; k < r.size(); ++k) p.row(static_cast<Eigen::Index>(k)) = r[k].transpose();
     out.push_back(std::move(p));
   }
@@ -86,7 +86,7 @@ Eigen::MatrixX3f vertex_colours(const DisplayField& field, raycast::Colormap map
 }  // namespace
 
 raycast::Image panels_figure(const raycast::Scene& scene, const std::vector<DisplayField>& fields, const std::vector<std::string>& titles,
-                             const std::vector<raycast::SurfaceRing>& rings, const std::vector<PathRows>& paths, const ViewOptions& view) {
+                             const std::vector<raycast::SurfaceRing>& rings, const std::vector<Points3>& paths, const ViewOptions& view) {
   if (fields.empty() || titles.size() != fields.size()) throw InputError("figure", "one title per panel needed");
   Eigen::Vector3d centre;
   double radius = 0.0;
@@ -104,7 +104,7 @@ raycast::Image panels_figure(const raycast::Scene& scene, const std::vector<Disp
   const raycast::Rgb ink(0.1f, 0.1f, 0.1f);
   for (std::size_t p = 0; p < fields.size(); ++p) {
     raycast::Frame frame = raycast::render(scene, camera, vertex_colours(fields[p], view.colormap), rings, ro);
-    for (const PathRows& path : paths) {
+    for (const Points3& path : paths) {
       raycast::draw_polyline(frame, path, raycast::Rgb(1.0f, 0.45f, 0.0f), std::max(1.5, view.height / 300.0), 0.01 * radius);
       if (path.rows() > 0) {
         const Eigen::Vector3d end = raycast::project(frame, path.row(path.rows() - 1).transpose());

@@ -10,8 +10,8 @@
 #include <numeric>
 #include <tbb/parallel_for.h>
 
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/random.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/random.hpp"
 
 namespace hopnav::rl {
 namespace {
@@ -80,7 +80,7 @@ Groups group_rows(FqiData& d, const FqiOptions& o) {
 }  // namespace
 
 bool held_out(const FqiOptions& options, std::int64_t row) {
-  const std::uint64_t h = mesh::mix64(options.holdout_seed ^ mesh::mix64(static_cast<std::uint64_t>(row)));
+  const std::uint64_t h = core::mix64(options.holdout_seed ^ core::mix64(static_cast<std::uint64_t>(row)));
   return static_cast<double>(h >> 11) * 0x1.0p-53 < options.holdout_fraction;
 }
 

@@ -7,20 +7,17 @@
 #include <cstdio>
 #include <sstream>
 
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/file_io.hpp"
-#include "hopnav/mesh/hdf5_file.hpp"
-#include "hopnav/mesh/random.hpp"
-#include "hopnav/mesh/version.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/file_io.hpp"
+#include "hopnav/core/hdf5_file.hpp"
+#include "hopnav/core/random.hpp"
+#include "hopnav/core/version.hpp"
 
 namespace hopnav::rl {
 
 namespace {
 
-constexpr const char* kFormat = "hopnav-hop-samples";
-constexpr std::int64_t kVersion = 1;
-/// Stream tag separating the start-state draws from the hop's own (seed, i) stream.
-constexpr std::uint64_t kStartStream = 0x5374617274537461ULL;
+const core::FileFormat kFormat{"hopnav-hop-samples", 1, "sample file", ""};
 
 std::vector<double> cumulative_weights(const surface_features::SurfaceData& data, double flat_bias_deg,
                                        const std::vector<RegionWeight>& regions) {
@@ -54,24 +51,19 @@ std::string chunk_name(std::int64_t k) {
   return b;
 }
 
-template <class M>
-void write_rows(mesh::H5File& f, const std::string& name, const M& m) {
-  f.write(name, m.data(), {static_cast<std::uint64_t>(m.rows()), static_cast<std::uint64_t>(m.cols())});
-}
-
-void write_samples(mesh::H5File& f, const HopSamples& s) {
-  write_rows(f, "/samples/start", s.start);
-  write_rows(f, "/samples/start_facet", s.start_facet);
-  write_rows(f, "/samples/action", s.action);
-  write_rows(f, "/samples/psi_deg", s.psi_deg);
-  write_rows(f, "/samples/speed_m_s", s.speed_m_s);
-  write_rows(f, "/samples/end", s.end);
-  write_rows(f, "/samples/end_facet", s.end_facet);
-  write_rows(f, "/samples/time_s", s.time_s);
-  write_rows(f, "/samples/bounces", s.bounces);
-  write_rows(f, "/samples/outcome", s.outcome);
+void write_samples(core::H5File& f, const HopSamples& s) {
+  core::write_matrix(f, "/samples/start", s.start);
+  core::write_matrix(f, "/samples/start_facet", s.start_facet);
+  core::write_matrix(f, "/samples/action", s.action);
+  core::write_matrix(f, "/samples/psi_deg", s.psi_deg);
+  core::write_matrix(f, "/samples/speed_m_s", s.speed_m_s);
+  core::write_matrix(f, "/samples/end", s.end);
+  core::write_matrix(f, "/samples/end_facet", s.end_facet);
+  core::write_matrix(f, "/samples/time_s", s.time_s);
+  core::write_matrix(f, "/samples/bounces", s.bounces);
+  core::write_matrix(f, "/samples/outcome", s.outcome);
   f.write("/samples/contact_offsets", s.contact_offsets.data(), {s.contact_offsets.size()});
-  write_rows(f, "/samples/contacts", s.contacts);
+  core::write_matrix(f, "/samples/contacts", s.contacts);
 }
 
 template <class M, class T>
@@ -83,9 +75,8 @@ void read_into(const std::string& name, Eigen::Index rows, Eigen::Index cols, co
 
 HopSamples read_sample_file(const std::filesystem::path& path) {
   const std::string file = path.string();
-  const mesh::H5File f(path, mesh::H5File::Mode::read);
-  if (f.string_attribute("/", "format").value_or("") != kFormat) throw InputError(file, "not a hopnav sample file");
-  if (f.int_attribute("/", "format_version").value_or(0) != kVersion) throw InputError(file, "unsupported sample-file version");
+  const core::H5File f(path, core::H5File::Mode::read);
+  core::check_format(f, kFormat);
   HopSamples s;
   std::vector<std::uint64_t> shape;
   const auto start = f.read_doubles("/samples/start", &shape);
@@ -185,7 +176,7 @@ HopSamples simulate_samples(const dynamics::HopSimulator& sim, const surface_fea
   std::vector<dynamics::HopResult> results(static_cast<std::size_t>(n));
   tbb::parallel_for(Eigen::Index{0}, n, [&](Eigen::Index j) {
     const auto i = static_cast<std::uint64_t>(first + j);
-    mesh::Rng rng(options.seed ^ kStartStream, i);
+    core::Rng rng(options.seed ^ core::stream_tag::kSampleStart, i);
     const double pick = rng.uniform() * cumulative.back();
     const auto f = static_cast<Eigen::Index>(std::min<std::ptrdiff_t>(
         std::lower_bound(cumulative.begin(), cumulative.end(), pick) - cumulative.begin(), static_cast<std::ptrdiff_t>(cumulative.size()) - 1));
@@ -249,7 +240,7 @@ bool run_sampling(const dynamics::HopSimulator& sim, const surface_features::Sur
     if (!std::filesystem::exists(file)) continue;
     std::string key;
     try {
-      const mesh::H5File f(file, mesh::H5File::Mode::read);
+      const core::H5File f(file, core::H5File::Mode::read);
       key = f.string_attribute("/", "run").value_or("");
       if (key == run_key) done[static_cast<std::size_t>(k)] = read_sample_file(file);
     } catch (const Error&) {
@@ -266,11 +257,10 @@ bool run_sampling(const dynamics::HopSimulator& sim, const surface_features::Sur
     if (have[static_cast<std::size_t>(k)] || k % options.ranks != options.rank) continue;
     const std::int64_t first = k * options.chunk, count = std::min(options.chunk, options.count - first);
     HopSamples s = simulate_samples(sim, data, grid, options, first, count);
-    mesh::AtomicFile file(parts / chunk_name(k));
+    core::AtomicFile file(parts / chunk_name(k));
     {
-      mesh::H5File f(file.temp_path(), mesh::H5File::Mode::create);
-      f.set_attribute("/", "format", std::string(kFormat));
-      f.set_attribute("/", "format_version", kVersion);
+      core::H5File f(file.temp_path(), core::H5File::Mode::create);
+      core::stamp_format(f, kFormat);
       f.set_attribute("/", "run", run_key);
       f.set_attribute("/", "first_sample", first);
       write_samples(f, s);
@@ -282,12 +272,10 @@ bool run_sampling(const dynamics::HopSimulator& sim, const surface_features::Sur
   }
   if (options.ranks > 1) return false;  // one share of a distributed run: a later run with ranks = 1 merges
   const HopSamples all = concatenate(done);
-  mesh::AtomicFile file(out);
+  core::AtomicFile file(out);
   {
-    mesh::H5File f(file.temp_path(), mesh::H5File::Mode::create);
-    f.set_attribute("/", "format", std::string(kFormat));
-    f.set_attribute("/", "format_version", kVersion);
-    f.set_attribute("/", "hopnav_version", std::string(hopnav::kVersion));
+    core::H5File f(file.temp_path(), core::H5File::Mode::create);
+    core::stamp_format(f, kFormat);
     f.set_attribute("/", "seed", static_cast<std::int64_t>(options.seed));
     f.set_attribute("/", "count", options.count);
     f.set_attribute("/", "body_digest", mesh::mesh_digest(data.mesh));
@@ -324,8 +312,8 @@ ActionGrid checked_action_grid(std::int64_t headings, std::int64_t speeds, doubl
 
 SampleFileInfo read_sample_info(const std::filesystem::path& path) {
   const std::string file = path.string();
-  const mesh::H5File f(path, mesh::H5File::Mode::read);
-  if (f.string_attribute("/", "format").value_or("") != kFormat) throw InputError(file, "not a hopnav sample file");
+  const core::H5File f(path, core::H5File::Mode::read);
+  core::check_format(f, kFormat);
   const auto headings = f.int_attribute("/", "headings"), speeds = f.int_attribute("/", "speeds"), seed = f.int_attribute("/", "seed"),
              count = f.int_attribute("/", "count");
   const auto v_min = f.double_attribute("/", "v_min_m_s"), v_max = f.double_attribute("/", "v_max_m_s");

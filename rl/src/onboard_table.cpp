@@ -6,9 +6,9 @@
 
 #include <fmt/format.h>
 
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/file_io.hpp"
-#include "hopnav/mesh/hdf5_file.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/file_io.hpp"
+#include "hopnav/core/hdf5_file.hpp"
 
 namespace hopnav::rl {
 
@@ -39,13 +39,13 @@ void write_onboard_csv(const OnboardTable& t, const std::filesystem::path& path)
     fmt::format_to(std::back_inserter(out), "{},{:.9g},{:.9g},{:.9g},{},{:.9g},{:.9g},{:.9g}\n", f, t.centroid_m(f, 0), t.centroid_m(f, 1),
                    t.centroid_m(f, 2), a, t.grid.psi_deg(a), t.grid.speed_m_s(a), t.value(f));
   }
-  mesh::write_file_atomically(path, std::string_view(out.data(), out.size()));
+  core::write_file_atomically(path, std::string_view(out.data(), out.size()));
 }
 
 void write_onboard_hdf5(const OnboardTable& t, const std::filesystem::path& path) {
-  mesh::AtomicFile file(path);
+  core::AtomicFile file(path);
   {
-    mesh::H5File f(file.temp_path(), mesh::H5File::Mode::create);
+    core::H5File f(file.temp_path(), core::H5File::Mode::create);
     const auto n = static_cast<std::uint64_t>(t.centroid_m.rows());
     f.write("/centroid_m", t.centroid_m.data(), {n, 3});
     std::vector<std::uint8_t> action(n);
@@ -57,7 +57,7 @@ void write_onboard_hdf5(const OnboardTable& t, const std::filesystem::path& path
     for (int s = 0; s < t.grid.speeds; ++s) speed.push_back(t.grid.speed_m_s(s * t.grid.headings));
     f.write("/grid/psi_deg", psi.data(), {psi.size()});
     f.write("/grid/speed_m_s", speed.data(), {speed.size()});
-    f.set_attribute("/", "format", std::string("hopnav-onboard-table"));
+    core::stamp_format(f, core::FileFormat{"hopnav-onboard-table", 1, "onboard table", ""});
     f.set_attribute("/", "scenario", t.scenario);
     f.set_attribute("/", "t_max_s", t.t_max_s);
     f.set_attribute("/", "action_index", std::string("heading + headings * speed (row-major: psi fastest)"));
@@ -129,7 +129,7 @@ HeaderSize write_onboard_header(const OnboardTable& t, const std::filesystem::pa
                  "    if (best_d2 < 0.0 || d2 < best_d2) {{ best_d2 = d2; best = f; }}\n"
                  "  }}\n  return {1}_ACTION[best];\n}}\n\n#endif\n",
                  prefix, P);
-  mesh::write_file_atomically(path, std::string_view(o.data(), o.size()));
+  core::write_file_atomically(path, std::string_view(o.data(), o.size()));
   return size;
 }
 

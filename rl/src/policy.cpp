@@ -4,7 +4,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/raycast/scene.hpp"
 #include "hopnav/rl/fqi.hpp"
 
@@ -49,13 +49,15 @@ HeuristicHop heuristic_hop(const Eigen::Vector3d& position, const Eigen::Vector3
   return out;
 }
 
-HeuristicPolicy::HeuristicPolicy(const dynamics::HopSimulator& sim, std::vector<Eigen::Vector3d> goals, const HeuristicOptions& options)
-    : sim_(sim), goals_(std::move(goals)), options_(options) {
+HeuristicPolicy::HeuristicPolicy(std::shared_ptr<const dynamics::HopSimulator> sim, std::vector<Eigen::Vector3d> goals,
+                                 const HeuristicOptions& options)
+    : sim_(std::move(sim)), goals_(std::move(goals)), options_(options) {
+  if (!sim_) throw Error("HeuristicPolicy: no simulator");
   if (goals_.empty()) throw InputError("heuristic", "needs a goal");
   if (!(options_.v_max_m_s > 0.0) || !std::isfinite(options_.v_max_m_s)) throw InputError("heuristic", "v_max must be positive");
 }
 
-HopCommand HeuristicPolicy::act(const dynamics::RestPoint& rest, mesh::Rng& /*rng*/) const {
+HopCommand HeuristicPolicy::act(const dynamics::RestPoint& rest, core::Rng& /*rng*/) const {
   const Eigen::Vector3d& p = rest.position;
   const Eigen::Vector3d* goal = &goals_.front();
   for (const Eigen::Vector3d& q : goals_) {
@@ -63,13 +65,13 @@ HopCommand HeuristicPolicy::act(const dynamics::RestPoint& rest, mesh::Rng& /*rn
   }
   double u = 0.0;
   Eigen::Vector3d g;
-  sim_.field().potential_acceleration(p, u, g);
-  const dynamics::Rotation& rot = sim_.rotation();
+  sim_->field().potential_acceleration(p, u, g);
+  const dynamics::Rotation& rot = sim_->rotation();
   const Eigen::Vector3d g_eff = g - rot.omega.cross(rot.omega.cross(p));
   double cap = options_.v_max_m_s;
   if (options_.cap_at_escape) cap = std::min(cap, std::sqrt(2.0 * std::max(0.0, u + rot.centrifugal_potential(p))));
-  const HeuristicHop h = heuristic_hop(p, rest.normal, g_eff, *goal, sim_.options().elevation_deg, cap);
-  const dynamics::LaunchFrame frame = sim_.launch_frame(rest);
+  const HeuristicHop h = heuristic_hop(p, rest.normal, g_eff, *goal, sim_->options().elevation_deg, cap);
+  const dynamics::LaunchFrame frame = sim_->launch_frame(rest);
   const Eigen::Vector3d t = h.direction - h.direction.dot(frame.normal) * frame.normal;
   HopCommand cmd;
   cmd.psi_deg = std::atan2(t.dot(frame.e2), t.dot(frame.e1)) * 180.0 / std::numbers::pi;
@@ -78,7 +80,7 @@ HopCommand HeuristicPolicy::act(const dynamics::RestPoint& rest, mesh::Rng& /*rn
   return cmd;
 }
 
-HopCommand RandomPolicy::act(const dynamics::RestPoint& /*rest*/, mesh::Rng& rng) const {
+HopCommand RandomPolicy::act(const dynamics::RestPoint& /*rest*/, core::Rng& rng) const {
   HopCommand cmd;
   cmd.action = static_cast<int>(rng.below(static_cast<std::uint64_t>(grid_.size())));
   cmd.psi_deg = grid_.psi_deg(cmd.action);
@@ -86,17 +88,18 @@ HopCommand RandomPolicy::act(const dynamics::RestPoint& /*rest*/, mesh::Rng& rng
   return cmd;
 }
 
-LearnedPolicy::LearnedPolicy(const surface_features::FeatureMap& features, Eigen::MatrixXd theta, const ActionGrid& grid)
-    : features_(features), theta_(std::move(theta)), grid_(grid) {
-  if (theta_.rows() != features_.size() || theta_.cols() != grid_.size()) {
+LearnedPolicy::LearnedPolicy(std::shared_ptr<const surface_features::FeatureMap> features, Eigen::MatrixXd theta, const ActionGrid& grid)
+    : features_(std::move(features)), theta_(std::move(theta)), grid_(grid) {
+  if (!features_) throw Error("LearnedPolicy: no feature map");
+  if (theta_.rows() != features_->size() || theta_.cols() != grid_.size()) {
     throw InputError("policy", "parameters do not match the feature map and action grid");
   }
 }
 
-HopCommand LearnedPolicy::act(const dynamics::RestPoint& rest, mesh::Rng& /*rng*/) const {
-  surface_features::StateRows s(1, 3);
+HopCommand LearnedPolicy::act(const dynamics::RestPoint& rest, core::Rng& /*rng*/) const {
+  Points3 s(1, 3);
   s.row(0) = rest.surface.transpose();
-  const Eigen::RowVectorXd q = features_.evaluate(s) * theta_;
+  const Eigen::RowVectorXd q = features_->evaluate(s) * theta_;
   Eigen::Index a = 0;
   q.maxCoeff(&a);
   HopCommand cmd;
@@ -107,7 +110,7 @@ HopCommand LearnedPolicy::act(const dynamics::RestPoint& rest, mesh::Rng& /*rng*
 }
 
 FacetTable facet_table(const surface_features::FeatureMap& features, const Eigen::MatrixXd& theta, const mesh::TriMesh& mesh) {
-  surface_features::StateRows centroids(mesh.faces.rows(), 3);
+  Points3 centroids(mesh.faces.rows(), 3);
   for (Eigen::Index f = 0; f < mesh.faces.rows(); ++f) {
     centroids.row(f) = (mesh.vertices.row(mesh.faces(f, 0)) + mesh.vertices.row(mesh.faces(f, 1)) + mesh.vertices.row(mesh.faces(f, 2))) / 3.0;
   }

@@ -3,16 +3,15 @@
 #include <cmath>
 #include <sstream>
 
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/file_io.hpp"
-#include "hopnav/mesh/hdf5_file.hpp"
-#include "hopnav/mesh/version.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/file_io.hpp"
+#include "hopnav/core/hdf5_file.hpp"
+#include "hopnav/core/version.hpp"
 
 namespace hopnav::rl {
 namespace {
 
-constexpr const char* kFormat = "hopnav-policy";
-constexpr std::int64_t kVersion = 1;
+const core::FileFormat kFormat{"hopnav-policy", 1, "policy file", ""};
 
 std::string join(const std::vector<std::string>& items) {
   std::string out;
@@ -27,17 +26,15 @@ std::vector<std::string> split(const std::string& text) {
   return out;
 }
 
-void write_vector(mesh::H5File& f, const std::string& name, const std::vector<double>& v) { f.write(name, v.data(), {v.size()}); }
+void write_vector(core::H5File& f, const std::string& name, const std::vector<double>& v) { f.write(name, v.data(), {v.size()}); }
 
 }  // namespace
 
 void save_policy_file(const std::filesystem::path& path, const PolicyFile& p) {
-  mesh::AtomicFile file(path);
+  core::AtomicFile file(path);
   {
-    mesh::H5File f(file.temp_path(), mesh::H5File::Mode::create);
-    f.set_attribute("/", "format", std::string(kFormat));
-    f.set_attribute("/", "format_version", kVersion);
-    f.set_attribute("/", "hopnav_version", std::string(hopnav::kVersion));
+    core::H5File f(file.temp_path(), core::H5File::Mode::create);
+    core::stamp_format(f, kFormat);
     f.set_attribute("/", "scenario", p.scenario);
     f.set_attribute("/", "scenario_file", p.scenario_file);
     f.set_attribute("/", "body_digest", p.body_digest);
@@ -105,10 +102,9 @@ void save_policy_file(const std::filesystem::path& path, const PolicyFile& p) {
 
 PolicyFile load_policy_file(const std::filesystem::path& path) {
   const std::string name = path.string();
-  mesh::require_regular_file(path);
-  const mesh::H5File f(path, mesh::H5File::Mode::read);
-  if (f.string_attribute("/", "format").value_or("") != kFormat) throw InputError(name, "not a hopnav policy file");
-  if (f.int_attribute("/", "format_version").value_or(0) != kVersion) throw InputError(name, "unsupported policy-file version");
+  core::require_regular_file(path);
+  const core::H5File f(path, core::H5File::Mode::read);
+  core::check_format(f, kFormat);
   auto text = [&](const char* key) {
     const auto v = f.string_attribute("/", key);
     if (!v) throw InputError(name, std::string("missing attribute ") + key);

@@ -6,8 +6,8 @@
 #include <sstream>
 #include <toml++/toml.h>
 
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/file_io.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/file_io.hpp"
 
 namespace hopnav::rl {
 namespace {
@@ -150,7 +150,7 @@ class Reader {
 };
 
 toml::table parse(const std::filesystem::path& file) {
-  const std::string text = mesh::read_file(file, std::uintmax_t{16} << 20);
+  const std::string text = core::read_file(file, std::uintmax_t{16} << 20);
   try {
     return toml::parse(text, file.string());
   } catch (const toml::parse_error& e) {

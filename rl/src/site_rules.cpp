@@ -9,7 +9,7 @@
 
 #include <fmt/format.h>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/mesh/mass_properties.hpp"
 #include "hopnav/raycast/scene.hpp"
 
@@ -18,7 +18,7 @@ namespace {
 
 /// Mean of `value` over the vertices within `radius` of each vertex (a uniform grid of cells of
 /// that size; the 27 cells around a vertex's own hold every neighbour).
-Eigen::VectorXd smoothed(const mesh::Vertices& v, const Eigen::VectorXd& value, double radius) {
+Eigen::VectorXd smoothed(const Points3& v, const Eigen::VectorXd& value, double radius) {
   const Eigen::Index n = v.rows();
   using Cell = std::array<long long, 3>;
   auto cell = [&](const Eigen::Vector3d& p) {
@@ -65,7 +65,7 @@ Scenario base_scenario(const std::string& name, const std::string& description) 
 }  // namespace
 
 std::vector<Scenario> place_scenarios(const surface_features::SurfaceData& data, const SiteRuleOptions& o) {
-  const mesh::Vertices& v = data.mesh.vertices;
+  const Points3& v = data.mesh.vertices;
   const Eigen::Index n = v.rows();
   if (n == 0 || data.slope.slope_deg.size() != n || data.slope.geopotential.size() != n) {
     throw InputError("sites", "the body file lacks per-vertex slope and geopotential");

@@ -2,9 +2,11 @@
 
 #include <limits>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/mesh/tri_mesh.hpp"
-#include "hopnav/raycast/scene.hpp"
+#include <fmt/format.h>
+
+#include "hopnav/surface_features/body.hpp"
 #include "hopnav/rl/transitions.hpp"
 
 namespace hopnav::rl {
@@ -28,9 +30,10 @@ struct Trained {
   FacetTable table;  ///< made while the feature map exists (building it again would redo the geodesics)
 };
 
-Trained train_one(const std::string& spec, const surface_features::SurfaceData& data, const raycast::Scene& scene, const Transitions& t,
-                  const Scenario& scenario, const Eigen::Vector3d& axis, int actions, const TrainProgress& progress) {
-  const surface_features::FeatureMap fm(spec, data, scene, scenario.sites(), axis);
+Trained train_one(const std::string& spec, const std::shared_ptr<const surface_features::Body>& body, const Transitions& t,
+                  const Scenario& scenario, int actions, const TrainProgress& progress) {
+  const surface_features::SurfaceData& data = body->data();
+  const surface_features::FeatureMap fm(spec, body, scenario.sites());
   FqiData d;
   d.phi = fm.evaluate(t.start);
   d.phi_next = fm.evaluate(t.next);
@@ -40,7 +43,7 @@ Trained train_one(const std::string& spec, const surface_features::SurfaceData& 
   d.actions = actions;
   d.gamma = scenario.gamma;
   if (scenario.fqi.goal_radial_init) d.initial_value = goal_radial_value(t.start, scenario, 0.25 * mean_radius(data.mesh));
-  surface_features::StateRows start(1, 3);
+  Points3 start(1, 3);
   start.row(0) = scenario.start.transpose();
   const Eigen::MatrixXd phi_start = fm.evaluate(start);
   Trained out;
@@ -71,12 +74,10 @@ Trained train_one(const std::string& spec, const surface_features::SurfaceData& 
   return out;
 }
 
-}  // namespace
-
-PolicyFile train_policy(const surface_features::SurfaceData& data, const raycast::Scene& scene, const HopSamples& samples,
-                        const SampleFileInfo& info, const Scenario& scenario, const Eigen::Vector3d& heading_axis,
-                        std::vector<std::string> candidates, const TrainProgress& progress) {
-  if (info.body_digest != mesh::mesh_digest(data.mesh)) throw InputError("samples", "were simulated on another body (mesh digests differ)");
+/// train_policy after its checks (the samples match the body; the scenario was written for it).
+PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& body, const HopSamples& samples, const SampleFileInfo& info,
+                         const Scenario& scenario, const TrainOptions& options, const TrainProgress& progress) {
+  std::vector<std::string> candidates = options.feature_specs;
   if (info.grid.headings != scenario.headings || info.grid.speeds != scenario.speeds) {
     throw InputError(scenario.file, "scenario '" + scenario.name + "' asks for " + std::to_string(scenario.headings) + " x " +
                                         std::to_string(scenario.speeds) + " actions, the samples have " + std::to_string(info.grid.headings) +
@@ -107,7 +108,7 @@ PolicyFile train_policy(const surface_features::SurfaceData& data, const raycast
   for (const std::string& spec : candidates) {
     Trained r;
     try {
-      r = train_one(spec, data, scene, t, scenario, heading_axis, grid.size(), progress);
+      r = train_one(spec, body, t, scenario, grid.size(), progress);
     } catch (const InputError& e) {
       if (e.source() != "features") throw;
       throw InputError(scenario.file, "scenario '" + scenario.name + "': features '" + spec + "': " + e.problem());
@@ -138,6 +139,47 @@ PolicyFile train_policy(const surface_features::SurfaceData& data, const raycast
   p.t_max_s = scenario.t_max_s;
   p.fqi = scenario.fqi;
   p.sites = scenario.sites();
+  p.body_physics = surface_features::body_physics(body->parameters());
+  return p;
+}
+
+}  // namespace
+
+PolicyFile train_policy(const std::shared_ptr<const surface_features::Body>& body, const HopSamples& samples, const SampleFileInfo& info,
+                        const Scenario& scenario, const TrainOptions& options, const TrainProgress& progress) {
+  if (!body) throw Error("train_policy: no body");
+  check_scenario_body(scenario, body->parameters().source_file);
+  if (info.body_digest != mesh::mesh_digest(body->mesh())) throw InputError("samples", "were simulated on another body (mesh digests differ)");
+  const std::string physics = surface_features::body_physics(body->parameters());
+  if (!info.body_physics.empty() && info.body_physics != physics) {
+    throw InputError("samples", "were simulated with " + info.body_physics + "; the body has " + physics);
+  }
+  validate_samples(samples, info.grid, "samples");
+  return train_checked(body, samples, info, scenario, options, progress);
+}
+
+PolicyFile train_policy(const std::shared_ptr<const surface_features::Body>& body, const std::filesystem::path& samples_file,
+                        const Scenario& scenario, const TrainOptions& options, const TrainProgress& progress) {
+  if (!body) throw Error("train_policy: no body");
+  const std::string name = samples_file.string();
+  check_scenario_body(scenario, body->parameters().source_file);
+  const SampleFileInfo info = read_sample_info(samples_file);
+  const std::string where = body->path().empty() ? std::string("this body") : body->path().string();
+  if (info.body_digest != mesh::mesh_digest(body->mesh())) {
+    throw InputError(name, "was simulated on another body than " + where + " (mesh digests differ)");
+  }
+  const std::string physics = surface_features::body_physics(body->parameters());
+  if (!info.body_physics.empty() && info.body_physics != physics) {
+    throw InputError(name, "was simulated with " + info.body_physics + "; " + where + " has " + physics);
+  }
+  const HopSamples samples = read_samples(samples_file);
+  validate_samples(samples, info.grid, name);
+  if (options.status) {
+    options.status(fmt::format("{}: {} samples (seed {}), {} x {} actions, {:.4f}-{:.4f} m/s", name, samples.rows(), info.seed,
+                               info.grid.headings, info.grid.speeds, info.grid.v_min_m_s, info.grid.v_max_m_s));
+  }
+  PolicyFile p = train_checked(body, samples, info, scenario, options, progress);
+  p.samples_file = name;
   return p;
 }
 

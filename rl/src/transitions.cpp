@@ -95,7 +95,7 @@ Transitions select_rows(const Transitions& t, const std::vector<Eigen::Index>& k
   return out;
 }
 
-Eigen::VectorXd goal_radial_value(const surface_features::StateRows& states, const Scenario& scenario, double length_m) {
+Eigen::VectorXd goal_radial_value(const Points3& states, const Scenario& scenario, double length_m) {
   Eigen::VectorXd v = Eigen::VectorXd::Zero(states.rows());
   for (Eigen::Index i = 0; i < states.rows(); ++i) {
     for (const surface_features::Site& g : scenario.goals) {

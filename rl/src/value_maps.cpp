@@ -5,7 +5,7 @@
 
 #include <fmt/format.h>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/mesh/tri_mesh.hpp"
 #include "hopnav/rl/fqi.hpp"
 
@@ -22,10 +22,9 @@ void check_policy_body(const PolicyFile& policy, const std::string& policy_path,
   }
 }
 
-std::unique_ptr<surface_features::FeatureMap> policy_feature_map(const PolicyFile& policy, const std::string& policy_path,
-                                                                 const surface_features::BodyFile& body, const raycast::Scene& scene) {
-  auto map = std::make_unique<surface_features::FeatureMap>(policy.features, body.data, scene, policy.sites,
-                                                            surface_features::heading_axis(body.parameters));
+std::shared_ptr<const surface_features::FeatureMap> policy_feature_map(const PolicyFile& policy, const std::string& policy_path,
+                                                                       std::shared_ptr<const surface_features::Body> body) {
+  auto map = std::make_shared<const surface_features::FeatureMap>(policy.features, std::move(body), policy.sites);
   if (map->names() != policy.feature_names) {
     throw InputError(policy_path, "its feature names differ from those '" + policy.features + "' gives on this body");
   }

@@ -5,10 +5,10 @@
 #include <cmath>
 
 #include "hopnav/dynamics/cached_field.hpp"
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/file_io.hpp"
-#include "hopnav/mesh/hdf5_file.hpp"
-#include "hopnav/mesh/version.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/file_io.hpp"
+#include "hopnav/core/hdf5_file.hpp"
+#include "hopnav/core/version.hpp"
 
 namespace hopnav::surface_features {
 
@@ -24,41 +24,16 @@ std::string body_physics(const BodyParameters& p) {
 
 namespace {
 
-constexpr const char* kFormat = "hopnav-body";
-constexpr std::int64_t kVersion = 1;
+const core::FileFormat kFormat{"hopnav-body", 1, "body file", " (run hopnav preprocess)"};
 
-void write_matrix(mesh::H5File& f, const std::string& name, const Eigen::MatrixXd& m) {
-  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> r = m;
-  f.write(name, r.data(), {static_cast<std::uint64_t>(r.rows()), static_cast<std::uint64_t>(r.cols())});
-}
-
-/// A dataset as a matrix; `rows` / `cols` negative: any. The shape is checked before anything is
-/// copied, so a corrupt file can never overrun a fixed-width destination.
-Eigen::MatrixXd read_matrix(const mesh::H5File& f, const std::string& name, Eigen::Index rows, const std::string& file,
-                            Eigen::Index expected_cols = -1) {
-  std::vector<std::uint64_t> shape;
-  const std::vector<double> v = f.read_doubles(name, &shape);
-  const std::uint64_t cols = shape.size() == 2 ? shape[1] : 1;
-  if (shape.empty() || shape.size() > 2 || (rows >= 0 && shape[0] != static_cast<std::uint64_t>(rows)) ||
-      (expected_cols >= 0 && cols != static_cast<std::uint64_t>(expected_cols))) {
-    throw InputError(file, name + " has the wrong shape");
-  }
-  Eigen::MatrixXd m(static_cast<Eigen::Index>(shape[0]), static_cast<Eigen::Index>(cols));
-  for (Eigen::Index i = 0; i < m.rows(); ++i) {
-    for (Eigen::Index j = 0; j < m.cols(); ++j) m(i, j) = v[static_cast<std::size_t>(i) * cols + static_cast<std::size_t>(j)];
-  }
-  if (!m.allFinite()) throw InputError(file, name + " holds non-finite values");
-  return m;
-}
-
-void write_mesh(mesh::H5File& f, const std::string& group, const mesh::TriMesh& m) {
+void write_mesh(core::H5File& f, const std::string& group, const mesh::TriMesh& m) {
   f.write(group + "/vertices", m.vertices.data(), {static_cast<std::uint64_t>(m.num_vertices()), 3});
   f.write(group + "/faces", m.faces.data(), {static_cast<std::uint64_t>(m.num_faces()), 3});
 }
 
 /// The mesh under `group` (vertices n × 3, faces m × 3 int32), checked against `digest` before
 /// anything uses it: shapes, indices in range, finite vertices.
-mesh::TriMesh read_mesh(const mesh::H5File& f, const std::string& group, const std::string& digest, const std::string& file) {
+mesh::TriMesh read_mesh(const core::H5File& f, const std::string& group, const std::string& digest, const std::string& file) {
   std::vector<std::uint64_t> vs, fs;
   const std::vector<double> v = f.read_doubles(group + "/vertices", &vs);
   const std::vector<std::int32_t> fc = f.read_int32(group + "/faces", &fs);
@@ -66,7 +41,7 @@ mesh::TriMesh read_mesh(const mesh::H5File& f, const std::string& group, const s
     throw InputError(file, group + "/vertices or " + group + "/faces has the wrong shape");
   }
   mesh::TriMesh m;
-  m.vertices = Eigen::Map<const mesh::Vertices>(v.data(), static_cast<Eigen::Index>(vs[0]), 3);
+  m.vertices = Eigen::Map<const Points3>(v.data(), static_cast<Eigen::Index>(vs[0]), 3);
   m.faces = Eigen::Map<const mesh::Faces>(fc.data(), static_cast<Eigen::Index>(fs[0]), 3);
   if ((m.faces.array() < 0).any() || (m.faces.array() >= static_cast<std::int32_t>(m.num_vertices())).any() || !m.vertices.allFinite()) {
     throw InputError(file, group + "/faces indexes outside " + group + "/vertices, or a vertex is not finite");
@@ -83,12 +58,10 @@ void save_body_file(const std::filesystem::path& path, const BodyParameters& p, 
               : !p.gravity_digest.empty() || p.gravity_faces != 0) {
     throw Error("save_body_file: gravity_digest and gravity_faces do not describe the gravity mesh");
   }
-  mesh::AtomicFile out(path);
+  core::AtomicFile out(path);
   {
-    mesh::H5File f(out.temp_path(), mesh::H5File::Mode::create);
-    f.set_attribute("/", "format", std::string(kFormat));
-    f.set_attribute("/", "format_version", kVersion);
-    f.set_attribute("/", "hopnav_version", std::string(hopnav::kVersion));
+    core::H5File f(out.temp_path(), core::H5File::Mode::create);
+    core::stamp_format(f, kFormat);
     f.create_group("/body");
     f.set_attribute("/body", "density_kg_m3", p.density_kg_m3);
     f.set_attribute("/body", "G", p.G);
@@ -113,22 +86,22 @@ void save_body_file(const std::filesystem::path& path, const BodyParameters& p, 
     }
     if (cached) cached->save(f, "/gravity/cached_field");
     f.create_group("/surface");
-    write_matrix(f, "/surface/vertex_normals", d.slope.normal);
-    write_matrix(f, "/surface/g_eff", d.slope.g_eff);
-    write_matrix(f, "/surface/geopotential", d.slope.geopotential);
-    write_matrix(f, "/surface/slope_deg", d.slope.slope_deg);
-    write_matrix(f, "/surface/scales_m", Eigen::Map<const Eigen::VectorXd>(d.scales_m.data(), static_cast<Eigen::Index>(d.scales_m.size())));
-    write_matrix(f, "/surface/slope_multiscale_deg", d.slope_multiscale_deg);
-    write_matrix(f, "/surface/normal_spread_deg", d.roughness.normal_spread_deg);
-    write_matrix(f, "/surface/plane_residual", d.roughness.plane_residual);
+    core::write_matrix(f, "/surface/vertex_normals", d.slope.normal);
+    core::write_matrix(f, "/surface/g_eff", d.slope.g_eff);
+    core::write_matrix(f, "/surface/geopotential", d.slope.geopotential);
+    core::write_matrix(f, "/surface/slope_deg", d.slope.slope_deg);
+    core::write_matrix(f, "/surface/scales_m", Eigen::Map<const Eigen::VectorXd>(d.scales_m.data(), static_cast<Eigen::Index>(d.scales_m.size())));
+    core::write_matrix(f, "/surface/slope_multiscale_deg", d.slope_multiscale_deg);
+    core::write_matrix(f, "/surface/normal_spread_deg", d.roughness.normal_spread_deg);
+    core::write_matrix(f, "/surface/plane_residual", d.roughness.plane_residual);
     if (d.spectral.eigenvalues.size() > 0) {
-      write_matrix(f, "/surface/laplacian_eigenvalues", d.spectral.eigenvalues);
-      write_matrix(f, "/surface/laplacian_eigenfunctions", d.spectral.eigenfunctions);
+      core::write_matrix(f, "/surface/laplacian_eigenvalues", d.spectral.eigenvalues);
+      core::write_matrix(f, "/surface/laplacian_eigenfunctions", d.spectral.eigenfunctions);
     }
     if (d.uv.rows() > 0) {
       const Parametrization& q = d.parametrization;
-      write_matrix(f, "/surface/uv", d.uv);
-      write_matrix(f, "/surface/corner_uv", q.corner_uv);
+      core::write_matrix(f, "/surface/uv", d.uv);
+      core::write_matrix(f, "/surface/corner_uv", q.corner_uv);
       f.set_attribute("/surface/corner_uv", "method", q.method);
       f.set_attribute("/surface/corner_uv", "seam_edges", static_cast<std::int64_t>(q.seam_edges));
       f.set_attribute("/surface/corner_uv", "flipped", static_cast<std::int64_t>(q.flipped));
@@ -148,8 +121,8 @@ void save_body_file(const std::filesystem::path& path, const BodyParameters& p, 
 
 bool is_body_file(const std::filesystem::path& path) {
   try {
-    const mesh::H5File f(path, mesh::H5File::Mode::read);
-    return f.string_attribute("/", "format").value_or("") == kFormat;
+    const core::H5File f(path, core::H5File::Mode::read);
+    return f.string_attribute("/", "format").value_or("") == kFormat.name;
   } catch (const Error&) {
     return false;
   }
@@ -157,9 +130,8 @@ bool is_body_file(const std::filesystem::path& path) {
 
 BodyFile load_body_file(const std::filesystem::path& path) {
   const std::string name = path.string();
-  const mesh::H5File f(path, mesh::H5File::Mode::read);
-  if (f.string_attribute("/", "format").value_or("") != kFormat) throw InputError(name, "not a hopnav body file (run hopnav preprocess)");
-  if (f.int_attribute("/", "format_version").value_or(0) != kVersion) throw InputError(name, "unsupported body-file version");
+  const core::H5File f(path, core::H5File::Mode::read);
+  core::check_format(f, kFormat);
   BodyFile b;
   BodyParameters& p = b.parameters;
   p.density_kg_m3 = f.double_attribute("/body", "density_kg_m3").value_or(-1.0);
@@ -179,26 +151,26 @@ BodyFile load_body_file(const std::filesystem::path& path) {
   SurfaceData& d = b.data;
   d.mesh = read_mesh(f, "/body", p.source_digest, name);
   const Eigen::Index n = d.mesh.num_vertices();
-  d.slope.normal = read_matrix(f, "/surface/vertex_normals", n, name, 3);
-  d.slope.g_eff = read_matrix(f, "/surface/g_eff", n, name, 3);
-  d.slope.geopotential = read_matrix(f, "/surface/geopotential", n, name, 1).col(0);
-  d.slope.slope_deg = read_matrix(f, "/surface/slope_deg", n, name, 1).col(0);
-  const Eigen::VectorXd scales = read_matrix(f, "/surface/scales_m", -1, name, 1).col(0);
+  d.slope.normal = core::read_matrix(f, "/surface/vertex_normals", n, 3);
+  d.slope.g_eff = core::read_matrix(f, "/surface/g_eff", n, 3);
+  d.slope.geopotential = core::read_matrix(f, "/surface/geopotential", n, 1).col(0);
+  d.slope.slope_deg = core::read_matrix(f, "/surface/slope_deg", n, 1).col(0);
+  const Eigen::VectorXd scales = core::read_matrix(f, "/surface/scales_m", -1, 1).col(0);
   d.scales_m.assign(scales.data(), scales.data() + scales.size());
-  d.slope_multiscale_deg = read_matrix(f, "/surface/slope_multiscale_deg", n, name, scales.size());
-  d.roughness.normal_spread_deg = read_matrix(f, "/surface/normal_spread_deg", n, name, scales.size());
-  d.roughness.plane_residual = read_matrix(f, "/surface/plane_residual", n, name, scales.size());
+  d.slope_multiscale_deg = core::read_matrix(f, "/surface/slope_multiscale_deg", n, scales.size());
+  d.roughness.normal_spread_deg = core::read_matrix(f, "/surface/normal_spread_deg", n, scales.size());
+  d.roughness.plane_residual = core::read_matrix(f, "/surface/plane_residual", n, scales.size());
   if ((d.slope.slope_deg.array() < 0.0).any() || (d.slope.slope_deg.array() > 180.0).any()) {
     throw InputError(name, "/surface/slope_deg holds angles outside 0-180 degrees");
   }
   if (f.exists("/surface/laplacian_eigenvalues")) {
-    d.spectral.eigenvalues = read_matrix(f, "/surface/laplacian_eigenvalues", -1, name, 1).col(0);
-    d.spectral.eigenfunctions = read_matrix(f, "/surface/laplacian_eigenfunctions", n, name, d.spectral.eigenvalues.size());
+    d.spectral.eigenvalues = core::read_matrix(f, "/surface/laplacian_eigenvalues", -1, 1).col(0);
+    d.spectral.eigenfunctions = core::read_matrix(f, "/surface/laplacian_eigenfunctions", n, d.spectral.eigenvalues.size());
   }
   if (f.exists("/surface/uv")) {
-    d.uv = read_matrix(f, "/surface/uv", n, name, 2);
+    d.uv = core::read_matrix(f, "/surface/uv", n, 2);
     Parametrization& q = d.parametrization;
-    q.corner_uv = read_matrix(f, "/surface/corner_uv", 3 * d.mesh.num_faces(), name, 2);
+    q.corner_uv = core::read_matrix(f, "/surface/corner_uv", 3 * d.mesh.num_faces(), 2);
     q.vertex_uv = d.uv;
     q.method = f.string_attribute("/surface/corner_uv", "method").value_or("");
     q.seam_edges = static_cast<int>(f.int_attribute("/surface/corner_uv", "seam_edges").value_or(0));
@@ -232,7 +204,7 @@ BodyFile load_body_file(const std::filesystem::path& path) {
 
 dynamics::CachedField load_cached_field(const std::filesystem::path& path, const dynamics::PolyhedralGravity& exact,
                                         const mesh::TriMesh& surface) {
-  const mesh::H5File f(path, mesh::H5File::Mode::read);
+  const core::H5File f(path, core::H5File::Mode::read);
   return dynamics::CachedField::load(f, exact, "/gravity/cached_field", &surface);
 }
 

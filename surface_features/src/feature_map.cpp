@@ -8,8 +8,10 @@
 #include <charconv>
 #include <cmath>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/dynamics/hop.hpp"
 #include "hopnav/raycast/scene.hpp"
+#include "hopnav/surface_features/body.hpp"
 #include "hopnav/surface_features/geodesics.hpp"
 
 namespace hopnav::surface_features {
@@ -18,7 +20,7 @@ namespace {
 
 /// Where states sit on the surface: closest points, their faces and barycentric weights.
 struct Locations {
-  StateRows points;
+  Points3 points;
   Eigen::VectorXi faces;
   Eigen::MatrixX3d bary;
 };
@@ -110,6 +112,7 @@ struct FeatureMap::Impl {
   std::string spec;
   const SurfaceData* data = nullptr;
   const raycast::Scene* scene = nullptr;
+  std::shared_ptr<const void> owner;  // keeps data and scene alive when the map was made from a Body
   std::vector<Term> terms;
   std::vector<std::string> names;
   Locations vertices;
@@ -209,29 +212,21 @@ Eigen::MatrixXd site_features(const std::vector<Eigen::VectorXd>& distances, con
 /// exp(−d / 4ρ) and times d / d_max. A hop's heading ψ is measured from the same e1, so
 /// cos(ψ − β) = cos ψ cos β + sin ψ sin β is linear in these: one parameter vector per action
 /// can say "toward the site", near and far.
-Eigen::MatrixXd bearing_features(const mesh::TriMesh& m, const mesh::Vertices& normals, const Eigen::Vector3d& axis,
+Eigen::MatrixXd bearing_features(const mesh::TriMesh& m, const Points3& normals, const Eigen::Vector3d& axis,
                                  const std::vector<Eigen::VectorXd>& distances, const std::vector<Site>& sites) {
   const Eigen::Index n = m.num_vertices();
   Eigen::MatrixXd v(n, static_cast<Eigen::Index>(6 * sites.size()));
-  // The launch frame's reference at each vertex (HopSimulator::launch_frame's rule).
-  mesh::Vertices e1(n, 3), e2(n, 3);
+  // The launch frame at each vertex (the simulator's rule, on the area-weighted normals).
+  Points3 e1(n, 3), e2(n, 3);
   for (Eigen::Index i = 0; i < n; ++i) {
-    const Eigen::Vector3d nv = normals.row(i).transpose();
-    Eigen::Vector3d r = Eigen::Vector3d::UnitX();
-    for (const Eigen::Vector3d& a : {axis, Eigen::Vector3d(Eigen::Vector3d::UnitX()), Eigen::Vector3d(Eigen::Vector3d::UnitY())}) {
-      const Eigen::Vector3d t = a - a.dot(nv) * nv;
-      if (t.norm() > 1e-3) {
-        r = t.normalized();
-        break;
-      }
-    }
-    e1.row(i) = r.transpose();
-    e2.row(i) = nv.cross(r).transpose();
+    const dynamics::LaunchFrame f = dynamics::launch_frame(normals.row(i).transpose(), axis);
+    e1.row(i) = f.e1.transpose();
+    e2.row(i) = f.e2.transpose();
   }
   for (std::size_t s = 0; s < sites.size(); ++s) {
     const Eigen::VectorXd& d = distances[s];
     // Area-weighted per-face gradients ∇d = Σ d_v (n̂ × e_v) / 2A, gathered at the vertices.
-    mesh::Vertices grad = mesh::Vertices::Zero(n, 3);
+    Points3 grad = Points3::Zero(n, 3);
     for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
       const int i = m.faces(f, 0), j = m.faces(f, 1), k = m.faces(f, 2);
       const Eigen::Vector3d pi = m.vertices.row(i), pj = m.vertices.row(j), pk = m.vertices.row(k);
@@ -275,6 +270,161 @@ std::vector<std::string> site_names(const std::string& base, std::size_t sites) 
 
 FeatureMap::FeatureMap(const std::string& spec, const SurfaceData& data, const raycast::Scene& scene, const std::vector<Site>& sites,
                        const Eigen::Vector3d& heading_axis)
+    : FeatureMap(spec, data, scene, sites, heading_axis, DistancesFrom{}) {}
+
+/// What the feature families see while a map is built, and one builder per family.
+struct FeatureMap::Builder {
+  const SurfaceData& data;
+  const raycast::Scene& scene;
+  const std::vector<Site>& sites;  // as given (a pca term's inner map gets them again)
+  const Eigen::Vector3d& heading_axis;
+  const DistancesFrom& distances_from;
+  std::vector<Site> snapped;  // the sites' centres on the surface
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  double reach = 0.0;
+  std::unique_ptr<GeodesicSolver> geodesics;
+  std::vector<Eigen::VectorXd> distances;  // per site, per vertex; computed once when a family needs them
+
+  /// Heat-method distances from each site (its nearest vertex) to every vertex.
+  const std::vector<Eigen::VectorXd>& site_distances() {
+    if (distances.empty()) {
+      const mesh::TriMesh& m = data.mesh;
+      if (!distances_from) geodesics = std::make_unique<GeodesicSolver>(m);
+      for (const Site& site : snapped) {
+        const auto c = scene.closest_point(site.centre);
+        Eigen::Index corner = 0;
+        c->barycentric.maxCoeff(&corner);
+        const std::int32_t source = m.faces(c->face, corner);
+        distances.push_back(distances_from ? distances_from(source) : geodesics->distances_from(source));
+      }
+    }
+    return distances;
+  }
+
+  void xyz_monomials(Term& t, const std::string& text, const std::string& arg) {
+    t.kind = Term::Kind::xyz;
+    t.exponents = exponents_up_to(parse_int(arg, text), 3);
+    t.centre = centre;
+    t.scale = reach;
+    for (const auto& e : t.exponents) t.names.push_back("x^" + std::to_string(e[0]) + " y^" + std::to_string(e[1]) + " z^" + std::to_string(e[2]));
+  }
+
+  void euclid_sites(Term& t, const std::string& text, const std::string& /*arg*/) {
+    if (snapped.empty()) throw InputError("features", "'" + text + "' needs goal or hazard sites");
+    t.kind = Term::Kind::euclid;
+    t.sites = snapped;
+    t.names = site_names("euclid", snapped.size());
+  }
+
+  void geodesic_sites(Term& t, const std::string& text, const std::string& /*arg*/) {
+    if (snapped.empty()) throw InputError("features", "'" + text + "' needs goal or hazard sites");
+    t.vertex_values = site_features(site_distances(), snapped);
+    t.names = site_names("geodesic", snapped.size());
+  }
+
+  void geodesic_bearing(Term& t, const std::string& text, const std::string& arg) {
+    if (snapped.empty()) throw InputError("features", "'" + text + "' needs goal or hazard sites");
+    // geodesic-bearing:N: only the first N sites (a scenario lists its goals first).
+    const std::size_t count = arg.empty() ? snapped.size() : static_cast<std::size_t>(parse_int(arg, text));
+    if (count < 1 || count > snapped.size()) throw InputError("features", "'" + text + "': there are " + std::to_string(snapped.size()) + " sites");
+    const std::vector<Site> chosen(snapped.begin(), snapped.begin() + static_cast<std::ptrdiff_t>(count));
+    const std::vector<Eigen::VectorXd>& all = site_distances();
+    const std::vector<Eigen::VectorXd> d(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(count));
+    t.vertex_values = bearing_features(data.mesh, data.slope.normal, heading_axis, d, chosen);
+    for (std::size_t q = 0; q < chosen.size(); ++q) {
+      for (const char* kind : {"cos", "sin", "cos_near", "sin_near", "cos_far", "sin_far"}) {
+        t.names.push_back("bearing[" + std::to_string(q) + "]." + kind);
+      }
+    }
+  }
+
+  void uv_monomials(Term& t, const std::string& text, const std::string& arg) {
+    // Per face corner: across the seam a vertex has one uv per side, and a face must use its own.
+    const mesh::TriMesh& m = data.mesh;
+    const Eigen::MatrixX2d& uv = data.parametrization.corner_uv;
+    if (data.uv.rows() != m.num_vertices() || uv.rows() != 3 * m.num_faces()) {
+      throw InputError("features", "'" + text + "' needs the surface parametrization (uv)");
+    }
+    const auto e = exponents_up_to(parse_int(arg, text), 2);
+    t.kind = Term::Kind::corner;
+    t.vertex_values.resize(uv.rows(), static_cast<Eigen::Index>(e.size()));
+    for (std::size_t q = 0; q < e.size(); ++q) {
+      t.vertex_values.col(static_cast<Eigen::Index>(q)) = (uv.col(0).array().pow(e[q][0]) * uv.col(1).array().pow(e[q][1])).matrix();
+      t.names.push_back("u^" + std::to_string(e[q][0]) + " v^" + std::to_string(e[q][1]));
+    }
+  }
+
+  void laplacian(Term& t, const std::string& text, const std::string& arg) {
+    const int count = parse_int(arg, text);
+    if (count + 1 > data.spectral.eigenfunctions.cols()) {
+      throw InputError("features", "'" + text + "' needs " + std::to_string(count + 1) + " eigenfunctions; the body has " +
+                                       std::to_string(data.spectral.eigenfunctions.cols()));
+    }
+    t.vertex_values = data.spectral.eigenfunctions.middleCols(1, count);
+    t.names = indexed("laplacian", count);
+  }
+
+  void slope(Term& t, const std::string&, const std::string&) {
+    t.vertex_values = data.slope.slope_deg;
+    t.names = {"slope"};
+  }
+
+  void slope_multiscale(Term& t, const std::string&, const std::string&) {
+    t.vertex_values = data.slope_multiscale_deg;
+    for (double r : data.scales_m) t.names.push_back("slope@" + std::to_string(r) + "m");
+  }
+
+  void roughness(Term& t, const std::string&, const std::string&) {
+    t.vertex_values.resize(data.mesh.num_vertices(), 2 * data.roughness.normal_spread_deg.cols());
+    t.vertex_values << data.roughness.normal_spread_deg, data.roughness.plane_residual;
+    for (double r : data.scales_m) t.names.push_back("normal-spread@" + std::to_string(r) + "m");
+    for (double r : data.scales_m) t.names.push_back("plane-residual@" + std::to_string(r) + "m");
+  }
+
+  void geopotential(Term& t, const std::string&, const std::string&) {
+    t.vertex_values = data.slope.geopotential;
+    t.names = {"geopotential"};
+  }
+
+  void pca(Term& t, const std::string& text, const std::string& arg) {
+    const auto open = arg.find('(');
+    if (open == std::string::npos || arg.back() != ')') throw InputError("features", "'" + text + "': expected pca:N(SPEC)");
+    const int count = parse_int(arg.substr(0, open), text);
+    t.kind = Term::Kind::pca;
+    t.inner = std::unique_ptr<FeatureMap>(
+        new FeatureMap(arg.substr(open + 1, arg.size() - open - 2), data, scene, sites, heading_axis, distances_from));
+    const Eigen::MatrixXd f = t.inner->at_vertices().rightCols(t.inner->size() - 1);
+    if (count > f.cols()) throw InputError("features", "'" + text + "': more components than inner features");
+    // Area-weighted covariance over the surface (vertex masses), so dense patches do not dominate.
+    const Eigen::VectorXd w = cotangent_laplacian(data.mesh).mass;
+    const double total = w.sum();
+    t.mean = (w.transpose() * f) / total;
+    const Eigen::MatrixXd centred = f.rowwise() - t.mean;
+    const Eigen::MatrixXd cov = centred.transpose() * w.asDiagonal() * centred / total;
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(cov);
+    t.components = eig.eigenvectors().rightCols(count).rowwise().reverse();  // largest variance first
+    t.names = indexed("pca", count);
+  }
+
+  /// The families a spec may name (documented in feature_map.hpp): name, whether it takes an
+  /// argument after ':', and its builder.
+  struct Family {
+    const char* name;
+    bool takes_argument;
+    void (Builder::*build)(Term&, const std::string& text, const std::string& arg);
+  };
+  static constexpr Family kFamilies[] = {
+      {"xyz-monomials", true, &Builder::xyz_monomials}, {"euclid-sites", false, &Builder::euclid_sites},
+      {"geodesic-sites", false, &Builder::geodesic_sites}, {"geodesic-bearing", true, &Builder::geodesic_bearing},
+      {"uv-monomials", true, &Builder::uv_monomials},     {"laplacian", true, &Builder::laplacian},
+      {"slope", false, &Builder::slope},                  {"slope-multiscale", false, &Builder::slope_multiscale},
+      {"roughness", false, &Builder::roughness},          {"geopotential", false, &Builder::geopotential},
+      {"pca", true, &Builder::pca},
+  };
+};
+
+FeatureMap::FeatureMap(const std::string& spec, const SurfaceData& data, const raycast::Scene& scene, const std::vector<Site>& sites,
+                       const Eigen::Vector3d& heading_axis, const DistancesFrom& distances_from)
     : impl_(std::make_unique<Impl>()) {
   Impl& s = *impl_;
   s.spec = spec;
@@ -284,129 +434,30 @@ FeatureMap::FeatureMap(const std::string& spec, const SurfaceData& data, const r
   s.names.push_back("constant");
   const mesh::TriMesh& m = data.mesh;
   const Eigen::Vector3d centre = m.vertices.colwise().mean().transpose();
-  const double reach = (m.vertices.rowwise() - centre.transpose()).rowwise().norm().maxCoeff();
+  Builder b{data, scene, sites, heading_axis, distances_from, sites, centre,
+            (m.vertices.rowwise() - centre.transpose()).rowwise().norm().maxCoeff(), nullptr, {}};
   if (scene.mesh().num_faces() != m.num_faces() || scene.mesh().num_vertices() != m.num_vertices() ||
       mesh::mesh_digest(scene.mesh()) != mesh::mesh_digest(m)) {
     throw InputError("features", "the scene must be built from the body's own mesh");
   }
-  std::vector<Site> snapped = sites;
-  for (Site& site : snapped) {
-    if (!site.centre.allFinite() || !(site.radius_m > 0.0) || !std::isfinite(site.radius_m) || (site.centre - centre).norm() > 3.0 * reach) {
+  for (Site& site : b.snapped) {
+    if (!site.centre.allFinite() || !(site.radius_m > 0.0) || !std::isfinite(site.radius_m) || (site.centre - b.centre).norm() > 3.0 * b.reach) {
       throw InputError("features", "a site must be a finite point near the body with a positive radius");
     }
     site.centre = scene.closest_point(site.centre)->point;
   }
-  std::unique_ptr<GeodesicSolver> geodesics;
-  std::vector<Eigen::VectorXd> distances;  // per site, per vertex; computed once when a family needs them
-  auto site_distances = [&]() -> const std::vector<Eigen::VectorXd>& {
-    if (distances.empty()) {
-      geodesics = std::make_unique<GeodesicSolver>(m);
-      for (const Site& site : snapped) {
-        const auto c = scene.closest_point(site.centre);
-        Eigen::Index corner = 0;
-        c->barycentric.maxCoeff(&corner);
-        distances.push_back(geodesics->distances_from(m.faces(c->face, corner)));
-      }
-    }
-    return distances;
-  };
   for (const std::string& text : split_terms(spec)) {
     const auto colon = text.find(':');
     const std::string family = text.substr(0, colon);
     const std::string arg = colon == std::string::npos ? "" : text.substr(colon + 1);
-    Term t;
-    auto needs_no_arg = [&] {
-      if (!arg.empty()) throw InputError("features", "'" + text + "' takes no argument");
-    };
-    if (family == "xyz-monomials") {
-      t.kind = Term::Kind::xyz;
-      t.exponents = exponents_up_to(parse_int(arg, text), 3);
-      t.centre = centre;
-      t.scale = reach;
-      for (const auto& e : t.exponents) t.names.push_back("x^" + std::to_string(e[0]) + " y^" + std::to_string(e[1]) + " z^" + std::to_string(e[2]));
-    } else if (family == "euclid-sites" || family == "geodesic-sites") {
-      needs_no_arg();
-      if (snapped.empty()) throw InputError("features", "'" + text + "' needs goal or hazard sites");
-      if (family == "euclid-sites") {
-        t.kind = Term::Kind::euclid;
-        t.sites = snapped;
-      } else {
-        t.vertex_values = site_features(site_distances(), snapped);
-      }
-      t.names = site_names(family == "euclid-sites" ? "euclid" : "geodesic", snapped.size());
-    } else if (family == "geodesic-bearing") {
-      if (snapped.empty()) throw InputError("features", "'" + text + "' needs goal or hazard sites");
-      // geodesic-bearing:N: only the first N sites (a scenario lists its goals first).
-      const std::size_t count = arg.empty() ? snapped.size() : static_cast<std::size_t>(parse_int(arg, text));
-      if (count < 1 || count > snapped.size()) throw InputError("features", "'" + text + "': there are " + std::to_string(snapped.size()) + " sites");
-      const std::vector<Site> chosen(snapped.begin(), snapped.begin() + static_cast<std::ptrdiff_t>(count));
-      const std::vector<Eigen::VectorXd>& all = site_distances();
-      const std::vector<Eigen::VectorXd> d(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(count));
-      t.vertex_values = bearing_features(m, data.slope.normal, heading_axis, d, chosen);
-      for (std::size_t q = 0; q < chosen.size(); ++q) {
-        for (const char* kind : {"cos", "sin", "cos_near", "sin_near", "cos_far", "sin_far"}) {
-          t.names.push_back("bearing[" + std::to_string(q) + "]." + kind);
-        }
-      }
-    } else if (family == "uv-monomials") {
-      // Per face corner: across the seam a vertex has one uv per side, and a face must use its own.
-      const Eigen::MatrixX2d& uv = data.parametrization.corner_uv;
-      if (data.uv.rows() != m.num_vertices() || uv.rows() != 3 * m.num_faces()) {
-        throw InputError("features", "'" + text + "' needs the surface parametrization (uv)");
-      }
-      const auto e = exponents_up_to(parse_int(arg, text), 2);
-      t.kind = Term::Kind::corner;
-      t.vertex_values.resize(uv.rows(), static_cast<Eigen::Index>(e.size()));
-      for (std::size_t q = 0; q < e.size(); ++q) {
-        t.vertex_values.col(static_cast<Eigen::Index>(q)) = (uv.col(0).array().pow(e[q][0]) * uv.col(1).array().pow(e[q][1])).matrix();
-        t.names.push_back("u^" + std::to_string(e[q][0]) + " v^" + std::to_string(e[q][1]));
-      }
-    } else if (family == "laplacian") {
-      const int count = parse_int(arg, text);
-      if (count + 1 > data.spectral.eigenfunctions.cols()) {
-        throw InputError("features", "'" + text + "' needs " + std::to_string(count + 1) + " eigenfunctions; the body has " +
-                                         std::to_string(data.spectral.eigenfunctions.cols()));
-      }
-      t.vertex_values = data.spectral.eigenfunctions.middleCols(1, count);
-      t.names = indexed("laplacian", count);
-    } else if (family == "slope") {
-      needs_no_arg();
-      t.vertex_values = data.slope.slope_deg;
-      t.names = {"slope"};
-    } else if (family == "slope-multiscale") {
-      needs_no_arg();
-      t.vertex_values = data.slope_multiscale_deg;
-      for (double r : data.scales_m) t.names.push_back("slope@" + std::to_string(r) + "m");
-    } else if (family == "roughness") {
-      needs_no_arg();
-      t.vertex_values.resize(m.num_vertices(), 2 * data.roughness.normal_spread_deg.cols());
-      t.vertex_values << data.roughness.normal_spread_deg, data.roughness.plane_residual;
-      for (double r : data.scales_m) t.names.push_back("normal-spread@" + std::to_string(r) + "m");
-      for (double r : data.scales_m) t.names.push_back("plane-residual@" + std::to_string(r) + "m");
-    } else if (family == "geopotential") {
-      needs_no_arg();
-      t.vertex_values = data.slope.geopotential;
-      t.names = {"geopotential"};
-    } else if (family == "pca") {
-      const auto open = arg.find('(');
-      if (open == std::string::npos || arg.back() != ')') throw InputError("features", "'" + text + "': expected pca:N(SPEC)");
-      const int count = parse_int(arg.substr(0, open), text);
-      t.kind = Term::Kind::pca;
-      t.inner = std::make_unique<FeatureMap>(arg.substr(open + 1, arg.size() - open - 2), data, scene, sites, heading_axis);
-      const Eigen::MatrixXd f = t.inner->at_vertices().rightCols(t.inner->size() - 1);
-      if (count > f.cols()) throw InputError("features", "'" + text + "': more components than inner features");
-      // Area-weighted covariance over the surface (vertex masses), so dense patches do not dominate.
-      const Eigen::VectorXd w = cotangent_laplacian(m).mass;
-      const double total = w.sum();
-      t.mean = (w.transpose() * f) / total;
-      const Eigen::MatrixXd centred = f.rowwise() - t.mean;
-      const Eigen::MatrixXd cov = centred.transpose() * w.asDiagonal() * centred / total;
-      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(cov);
-      t.components = eig.eigenvectors().rightCols(count).rowwise().reverse();  // largest variance first
-      t.names = indexed("pca", count);
-    } else {
+    const auto* f = std::find_if(std::begin(Builder::kFamilies), std::end(Builder::kFamilies),
+                                 [&](const Builder::Family& x) { return family == x.name; });
+    if (f == std::end(Builder::kFamilies)) {
       throw InputError("features", "unknown feature family '" + family + "' (see hopnav --help for the list)");
     }
+    if (!f->takes_argument && !arg.empty()) throw InputError("features", "'" + text + "' takes no argument");
+    Term t;
+    (b.*(f->build))(t, text, arg);
     if (t.kind == Term::Kind::vertex && t.vertex_values.rows() != m.num_vertices()) {
       throw InputError("features", "'" + text + "': the body file lacks this field");
     }
@@ -424,10 +475,25 @@ FeatureMap::FeatureMap(const std::string& spec, const SurfaceData& data, const r
 }
 
 FeatureMap::~FeatureMap() = default;
+namespace {
+
+const Body& non_null(const std::shared_ptr<const Body>& body) {
+  if (!body) throw Error("FeatureMap: no body");
+  return *body;
+}
+
+}  // namespace
+
+FeatureMap::FeatureMap(const std::string& spec, std::shared_ptr<const Body> body, const std::vector<Site>& sites)
+    : FeatureMap(spec, non_null(body).data(), *non_null(body).scene(), sites, non_null(body).heading_reference(),
+                 [raw = body.get()](std::int32_t source) { return raw->geodesic_distances_from(source); }) {
+  impl_->owner = std::move(body);
+}
+
 FeatureMap::FeatureMap(FeatureMap&&) noexcept = default;
 FeatureMap& FeatureMap::operator=(FeatureMap&&) noexcept = default;
 
-Eigen::MatrixXd FeatureMap::evaluate(const StateRows& states) const {
+Eigen::MatrixXd FeatureMap::evaluate(const Points3& states) const {
   if (!states.allFinite()) throw InputError("features", "a state is not a finite point");
   Locations l;
   Eigen::VectorXd signed_distance;

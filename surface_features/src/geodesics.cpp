@@ -5,7 +5,7 @@
 #include <CGAL/Surface_mesh_shortest_path.h>
 
 #include "hopnav/mesh/detail/cgal_mesh.hpp"
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 
 namespace hopnav::surface_features {
 

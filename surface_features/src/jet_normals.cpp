@@ -8,7 +8,7 @@
 #include <numbers>
 #include <utility>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/surface_features/multiscale.hpp"
 
 namespace hopnav::surface_features {
@@ -23,11 +23,11 @@ int neighbours_for_scale(const mesh::TriMesh& mesh, double scale_m, int min_neig
   return static_cast<int>(std::clamp(k, static_cast<double>(min_neighbours), static_cast<double>(std::max<Eigen::Index>(mesh.num_vertices() - 1, 3))));
 }
 
-std::vector<mesh::Vertices> jet_normals(const mesh::TriMesh& mesh, const mesh::Vertices& reference, const MultiscaleOptions& options) {
+std::vector<Points3> jet_normals(const mesh::TriMesh& mesh, const Points3& reference, const MultiscaleOptions& options) {
   using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
   using PointNormal = std::pair<Kernel::Point_3, Kernel::Vector_3>;
   if (reference.rows() != mesh.num_vertices()) throw InputError("jet normals", "one reference normal per vertex is needed");
-  std::vector<mesh::Vertices> out;
+  std::vector<Points3> out;
   for (double scale : options.scales_m) {
     const int k = neighbours_for_scale(mesh, scale, options.min_neighbours);
     std::vector<PointNormal> points;
@@ -40,7 +40,7 @@ std::vector<mesh::Vertices> jet_normals(const mesh::TriMesh& mesh, const mesh::V
         CGAL::parameters::point_map(CGAL::First_of_pair_property_map<PointNormal>())
             .normal_map(CGAL::Second_of_pair_property_map<PointNormal>())
             .degree_fitting(static_cast<unsigned int>(options.jet_degree)));
-    mesh::Vertices normals(mesh.num_vertices(), 3);
+    Points3 normals(mesh.num_vertices(), 3);
     for (Eigen::Index v = 0; v < mesh.num_vertices(); ++v) {
       const auto& nv = points[static_cast<std::size_t>(v)].second;
       Eigen::RowVector3d n(nv.x(), nv.y(), nv.z());

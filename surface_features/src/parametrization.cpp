@@ -19,7 +19,7 @@
 #include <numbers>
 #include <queue>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 
 namespace hopnav::surface_features {
 

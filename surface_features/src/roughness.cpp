@@ -9,12 +9,12 @@
 #include <cmath>
 #include <numbers>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/surface_features/multiscale.hpp"
 
 namespace hopnav::surface_features {
 
-Roughness roughness(const mesh::TriMesh& mesh, const mesh::Vertices& normals, const MultiscaleOptions& options) {
+Roughness roughness(const mesh::TriMesh& mesh, const Points3& normals, const MultiscaleOptions& options) {
   if (normals.rows() != mesh.num_vertices()) throw InputError("roughness", "one normal per vertex is needed");
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
   cloud->resize(static_cast<std::size_t>(mesh.num_vertices()));

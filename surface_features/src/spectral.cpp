@@ -7,7 +7,7 @@
 #include <numeric>
 #include <vector>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 
 namespace hopnav::surface_features {
 

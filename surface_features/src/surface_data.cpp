@@ -22,7 +22,7 @@ SurfaceData compute_surface_data(const mesh::TriMesh& mesh, const dynamics::Grav
   done("slope");
   stage("multiscale");
   d.scales_m = options.multiscale.scales_m;
-  const std::vector<mesh::Vertices> jets = jet_normals(mesh, d.slope.normal, options.multiscale);
+  const std::vector<Points3> jets = jet_normals(mesh, d.slope.normal, options.multiscale);
   d.slope_multiscale_deg.resize(mesh.num_vertices(), static_cast<Eigen::Index>(jets.size()));
   for (std::size_t s = 0; s < jets.size(); ++s) d.slope_multiscale_deg.col(static_cast<Eigen::Index>(s)) = slope_against(jets[s], d.slope.g_eff);
   d.roughness = roughness(mesh, d.slope.normal, options.multiscale);

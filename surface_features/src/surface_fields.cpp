@@ -6,11 +6,11 @@
 #include <cmath>
 #include <numbers>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 
 namespace hopnav::surface_features {
 
-Eigen::VectorXd slope_against(const mesh::Vertices& normals, const mesh::Vertices& g_eff) {
+Eigen::VectorXd slope_against(const Points3& normals, const Points3& g_eff) {
   if (normals.rows() != g_eff.rows()) throw InputError("slope", "normals and gravity differ in length");
   Eigen::VectorXd slope(normals.rows());
   for (Eigen::Index v = 0; v < normals.rows(); ++v) {

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 
 namespace hopnav::surface_features {
 

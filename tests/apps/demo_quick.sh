@@ -37,3 +37,26 @@ for png in ("fig_sites_flat", "fig_sites_hazard", "fig_sites_uphill", "fig_conve
 assert "| scenario | policy |" in open(f"{d}/results.md").read()
 print("demo outputs: ok")
 PY
+# No command builds the same BVH twice: with HOPNAV_DEBUG_SCENE_BUILDS=1 hopnav reports, on exit,
+# how many scenes (Embree BVHs) it built of each mesh; every count must be 1.
+d=$dir/demo
+check_builds() {
+  HOPNAV_DEBUG_SCENE_BUILDS=1 "$hopnav" "$@" > "$dir/builds.out" 2> "$dir/builds.err" || { cat "$dir/builds.err"; exit 1; }
+  grep -q "scene builds" "$dir/builds.err" || { echo "$1: no scene-build report"; exit 1; }
+  awk -v c="$1" '/scene builds/ && $NF > 1 { print c ": the scene of mesh " $(NF-1) " was built " $NF " times"; bad = 1 } END { exit bad }' \
+    "$dir/builds.err"
+}
+start=$("$python" -c "import sys, tomllib; s = tomllib.load(open(sys.argv[1], 'rb'))['scenarios']['flat']['start_m']; print(','.join(map(str, s)))" \
+  "$d/scenarios.toml")
+check_builds preprocess "$d/body.obj" --density 1900 --period-hours 12 --eigenfunctions 16 --out "$dir/b.h5"
+check_builds sample "$d/body.h5" --n 64 --chunk 64 --quiet --out "$dir/s.h5"
+check_builds train "$d/body.h5" "$d/samples.h5" --scenario "$d/scenarios.toml:flat" --quiet --out "$dir/p.h5"
+check_builds evaluate "$d/body.h5" --scenario "$d/scenarios.toml:hazard" --policy "$d/policy_hazard.h5" --runs 4
+check_builds evaluate "$d/body.h5" --scenario "$d/scenarios.toml:hazard" --policy heuristic --runs 4
+check_builds export "$d/body.h5" --policy "$d/policy_flat.h5" --out "$dir/v.glb" --texture-size 64
+check_builds render "$d/body.h5" --policy "$d/policy_uphill.h5" --sites "$d/scenarios.toml:uphill" --figure hops --runs 2 \
+  --size 64x48 --out "$dir/h.png"
+check_builds render "$d/body.h5" --policy "$d/policy_uphill.h5" --figure convergence --size 64x48 --out "$dir/c.png"
+check_builds simulate "$d/body.obj" --density 1900 --period-hours 12 --from "$start" --hop 0,0.05 --runs 2 --field cached \
+  --max-hours 1 --summary "$dir/sim.csv"
+echo "scene builds: one per mesh in every command"

@@ -1,13 +1,21 @@
 add_executable(dynamics_tests
   test_cached_field.cpp
+  test_fixture.cpp
   test_hop.cpp
   test_polyhedral_gravity.cpp
   test_propagate.cpp)
 target_link_libraries(dynamics_tests PRIVATE hopnav::dynamics hopnav_test_support TBB::tbb)
-# One process for the whole binary: the q32 Itokawa cached field (about 40 s to build) is shared
-# by the cached-field and hop tests (itokawa_q32.hpp).
-add_test(NAME dynamics_tests COMMAND dynamics_tests)
-set_tests_properties(dynamics_tests PROPERTIES LABELS dynamics)
+# One CTest test per test, so that they run in parallel and each failure is seen. The q32 Itokawa
+# cached field (about 40 s to build) is built once by the fixture test and shared through a file
+# (itokawa_q32.hpp).
+set(q32_field ${CMAKE_CURRENT_BINARY_DIR}/itokawa_q32_field.h5)
+add_test(NAME dynamics_q32_field COMMAND ${CMAKE_COMMAND} -E env HOPNAV_TEST_Q32_FIELD=${q32_field}
+  $<TARGET_FILE:dynamics_tests> --gtest_filter=Fixture.*)
+add_test(NAME dynamics_q32_field_cleanup COMMAND ${CMAKE_COMMAND} -E rm -f ${q32_field})
+set_tests_properties(dynamics_q32_field PROPERTIES FIXTURES_SETUP q32 LABELS dynamics)
+set_tests_properties(dynamics_q32_field_cleanup PROPERTIES FIXTURES_CLEANUP q32 LABELS dynamics)
+gtest_discover_tests(dynamics_tests DISCOVERY_TIMEOUT 60 TEST_FILTER -Fixture.*
+  PROPERTIES LABELS dynamics FIXTURES_REQUIRED q32 ENVIRONMENT HOPNAV_TEST_Q32_FIELD=${q32_field})
 # The portable and AVX2 kernels too (the widest the CPU has runs by default).
 add_test(NAME dynamics_scalar_kernel
   COMMAND dynamics_tests --gtest_filter=PolyhedralGravity.*:Propagate.ErosOracleWithinOneMetreAndJacobiConserved)

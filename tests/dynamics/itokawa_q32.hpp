@@ -1,8 +1,15 @@
 #pragma once
-// The q32 Itokawa at 1900 kg/m³ and 12.1324 h, its exact and cached fields, built once per test
-// process (the cached field's build is the slow part) and shared by every test that needs them.
+// The q32 Itokawa at 1900 kg/m³ and 12.1324 h, its exact and cached fields, shared by every test
+// that needs them. The cached field's build (about 40 s) is the slow part, so it is made once for
+// the whole suite: CTest's fixture dynamics_q32_field builds it and writes it to
+// $HOPNAV_TEST_Q32_FIELD, and every other test process loads it from there (tests/dynamics/
+// CMakeLists.txt), so that each test runs on its own. Without the variable, each process builds it.
+#include <cstdlib>
+#include <filesystem>
 #include <memory>
 
+#include "hopnav/core/file_io.hpp"
+#include "hopnav/core/hdf5_file.hpp"
 #include "hopnav/dynamics/cached_field.hpp"
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
 #include "hopnav/dynamics/rotation.hpp"
@@ -26,9 +33,23 @@ inline const ItokawaQ32* itokawa_q32() {
     auto s = std::make_unique<ItokawaQ32>();
     s->body = mesh::load_mesh(path).mesh;
     s->exact = std::make_unique<dynamics::PolyhedralGravity>(s->body, 1900.0);
+    const char* shared = std::getenv("HOPNAV_TEST_Q32_FIELD");
+    if (shared && *shared && std::filesystem::exists(shared)) {
+      const core::H5File f(shared, core::H5File::Mode::read);
+      s->cached = std::make_unique<dynamics::CachedField>(dynamics::CachedField::load(f, *s->exact, "/field"));
+      return s;
+    }
     dynamics::CachedFieldOptions options;  // defaults, with the tables extended to the escape radius as for sampling
     options.outer_radius_m = -1.0;
     s->cached = std::make_unique<dynamics::CachedField>(*s->exact, options);
+    if (shared && *shared) {
+      core::AtomicFile out(shared);
+      {
+        core::H5File f(out.temp_path(), core::H5File::Mode::create);
+        s->cached->save(f, "/field");
+      }
+      out.commit();
+    }
     const dynamics::CachedFieldStats& st = s->cached->stats();
     std::printf("[q32 Itokawa cached field: %lld nodes, %lld Hermite cells, %lld fitted cells (%lld splits), %lld hanging nodes, "
                 "%.1f MB, built in %.1f s (tree %.1f, nodes %.1f, fits %.1f; kernel %s)]\n",

@@ -7,11 +7,11 @@
 #include "hopnav/dynamics/cached_field.hpp"
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
 #include "hopnav/dynamics/propagate.hpp"
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/file_io.hpp"
-#include "hopnav/mesh/hdf5_file.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/file_io.hpp"
+#include "hopnav/core/hdf5_file.hpp"
 #include "hopnav/mesh/load.hpp"
-#include "hopnav/mesh/random.hpp"
+#include "hopnav/core/random.hpp"
 #include "hopnav/mesh/remesh.hpp"
 #include "hopnav/raycast/scene.hpp"
 #include "itokawa_q32.hpp"
@@ -28,11 +28,11 @@ struct Errors {
 };
 
 /// Points with surface distance in [lo, hi], uniform in volume over the region's box.
-PointRows region_points(const raycast::Scene& scene, const mesh::TriMesh& body, double lo, double hi, int count,
+Points3 region_points(const raycast::Scene& scene, const mesh::TriMesh& body, double lo, double hi, int count,
                         std::uint64_t seed) {
   const mesh::Box3 box = mesh::bounding_box(body.vertices);
-  mesh::Rng rng(seed);
-  PointRows p(count, 3);
+  core::Rng rng(seed);
+  Points3 p(count, 3);
   int n = 0;
   while (n < count) {
     const Eigen::Vector3d x(rng.uniform(box.min(0) - hi, box.max(0) + hi), rng.uniform(box.min(1) - hi, box.max(1) + hi),
@@ -43,9 +43,9 @@ PointRows region_points(const raycast::Scene& scene, const mesh::TriMesh& body, 
   return p;
 }
 
-Errors compare(const CachedField& cached, const PolyhedralGravity& exact, const PointRows& points) {
+Errors compare(const CachedField& cached, const PolyhedralGravity& exact, const Points3& points) {
   Eigen::VectorXd u;
-  PointRows g;
+  Points3 g;
   exact.evaluate_batch(points, u, g);
   Errors e;
   double sum = 0.0;
@@ -141,14 +141,14 @@ TEST(CachedField, SavesAndLoadsIdentically) {
               static_cast<long long>(built.stats().fitted_cells), built.stats().build_seconds);
   hopnav::test::TempDir dir;
   {
-    mesh::H5File file(dir / "body.h5", mesh::H5File::Mode::create);
+    core::H5File file(dir / "body.h5", core::H5File::Mode::create);
     built.save(file);
   }
-  const mesh::H5File file(dir / "body.h5", mesh::H5File::Mode::read);
+  const core::H5File file(dir / "body.h5", core::H5File::Mode::read);
   const CachedField loaded = CachedField::load(file, exact);
   EXPECT_EQ(loaded.stats().nodes, built.stats().nodes);
   EXPECT_EQ(loaded.stats().fitted_cells, built.stats().fitted_cells);
-  mesh::Rng rng(3);
+  core::Rng rng(3);
   for (int i = 0; i < 2000; ++i) {
     const Eigen::Vector3d x(rng.uniform(-350, 350), rng.uniform(-250, 250), rng.uniform(-200, 200));
     double u1, u2;
@@ -192,13 +192,13 @@ TEST(CachedField, SimplifiedGravityMeshUnderTheFullContactSurface) {
               static_cast<long long>(built.stats().nodes), static_cast<long long>(built.stats().fitted_cells),
               static_cast<long long>(built.stats().split_fits), built.stats().worst_fit_residual, built.stats().build_seconds);
   const raycast::Scene contact(body), gravity_scene(coarse);
-  const PointRows near = region_points(contact, body, 0.1, 5.0, 5000, 4);
+  const Points3 near = region_points(contact, body, 0.1, 5.0, 5000, 4);
   std::vector<Eigen::Index> outside_both;
   for (Eigen::Index i = 0; i < near.rows(); ++i) {
     if (gravity_scene.closest_point(near.row(i).transpose())->signed_distance > 0.0) outside_both.push_back(i);
   }
   const auto in_gravity_body = static_cast<long long>(near.rows()) - static_cast<long long>(outside_both.size());
-  PointRows clear(static_cast<Eigen::Index>(outside_both.size()), 3);
+  Points3 clear(static_cast<Eigen::Index>(outside_both.size()), 3);
   for (std::size_t k = 0; k < outside_both.size(); ++k) clear.row(static_cast<Eigen::Index>(k)) = near.row(outside_both[k]);
   const Errors e = compare(built, gravity, clear);
   const Errors region = compare(built, gravity, region_points(contact, body, 0.1, 30.0, 5000, 5));
@@ -206,7 +206,7 @@ TEST(CachedField, SimplifiedGravityMeshUnderTheFullContactSurface) {
   const PolyhedralGravity full(body, 1900.0);
   const Errors total = compare(built, full, near);
   Eigen::VectorXd u_full, u_coarse;
-  PointRows g_full, g_coarse;
+  Points3 g_full, g_coarse;
   full.evaluate_batch(near, u_full, g_full);
   gravity.evaluate_batch(near, u_coarse, g_coarse);
   double simplification_max = 0.0, simplification_ss = 0.0;
@@ -230,10 +230,10 @@ TEST(CachedField, SimplifiedGravityMeshUnderTheFullContactSurface) {
   EXPECT_LE(total.max, 1.5 * simplification_max);
   hopnav::test::TempDir dir;
   {
-    mesh::H5File file(dir / "field.h5", mesh::H5File::Mode::create);
+    core::H5File file(dir / "field.h5", core::H5File::Mode::create);
     built.save(file);
   }
-  const mesh::H5File file(dir / "field.h5", mesh::H5File::Mode::read);
+  const core::H5File file(dir / "field.h5", core::H5File::Mode::read);
   const CachedField loaded = CachedField::load(file, gravity, "/gravity/cached_field", &body);
   const Eigen::Vector3d x = near.row(0).transpose();
   EXPECT_EQ(loaded.acceleration(x), built.acceleration(x));
@@ -249,7 +249,7 @@ TEST(CachedField, MultipoleSeriesBeyondTheTablesAndPointMassInside) {
   const CachedFieldOptions options = small_options(40.0);
   const CachedField field(exact, options);
   const double reach = (body.vertices.rowwise() - exact.centroid().transpose()).rowwise().norm().maxCoeff();
-  mesh::Rng rng(12);
+  core::Rng rng(12);
   double worst = 0.0;
   for (int i = 0; i < 2000; ++i) {
     const Eigen::Vector3d dir = Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()).normalized();
@@ -273,15 +273,15 @@ TEST(CachedField, MultipoleSeriesBeyondTheTablesAndPointMassInside) {
 TEST(CachedField, CorruptFilesAreInputErrors) {
   hopnav::test::TempDir dir;
   const auto junk = dir.write("junk.h5", "not an hdf5 file at all");
-  EXPECT_THROW(mesh::H5File(junk, mesh::H5File::Mode::read), InputError);
-  EXPECT_THROW(mesh::H5File(dir / "missing.h5", mesh::H5File::Mode::read), InputError);
+  EXPECT_THROW(core::H5File(junk, core::H5File::Mode::read), InputError);
+  EXPECT_THROW(core::H5File(dir / "missing.h5", core::H5File::Mode::read), InputError);
   HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell_q8_768f.obj");
   const mesh::TriMesh body = mesh::load_mesh(path).mesh;
   const PolyhedralGravity exact(body, 1900.0);
   const CachedFieldOptions options = small_options(40.0);
   const CachedField built(exact, options);
   {
-    mesh::H5File file(dir / "body.h5", mesh::H5File::Mode::create);
+    core::H5File file(dir / "body.h5", core::H5File::Mode::create);
     built.save(file);
     // Tamper with a copy of the tables: a tree index far out of range.
     built.save(file, "/bad");
@@ -291,18 +291,18 @@ TEST(CachedField, CorruptFilesAreInputErrors) {
     file.write("/bad/tree", tree.data(), {tree.size()});
   }
   {
-    const mesh::H5File file(dir / "body.h5", mesh::H5File::Mode::read);
+    const core::H5File file(dir / "body.h5", core::H5File::Mode::read);
     EXPECT_NO_THROW((void)CachedField::load(file, exact));
     EXPECT_THROW((void)CachedField::load(file, exact, "/bad"), InputError);
   }
   // A truncated copy of the file cannot be opened as HDF5.
   {
-    const std::string bytes = mesh::read_file(dir / "body.h5");
+    const std::string bytes = core::read_file(dir / "body.h5");
     std::ofstream(dir / "cut.h5", std::ios::binary) << bytes.substr(0, bytes.size() / 2);
   }
   EXPECT_THROW(
       {
-        const mesh::H5File cut(dir / "cut.h5", mesh::H5File::Mode::read);
+        const core::H5File cut(dir / "cut.h5", core::H5File::Mode::read);
         (void)CachedField::load(cut, exact);
       },
       InputError);

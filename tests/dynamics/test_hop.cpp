@@ -10,7 +10,7 @@
 #include "hopnav/dynamics/hop.hpp"
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
 #include "hopnav/mesh/generate.hpp"
-#include "hopnav/mesh/random.hpp"
+#include "hopnav/core/random.hpp"
 #include "hopnav/mesh/surface_sampling.hpp"
 #include "hopnav/raycast/scene.hpp"
 #include "itokawa_q32.hpp"
@@ -28,7 +28,7 @@ using hopnav::test::plate;
 
 /// Area-weighted random points on the surface.
 std::vector<Eigen::Vector3d> surface_points(const mesh::TriMesh& m, int count, std::uint64_t seed) {
-  const mesh::Vertices p = mesh::sample_surface(m, count, seed).points;
+  const Points3 p = mesh::sample_surface(m, count, seed).points;
   std::vector<Eigen::Vector3d> out;
   for (Eigen::Index i = 0; i < p.rows(); ++i) out.emplace_back(p.row(i).transpose());
   return out;
@@ -168,11 +168,11 @@ TEST(Hop, NoTunnellingOverManyNoisyHops) {
   std::vector<HopResult> results(starts.size());
   const auto t0 = std::chrono::steady_clock::now();
   tbb::parallel_for(std::size_t{0}, starts.size(), [&](std::size_t i) {
-    mesh::Rng pick(7, i);
+    core::Rng pick(7, i);
     results[i] = sim.hop(sim.rest_point_near(starts[i]), pick.uniform(0.0, 360.0), pick.uniform(0.005, v_max), 11, i);
   });
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  PointRows rests(count, 3);
+  Points3 rests(count, 3);
   std::int64_t settled = 0, escaped = 0, timeout = 0, contacts = 0, steps = 0;
   double worst_contact = 0.0;
   for (int i = 0; i < count; ++i) {
@@ -194,7 +194,7 @@ TEST(Hop, NoTunnellingOverManyNoisyHops) {
   EXPECT_LT(worst_contact, 1e-6);
   // Rest points: within 1 cm of the surface and outside the body by the solid-angle test.
   Eigen::VectorXd u, laplacian;
-  PointRows g;
+  Points3 g;
   q->exact->evaluate_batch(rests, u, g, &laplacian);
   const double two_pi_g_rho = 2.0 * std::numbers::pi * q->exact->gravitational_constant() * q->exact->density();
   int bad = 0;
@@ -216,7 +216,7 @@ TEST(Hop, NoTunnellingOverManyNoisyHops) {
   std::vector<double> deepest(static_cast<std::size_t>(traced), 0.0);
   std::vector<int> wrong_side(static_cast<std::size_t>(traced), 0);
   tbb::parallel_for(0, traced, [&](int i) {
-    mesh::Rng pick(7, static_cast<std::uint64_t>(i));
+    core::Rng pick(7, static_cast<std::uint64_t>(i));
     const double psi = pick.uniform(0.0, 360.0), v = pick.uniform(0.005, v_max);
     const HopResult r = tracer.hop(tracer.rest_point_near(starts[static_cast<std::size_t>(i)]), psi, v, 11, static_cast<std::uint64_t>(i));
     for (Eigen::Index k = 0; k < r.path.rows(); ++k) {

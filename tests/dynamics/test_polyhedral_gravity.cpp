@@ -6,11 +6,11 @@
 #include "hopnav/dynamics/gravity_mesh.hpp"
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
 #include "hopnav/mesh/remesh.hpp"
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/mesh/generate.hpp"
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/mesh/mass_properties.hpp"
-#include "hopnav/mesh/random.hpp"
+#include "hopnav/core/random.hpp"
 #include "mesh_builders.hpp"
 #include "test_support.hpp"
 
@@ -147,16 +147,16 @@ TEST(PolyhedralGravity, BatchesEqualSinglePointsBitForBit) {
   // adds its terms in the same order, so the values must be identical, not just close.
   HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell_q32_12288f.obj");
   const PolyhedralGravity g(mesh::load_mesh(path).mesh, 1900.0);
-  mesh::Rng rng(11);
+  core::Rng rng(11);
   std::vector<Eigen::Vector3d> xs;
   for (int i = 0; i < 45; ++i) xs.emplace_back(rng.uniform(-400, 400), rng.uniform(-300, 300), rng.uniform(-250, 250));
   xs.push_back(g.mesh().vertices.row(7).transpose());  // on a vertex
   std::vector<GravitySample> many(xs.size());
   g.evaluate_many(xs.data(), xs.size(), many.data());
-  PointRows rows(static_cast<Eigen::Index>(xs.size()), 3);
+  Points3 rows(static_cast<Eigen::Index>(xs.size()), 3);
   for (std::size_t q = 0; q < xs.size(); ++q) rows.row(static_cast<Eigen::Index>(q)) = xs[q].transpose();
   Eigen::VectorXd u, lap;
-  PointRows acc;
+  Points3 acc;
   g.evaluate_batch(rows, u, acc, &lap);
   for (std::size_t q = 0; q < xs.size(); ++q) {
     const GravitySample one = g.evaluate(xs[q]);

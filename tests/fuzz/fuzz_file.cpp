@@ -11,7 +11,7 @@
 #include <string>
 
 #include "fuzz_support.hpp"
-#include "hopnav/mesh/file_io.hpp"
+#include "hopnav/core/file_io.hpp"
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/mesh/point_cloud.hpp"
 #include "hopnav/mesh/textured_export.hpp"
@@ -55,7 +55,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       for (const std::string& name : rl::scenario_names(path)) (void)rl::load_scenario(path.string() + ":" + name);
       (void)rl::load_scenario(path.string());
     } else if (reader == "points_csv") {
-      if (!mesh::read_points_csv(path).allFinite()) __builtin_trap();
+      if (!core::read_points_csv(path).allFinite()) __builtin_trap();
     } else if (reader == "paths_csv") {
       for (const auto& p : rl::load_paths_csv(path)) {
         if (!p.allFinite()) __builtin_trap();

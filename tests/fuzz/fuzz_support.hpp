@@ -13,8 +13,8 @@
 #include <string>
 #include <string_view>
 
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/limits.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/limits.hpp"
 
 namespace hopnav::fuzz {
 
@@ -35,7 +35,7 @@ inline void write_bytes(const std::filesystem::path& path, const std::uint8_t* d
 /// The harnesses' limits: 1 GiB of input memory (the bound, under libFuzzer's 2 GiB RSS
 /// limit), and isolated readers stopped after 5 s (under libFuzzer's -timeout=10).
 inline void set_limits() {
-  hopnav::mesh::set_input_memory_limit(std::uint64_t{1} << 30);
+  hopnav::core::set_input_memory_limit(std::uint64_t{1} << 30);
   ::setenv("HOPNAV_READER_TIMEOUT_S", "5", 1);
 }
 

@@ -8,7 +8,8 @@ dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 "$cmake" --install "$build" --prefix "$dir/prefix" > "$dir/install.log"
 [[ -x $dir/prefix/bin/hopnav ]]
-[[ -f $dir/prefix/include/hopnav/rl/policy.hpp && -f $dir/prefix/include/hopnav/mesh/version.hpp ]]
+[[ -f $dir/prefix/include/hopnav/rl/policy.hpp && -f $dir/prefix/include/hopnav/core/version.hpp &&
+   -f $dir/prefix/include/hopnav/mesh/version.hpp ]]  # the forwarding header of the moved one
 "$dir/prefix/bin/hopnav" --version
 "$cmake" -S "$source" -B "$dir/consumer" -DCMAKE_PREFIX_PATH="$dir/prefix" -DCMAKE_BUILD_TYPE=Release > "$dir/configure.log" 2>&1 ||
   { cat "$dir/configure.log"; exit 1; }

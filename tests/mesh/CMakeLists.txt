@@ -4,7 +4,6 @@ add_executable(mesh_tests
   test_load.cpp
   test_mass_properties.cpp
   test_point_cloud.cpp
-  test_random.cpp
   test_remesh.cpp
   test_robustness.cpp
   test_surface_sampling.cpp

@@ -3,7 +3,7 @@
 
 #include <random>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/mesh/validate.hpp"
 #include "mesh_builders.hpp"

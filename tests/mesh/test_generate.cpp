@@ -2,7 +2,7 @@
 
 #include <numbers>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/mesh/generate.hpp"
 #include "hopnav/mesh/mass_properties.hpp"
 #include "hopnav/mesh/validate.hpp"

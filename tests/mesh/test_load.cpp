@@ -5,8 +5,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/file_io.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/file_io.hpp"
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/mesh/mass_properties.hpp"
 #include "hopnav/mesh/validate.hpp"
@@ -15,6 +15,7 @@
 
 using namespace hopnav;
 using namespace hopnav::mesh;
+using namespace hopnav::core;
 using hopnav::test::TempDir;
 
 namespace {

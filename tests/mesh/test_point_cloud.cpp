@@ -3,24 +3,25 @@
 #include <fstream>
 
 #include "hopnav/mesh/distance.hpp"
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/mesh/mass_properties.hpp"
 #include "hopnav/mesh/point_cloud.hpp"
 #include "hopnav/mesh/surface_sampling.hpp"
-#include "hopnav/mesh/random.hpp"
+#include "hopnav/core/random.hpp"
 #include "hopnav/mesh/validate.hpp"
 #include "test_support.hpp"
 
 using namespace hopnav;
 using namespace hopnav::mesh;
+using namespace hopnav::core;
 using hopnav::test::TempDir;
 
 namespace {
 
 /// Area-weighted uniform samples on the surface with isotropic Gaussian noise (sigma per axis).
-Points sample_surface(const TriMesh& m, Eigen::Index count, double sigma, std::uint64_t seed) {
-  Points p = hopnav::mesh::sample_surface(m, count, seed).points;
+Points3 sample_surface(const TriMesh& m, Eigen::Index count, double sigma, std::uint64_t seed) {
+  Points3 p = hopnav::mesh::sample_surface(m, count, seed).points;
   Rng rng(seed + 1);
   for (Eigen::Index i = 0; i < count; ++i) p.row(i) += sigma * Eigen::RowVector3d(rng.normal(), rng.normal(), rng.normal());
   return p;
@@ -31,7 +32,7 @@ Points sample_surface(const TriMesh& m, Eigen::Index count, double sigma, std::u
 TEST(PointCloud, NoisyItokawaPointsReconstructClosely) {
   HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell_q32_12288f.obj");
   const TriMesh truth = load_mesh(path).mesh;
-  Points points = sample_surface(truth, 200000, 0.5, 11);
+  Points3 points = sample_surface(truth, 200000, 0.5, 11);
   // A few gross outliers, as real altimetry has.
   Rng rng(5);
   for (int i = 0; i < 200; ++i) points.row(rng.below(static_cast<std::uint64_t>(points.rows()))) *= 1.3;
@@ -78,7 +79,7 @@ TEST(PointCloud, BadCloudsAreInputErrors) {
   EXPECT_THROW(load_point_cloud(dir / "missing.pcd"), InputError);
   const auto bad = dir.write("bad.pcd", "this is not a pcd\n");
   EXPECT_THROW(load_point_cloud(bad), InputError);
-  Points few(10, 3);
+  Points3 few(10, 3);
   few.setRandom();
   EXPECT_THROW(reconstruct_surface(few), InputError);
 }

@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/mesh/generate.hpp"
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/mesh/mass_properties.hpp"

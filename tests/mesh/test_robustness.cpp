@@ -14,10 +14,10 @@
 
 #include "../../mesh/src/assimp_io.hpp"
 #include "../../mesh/src/isolated.hpp"
-#include "hopnav/mesh/file_io.hpp"
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/file_io.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/mesh/generate.hpp"
-#include "hopnav/mesh/limits.hpp"
+#include "hopnav/core/limits.hpp"
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/mesh/mass_properties.hpp"
 #include "mesh_builders.hpp"
@@ -25,6 +25,7 @@
 
 using namespace hopnav;
 using namespace hopnav::mesh;
+using namespace hopnav::core;
 using hopnav::test::TempDir;
 
 namespace {

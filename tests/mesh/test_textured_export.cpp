@@ -8,8 +8,8 @@
 
 #include <cstring>
 
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/file_io.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/file_io.hpp"
 #include "hopnav/mesh/generate.hpp"
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/mesh/textured_export.hpp"
@@ -18,6 +18,7 @@
 
 using namespace hopnav;
 using namespace hopnav::mesh;
+using namespace hopnav::core;
 
 namespace {
 

@@ -1,7 +1,7 @@
 #include <gtest/gtest.h>
 
 #include "hopnav/mesh/load.hpp"
-#include "hopnav/mesh/random.hpp"
+#include "hopnav/core/random.hpp"
 #include "hopnav/raycast/clearance_grid.hpp"
 #include "hopnav/raycast/scene.hpp"
 #include "test_support.hpp"
@@ -17,7 +17,7 @@ TEST(ClearanceGrid, NeverOverstatesTheDistanceAndIsTightAwayFromTheSurface) {
   const ClearanceGrid grid(scene, options);
   const mesh::Box3 box = mesh::bounding_box(scene.mesh().vertices);
   const double pad = 0.5 * box.extent().norm();
-  mesh::Rng rng(9);
+  core::Rng rng(9);
   double worst_gap = 0.0;
   for (int i = 0; i < 20000; ++i) {
     const Eigen::Vector3d p(rng.uniform(box.min(0) - pad, box.max(0) + pad), rng.uniform(box.min(1) - pad, box.max(1) + pad),

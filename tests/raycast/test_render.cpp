@@ -2,7 +2,7 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/mesh/generate.hpp"
 #include "hopnav/raycast/colormap.hpp"
 #include "hopnav/raycast/render.hpp"

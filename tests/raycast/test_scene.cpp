@@ -4,7 +4,7 @@
 
 #include "hopnav/mesh/generate.hpp"
 #include "hopnav/mesh/load.hpp"
-#include "hopnav/mesh/random.hpp"
+#include "hopnav/core/random.hpp"
 #include "hopnav/raycast/scene.hpp"
 #include "test_support.hpp"
 
@@ -42,7 +42,7 @@ TEST(Scene, SegmentHitsASphere) {
 
 TEST(Scene, ClosestPointAndSignedDistance) {
   const Scene scene(sphere(100.0, 32));
-  mesh::Rng rng(4);
+  core::Rng rng(4);
   for (int i = 0; i < 200; ++i) {
     const Vector3d dir = Vector3d(rng.normal(), rng.normal(), rng.normal()).normalized();
     const double r = rng.uniform(50.0, 150.0);
@@ -59,7 +59,7 @@ TEST(Scene, FacesWithinMatchesBruteForce) {
   HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell_q16_3072f.obj");
   const mesh::TriMesh m = mesh::load_mesh(path).mesh;
   const Scene scene(m);
-  mesh::Rng rng(9);
+  core::Rng rng(9);
   for (int i = 0; i < 50; ++i) {
     const Vector3d p(rng.uniform(-300, 300), rng.uniform(-150, 150), rng.uniform(-120, 120));
     const double radius = rng.uniform(5.0, 60.0);
@@ -81,12 +81,12 @@ TEST(Scene, FacesWithinMatchesBruteForce) {
 
 TEST(Scene, BatchQueriesMatchSingleOnes) {
   const Scene scene(sphere(50.0, 8));
-  Rows from(3, 3), to(3, 3);
+  Points3 from(3, 3), to(3, 3);
   from << -100, 0, 0, 0, -100, 1, 0, 0, 100;
   to << 0, 0, 0, 0, 0, 1, 0, 0, 60;
   Eigen::VectorXd t;
   Eigen::VectorXi face;
-  Rows point, normal;
+  Points3 point, normal;
   scene.first_hits(from, to, t, face, point, normal);
   EXPECT_GT(t(0), 0.0);
   EXPECT_GT(t(1), 0.0);

@@ -5,9 +5,9 @@
 #include <fstream>
 #include <sstream>
 
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/file_io.hpp"
-#include "hopnav/mesh/hdf5_file.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/file_io.hpp"
+#include "hopnav/core/hdf5_file.hpp"
 #include "hopnav/rl/onboard_table.hpp"
 #include "hopnav/rl/value_maps.hpp"
 #include "mesh_builders.hpp"
@@ -44,7 +44,7 @@ TEST(OnboardTable, CsvAndHdf5HoldEveryFacet) {
   ASSERT_EQ(t.centroid_m.rows(), m.num_faces());
   const test::TempDir dir;
   write_onboard_csv(t, dir / "t.csv");
-  std::istringstream csv(mesh::read_file(dir / "t.csv"));
+  std::istringstream csv(core::read_file(dir / "t.csv"));
   std::string line;
   std::getline(csv, line);
   EXPECT_EQ(line, "facet,cx_m,cy_m,cz_m,action,psi_deg,speed_m_s,value");
@@ -62,7 +62,7 @@ TEST(OnboardTable, CsvAndHdf5HoldEveryFacet) {
   }
   EXPECT_EQ(rows, m.num_faces());
   write_onboard_hdf5(t, dir / "t.h5");
-  const mesh::H5File h(dir / "t.h5", mesh::H5File::Mode::read);
+  const core::H5File h(dir / "t.h5", core::H5File::Mode::read);
   const auto action = h.read_uint8("/action");
   ASSERT_EQ(action.size(), static_cast<std::size_t>(m.num_faces()));
   for (Eigen::Index f = 0; f < m.num_faces(); ++f) EXPECT_EQ(action[static_cast<std::size_t>(f)], p.table.best_action(f));
@@ -93,7 +93,7 @@ TEST(OnboardTable, CHeaderCompilesAndLooksUpTheTable) {
   const std::string d = dir.path().string();
   ASSERT_EQ(std::system(("cc -std=c99 -Wall -Wextra -Werror -o " + d + "/lookup " + d + "/main.c").c_str()), 0);
   ASSERT_EQ(std::system((d + "/lookup > " + d + "/out.txt").c_str()), 0);
-  std::istringstream out(mesh::read_file(dir / "out.txt"));
+  std::istringstream out(core::read_file(dir / "out.txt"));
   for (Eigen::Index f = 0; f < m.num_faces(); ++f) {
     int a = -1;
     out >> a;

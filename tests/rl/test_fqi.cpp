@@ -4,7 +4,7 @@
 #include <array>
 #include <cmath>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/rl/fqi.hpp"
 
 using namespace hopnav;

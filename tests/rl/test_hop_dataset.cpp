@@ -2,7 +2,7 @@
 #include <oneapi/tbb/global_control.h>
 
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/rl/hop_dataset.hpp"
 #include "test_support.hpp"

@@ -4,7 +4,7 @@
 #include <numbers>
 
 #include "hopnav/dynamics/gravity_field.hpp"
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/rl/policy.hpp"
 #include "hop_options.hpp"
 #include "mesh_builders.hpp"
@@ -22,17 +22,17 @@ using hopnav::test::plate;
 TEST(Heuristic, FlatPlateUniformGravityLandsOnTheGoal) {
   const mesh::TriMesh ground = plate(2000.0);
   const dynamics::UniformGravity field(Eigen::Vector3d(0, 0, -1e-4));
-  const dynamics::HopSimulator sim(ground, field, dynamics::Rotation{}, noiseless());
-  const dynamics::RestPoint start = sim.rest_point_near(Eigen::Vector3d(3.0, -2.0, 0.0));
+  const auto sim = std::make_shared<const dynamics::HopSimulator>(ground, field, dynamics::Rotation{}, noiseless());
+  const dynamics::RestPoint start = sim->rest_point_near(Eigen::Vector3d(3.0, -2.0, 0.0));
   const Eigen::Vector3d goals[] = {{50.0, 10.0, 0.0}, {-20.0, -80.0, 0.0}, {3.5, -2.0, 0.0}, {-300.0, 250.0, 0.0}};
   for (const Eigen::Vector3d& goal : goals) {
     HeuristicOptions o;
     o.v_max_m_s = 10.0;
     o.cap_at_escape = false;  // U = g·x of uniform gravity is no escape potential
     const HeuristicPolicy policy(sim, {goal}, o);
-    mesh::Rng rng(1);
+    core::Rng rng(1);
     const HopCommand cmd = policy.act(start, rng);
-    const dynamics::HopResult r = sim.hop(start, cmd.psi_deg, cmd.speed_m_s, 1, 0);
+    const dynamics::HopResult r = sim->hop(start, cmd.psi_deg, cmd.speed_m_s, 1, 0);
     ASSERT_GE(r.contacts.rows(), 1);
     const double miss = (r.contacts.row(0).transpose() - goal).norm();
     EXPECT_LE(miss, 0.01) << "goal " << goal.transpose() << " speed " << cmd.speed_m_s;
@@ -65,7 +65,7 @@ TEST(Policies, RandomIsUniformOverTheGridAndReproducible) {
   grid.v_max_m_s = 0.1;
   const RandomPolicy policy(grid);
   std::vector<int> counts(static_cast<std::size_t>(grid.size()), 0);
-  mesh::Rng a(5, 2), b(5, 2);
+  core::Rng a(5, 2), b(5, 2);
   for (int i = 0; i < 80000; ++i) {
     const HopCommand c = policy.act({}, a);
     EXPECT_EQ(c.action, policy.act({}, b).action);

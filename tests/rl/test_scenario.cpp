@@ -3,7 +3,7 @@
 #include <cmath>
 #include <fstream>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/rl/evaluate.hpp"
 #include "hopnav/rl/scenario.hpp"
 #include "hopnav/rl/transitions.hpp"

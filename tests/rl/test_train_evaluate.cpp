@@ -4,7 +4,7 @@
 #include <fstream>
 
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/raycast/scene.hpp"
 #include "hopnav/rl/evaluate.hpp"
@@ -37,11 +37,11 @@ TEST(Evaluation, EpisodesAreIdenticalForOneAndTwoThreads) {
     const dynamics::HopSimulator sim(m, field, spin, hop);
     return run_episodes(sim, s, p, o);
   };
-  const dynamics::HopSimulator sim(m, field, spin, hop);
+  const auto sim = std::make_shared<const dynamics::HopSimulator>(m, field, spin, hop);
   const RandomPolicy random(grid);
   HeuristicOptions h;
   h.v_max_m_s = grid.v_max_m_s;
-  const HeuristicPolicy heuristic(sim, {sim.rest_point_near(s.goals[0].centre).surface}, h);
+  const HeuristicPolicy heuristic(sim, {sim->rest_point_near(s.goals[0].centre).surface}, h);
   for (const Policy* p : {static_cast<const Policy*>(&random), static_cast<const Policy*>(&heuristic)}) {
     const Episodes a = run(1, *p), b = run(2, *p);
     EXPECT_EQ(a.event, b.event) << p->name();
@@ -56,12 +56,12 @@ TEST(Evaluation, EpisodesAreIdenticalForOneAndTwoThreads) {
   // Another seed gives other episodes (the streams really depend on it).
   EvaluationOptions other = o;
   other.seed = 100;
-  const Episodes x = run_episodes(sim, s, random, o), y = run_episodes(sim, s, random, other);
+  const Episodes x = run_episodes(*sim, s, random, o), y = run_episodes(*sim, s, random, other);
   EXPECT_NE(x.time_s, y.time_s);
   // A start inside the goal is refused.
   Scenario bad = s;
   bad.start = s.goals[0].centre;
-  EXPECT_THROW(run_episodes(sim, bad, random, o), InputError);
+  EXPECT_THROW(run_episodes(*sim, bad, random, o), InputError);
 }
 
 TEST(PolicyFile, RoundTripAndCorruption) {

@@ -2,8 +2,8 @@
 
 #include "hopnav/dynamics/cached_field.hpp"
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/hdf5_file.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/hdf5_file.hpp"
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/mesh/remesh.hpp"
 #include "hopnav/surface_features/body_file.hpp"
@@ -70,7 +70,7 @@ TEST(BodyFile, RoundTripsAndRefusesTampering) {
   EXPECT_EQ(again.acceleration(x), cached.acceleration(x));
   // A file whose mesh was changed behind its digest is refused.
   {
-    mesh::H5File f(file, mesh::H5File::Mode::readwrite);
+    core::H5File f(file, core::H5File::Mode::readwrite);
     std::vector<double> v = f.read_doubles("/body/vertices");
     v[0] += 1.0;
     f.remove("/body/vertices");
@@ -80,7 +80,7 @@ TEST(BodyFile, RoundTripsAndRefusesTampering) {
   // A dataset of the wrong width is refused before it is copied anywhere.
   save_body_file(file, p, data, &cached, timings);
   {
-    mesh::H5File f(file, mesh::H5File::Mode::readwrite);
+    core::H5File f(file, core::H5File::Mode::readwrite);
     const std::vector<double> narrow(static_cast<std::size_t>(2 * m.num_vertices()), 0.5);
     f.remove("/surface/vertex_normals");
     f.write("/surface/vertex_normals", narrow.data(), {static_cast<std::uint64_t>(m.num_vertices()), 2});
@@ -121,7 +121,7 @@ TEST(BodyFile, CarriesASimplifiedGravityMesh) {
   EXPECT_EQ(load_cached_field(file, again, b.data.mesh).acceleration(x), cached.acceleration(x));
   EXPECT_THROW((void)load_cached_field(file, again, g.mesh), InputError);  // not the contact surface it was built for
   {
-    mesh::H5File f(file, mesh::H5File::Mode::readwrite);
+    core::H5File f(file, core::H5File::Mode::readwrite);
     std::vector<double> v = f.read_doubles("/gravity/mesh/vertices");
     v[4] += 0.5;
     f.remove("/gravity/mesh/vertices");

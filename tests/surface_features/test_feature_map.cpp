@@ -3,7 +3,7 @@
 #include <chrono>
 
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/mesh/generate.hpp"
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/mesh/surface_sampling.hpp"
@@ -16,16 +16,16 @@ using namespace hopnav::surface_features;
 
 namespace {
 
-struct Body {
+struct ItokawaBody {
   SurfaceData data;
   std::unique_ptr<raycast::Scene> scene;
 };
 
-const Body* itokawa_q32() {
-  static std::unique_ptr<Body> body = []() -> std::unique_ptr<Body> {
+const ItokawaBody* itokawa_q32() {
+  static std::unique_ptr<ItokawaBody> body = []() -> std::unique_ptr<ItokawaBody> {
     const auto path = hopnav::test::shapes_dir() / "itokawa_gaskell_q32_12288f.obj";
     if (!std::filesystem::exists(path)) return nullptr;
-    auto b = std::make_unique<Body>();
+    auto b = std::make_unique<ItokawaBody>();
     const mesh::TriMesh m = mesh::load_mesh(path).mesh;
     const dynamics::PolyhedralGravity field(m, 1900.0);
     SurfaceDataOptions options;
@@ -51,7 +51,7 @@ SurfaceData sphere_data(int frequency, const dynamics::Rotation& rotation) {
 }  // namespace
 
 TEST(FeatureMap, EveryFamilyIsInTheUnitIntervalWithAConstantFirst) {
-  const Body* b = itokawa_q32();
+  const ItokawaBody* b = itokawa_q32();
   if (!b) GTEST_SKIP() << "shape data not found";
   const std::vector<Site> sites = {{Eigen::Vector3d(-200, 0, 60), 15.0}, {Eigen::Vector3d(150, -20, 40), 10.0}};
   const FeatureMap map("xyz-monomials:3+euclid-sites+geodesic-sites+laplacian:16+slope+slope-multiscale+roughness+geopotential+"
@@ -61,7 +61,7 @@ TEST(FeatureMap, EveryFamilyIsInTheUnitIntervalWithAConstantFirst) {
   EXPECT_EQ(map.size(), 72);
   EXPECT_EQ(static_cast<Eigen::Index>(map.names().size()), map.size());
   EXPECT_EQ(map.names()[0], "constant");
-  const mesh::Vertices states = mesh::sample_surface(b->data.mesh, 500000, 4).points;
+  const Points3 states = mesh::sample_surface(b->data.mesh, 500000, 4).points;
   const auto t0 = std::chrono::steady_clock::now();
   const Eigen::MatrixXd f = map.evaluate(states);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -82,11 +82,11 @@ TEST(FeatureMap, EveryFamilyIsInTheUnitIntervalWithAConstantFirst) {
   }
   // A state a few cm off the surface reads like its surface point.
   const Eigen::MatrixXd on = map.evaluate(states.topRows(100));
-  StateRows lifted = states.topRows(100);
+  Points3 lifted = states.topRows(100);
   lifted.col(2).array() += 0.03;
   EXPECT_LT((map.evaluate(lifted) - on).cwiseAbs().maxCoeff(), 0.05);
   // At a site both "inside" indicators read 1 (columns: constant, 19 monomials, 8 Euclidean, 8 geodesic).
-  const StateRows at_site = sites[0].centre.transpose();
+  const Points3 at_site = sites[0].centre.transpose();
   const Eigen::MatrixXd s = map.evaluate(at_site);
   ASSERT_EQ(map.names()[1 + 19 + 2], "euclid[0].inside");
   ASSERT_EQ(map.names()[1 + 19 + 8 + 2], "geodesic[0].inside");
@@ -98,7 +98,7 @@ TEST(FeatureMap, EveryFamilyIsInTheUnitIntervalWithAConstantFirst) {
   const FeatureMap uv("uv-monomials:1", b->data, *b->scene);
   ASSERT_EQ(uv.names()[1], "u^1 v^0");
   const mesh::TriMesh& m = b->data.mesh;
-  StateRows centroids(m.num_faces(), 3);
+  Points3 centroids(m.num_faces(), 3);
   Eigen::VectorXd corner_u(m.num_faces());
   for (Eigen::Index face = 0; face < m.num_faces(); ++face) {
     centroids.row(face) = (m.vertices.row(m.faces(face, 0)) + m.vertices.row(m.faces(face, 1)) + m.vertices.row(m.faces(face, 2))) / 3.0;
@@ -109,13 +109,13 @@ TEST(FeatureMap, EveryFamilyIsInTheUnitIntervalWithAConstantFirst) {
   design << corner_u, Eigen::VectorXd::Ones(m.num_faces());
   const Eigen::Vector2d fit = design.colPivHouseholderQr().solve(feature_u);
   EXPECT_LT((design * fit - feature_u).cwiseAbs().maxCoeff(), 1e-6);
-  StateRows nan_state(1, 3);
+  Points3 nan_state(1, 3);
   nan_state << std::nan(""), 0.0, 0.0;
   EXPECT_THROW((void)map.evaluate(nan_state), InputError);
 }
 
 TEST(FeatureMap, BadSpecsAreInputErrors) {
-  const Body* b = itokawa_q32();
+  const ItokawaBody* b = itokawa_q32();
   if (!b) GTEST_SKIP() << "shape data not found";
   for (const char* spec : {"xyz-monomials", "xyz-monomials:0", "wavelets:3", "slope+", "pca:3(slope", "laplacian:200",
                            "euclid-sites", "slope:2"}) {
@@ -147,7 +147,7 @@ TEST(FeatureMap, GeodesicBearingPointsAlongTheGeodesicInTheLaunchFrame) {
   ASSERT_EQ(map.size(), 7);
   EXPECT_EQ(map.names()[1], "bearing[0].cos");
   EXPECT_EQ(map.names()[2], "bearing[0].sin");
-  StateRows s(3, 3);
+  Points3 s(3, 3);
   s << 0, 100, 0, 0, -100, 0, 70.7, 0, 70.7;
   const Eigen::MatrixXd f = map.evaluate(s);
   EXPECT_NEAR(f(0, 1), 0.5, 0.05);

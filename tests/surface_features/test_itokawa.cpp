@@ -48,7 +48,7 @@ TEST(Itokawa, SlopeHistogramIsSensible) {
   // Multi-scale slope and roughness.
   const MultiscaleOptions options;
   const auto t1 = std::chrono::steady_clock::now();
-  const std::vector<mesh::Vertices> jets = jet_normals(body, f.normal, options);
+  const std::vector<Points3> jets = jet_normals(body, f.normal, options);
   const Roughness r = roughness(body, f.normal, options);
   std::printf("multi-scale normals and roughness in %.1f s\n", seconds_since(t1));
   for (std::size_t s = 0; s < jets.size(); ++s) {

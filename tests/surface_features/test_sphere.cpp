@@ -4,7 +4,7 @@
 #include <numbers>
 
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 #include "hopnav/mesh/generate.hpp"
 #include "hopnav/surface_features/geodesics.hpp"
 #include "hopnav/surface_features/multiscale.hpp"
@@ -104,9 +104,9 @@ TEST(Sphere, LaplacianSpectrumIsLTimesLPlusOneOverRSquared) {
 }
 
 TEST(Sphere, JetNormalsAreRadialAndTheSurfaceIsSmooth) {
-  const mesh::Vertices area = mesh::area_weighted_vertex_normals(sphere());
+  const Points3 area = mesh::area_weighted_vertex_normals(sphere());
   const MultiscaleOptions options;  // 2, 5, 10 m
-  const std::vector<mesh::Vertices> jets = jet_normals(sphere(), area, options);
+  const std::vector<Points3> jets = jet_normals(sphere(), area, options);
   ASSERT_EQ(jets.size(), 3u);
   const Roughness r = roughness(sphere(), area, options);
   for (std::size_t s = 0; s < jets.size(); ++s) {

@@ -8,7 +8,11 @@
 
 #include "hopnav/dynamics/gravity_field.hpp"
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
-#include "hopnav/mesh/hdf5_file.hpp"
+#include "hopnav/core/hdf5_file.hpp"
+
+namespace hopnav::raycast {
+class Scene;
+}  // namespace hopnav::raycast
 
 namespace hopnav::dynamics {
 
@@ -93,8 +97,10 @@ class CachedField final : public GravityField {
   /// cells continue its exterior field (no mass is really there). The gaps must be thin against
   /// the surface cells: a cell none of whose samples lies outside both bodies fits the interior
   /// field instead, and a Hermite cell wholly inside a gap interpolates interior values. `surface`
-  /// is only read during construction.
-  CachedField(const PolyhedralGravity& exact, const CachedFieldOptions& options = {}, const mesh::TriMesh* surface = nullptr);
+  /// is only read during construction. `surface_scene`, when given, is a scene of that surface
+  /// (of exact's mesh without one), used instead of building another.
+  CachedField(const PolyhedralGravity& exact, const CachedFieldOptions& options = {}, const mesh::TriMesh* surface = nullptr,
+              const raycast::Scene* surface_scene = nullptr);
 
   void potential_acceleration(const Eigen::Vector3d& x, double& potential,
                               Eigen::Vector3d& acceleration) const override;
@@ -107,11 +113,11 @@ class CachedField final : public GravityField {
 
   /// Writes the tables into `group` of an open HDF5 file, with the body digest, density, G and
   /// options, so that load() can refuse a mismatching body.
-  void save(mesh::H5File& file, const std::string& group = "/gravity/cached_field") const;
+  void save(core::H5File& file, const std::string& group = "/gravity/cached_field") const;
   /// Reads tables written by save(). Throws InputError naming the file when they are absent,
   /// corrupt, or were built for another gravity mesh, contact surface (`surface` as in the
   /// constructor), density or G (it never rebuilds silently).
-  static CachedField load(const mesh::H5File& file, const PolyhedralGravity& exact,
+  static CachedField load(const core::H5File& file, const PolyhedralGravity& exact,
                           const std::string& group = "/gravity/cached_field", const mesh::TriMesh* surface = nullptr);
 
  private:

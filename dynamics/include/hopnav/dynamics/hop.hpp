@@ -79,6 +79,13 @@ struct LaunchFrame {
   Eigen::Vector3d normal, e1, e2;
 };
 
+/// The launch frame at a surface point with unit outward `normal` (body frame): e1, the heading
+/// reference, is `reference` projected on the tangent plane — or +x, then +y, where that
+/// projection is shorter than 1e-3 — normalized; e2 = normal × e1. Headings ψ are measured from e1
+/// toward e2. The one rule for the simulator (reference: the spin axis, +x without rotation) and
+/// the bearing features; each passes its own normal.
+LaunchFrame launch_frame(const Eigen::Vector3d& normal, const Eigen::Vector3d& reference);
+
 struct HopResult {
   HopOutcome outcome = HopOutcome::timeout;
   RestPoint rest;           ///< final state (for escape/timeout: the last position, facet −1)
@@ -106,6 +113,9 @@ struct HopResult {
 class HopSimulator {
  public:
   HopSimulator(const mesh::TriMesh& contact, const GravityField& field, const Rotation& rotation,
+               const HopOptions& options = {});
+  /// The same over an existing scene of the contact mesh, shared rather than built again.
+  HopSimulator(std::shared_ptr<const raycast::Scene> contact, const GravityField& field, const Rotation& rotation,
                const HopOptions& options = {});
   ~HopSimulator();
   HopSimulator(HopSimulator&&) noexcept;
@@ -136,17 +146,17 @@ class HopSimulator {
   [[nodiscard]] const Eigen::Vector3d& centre() const { return centre_; }
 
  private:
-  std::unique_ptr<raycast::Scene> scene_;
+  std::shared_ptr<const raycast::Scene> scene_;
   std::unique_ptr<raycast::ClearanceGrid> clearance_;
   const GravityField* field_;
   Rotation rotation_;
   HopOptions options_;
-  mesh::Vertices vertex_normals_;  // smoothed, unit
+  Points3 vertex_normals_;  // smoothed, unit
   Eigen::Vector3d centre_ = Eigen::Vector3d::Zero();
   double escape_radius_ = 0.0;
 };
 
 /// Area-weighted vertex normals averaged over faces within `radius_m` of each vertex (unit).
-mesh::Vertices smoothed_vertex_normals(const mesh::TriMesh& mesh, const raycast::Scene& scene, double radius_m);
+Points3 smoothed_vertex_normals(const mesh::TriMesh& mesh, const raycast::Scene& scene, double radius_m);
 
 }  // namespace hopnav::dynamics

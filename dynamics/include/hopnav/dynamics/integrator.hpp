@@ -9,7 +9,7 @@
 #include <limits>
 #include <vector>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 
 namespace hopnav::dynamics {
 

@@ -1,5 +1,6 @@
 #pragma once
 /// Exact gravity of a constant-density polyhedron (Werner & Scheeres 1997).
+#include "hopnav/core/matrix_types.hpp"
 #include <Eigen/Core>
 #include <memory>
 #include <vector>
@@ -22,8 +23,8 @@ struct GravitySample {
   double laplacian = 0.0;
 };
 
-/// n×3 points [m], one per row (body frame).
-using PointRows = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+/// Kept for one release: every module now names n×3 rows hopnav::Points3 (core/matrix_types.hpp).
+using PointRows [[deprecated("use hopnav::Points3")]] = Points3;
 
 /// Werner–Scheeres polyhedral gravity. Edge dyads E_e and face normals are computed once; each
 /// evaluation visits every vertex, edge and face with flat arrays (structure of arrays). Points on
@@ -50,7 +51,7 @@ class PolyhedralGravity final : public GravityField {
 
   /// Batch evaluation over rows of `points` (parallel, TBB). Outputs are resized; `laplacian`
   /// may be null.
-  void evaluate_batch(const PointRows& points, Eigen::VectorXd& potential, PointRows& acceleration,
+  void evaluate_batch(const Points3& points, Eigen::VectorXd& potential, Points3& acceleration,
                       Eigen::VectorXd* laplacian = nullptr) const;
 
   /// The part of U contributed by the listed faces, U_f = ½Gρ h_f Φ_f (divergence theorem: h_f the

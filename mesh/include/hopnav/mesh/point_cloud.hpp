@@ -1,5 +1,6 @@
 #pragma once
 /// Point clouds (laser altimetry, stereo photoclinometry points) to closed meshes, with PCL.
+#include "hopnav/core/matrix_types.hpp"
 #include <Eigen/Core>
 #include <cstdint>
 #include <filesystem>
@@ -12,11 +13,11 @@
 
 namespace hopnav::mesh {
 
-/// Points [m] in the body frame, one per row.
-using Points = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+/// Kept for one release: every module now names n×3 rows hopnav::Points3 (core/matrix_types.hpp).
+using Points [[deprecated("use hopnav::Points3")]] = Points3;
 
 struct LoadedPointCloud {
-  Points points;  ///< metres
+  Points3 points;  ///< metres
   std::string format;
   UnitsChoice units;
 };
@@ -51,6 +52,6 @@ struct ReconstructionResult {
 /// Statistical outlier removal, normal estimation oriented outward (minimum spanning tree
 /// propagation), screened Poisson reconstruction, then the largest component oriented outward.
 /// Throws InputError when fewer than 100 points remain or the surface is not closed.
-ReconstructionResult reconstruct_surface(const Points& points, const ReconstructionOptions& options = {});
+ReconstructionResult reconstruct_surface(const Points3& points, const ReconstructionOptions& options = {});
 
 }  // namespace hopnav::mesh

@@ -1,64 +1,8 @@
 #pragma once
-/// Reproducible random numbers. Written by hand because the standard distributions are
-/// implementation-defined: the same seed must give the same numbers with every compiler, thread
-/// count and process count. A generator is keyed by (seed, stream), so item i of a parallel loop
-/// draws from its own stream and results do not depend on scheduling.
-#include <cmath>
-#include <cstdint>
-#include <numbers>
+/// Moved to hopnav/core/random.hpp (the core module); this forwarding header is kept for one release.
+#include "hopnav/core/random.hpp"
 
 namespace hopnav::mesh {
-
-/// SplitMix64 finalizer: a bijective 64-bit mix.
-constexpr std::uint64_t mix64(std::uint64_t z) {
-  z += 0x9e3779b97f4a7c15ULL;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
-
-/// xoshiro256** seeded from (seed, stream) through SplitMix64.
-class Rng {
- public:
-  explicit Rng(std::uint64_t seed, std::uint64_t stream = 0) {
-    std::uint64_t z = mix64(seed) ^ mix64(stream ^ 0x6a09e667f3bcc909ULL);
-    for (auto& s : s_) {
-      z += 0x9e3779b97f4a7c15ULL;
-      s = mix64(z);
-    }
-  }
-
-  std::uint64_t next() {
-    const std::uint64_t result = rotl(s_[1] * 5, 7) * 9;
-    const std::uint64_t t = s_[1] << 17;
-    s_[2] ^= s_[0];
-    s_[3] ^= s_[1];
-    s_[1] ^= s_[2];
-    s_[0] ^= s_[3];
-    s_[2] ^= t;
-    s_[3] = rotl(s_[3], 45);
-    return result;
-  }
-
-  /// Uniform in [0, 1) with 53 random bits.
-  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
-  /// Uniform in [a, b).
-  double uniform(double a, double b) { return a + (b - a) * uniform(); }
-  /// Uniform integer in [0, n), n > 0 (Lemire's multiply-shift; bias below 2^-64·n).
-  std::uint64_t below(std::uint64_t n) {
-    __extension__ using U128 = unsigned __int128;
-    return static_cast<std::uint64_t>((static_cast<U128>(next()) * n) >> 64);
-  }
-  /// Standard normal by Box–Muller (two uniforms per call, no cached state).
-  double normal() {
-    const double u1 = 1.0 - uniform();  // (0, 1]
-    const double u2 = uniform();
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
-  }
-
- private:
-  static constexpr std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
-  std::uint64_t s_[4]{};
-};
-
+using core::mix64;
+using core::Rng;
 }  // namespace hopnav::mesh

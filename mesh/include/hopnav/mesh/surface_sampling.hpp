@@ -9,7 +9,7 @@ namespace hopnav::mesh {
 
 /// Points on the surface [m, body frame] and the face each lies on.
 struct SurfaceSamples {
-  Vertices points;
+  Points3 points;
   Eigen::VectorXi faces;
 };
 

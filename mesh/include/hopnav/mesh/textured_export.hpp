@@ -14,7 +14,7 @@ namespace hopnav::mesh {
 /// A mesh whose vertices are split wherever the texture coordinates differ (along atlas seams),
 /// as viewers need: one uv per vertex.
 struct UvMesh {
-  Vertices positions;                ///< [m]
+  Points3 positions;                ///< [m]
   Faces faces;
   Eigen::MatrixX2d uv;               ///< per vertex, OBJ convention (origin bottom-left, v up)
   Eigen::VectorXi source_vertex;     ///< the original vertex of each split vertex

@@ -1,5 +1,6 @@
 #pragma once
 /// The triangle mesh every hopnav module works on.
+#include "hopnav/core/matrix_types.hpp"
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
@@ -8,24 +9,16 @@
 
 namespace hopnav::mesh {
 
-/// n×3 vertex positions, row-major so that each vertex is contiguous (x, y, z).
-using Vertices = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+/// Kept for one release: every module now names n×3 rows hopnav::Points3 (core/matrix_types.hpp).
+using Vertices [[deprecated("use hopnav::Points3")]] = Points3;
 /// m×3 vertex indices (0-based), row-major, counter-clockwise seen from outside.
 using Faces = Eigen::Matrix<std::int32_t, Eigen::Dynamic, 3, Eigen::RowMajor>;
 
-/// A named per-vertex attribute: one row per vertex, any number of columns.
-struct VertexAttribute {
-  std::string name;
-  Eigen::MatrixXd values;  ///< n×k, units given by the producer of the attribute
-};
-
 /// A triangle mesh in the body-fixed frame. Vertices in metres. Faces are triangles indexing
-/// `vertices`; a closed, outward mesh has positive signed volume. Operations that renumber
-/// vertices drop `attributes` unless they document otherwise.
+/// `vertices`; a closed, outward mesh has positive signed volume.
 struct TriMesh {
-  Vertices vertices;
+  Points3 vertices;
   Faces faces;
-  std::vector<VertexAttribute> attributes;
 
   [[nodiscard]] Eigen::Index num_vertices() const { return vertices.rows(); }
   [[nodiscard]] Eigen::Index num_faces() const { return faces.rows(); }
@@ -39,14 +32,13 @@ struct Box3 {
 };
 
 /// Bounding box of all vertices [m] (non-finite coordinates are skipped).
-Box3 bounding_box(const Vertices& vertices);
+Box3 bounding_box(const Points3& vertices);
 
 /// Merges vertices with bit-identical coordinates (treating -0 and +0 alike) and rewrites the
-/// faces. Returns the number of vertices removed. Drops attributes when it changes anything.
+/// faces. Returns the number of vertices removed.
 Eigen::Index weld_exact_duplicates(TriMesh& mesh);
 
 /// Removes vertices that no face references and renumbers the faces. Returns the number removed.
-/// Keeps attributes (rows of removed vertices are dropped).
 Eigen::Index drop_unused_vertices(TriMesh& mesh);
 
 /// Reverses the winding of every face (inward ↔ outward).
@@ -59,6 +51,6 @@ std::string mesh_digest(const TriMesh& mesh);
 /// Area-weighted unit face normals (m×3, dimensionless) and face areas [m²].
 void face_normals_and_areas(const TriMesh& mesh, Eigen::MatrixX3d& normals, Eigen::VectorXd& areas);
 /// Area-weighted vertex normals (unit, outward for an outward mesh; a vertex with no area gets +z).
-Vertices area_weighted_vertex_normals(const TriMesh& mesh);
+Points3 area_weighted_vertex_normals(const TriMesh& mesh);
 
 }  // namespace hopnav::mesh

@@ -2,10 +2,13 @@
 /// Ray and proximity queries against a triangle mesh (Embree 3 BVH underneath; no Embree type
 /// appears here). Coordinates are body-frame metres. Embree traverses in single precision; every
 /// reported point, distance and barycentric is recomputed in double precision on the face found.
+#include "hopnav/core/matrix_types.hpp"
 #include <Eigen/Core>
 #include <limits>
 #include <memory>
+#include <map>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "hopnav/mesh/tri_mesh.hpp"
@@ -30,8 +33,8 @@ struct SurfacePoint {
   Eigen::Vector3d barycentric = Eigen::Vector3d::Zero();  ///< weights of the face's three vertices
 };
 
-/// n×3 rows of points [m].
-using Rows = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+/// Kept for one release: every module now names n×3 rows hopnav::Points3 (core/matrix_types.hpp).
+using Rows [[deprecated("use hopnav::Points3")]] = Points3;
 
 /// A BVH over one mesh; const queries are thread-safe. Holds a copy of the mesh.
 class Scene {
@@ -57,12 +60,18 @@ class Scene {
 
   /// Batch first hits (parallel): rows of segment starts and ends; outputs per row t (or −1 when no
   /// hit), face (or −1), point and normal.
-  void first_hits(const Rows& from, const Rows& to, Eigen::VectorXd& t, Eigen::VectorXi& face, Rows& point,
-                  Rows& normal) const;
+  void first_hits(const Points3& from, const Points3& to, Eigen::VectorXd& t, Eigen::VectorXi& face, Points3& point,
+                  Points3& normal) const;
   /// Batch closest points (parallel): signed distance and face per query point.
-  void closest_points(const Rows& p, Rows& point, Eigen::VectorXd& signed_distance, Eigen::VectorXi& face) const;
+  void closest_points(const Points3& p, Points3& point, Eigen::VectorXd& signed_distance, Eigen::VectorXi& face) const;
 
   [[nodiscard]] const mesh::TriMesh& mesh() const;
+
+  /// Scenes this process has built so far (a debug counter: one BVH per mesh and purpose).
+  [[nodiscard]] static std::uint64_t builds();
+  /// With HOPNAV_DEBUG_SCENE_BUILDS=1 in the environment: how many scenes were built of each mesh
+  /// (by mesh_digest); empty otherwise. `hopnav` prints it on exit when the variable is set.
+  [[nodiscard]] static std::map<std::string, int> builds_by_mesh();
 
   struct Impl;  ///< opaque (Embree handles live in the .cpp)
 

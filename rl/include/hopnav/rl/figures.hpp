@@ -2,6 +2,7 @@
 /// The pictures researchers judge a policy by: value maps on the body (the reference work's
 /// Fig. 5), noisy hops from one state (Fig. 4) and sites on the geopotential (Fig. 6), ray-traced
 /// with raycast::render and labelled with a colour bar.
+#include "hopnav/core/matrix_types.hpp"
 #include <Eigen/Core>
 #include <filesystem>
 #include <string>
@@ -24,12 +25,12 @@ struct ViewOptions {
   raycast::Colormap colormap = raycast::Colormap::viridis;
 };
 
-/// Rows (x, y, z) [m, body frame] of one trajectory.
-using PathRows = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+/// Kept for one release: every module now names n×3 rows hopnav::Points3 (core/matrix_types.hpp).
+using PathRows [[deprecated("use hopnav::Points3")]] = Points3;
 
 /// Reads paths written by `hopnav simulate --out FILE.csv` (header run,t,x,y,z): one PathRows per
 /// run, in run order. Throws InputError naming the file for a bad header, row or number.
-std::vector<PathRows> load_paths_csv(const std::filesystem::path& path);
+std::vector<Points3> load_paths_csv(const std::filesystem::path& path);
 
 /// Goals (green) and hazards (red) as rings of their radius, the start as a small white ring;
 /// ring width scales with the body (`body_radius_m`).
@@ -45,7 +46,7 @@ void bounding_sphere(const mesh::TriMesh& mesh, Eigen::Vector3d& centre, double&
 /// field's range and label on the right (pass fields sharing a range). Paths are drawn as lines
 /// with their end points as dots, hidden parts faint.
 raycast::Image panels_figure(const raycast::Scene& scene, const std::vector<DisplayField>& fields, const std::vector<std::string>& titles,
-                             const std::vector<raycast::SurfaceRing>& rings, const std::vector<PathRows>& paths, const ViewOptions& view);
+                             const std::vector<raycast::SurfaceRing>& rings, const std::vector<Points3>& paths, const ViewOptions& view);
 
 /// Fig. 5: the value map after the policy file's θ snapshots at `iterations` (those the file
 /// holds; InputError listing them otherwise), on a shared [0, 1] scale.

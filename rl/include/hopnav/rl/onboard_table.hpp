@@ -13,7 +13,7 @@ namespace hopnav::rl {
 
 struct OnboardTable {
   std::string scenario;
-  mesh::Vertices centroid_m;  ///< facet centroids [m, body frame]
+  Points3 centroid_m;  ///< facet centroids [m, body frame]
   Eigen::VectorXi action;     ///< best grid action per facet
   Eigen::VectorXd value;      ///< its value max(0, max_a Q)
   ActionGrid grid;

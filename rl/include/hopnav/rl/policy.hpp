@@ -6,7 +6,7 @@
 #include <string>
 
 #include "hopnav/dynamics/hop.hpp"
-#include "hopnav/mesh/random.hpp"
+#include "hopnav/core/random.hpp"
 #include "hopnav/rl/hop_dataset.hpp"
 #include "hopnav/surface_features/feature_map.hpp"
 
@@ -25,7 +25,7 @@ struct HopCommand {
 class Policy {
  public:
   virtual ~Policy() = default;
-  [[nodiscard]] virtual HopCommand act(const dynamics::RestPoint& rest, mesh::Rng& rng) const = 0;
+  [[nodiscard]] virtual HopCommand act(const dynamics::RestPoint& rest, core::Rng& rng) const = 0;
   [[nodiscard]] virtual std::string name() const = 0;
 };
 
@@ -52,13 +52,13 @@ struct HeuristicOptions {
 /// g − ω×(ω×r), toward the nearest goal centre, flown as a continuous (ψ, v) command.
 class HeuristicPolicy final : public Policy {
  public:
-  /// `sim` must outlive the policy; goals [m, body frame].
-  HeuristicPolicy(const dynamics::HopSimulator& sim, std::vector<Eigen::Vector3d> goals, const HeuristicOptions& options);
-  [[nodiscard]] HopCommand act(const dynamics::RestPoint& rest, mesh::Rng& rng) const override;
+  /// Goals [m, body frame]; the policy shares the simulator (its field, rotation and frames).
+  HeuristicPolicy(std::shared_ptr<const dynamics::HopSimulator> sim, std::vector<Eigen::Vector3d> goals, const HeuristicOptions& options);
+  [[nodiscard]] HopCommand act(const dynamics::RestPoint& rest, core::Rng& rng) const override;
   [[nodiscard]] std::string name() const override { return "heuristic"; }
 
  private:
-  const dynamics::HopSimulator& sim_;
+  std::shared_ptr<const dynamics::HopSimulator> sim_;
   std::vector<Eigen::Vector3d> goals_;
   HeuristicOptions options_;
 };
@@ -67,7 +67,7 @@ class HeuristicPolicy final : public Policy {
 class RandomPolicy final : public Policy {
  public:
   explicit RandomPolicy(const ActionGrid& grid) : grid_(grid) {}
-  [[nodiscard]] HopCommand act(const dynamics::RestPoint& rest, mesh::Rng& rng) const override;
+  [[nodiscard]] HopCommand act(const dynamics::RestPoint& rest, core::Rng& rng) const override;
   [[nodiscard]] std::string name() const override { return "random"; }
 
  private:
@@ -77,13 +77,13 @@ class RandomPolicy final : public Policy {
 /// Greedy in Q(s, a) = φ(s)ᵀθ_a over the grid actions.
 class LearnedPolicy final : public Policy {
  public:
-  /// `features` must outlive the policy; theta is F × grid.size().
-  LearnedPolicy(const surface_features::FeatureMap& features, Eigen::MatrixXd theta, const ActionGrid& grid);
-  [[nodiscard]] HopCommand act(const dynamics::RestPoint& rest, mesh::Rng& rng) const override;
+  /// theta is F × grid.size(); the policy shares the feature map.
+  LearnedPolicy(std::shared_ptr<const surface_features::FeatureMap> features, Eigen::MatrixXd theta, const ActionGrid& grid);
+  [[nodiscard]] HopCommand act(const dynamics::RestPoint& rest, core::Rng& rng) const override;
   [[nodiscard]] std::string name() const override { return "learned"; }
 
  private:
-  const surface_features::FeatureMap& features_;
+  std::shared_ptr<const surface_features::FeatureMap> features_;
   Eigen::MatrixXd theta_;
   ActionGrid grid_;
 };

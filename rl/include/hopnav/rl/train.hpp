@@ -1,7 +1,9 @@
 #pragma once
 /// Training a policy for a scenario from a hop dataset, with feature-set selection by held-out
 /// Bellman error: the one-shot function behind `hopnav train`.
+#include <filesystem>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -9,8 +11,8 @@
 #include "hopnav/rl/policy_file.hpp"
 #include "hopnav/rl/scenario.hpp"
 
-namespace hopnav::raycast {
-class Scene;
+namespace hopnav::surface_features {
+class Body;
 }
 
 namespace hopnav::rl {
@@ -18,16 +20,27 @@ namespace hopnav::rl {
 /// Called after every FQI iteration of candidate `spec`.
 using TrainProgress = std::function<void(const std::string& spec, const FqiIteration&)>;
 
-/// Labels the samples for the scenario, then for each candidate feature spec (empty: the
-/// scenario's feature_candidates, or its features) builds the feature map (sites: the scenario's
-/// goals and hazards), evaluates φ(s) and φ(s′) and runs FQI; keeps the candidate with the lowest
+struct TrainOptions {
+  /// Candidate feature specs (empty: the scenario's feature_candidates, or its features).
+  std::vector<std::string> feature_specs;
+  /// Status lines (what was read); the caller prints them.
+  std::function<void(const std::string&)> status;
+};
+
+/// Labels the samples for the scenario, then for each candidate feature spec builds the feature
+/// map on the body (sites: the scenario's goals and hazards; their geodesics computed once for
+/// every candidate), evaluates φ(s) and φ(s′) and runs FQI; keeps the candidate with the lowest
 /// final held-out residual and fills its per-facet table. The smart start fits the goal radial
 /// value with a length of a quarter of the body's mean vertex distance from its centroid.
-/// `scene` must be built from `data.mesh`; `heading_axis` as for FeatureMap. Throws InputError when the samples were made on
-/// another body or with another action grid than the scenario's.
-PolicyFile train_policy(const surface_features::SurfaceData& data, const raycast::Scene& scene, const HopSamples& samples,
-                        const SampleFileInfo& info, const Scenario& scenario, const Eigen::Vector3d& heading_axis,
-                        std::vector<std::string> candidates = {},
-                        const TrainProgress& progress = {});
+/// Checks first, throwing InputError: the scenario was written for this body's shape; the
+/// samples were made on this body (mesh digest) with its physics and the scenario's action grid.
+/// The policy records the body's physics; `samples_file` is left to the caller.
+PolicyFile train_policy(const std::shared_ptr<const surface_features::Body>& body, const HopSamples& samples, const SampleFileInfo& info,
+                        const Scenario& scenario, const TrainOptions& options = {}, const TrainProgress& progress = {});
+
+/// The same reading the samples from a sample file (checked: InputError naming it), which the
+/// policy records as its samples_file: everything `hopnav train` does.
+PolicyFile train_policy(const std::shared_ptr<const surface_features::Body>& body, const std::filesystem::path& samples_file,
+                        const Scenario& scenario, const TrainOptions& options = {}, const TrainProgress& progress = {});
 
 }  // namespace hopnav::rl

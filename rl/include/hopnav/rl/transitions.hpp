@@ -29,7 +29,7 @@ double hop_reward(const Scenario& scenario, HopEvent event, double time_s);
 
 /// The transitions of a scenario, one row per usable sample.
 struct Transitions {
-  surface_features::StateRows start, next;  ///< [m, body frame]; next = start for terminal rows
+  Points3 start, next;  ///< [m, body frame]; next = start for terminal rows
   Eigen::VectorXi action;
   Eigen::VectorXd reward, time_s;
   Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1> event;  ///< HopEvent; anything but none is terminal
@@ -48,6 +48,6 @@ Transitions select_rows(const Transitions& t, const std::vector<Eigen::Index>& k
 
 /// The reference work's smart start: a value that is 1 in the goals and decays outside them,
 /// max over goals of exp(−max(0, |s − c| − r) / length_m), per state [m].
-Eigen::VectorXd goal_radial_value(const surface_features::StateRows& states, const Scenario& scenario, double length_m);
+Eigen::VectorXd goal_radial_value(const Points3& states, const Scenario& scenario, double length_m);
 
 }  // namespace hopnav::rl

@@ -9,6 +9,7 @@
 #include "hopnav/mesh/textured_export.hpp"
 #include "hopnav/raycast/colormap.hpp"
 #include "hopnav/rl/policy_file.hpp"
+#include "hopnav/surface_features/body.hpp"
 #include "hopnav/surface_features/body_file.hpp"
 
 namespace hopnav::rl {
@@ -18,10 +19,10 @@ namespace hopnav::rl {
 void check_policy_body(const PolicyFile& policy, const std::string& policy_path, const surface_features::BodyFile& body,
                        const std::string& body_path);
 
-/// The policy's feature map rebuilt on the body (`scene` over body.data.mesh, outliving the map);
-/// throws InputError naming `policy_path` when its feature names differ from the file's.
-std::unique_ptr<surface_features::FeatureMap> policy_feature_map(const PolicyFile& policy, const std::string& policy_path,
-                                                                 const surface_features::BodyFile& body, const raycast::Scene& scene);
+/// The policy's feature map rebuilt on the body (sharing its scene, keeping it alive); throws
+/// InputError naming `policy_path` when its feature names differ from the file's.
+std::shared_ptr<const surface_features::FeatureMap> policy_feature_map(const PolicyFile& policy, const std::string& policy_path,
+                                                                       std::shared_ptr<const surface_features::Body> body);
 
 /// V = clamp(max_a φᵀθ_a, 0, 1) for each row of `phi` (features at the vertices, FeatureMap::at_vertices),
 /// and the best action.

@@ -1,7 +1,10 @@
 #pragma once
 /// Feature maps φ(s): a state (any point on or within a few cm of the surface) to a feature vector
 /// for value-function learning.
+#include "hopnav/core/matrix_types.hpp"
 #include <Eigen/Core>
+#include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -14,14 +17,16 @@ class Scene;
 
 namespace hopnav::surface_features {
 
+class Body;
+
 /// A goal or hazard region: a ball on the surface.
 struct Site {
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();  ///< [m, body frame]; the feature map snaps it to the surface
   double radius_m = 1.0;
 };
 
-/// n×3 rows of points [m].
-using StateRows = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+/// Kept for one release: every module now names n×3 rows hopnav::Points3 (core/matrix_types.hpp).
+using StateRows [[deprecated("use hopnav::Points3")]] = Points3;
 
 /// A composable feature map, fixed at construction. The spec joins families with '+':
 ///   xyz-monomials:k     the reference work's monomials of (x, y, z) up to degree k, (k+3 choose 3) − 1
@@ -50,12 +55,14 @@ class FeatureMap {
   /// not the other.
   FeatureMap(const std::string& spec, const SurfaceData& data, const raycast::Scene& scene, const std::vector<Site>& sites = {},
              const Eigen::Vector3d& heading_axis = Eigen::Vector3d::UnitZ());
+  /// The same on a body's data and scene with its heading reference; the map keeps the body alive.
+  FeatureMap(const std::string& spec, std::shared_ptr<const Body> body, const std::vector<Site>& sites = {});
   ~FeatureMap();
   FeatureMap(FeatureMap&&) noexcept;
   FeatureMap& operator=(FeatureMap&&) noexcept;
 
   /// N × size() features of N states [m, body frame] (parallel); InputError for a non-finite state.
-  [[nodiscard]] Eigen::MatrixXd evaluate(const StateRows& states) const;
+  [[nodiscard]] Eigen::MatrixXd evaluate(const Points3& states) const;
   /// Features at the body's vertices (what the normalization and PCA were fitted on; uv, which is
   /// per face corner, is scaled over every corner, so at vertices it may not reach 0 and 1).
   [[nodiscard]] Eigen::MatrixXd at_vertices() const;
@@ -66,6 +73,11 @@ class FeatureMap {
  private:
   struct Term;
   struct Impl;
+  struct Builder;
+  /// Heat-method distances from a vertex to every vertex (a Body's cache, or a solver of the map's own).
+  using DistancesFrom = std::function<Eigen::VectorXd(std::int32_t)>;
+  FeatureMap(const std::string& spec, const SurfaceData& data, const raycast::Scene& scene, const std::vector<Site>& sites,
+             const Eigen::Vector3d& heading_axis, const DistancesFrom& distances_from);
   std::unique_ptr<Impl> impl_;
 };
 

@@ -22,7 +22,7 @@ int neighbours_for_scale(const mesh::TriMesh& mesh, double scale_m, int min_neig
 
 /// Jet-fitted vertex normals, one matrix per scale (CGAL jet_estimate_normals on the vertex
 /// cloud), unit and oriented like `reference` (e.g. the area-weighted normals).
-std::vector<mesh::Vertices> jet_normals(const mesh::TriMesh& mesh, const mesh::Vertices& reference,
+std::vector<Points3> jet_normals(const mesh::TriMesh& mesh, const Points3& reference,
                                         const MultiscaleOptions& options = {});
 
 /// Roughness per vertex, one column per scale.
@@ -37,6 +37,6 @@ struct Roughness {
 };
 
 /// Roughness over the vertex cloud with PCL (k-d tree neighbourhoods, normal estimation).
-Roughness roughness(const mesh::TriMesh& mesh, const mesh::Vertices& normals, const MultiscaleOptions& options = {});
+Roughness roughness(const mesh::TriMesh& mesh, const Points3& normals, const MultiscaleOptions& options = {});
 
 }  // namespace hopnav::surface_features

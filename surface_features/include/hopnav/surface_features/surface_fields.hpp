@@ -16,14 +16,14 @@ struct SlopeOptions {
 
 /// Per-vertex fields, body-fixed rotating frame, SI.
 struct SlopeFields {
-  mesh::Vertices normal;           ///< area-weighted vertex normals (unit, outward)
-  mesh::Vertices g_eff;            ///< effective gravity g − ω×(ω×r) [m/s²]
+  Points3 normal;           ///< area-weighted vertex normals (unit, outward)
+  Points3 g_eff;            ///< effective gravity g − ω×(ω×r) [m/s²]
   Eigen::VectorXd geopotential;    ///< U_eff = U + ½|ω×r|² [m²/s²] (U > 0 convention, g_eff = ∇U_eff)
   Eigen::VectorXd slope_deg;       ///< angle between the outward normal and −g_eff [deg], 0–180
 };
 
 /// Slope of each direction field `normals` (rows, unit) against −g_eff [deg].
-Eigen::VectorXd slope_against(const mesh::Vertices& normals, const mesh::Vertices& g_eff);
+Eigen::VectorXd slope_against(const Points3& normals, const Points3& g_eff);
 
 /// Effective gravity, geopotential and slope at every vertex (parallel over vertices).
 SlopeFields compute_slope_fields(const mesh::TriMesh& mesh, const dynamics::GravityField& field,

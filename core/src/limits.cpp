@@ -1,4 +1,4 @@
-#include "hopnav/mesh/limits.hpp"
+#include "hopnav/core/limits.hpp"
 
 #include <atomic>
 #include <cctype>
@@ -7,9 +7,9 @@
 #include <cstdio>
 #include <cstdlib>
 
-#include "hopnav/mesh/error.hpp"
+#include "hopnav/core/error.hpp"
 
-namespace hopnav::mesh {
+namespace hopnav::core {
 
 namespace {
 
@@ -83,4 +83,4 @@ double reader_timeout_s(std::uint64_t file_bytes) {
   return base * (1.0 + static_cast<double>(file_bytes) / 1e8);
 }
 
-}  // namespace hopnav::mesh
+}  // namespace hopnav::core

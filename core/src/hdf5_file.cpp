@@ -1,15 +1,16 @@
 // The only file that includes HDF5.
-#include "hopnav/mesh/hdf5_file.hpp"
+#include "hopnav/core/hdf5_file.hpp"
 
 #include <hdf5.h>
 
 #include <filesystem>
 #include <mutex>
 
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/limits.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/limits.hpp"
+#include "hopnav/core/version.hpp"
 
-namespace hopnav::mesh {
+namespace hopnav::core {
 
 namespace {
 
@@ -337,4 +338,46 @@ void H5File::flush() {
   H5Fflush(impl_->file, H5F_SCOPE_GLOBAL);
 }
 
-}  // namespace hopnav::mesh
+namespace {
+
+std::string hyphenated(std::string words) {
+  for (char& c : words) {
+    if (c == ' ') c = '-';
+  }
+  return words;
+}
+
+}  // namespace
+
+void stamp_format(H5File& file, const FileFormat& format, const std::string& object) {
+  file.set_attribute(object, "format", format.name);
+  file.set_attribute(object, "format_version", format.version);
+  file.set_attribute(object, "hopnav_version", std::string(hopnav::kVersion));
+}
+
+void check_format(const H5File& file, const FileFormat& format, const std::string& object) {
+  const std::string name = file.path().string();
+  const bool root = object == "/";
+  if (file.string_attribute(object, "format").value_or("") != format.name) {
+    throw InputError(name, (root ? "not a hopnav " : object + " is not a hopnav ") + format.kind + format.hint);
+  }
+  if (file.int_attribute(object, "format_version").value_or(0) != format.version) {
+    throw InputError(name, (root ? "" : object + ": ") + "unsupported " + hyphenated(format.kind) + " version");
+  }
+}
+
+Eigen::MatrixXd read_matrix(const H5File& file, const std::string& name, Eigen::Index rows, Eigen::Index cols) {
+  std::vector<std::uint64_t> shape;
+  const std::vector<double> v = file.read_doubles(name, &shape);
+  const std::uint64_t stored_cols = shape.size() == 2 ? shape[1] : 1;
+  if (shape.empty() || shape.size() > 2 || (rows >= 0 && shape[0] != static_cast<std::uint64_t>(rows)) ||
+      (cols >= 0 && stored_cols != static_cast<std::uint64_t>(cols))) {
+    throw InputError(file.path().string(), name + " has the wrong shape");
+  }
+  const Eigen::MatrixXd m = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      v.data(), static_cast<Eigen::Index>(shape[0]), static_cast<Eigen::Index>(stored_cols));
+  if (!m.allFinite()) throw InputError(file.path().string(), name + " holds non-finite values");
+  return m;
+}
+
+}  // namespace hopnav::core

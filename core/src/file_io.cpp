@@ -1,4 +1,4 @@
-#include "hopnav/mesh/file_io.hpp"
+#include "hopnav/core/file_io.hpp"
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -14,10 +14,10 @@
 #include <fstream>
 #include <system_error>
 
-#include "hopnav/mesh/error.hpp"
-#include "hopnav/mesh/limits.hpp"
+#include "hopnav/core/error.hpp"
+#include "hopnav/core/limits.hpp"
 
-namespace hopnav::mesh {
+namespace hopnav::core {
 
 namespace fs = std::filesystem;
 
@@ -187,4 +187,4 @@ std::string lower_extension(const fs::path& path) {
   return ext;
 }
 
-}  // namespace hopnav::mesh
+}  // namespace hopnav::core

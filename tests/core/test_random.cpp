@@ -1,8 +1,8 @@
 #include <gtest/gtest.h>
 
-#include "hopnav/mesh/random.hpp"
+#include "hopnav/core/random.hpp"
 
-using hopnav::mesh::Rng;
+using hopnav::core::Rng;
 
 TEST(Random, SameKeySameStreamDifferentKeysDiffer) {
   Rng a(7, 3), b(7, 3), c(7, 4), d(8, 3);
@@ -20,7 +20,7 @@ TEST(Random, FixedSequenceAcrossBuilds) {
   const std::uint64_t first = r.next();
   Rng again(1, 0);
   EXPECT_EQ(first, again.next());
-  EXPECT_EQ(hopnav::mesh::mix64(0), 0xe220a8397b1dcdafULL);
+  EXPECT_EQ(hopnav::core::mix64(0), 0xe220a8397b1dcdafULL);
 }
 
 TEST(Random, MomentsOfUniformAndNormal) {
