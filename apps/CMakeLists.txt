@@ -16,5 +16,5 @@ add_executable(hopnav
   src/cmd_simulate.cpp
   src/cmd_train.cpp
   src/cmd_info.cpp)
-target_link_libraries(hopnav PRIVATE hopnav::rl hopnav::surface_features hopnav::dynamics hopnav::raycast hopnav::mesh hopnav::core hopnav_warnings CLI11::CLI11 fmt::fmt
+target_link_libraries(hopnav PRIVATE hopnav::rl hopnav::surface_features hopnav::dynamics hopnav::viz hopnav::raycast hopnav::mesh hopnav::core hopnav_warnings CLI11::CLI11 fmt::fmt
   nlohmann_json::nlohmann_json TBB::tbb MPI::MPI_CXX)

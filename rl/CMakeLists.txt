@@ -12,5 +12,5 @@ hopnav_add_module(rl
     src/train.cpp
     src/transitions.cpp
     src/value_maps.cpp
-  PUBLIC hopnav::surface_features hopnav::dynamics hopnav::raycast hopnav::mesh
+  PUBLIC hopnav::surface_features hopnav::dynamics hopnav::viz hopnav::raycast hopnav::mesh
   PRIVATE TBB::tbb tomlplusplus::tomlplusplus fmt::fmt)

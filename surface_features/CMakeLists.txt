@@ -12,7 +12,7 @@ hopnav_add_module(surface_features
     src/surface_data.cpp
     src/surface_fields.cpp
     src/texture_bake.cpp
-  PUBLIC hopnav::dynamics hopnav::raycast hopnav::mesh
+  PUBLIC hopnav::dynamics hopnav::viz hopnav::raycast hopnav::mesh
   PRIVATE hopnav_mesh_cgal hopnav_pcl Spectra::Spectra TBB::tbb fmt::fmt)
 # CGAL's point-set processing runs in parallel only when told TBB is there.
 target_compile_definitions(hopnav_surface_features PRIVATE CGAL_LINKED_WITH_TBB)

@@ -11,6 +11,7 @@ target_link_libraries(hopnav_test_support INTERFACE GTest::gtest GTest::gtest_ma
 add_subdirectory(core)
 add_subdirectory(mesh)
 add_subdirectory(raycast)
+add_subdirectory(viz)
 add_subdirectory(dynamics)
 add_subdirectory(apps)
 add_subdirectory(surface_features)

@@ -86,10 +86,10 @@ Command add_export(CLI::App& root) {
             const std::string key = !a->field.empty() ? a->field : policy ? "value" : "geopotential";
             rl::DisplayField field = rl::display_field(fields, key, policy.get());
             if (!a->range.empty()) std::tie(field.range.lo, field.range.hi) = parse_range(a->range, "--range");
-            const auto map = *raycast::parse_colormap(a->colormap);
+            const auto map = *viz::parse_colormap(a->colormap);
             const surface_features::Texels texels =
                 surface_features::bake_field(data.mesh, data.parametrization.corner_uv, field.values, a->texture_size, a->texture_size);
-            const std::string png = raycast::encode_png(surface_features::colour_texels(texels, map, field.range));
+            const std::string png = viz::encode_png(surface_features::colour_texels(texels, map, field.range));
             const auto written = mesh::save_textured_mesh(data.mesh, data.parametrization.corner_uv, png, a->out);
             status(fmt::format("texture: {} ({}), {} over [{:.6g}, {:.6g}], {}x{} px", key, field.label, a->colormap, field.range.lo,
                                field.range.hi, a->texture_size, a->texture_size));

@@ -111,11 +111,11 @@ Command add_render(CLI::App& root) {
             view.height = size.y();
             view.azimuth_deg = a->azimuth_deg;
             view.elevation_deg = a->elevation_deg;
-            if (!a->view.empty()) raycast::named_view(a->view, view.azimuth_deg, view.elevation_deg);
+            if (!a->view.empty()) viz::named_view(a->view, view.azimuth_deg, view.elevation_deg);
             view.distance_factor = a->distance;
             view.vertical_fov_deg = a->fov_deg;
             view.shadows = a->shadows;
-            view.colormap = *raycast::parse_colormap(a->colormap);
+            view.colormap = *viz::parse_colormap(a->colormap);
             if (!a->light.empty()) {
               const Eigen::VectorXd l = parse_numbers(a->light, 2, "--light");
               const double az = l(0) * std::numbers::pi / 180.0, el = l(1) * std::numbers::pi / 180.0;
@@ -141,9 +141,9 @@ Command add_render(CLI::App& root) {
             Eigen::Vector3d centre;
             double radius = 0.0;
             rl::bounding_sphere(data.mesh, centre, radius);
-            const std::vector<raycast::SurfaceRing> rings = scenario ? rl::scenario_rings(*scenario, radius) : std::vector<raycast::SurfaceRing>{};
+            const std::vector<viz::SurfaceRing> rings = scenario ? rl::scenario_rings(*scenario, radius) : std::vector<viz::SurfaceRing>{};
             const mesh::VertexFieldTable fields = rl::vertex_fields(data, features.get(), policy.get());
-            raycast::Image image;
+            viz::Image image;
             if (a->figure == "convergence") {
               image = rl::convergence_figure(scene, *features, *policy, parse_iterations(a->iterations), rings, view);
             } else {
@@ -191,7 +191,7 @@ Command add_render(CLI::App& root) {
               if (!a->range.empty()) std::tie(field.range.lo, field.range.hi) = parse_range(a->range, "--range");
               image = rl::panels_figure(scene, {field}, {title}, rings, paths, view);
             }
-            raycast::write_png(image, a->out);
+            viz::write_png(image, a->out);
             status(fmt::format("wrote {} ({}x{} px; camera azimuth {:.1f} deg, elevation {:.1f} deg)", a->out, image.width, image.height,
                                view.azimuth_deg, view.elevation_deg));
           }};

@@ -204,6 +204,21 @@ Handle open_object(const H5File::Impl& impl, const std::string& object) {
   return h;
 }
 
+/// The attribute `name` on `object`, and its type; invalid handles when either is missing (the
+/// caller holds the HDF5 lock).
+struct OpenAttribute {
+  Handle attr, type;
+};
+OpenAttribute open_attribute(const H5File& file, const H5File::Impl& impl, const std::string& object, const std::string& name) {
+  OpenAttribute a;
+  if (!file.exists(object)) return a;
+  Handle obj = open_object(impl, object);
+  if (H5Aexists(obj.get(), name.c_str()) <= 0) return a;
+  a.attr = Handle(H5Aopen(obj.get(), name.c_str(), H5P_DEFAULT), H5Aclose);
+  a.type = Handle(H5Aget_type(a.attr.get()), H5Tclose);
+  return a;
+}
+
 void replace_attribute(hid_t obj, const std::string& name) {
   if (H5Aexists(obj, name.c_str()) > 0) H5Adelete(obj, name.c_str());
 }
@@ -274,11 +289,8 @@ void H5File::set_attribute(const std::string& object, const std::string& name, c
 
 std::optional<std::string> H5File::string_attribute(const std::string& object, const std::string& name) const {
   std::lock_guard lock(h5_lock());
-  if (!exists(object)) return std::nullopt;
-  Handle obj = open_object(*impl_, object);
-  if (H5Aexists(obj.get(), name.c_str()) <= 0) return std::nullopt;
-  Handle attr(H5Aopen(obj.get(), name.c_str(), H5P_DEFAULT), H5Aclose);
-  Handle type(H5Aget_type(attr.get()), H5Tclose);
+  const auto [attr, type] = open_attribute(*this, *impl_, object, name);
+  if (!attr.valid()) return std::nullopt;
   if (H5Tget_class(type.get()) != H5T_STRING) return std::nullopt;
   if (H5Tis_variable_str(type.get()) > 0) {
     char* text = nullptr;
@@ -299,11 +311,8 @@ std::optional<std::string> H5File::string_attribute(const std::string& object, c
 
 std::optional<std::vector<double>> H5File::doubles_attribute(const std::string& object, const std::string& name) const {
   std::lock_guard lock(h5_lock());
-  if (!exists(object)) return std::nullopt;
-  Handle obj = open_object(*impl_, object);
-  if (H5Aexists(obj.get(), name.c_str()) <= 0) return std::nullopt;
-  Handle attr(H5Aopen(obj.get(), name.c_str(), H5P_DEFAULT), H5Aclose);
-  Handle type(H5Aget_type(attr.get()), H5Tclose);
+  const auto [attr, type] = open_attribute(*this, *impl_, object, name);
+  if (!attr.valid()) return std::nullopt;
   const H5T_class_t cls = H5Tget_class(type.get());
   if (cls != H5T_FLOAT && cls != H5T_INTEGER) return std::nullopt;
   Handle space(H5Aget_space(attr.get()), H5Sclose);
@@ -322,11 +331,8 @@ std::optional<double> H5File::double_attribute(const std::string& object, const 
 
 std::optional<std::int64_t> H5File::int_attribute(const std::string& object, const std::string& name) const {
   std::lock_guard lock(h5_lock());
-  if (!exists(object)) return std::nullopt;
-  Handle obj = open_object(*impl_, object);
-  if (H5Aexists(obj.get(), name.c_str()) <= 0) return std::nullopt;
-  Handle attr(H5Aopen(obj.get(), name.c_str(), H5P_DEFAULT), H5Aclose);
-  Handle type(H5Aget_type(attr.get()), H5Tclose);
+  const auto [attr, type] = open_attribute(*this, *impl_, object, name);
+  if (!attr.valid()) return std::nullopt;
   if (H5Tget_class(type.get()) != H5T_INTEGER) return std::nullopt;
   std::int64_t v = 0;
   if (H5Aread(attr.get(), H5T_NATIVE_INT64, &v) < 0) return std::nullopt;

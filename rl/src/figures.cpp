@@ -55,12 +55,12 @@ std::vector<Points3> load_paths_csv(const std::filesystem::path& path) {
   return out;
 }
 
-std::vector<raycast::SurfaceRing> scenario_rings(const Scenario& scenario, double body_radius_m) {
+std::vector<viz::SurfaceRing> scenario_rings(const Scenario& scenario, double body_radius_m) {
   const double width = 0.012 * body_radius_m;
-  std::vector<raycast::SurfaceRing> rings;
-  for (const auto& g : scenario.goals) rings.push_back({g.centre, g.radius_m, width, raycast::Rgb(0.1f, 0.85f, 0.2f), 0.25f});
-  for (const auto& h : scenario.hazards) rings.push_back({h.centre, h.radius_m, width, raycast::Rgb(0.9f, 0.1f, 0.1f), 0.25f});
-  rings.push_back({scenario.start, 0.02 * body_radius_m, width, raycast::Rgb(1.0f, 1.0f, 1.0f), 0.8f});
+  std::vector<viz::SurfaceRing> rings;
+  for (const auto& g : scenario.goals) rings.push_back({g.centre, g.radius_m, width, viz::Rgb(0.1f, 0.85f, 0.2f), 0.25f});
+  for (const auto& h : scenario.hazards) rings.push_back({h.centre, h.radius_m, width, viz::Rgb(0.9f, 0.1f, 0.1f), 0.25f});
+  rings.push_back({scenario.start, 0.02 * body_radius_m, width, viz::Rgb(1.0f, 1.0f, 1.0f), 0.8f});
   return rings;
 }
 
@@ -77,55 +77,55 @@ void bounding_sphere(const mesh::TriMesh& mesh, Eigen::Vector3d& centre, double&
 
 namespace {
 
-Eigen::MatrixX3f vertex_colours(const DisplayField& field, raycast::Colormap map) {
+Eigen::MatrixX3f vertex_colours(const DisplayField& field, viz::Colormap map) {
   Eigen::MatrixX3f c(field.values.size(), 3);
-  for (Eigen::Index i = 0; i < field.values.size(); ++i) c.row(i) = raycast::colour_at(map, field.range.place(field.values(i))).transpose();
+  for (Eigen::Index i = 0; i < field.values.size(); ++i) c.row(i) = viz::colour_at(map, field.range.place(field.values(i))).transpose();
   return c;
 }
 
 }  // namespace
 
-raycast::Image panels_figure(const raycast::Scene& scene, const std::vector<DisplayField>& fields, const std::vector<std::string>& titles,
-                             const std::vector<raycast::SurfaceRing>& rings, const std::vector<Points3>& paths, const ViewOptions& view) {
+viz::Image panels_figure(const raycast::Scene& scene, const std::vector<DisplayField>& fields, const std::vector<std::string>& titles,
+                             const std::vector<viz::SurfaceRing>& rings, const std::vector<Points3>& paths, const ViewOptions& view) {
   if (fields.empty() || titles.size() != fields.size()) throw InputError("figure", "one title per panel needed");
   Eigen::Vector3d centre;
   double radius = 0.0;
   bounding_sphere(scene.mesh(), centre, radius);
-  const raycast::Camera camera =
-      raycast::orbit_camera(centre, radius, view.azimuth_deg, view.elevation_deg, view.distance_factor, view.vertical_fov_deg);
-  raycast::RenderOptions ro;
+  const viz::Camera camera =
+      viz::orbit_camera(centre, radius, view.azimuth_deg, view.elevation_deg, view.distance_factor, view.vertical_fov_deg);
+  viz::RenderOptions ro;
   ro.width = view.width;
   ro.height = view.height;
   ro.shadows = view.shadows;
   ro.light_direction = view.light_direction;
   const int scale = std::max(2, view.height / 300);
   const int top = 14 * scale + 12, bar_margin = 40 * scale + 90;
-  raycast::Image figure(view.width * static_cast<int>(fields.size()) + bar_margin, view.height + top + 8);
-  const raycast::Rgb ink(0.1f, 0.1f, 0.1f);
+  viz::Image figure(view.width * static_cast<int>(fields.size()) + bar_margin, view.height + top + 8);
+  const viz::Rgb ink(0.1f, 0.1f, 0.1f);
   for (std::size_t p = 0; p < fields.size(); ++p) {
-    raycast::Frame frame = raycast::render(scene, camera, vertex_colours(fields[p], view.colormap), rings, ro);
+    viz::Frame frame = viz::render(scene, camera, vertex_colours(fields[p], view.colormap), rings, ro);
     for (const Points3& path : paths) {
-      raycast::draw_polyline(frame, path, raycast::Rgb(1.0f, 0.45f, 0.0f), std::max(1.5, view.height / 300.0), 0.01 * radius);
+      viz::draw_polyline(frame, path, viz::Rgb(1.0f, 0.45f, 0.0f), std::max(1.5, view.height / 300.0), 0.01 * radius);
       if (path.rows() > 0) {
-        const Eigen::Vector3d end = raycast::project(frame, path.row(path.rows() - 1).transpose());
-        if (end.z() > 0.0) raycast::fill_disc(frame.image, end.x(), end.y(), 2.5 * scale, raycast::Rgb(0.85f, 0.1f, 0.1f));
+        const Eigen::Vector3d end = viz::project(frame, path.row(path.rows() - 1).transpose());
+        if (end.z() > 0.0) viz::fill_disc(frame.image, end.x(), end.y(), 2.5 * scale, viz::Rgb(0.85f, 0.1f, 0.1f));
       }
     }
     const int x0 = view.width * static_cast<int>(p);
-    raycast::paste(figure, frame.image, x0, top);
-    const int title_scale = raycast::text_size(titles[p], scale).x() <= view.width - 8 ? scale : std::max(1, scale - 1);
-    const Eigen::Vector2i size = raycast::text_size(titles[p], title_scale);
-    raycast::draw_text(figure, x0 + std::max(4, (view.width - size.x()) / 2), 6, titles[p], ink, title_scale);
+    viz::paste(figure, frame.image, x0, top);
+    const int title_scale = viz::text_size(titles[p], scale).x() <= view.width - 8 ? scale : std::max(1, scale - 1);
+    const Eigen::Vector2i size = viz::text_size(titles[p], title_scale);
+    viz::draw_text(figure, x0 + std::max(4, (view.width - size.x()) / 2), 6, titles[p], ink, title_scale);
   }
   const int bar_h = view.height * 2 / 3;
-  raycast::draw_colour_bar(figure, view.width * static_cast<int>(fields.size()) + 12 * scale, top + (view.height - bar_h) / 2 + 10 * scale,
+  viz::draw_colour_bar(figure, view.width * static_cast<int>(fields.size()) + 12 * scale, top + (view.height - bar_h) / 2 + 10 * scale,
                            14 * scale, bar_h, view.colormap, fields[0].range, "", scale);
   // The label goes above the bar, wrapped at word boundaries to the margin's width.
   const int label_scale = std::max(1, scale - 1), bx = view.width * static_cast<int>(fields.size()) + 4;
   std::string wrapped, line, word;
   for (std::istringstream words(fields[0].label); words >> word;) {
     const std::string longer = line.empty() ? word : line + " " + word;
-    if (!line.empty() && raycast::text_size(longer, label_scale).x() > bar_margin - 8) {
+    if (!line.empty() && viz::text_size(longer, label_scale).x() > bar_margin - 8) {
       wrapped += line + "\n";
       line = word;
     } else {
@@ -133,13 +133,13 @@ raycast::Image panels_figure(const raycast::Scene& scene, const std::vector<Disp
     }
   }
   wrapped += line;
-  const int label_h = raycast::text_size(wrapped, label_scale).y();
-  raycast::draw_text(figure, bx, top + (view.height - bar_h) / 2 - label_h, wrapped, ink, label_scale);
+  const int label_h = viz::text_size(wrapped, label_scale).y();
+  viz::draw_text(figure, bx, top + (view.height - bar_h) / 2 - label_h, wrapped, ink, label_scale);
   return figure;
 }
 
-raycast::Image convergence_figure(const raycast::Scene& scene, const surface_features::FeatureMap& features, const PolicyFile& policy,
-                                  const std::vector<int>& iterations, const std::vector<raycast::SurfaceRing>& rings,
+viz::Image convergence_figure(const raycast::Scene& scene, const surface_features::FeatureMap& features, const PolicyFile& policy,
+                                  const std::vector<int>& iterations, const std::vector<viz::SurfaceRing>& rings,
                                   const ViewOptions& view) {
   std::vector<DisplayField> fields;
   std::vector<std::string> titles;

@@ -67,11 +67,11 @@ Texels bake_field(const mesh::TriMesh& mesh, const Eigen::MatrixX2d& corner_uv, 
   return t;
 }
 
-raycast::Image colour_texels(const Texels& texels, raycast::Colormap map, const raycast::ColourRange& range, const raycast::Rgb& empty) {
-  raycast::Image image(static_cast<int>(texels.cols()), static_cast<int>(texels.rows()), empty);
+viz::Image colour_texels(const Texels& texels, viz::Colormap map, const viz::ColourRange& range, const viz::Rgb& empty) {
+  viz::Image image(static_cast<int>(texels.cols()), static_cast<int>(texels.rows()), empty);
   for (int y = 0; y < image.height; ++y) {
     for (int x = 0; x < image.width; ++x) {
-      if (!std::isnan(texels(y, x))) image.set(x, y, raycast::colour_at(map, range.place(texels(y, x))));
+      if (!std::isnan(texels(y, x))) image.set(x, y, viz::colour_at(map, range.place(texels(y, x))));
     }
   }
   return image;

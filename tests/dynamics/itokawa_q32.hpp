@@ -52,10 +52,10 @@ inline const ItokawaQ32* itokawa_q32() {
     }
     const dynamics::CachedFieldStats& st = s->cached->stats();
     std::printf("[q32 Itokawa cached field: %lld nodes, %lld Hermite cells, %lld fitted cells (%lld splits), %lld hanging nodes, "
-                "%.1f MB, built in %.1f s (tree %.1f, nodes %.1f, fits %.1f; kernel %s)]\n",
+                "%.1f MB; kernel %s]\n",
                 static_cast<long long>(st.nodes), static_cast<long long>(st.hermite_cells), static_cast<long long>(st.fitted_cells),
                 static_cast<long long>(st.split_fits), static_cast<long long>(st.hanging_nodes), static_cast<double>(st.bytes) / 1e6,
-                st.build_seconds, st.tree_seconds, st.node_seconds, st.fit_seconds, dynamics::PolyhedralGravity::kernel_name());
+                dynamics::PolyhedralGravity::kernel_name());
     return s;
   }();
   return instance.get();

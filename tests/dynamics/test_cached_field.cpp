@@ -137,8 +137,8 @@ TEST(CachedField, SavesAndLoadsIdentically) {
   const PolyhedralGravity exact(body, 1900.0);
   const CachedFieldOptions options = small_options(60.0);
   const CachedField built(exact, options);
-  std::printf("small field: %lld nodes, %lld fitted, %.1f s\n", static_cast<long long>(built.stats().nodes),
-              static_cast<long long>(built.stats().fitted_cells), built.stats().build_seconds);
+  std::printf("small field: %lld nodes, %lld fitted\n", static_cast<long long>(built.stats().nodes),
+              static_cast<long long>(built.stats().fitted_cells));
   hopnav::test::TempDir dir;
   {
     core::H5File file(dir / "body.h5", core::H5File::Mode::create);
@@ -187,10 +187,10 @@ TEST(CachedField, SimplifiedGravityMeshUnderTheFullContactSurface) {
   options.altitude_m = 30.0;
   options.fit_levels = 1;
   const CachedField built(gravity, options, &body);
-  std::printf("gravity %lld faces under contact %lld: %lld nodes, %lld fitted (%lld splits), worst fit %.2e, %.1f s\n",
+  std::printf("gravity %lld faces under contact %lld: %lld nodes, %lld fitted (%lld splits), worst fit %.2e\n",
               static_cast<long long>(coarse.num_faces()), static_cast<long long>(body.num_faces()),
               static_cast<long long>(built.stats().nodes), static_cast<long long>(built.stats().fitted_cells),
-              static_cast<long long>(built.stats().split_fits), built.stats().worst_fit_residual, built.stats().build_seconds);
+              static_cast<long long>(built.stats().split_fits), built.stats().worst_fit_residual);
   const raycast::Scene contact(body), gravity_scene(coarse);
   const Points3 near = region_points(contact, body, 0.1, 5.0, 5000, 4);
   std::vector<Eigen::Index> outside_both;

@@ -166,12 +166,10 @@ TEST(Hop, NoTunnellingOverManyNoisyHops) {
   // Speeds up to 80 % of the surface escape speed (about 0.17 m/s), all headings.
   const double v_max = 0.8 * std::sqrt(2.0 * q->exact->gm() / 162.0);
   std::vector<HopResult> results(starts.size());
-  const auto t0 = std::chrono::steady_clock::now();
   tbb::parallel_for(std::size_t{0}, starts.size(), [&](std::size_t i) {
     core::Rng pick(7, i);
     results[i] = sim.hop(sim.rest_point_near(starts[i]), pick.uniform(0.0, 360.0), pick.uniform(0.005, v_max), 11, i);
   });
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   Points3 rests(count, 3);
   std::int64_t settled = 0, escaped = 0, timeout = 0, contacts = 0, steps = 0;
   double worst_contact = 0.0;
@@ -187,9 +185,9 @@ TEST(Hop, NoTunnellingOverManyNoisyHops) {
       ++contacts;
     }
   }
-  std::printf("%d hops in %.1f s (%.0f hops/s): %lld settled, %lld escaped, %lld timeout; %lld contacts, %.1f steps/hop; "
+  std::printf("%d hops (their speed: bench/bench_hop.cpp): %lld settled, %lld escaped, %lld timeout; %lld contacts, %.1f steps/hop; "
               "worst contact off the surface %.2e m\n",
-              count, seconds, count / seconds, static_cast<long long>(settled), static_cast<long long>(escaped),
+              count, static_cast<long long>(settled), static_cast<long long>(escaped),
               static_cast<long long>(timeout), static_cast<long long>(contacts), static_cast<double>(steps) / count, worst_contact);
   EXPECT_LT(worst_contact, 1e-6);
   // Rest points: within 1 cm of the surface and outside the body by the solid-angle test.

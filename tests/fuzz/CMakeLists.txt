@@ -8,7 +8,7 @@
 # the sanitizers took over 50 minutes on two cores.
 set(HOPNAV_FUZZ_LINK_BUILD "${PROJECT_SOURCE_DIR}/build" CACHE PATH "The normal build whose libraries the fuzz targets link")
 set(link_build ${HOPNAV_FUZZ_LINK_BUILD})
-foreach(m rl surface_features dynamics raycast mesh core)
+foreach(m rl surface_features dynamics viz raycast mesh core)
   if(NOT EXISTS ${link_build}/${m}/libhopnav_${m}.a)
     message(FATAL_ERROR "fuzz: ${link_build}/${m}/libhopnav_${m}.a not found: build hopnav first (scripts/setup.sh)")
   endif()
@@ -44,7 +44,7 @@ endif()
 list(APPEND instrument ${coverage})
 target_compile_options(hopnav_fuzz_readers PUBLIC ${instrument})
 target_include_directories(hopnav_fuzz_readers PUBLIC
-  ${PROJECT_SOURCE_DIR}/core/include ${PROJECT_SOURCE_DIR}/mesh/include ${PROJECT_SOURCE_DIR}/raycast/include ${PROJECT_SOURCE_DIR}/dynamics/include
+  ${PROJECT_SOURCE_DIR}/core/include ${PROJECT_SOURCE_DIR}/mesh/include ${PROJECT_SOURCE_DIR}/raycast/include ${PROJECT_SOURCE_DIR}/viz/include ${PROJECT_SOURCE_DIR}/dynamics/include
   ${PROJECT_SOURCE_DIR}/surface_features/include ${PROJECT_SOURCE_DIR}/rl/include ${link_build}/generated/include)
 target_link_libraries(hopnav_fuzz_readers PUBLIC Eigen3::Eigen hopnav_warnings
   PRIVATE assimp::assimp hopnav_pcl hopnav_hdf5 TBB::tbb tomlplusplus::tomlplusplus fmt::fmt nlohmann_json::nlohmann_json)
@@ -54,8 +54,8 @@ function(hopnav_fuzz_target name source)
   add_executable(fuzz_${name} ${source})
   target_link_libraries(fuzz_${name} PRIVATE hopnav_fuzz_readers
     ${link_build}/rl/libhopnav_rl.a ${link_build}/surface_features/libhopnav_surface_features.a
-    ${link_build}/dynamics/libhopnav_dynamics.a ${link_build}/raycast/libhopnav_raycast.a ${link_build}/mesh/libhopnav_mesh.a ${link_build}/core/libhopnav_core.a
-    CGAL::CGAL embree assimp::assimp hopnav_pcl hopnav_hdf5 TBB::tbb tomlplusplus::tomlplusplus fmt::fmt Spectra::Spectra mvec ${ARGN})
+    ${link_build}/dynamics/libhopnav_dynamics.a ${link_build}/viz/libhopnav_viz.a ${link_build}/raycast/libhopnav_raycast.a ${link_build}/mesh/libhopnav_mesh.a ${link_build}/core/libhopnav_core.a
+    CGAL::CGAL embree assimp::assimp hopnav_pcl hopnav_stb hopnav_hdf5 TBB::tbb tomlplusplus::tomlplusplus fmt::fmt Spectra::Spectra mvec ${ARGN})
   target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined ${coverage})
 endfunction()
 

@@ -62,10 +62,7 @@ TEST(FeatureMap, EveryFamilyIsInTheUnitIntervalWithAConstantFirst) {
   EXPECT_EQ(static_cast<Eigen::Index>(map.names().size()), map.size());
   EXPECT_EQ(map.names()[0], "constant");
   const Points3 states = mesh::sample_surface(b->data.mesh, 500000, 4).points;
-  const auto t0 = std::chrono::steady_clock::now();
-  const Eigen::MatrixXd f = map.evaluate(states);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("500,000 states x %lld features in %.2f s\n", static_cast<long long>(map.size()), seconds);
+  const Eigen::MatrixXd f = map.evaluate(states);  // its speed: bench/bench_features.cpp
   ASSERT_EQ(f.rows(), 500000);
   EXPECT_TRUE(f.allFinite());
   EXPECT_GE(f.minCoeff(), 0.0);

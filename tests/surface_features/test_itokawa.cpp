@@ -15,21 +15,14 @@
 using namespace hopnav;
 using namespace hopnav::surface_features;
 
-namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
-
-}  // namespace
+// The stages' run times are measured by bench/bench_features.cpp, not here.
 
 TEST(Itokawa, SlopeHistogramIsSensible) {
   HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell64q_49152f.ply");
   const mesh::TriMesh body = mesh::load_mesh(path).mesh;
   const dynamics::PolyhedralGravity field(body, 1900.0);
-  const auto t0 = std::chrono::steady_clock::now();
   const SlopeFields f = compute_slope_fields(body, field, dynamics::Rotation::from_period(12.1324 * 3600.0));
-  std::printf("slope of %lld vertices in %.1f s (exact field)\n", static_cast<long long>(body.num_vertices()), seconds_since(t0));
+  std::printf("slope of %lld vertices (exact field)\n", static_cast<long long>(body.num_vertices()));
   int bins[10] = {};
   for (Eigen::Index v = 0; v < f.slope_deg.size(); ++v) ++bins[std::min(9, static_cast<int>(f.slope_deg(v) / 10.0))];
   for (int b = 0; b < 10; ++b) {
@@ -47,10 +40,8 @@ TEST(Itokawa, SlopeHistogramIsSensible) {
   EXPECT_GT(f.geopotential.minCoeff(), 0.0);
   // Multi-scale slope and roughness.
   const MultiscaleOptions options;
-  const auto t1 = std::chrono::steady_clock::now();
   const std::vector<Points3> jets = jet_normals(body, f.normal, options);
   const Roughness r = roughness(body, f.normal, options);
-  std::printf("multi-scale normals and roughness in %.1f s\n", seconds_since(t1));
   for (std::size_t s = 0; s < jets.size(); ++s) {
     const Eigen::VectorXd slope = slope_against(jets[s], f.g_eff);
     const auto c = static_cast<Eigen::Index>(s);
@@ -69,25 +60,18 @@ TEST(Itokawa, SlopeHistogramIsSensible) {
 TEST(Itokawa, HeatMethodMatchesExactGeodesics) {
   HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell_q32_12288f.obj");
   const mesh::TriMesh body = mesh::load_mesh(path).mesh;
-  auto t0 = std::chrono::steady_clock::now();
   GeodesicSolver solver(body);
-  const double setup = seconds_since(t0);
   double sum = 0.0, count = 0.0, worst_mean = 0.0;
   for (std::int32_t source : {17, 2000, 4321}) {
-    t0 = std::chrono::steady_clock::now();
     const Eigen::VectorXd heat = solver.distances_from(source);
-    const double heat_s = seconds_since(t0);
-    t0 = std::chrono::steady_clock::now();
     const Eigen::VectorXd exact = exact_geodesic_distances(body, source);
-    const double exact_s = seconds_since(t0);
     double s = 0.0, c = 0.0;
     for (Eigen::Index v = 0; v < exact.size(); ++v) {
       if (exact(v) < 5.0) continue;  // relative error is meaningless at the source
       s += std::abs(heat(v) - exact(v)) / exact(v);
       c += 1.0;
     }
-    std::printf("source %d: mean relative error %.3f %% (heat %.3f s after %.2f s setup, exact %.2f s)\n", source, 100.0 * s / c,
-                heat_s, setup, exact_s);
+    std::printf("source %d: mean relative error %.3f %%\n", source, 100.0 * s / c);
     worst_mean = std::max(worst_mean, s / c);
     sum += s;
     count += c;
@@ -99,10 +83,9 @@ TEST(Itokawa, HeatMethodMatchesExactGeodesics) {
 TEST(Itokawa, EigenfunctionsAreMassOrthonormal) {
   HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell64q_49152f.ply");
   const mesh::TriMesh body = mesh::load_mesh(path).mesh;
-  const auto t0 = std::chrono::steady_clock::now();
   const SpectralBasis b = laplacian_eigenfunctions(body);
-  std::printf("64 eigenpairs of %lld vertices in %.1f s; lambda_1 = %.3e, lambda_63 = %.3e 1/m^2\n",
-              static_cast<long long>(body.num_vertices()), seconds_since(t0), b.eigenvalues(1), b.eigenvalues(63));
+  std::printf("64 eigenpairs of %lld vertices; lambda_1 = %.3e, lambda_63 = %.3e 1/m^2\n", static_cast<long long>(body.num_vertices()),
+              b.eigenvalues(1), b.eigenvalues(63));
   const LaplaceBeltrami lb = cotangent_laplacian(body);
   const Eigen::MatrixXd gram = b.eigenfunctions.transpose() * lb.mass.asDiagonal() * b.eigenfunctions;
   EXPECT_LT((gram - Eigen::MatrixXd::Identity(64, 64)).cwiseAbs().maxCoeff(), 1e-8);
@@ -119,11 +102,10 @@ TEST(Itokawa, EigenfunctionsAreMassOrthonormal) {
 TEST(Itokawa, ParametrizationHasNoFlippedTriangle) {
   HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell64q_49152f.ply");
   const mesh::TriMesh body = mesh::load_mesh(path).mesh;
-  const auto t0 = std::chrono::steady_clock::now();
   const Parametrization p = parametrize(body);
-  std::printf("%s parametrization in %.1f s: seam %d edges, %d flipped, overlap %.1e; angle error mean %.2f max %.1f deg; "
+  std::printf("%s parametrization: seam %d edges, %d flipped, overlap %.1e; angle error mean %.2f max %.1f deg; "
               "sigma1/sigma2 %.3f; mean |log2 area ratio| %.3f; fill %.2f\n",
-              p.method.c_str(), seconds_since(t0), p.seam_edges, p.flipped, p.overlap, p.angle_error_mean_deg, p.angle_error_max_deg,
+              p.method.c_str(), p.seam_edges, p.flipped, p.overlap, p.angle_error_mean_deg, p.angle_error_max_deg,
               p.conformal_mean, p.area_log2_mean, p.fill);
   EXPECT_EQ(p.flipped, 0);
   EXPECT_EQ(p.overlap, 0.0);

@@ -74,17 +74,17 @@ TEST(TextureBake, ExportedGlbTexturePixelsCarryTheFieldColour) {
   const Atlas& a = atlas();
   test::TempDir dir;
   const int size = 512;
-  const raycast::ColourRange range{-50.0, 50.0};
+  const viz::ColourRange range{-50.0, 50.0};
   const Texels t = bake_field(a.mesh, a.p.corner_uv, a.field, size, size);
-  const std::string png = raycast::encode_png(colour_texels(t, raycast::Colormap::viridis, range));
+  const std::string png = viz::encode_png(colour_texels(t, viz::Colormap::viridis, range));
   mesh::save_textured_mesh(a.mesh, a.p.corner_uv, png, dir / "map.glb");
   Assimp::Importer importer;
   const aiScene* s = importer.ReadFile((dir / "map.glb").string(), aiProcess_ValidateDataStructure);
   ASSERT_NE(s, nullptr) << importer.GetErrorString();
   ASSERT_EQ(s->mNumTextures, 1u);
   const aiTexture* tex = s->mTextures[0];
-  const raycast::Image image =
-      raycast::read_png(dir.write("texture.png", std::string(reinterpret_cast<const char*>(tex->pcData), tex->mWidth)));
+  const viz::Image image =
+      viz::read_png(dir.write("texture.png", std::string(reinterpret_cast<const char*>(tex->pcData), tex->mWidth)));
   ASSERT_EQ(image.width, size);
   const aiMesh* m = s->mMeshes[0];
   ASSERT_TRUE(m->HasTextureCoords(0));
@@ -102,8 +102,8 @@ TEST(TextureBake, ExportedGlbTexturePixelsCarryTheFieldColour) {
     const Eigen::Vector3d wts = weights({x + 0.5, y + 0.5}, px);
     if (wts.minCoeff() < 0.01) continue;
     const double value = wts(0) * x_m[0] + wts(1) * x_m[1] + wts(2) * x_m[2];
-    const raycast::Rgb expected = raycast::colour_at(raycast::Colormap::viridis, range.place(value));
-    const raycast::Rgb got = image.get(x, y);
+    const viz::Rgb expected = viz::colour_at(viz::Colormap::viridis, range.place(value));
+    const viz::Rgb got = image.get(x, y);
     ASSERT_LT((got - expected).cwiseAbs().maxCoeff(), 1.5f / 255.0f) << "face " << f << " value " << value;
     ++checked;
   }

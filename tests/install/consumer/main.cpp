@@ -1,4 +1,5 @@
-// Uses the installed hopnav libraries: a generated body, its gravity, a ray and a colour map.
+// Uses the installed hopnav libraries: a generated body, its gravity, a ray and a colour map (through
+// the forwarding header hopnav/raycast/colormap.hpp, so that the moved headers keep working).
 #include <cstdio>
 
 #include "hopnav/dynamics/polyhedral_gravity.hpp"

@@ -123,6 +123,7 @@ class CachedField final : public GravityField {
  private:
   CachedField() = default;
   struct Leaf;
+  struct Builder;  // the constructor's steps (cached_field.cpp)
   [[nodiscard]] bool locate(const Eigen::Vector3d& x, std::int32_t& code, Eigen::Vector3d& local, double& size) const;
   void evaluate_hermite(std::int32_t cell, const Eigen::Vector3d& local, double size, double& u, Eigen::Vector3d& g) const;
   /// U, Ux, Uy, Uz, Uxy, Uxz, Uyz of a Hermite cell's interpolant at local t ∈ [0, 1]³.

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "hopnav/mesh/textured_export.hpp"
-#include "hopnav/raycast/colormap.hpp"
+#include "hopnav/viz/colormap.hpp"
 #include "hopnav/rl/policy_file.hpp"
 #include "hopnav/surface_features/body.hpp"
 #include "hopnav/surface_features/body_file.hpp"
@@ -40,7 +40,7 @@ struct DisplayField {
   std::string key;
   Eigen::VectorXd values;
   std::string label;
-  raycast::ColourRange range;
+  viz::ColourRange range;
 };
 
 /// The display keys: value, time, action, psi, speed (need a policy), slope, geopotential,

@@ -4,7 +4,7 @@
 #include <Eigen/Core>
 
 #include "hopnav/mesh/tri_mesh.hpp"
-#include "hopnav/raycast/colormap.hpp"
+#include "hopnav/viz/colormap.hpp"
 
 namespace hopnav::surface_features {
 
@@ -20,7 +20,7 @@ Texels bake_field(const mesh::TriMesh& mesh, const Eigen::MatrixX2d& corner_uv, 
                   int height, int padding_px = 4);
 
 /// Colour-maps the texels over `range`; NaN texels get `empty`.
-raycast::Image colour_texels(const Texels& texels, raycast::Colormap map, const raycast::ColourRange& range,
-                             const raycast::Rgb& empty = raycast::Rgb(0.5f, 0.5f, 0.5f));
+viz::Image colour_texels(const Texels& texels, viz::Colormap map, const viz::ColourRange& range,
+                             const viz::Rgb& empty = viz::Rgb(0.5f, 0.5f, 0.5f));
 
 }  // namespace hopnav::surface_features

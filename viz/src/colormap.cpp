@@ -1,11 +1,11 @@
-#include "hopnav/raycast/colormap.hpp"
+#include "hopnav/viz/colormap.hpp"
 
 #include <algorithm>
 #include <cmath>
 
 #include <fmt/format.h>
 
-namespace hopnav::raycast {
+namespace hopnav::viz {
 
 std::optional<Colormap> parse_colormap(const std::string& name) {
   if (name == "viridis") return Colormap::viridis;
@@ -72,4 +72,4 @@ void draw_colour_bar(Image& image, int x, int y, int w, int h, Colormap map, con
   draw_text(image, x + w / 2 - size.x() / 2, y - size.y() - 6 * scale, label, ink, scale);
 }
 
-}  // namespace hopnav::raycast
+}  // namespace hopnav::viz

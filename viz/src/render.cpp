@@ -1,4 +1,4 @@
-#include "hopnav/raycast/render.hpp"
+#include "hopnav/viz/render.hpp"
 
 #include <tbb/parallel_for.h>
 
@@ -9,7 +9,7 @@
 
 #include "hopnav/core/error.hpp"
 
-namespace hopnav::raycast {
+namespace hopnav::viz {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
@@ -67,7 +67,7 @@ bool named_view(const std::string& name, double& azimuth_deg, double& elevation_
   return false;
 }
 
-Frame render(const Scene& scene, const Camera& camera, const Eigen::MatrixX3f& vertex_colour, const std::vector<SurfaceRing>& rings,
+Frame render(const raycast::Scene& scene, const Camera& camera, const Eigen::MatrixX3f& vertex_colour, const std::vector<SurfaceRing>& rings,
              const RenderOptions& options) {
   const mesh::TriMesh& m = scene.mesh();
   if (options.width <= 0 || options.height <= 0 || options.width > 16384 || options.height > 16384) {
@@ -168,4 +168,4 @@ void draw_polyline(Frame& frame, const Eigen::Matrix<double, Eigen::Dynamic, 3, 
   }
 }
 
-}  // namespace hopnav::raycast
+}  // namespace hopnav::viz

@@ -4,12 +4,13 @@
 
 #include "hopnav/core/error.hpp"
 #include "hopnav/mesh/generate.hpp"
-#include "hopnav/raycast/colormap.hpp"
-#include "hopnav/raycast/render.hpp"
+#include "hopnav/viz/colormap.hpp"
+#include "hopnav/viz/render.hpp"
 #include "test_support.hpp"
 
 using namespace hopnav;
 using namespace hopnav::raycast;
+using namespace hopnav::viz;
 
 namespace {
 

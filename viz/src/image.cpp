@@ -1,4 +1,4 @@
-#include "hopnav/raycast/image.hpp"
+#include "hopnav/viz/image.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -18,7 +18,7 @@
 #include <stb_image.h>
 #include <stb_easy_font.h>
 
-namespace hopnav::raycast {
+namespace hopnav::viz {
 
 namespace {
 std::size_t checked_bytes(int w, int h) {
@@ -153,4 +153,4 @@ void draw_text(Image& image, int x, int y, const std::string& text, const Rgb& c
   }
 }
 
-}  // namespace hopnav::raycast
+}  // namespace hopnav::viz
