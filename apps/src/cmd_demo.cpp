@@ -157,8 +157,7 @@ Command add_demo(CLI::App& root) {
             if (!a->shape.empty()) pre.insert(pre.end(), {"--units", a->units.text});
             stage(pre, path("body.h5"));
             // 2. Scenarios placed by rule, written as a scenario file a user can edit.
-            const surface_features::BodyFile body = surface_features::load_body_file(path("body.h5"));
-            std::vector<rl::Scenario> scenarios = rl::place_scenarios(body.data);
+            std::vector<rl::Scenario> scenarios = rl::place_scenarios(*surface_features::Body::open(path("body.h5"), {.cached_field = false}));
             for (rl::Scenario& s : scenarios) {
               s.features = a->quick ? "geodesic-sites+geodesic-bearing"
                                     : s.name == "uphill" ? "geodesic-sites+geodesic-bearing+laplacian:63+slope+geopotential"

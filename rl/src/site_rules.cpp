@@ -64,7 +64,8 @@ Scenario base_scenario(const std::string& name, const std::string& description) 
 
 }  // namespace
 
-std::vector<Scenario> place_scenarios(const surface_features::SurfaceData& data, const SiteRuleOptions& o) {
+std::vector<Scenario> place_scenarios(const surface_features::Body& body, const SiteRuleOptions& o) {
+  const surface_features::SurfaceData& data = body.data();
   const Points3& v = data.mesh.vertices;
   const Eigen::Index n = v.rows();
   if (n == 0 || data.slope.slope_deg.size() != n || data.slope.geopotential.size() != n) {
@@ -107,7 +108,7 @@ std::vector<Scenario> place_scenarios(const surface_features::SurfaceData& data,
   const Eigen::Vector3d B = v.row(b).transpose();
   const double r_goal = o.goal_radius_fraction * R;
   // C: on the surface 55 % of the way from D to B.
-  const raycast::Scene scene(data.mesh);
+  const raycast::Scene& scene = *body.scene();
   const Eigen::Vector3d C = scene.closest_point(D + 0.55 * (B - D))->point;
   const double r_hazard =
       std::min({o.hazard_radius_fraction * R, (C - B).norm() - r_goal - 0.05 * R, (C - D).norm() - 0.05 * R});

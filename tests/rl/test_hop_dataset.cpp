@@ -5,6 +5,7 @@
 #include "hopnav/core/error.hpp"
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/rl/hop_dataset.hpp"
+#include "hopnav/surface_features/body.hpp"
 #include "test_support.hpp"
 
 using namespace hopnav;
@@ -12,11 +13,14 @@ using namespace hopnav::rl;
 
 namespace {
 
+/// The q8 Itokawa as a Body (1900 kg/m³, 12.1324 h about +z) and its simulator.
 struct Q8Body {
-  mesh::TriMesh mesh;
-  std::unique_ptr<dynamics::PolyhedralGravity> field;
-  surface_features::SurfaceData data;
-  std::unique_ptr<dynamics::HopSimulator> sim;
+  Q8Body(std::shared_ptr<const surface_features::Body> opened, const dynamics::HopOptions& hop)
+      : body(std::move(opened)), mesh(body->mesh()), data(body->data()), sim(body->simulator(hop)), grid(default_action_grid(data)) {}
+  std::shared_ptr<const surface_features::Body> body;
+  const mesh::TriMesh& mesh;
+  const surface_features::SurfaceData& data;
+  std::shared_ptr<const dynamics::HopSimulator> sim;
   ActionGrid grid;
 };
 
@@ -24,19 +28,19 @@ const Q8Body* q8() {
   static std::unique_ptr<Q8Body> s = []() -> std::unique_ptr<Q8Body> {
     const auto path = hopnav::test::shapes_dir() / "itokawa_gaskell_q8_768f.obj";
     if (!std::filesystem::exists(path)) return nullptr;
-    auto b = std::make_unique<Q8Body>();
-    b->mesh = mesh::load_mesh(path).mesh;
-    b->field = std::make_unique<dynamics::PolyhedralGravity>(b->mesh, 1900.0);
-    const auto spin = dynamics::Rotation::from_period(12.1324 * 3600.0);
+    const mesh::TriMesh m = mesh::load_mesh(path).mesh;
+    surface_features::BodyParameters p;
+    p.density_kg_m3 = 1900.0;
+    p.G = dynamics::kGravitationalConstant;
+    p.period_s = 12.1324 * 3600.0;
+    const dynamics::PolyhedralGravity field(m, p.density_kg_m3, p.G);
     surface_features::SurfaceDataOptions o;
     o.spectral.count = 4;
     o.parametrize = false;
-    b->data = surface_features::compute_surface_data(b->mesh, *b->field, spin, o);
+    auto body = surface_features::Body::create(p, surface_features::compute_surface_data(m, field, dynamics::Rotation::from_period(p.period_s), o));
     dynamics::HopOptions hop;
     hop.max_time_s = 3600.0;  // keeps the test short: long bound orbits time out
-    b->sim = std::make_unique<dynamics::HopSimulator>(b->mesh, *b->field, spin, hop);
-    b->grid = default_action_grid(b->data);
-    return b;
+    return std::make_unique<Q8Body>(std::move(body), hop);
   }();
   return s.get();
 }

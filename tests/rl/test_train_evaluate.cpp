@@ -9,6 +9,7 @@
 #include "hopnav/raycast/scene.hpp"
 #include "hopnav/rl/evaluate.hpp"
 #include "hopnav/rl/policy_file.hpp"
+#include "hopnav/surface_features/body.hpp"
 #include "test_support.hpp"
 
 using namespace hopnav;
@@ -16,9 +17,13 @@ using namespace hopnav::rl;
 
 TEST(Evaluation, EpisodesAreIdenticalForOneAndTwoThreads) {
   HOPNAV_SHAPE_OR_SKIP(path, "itokawa_gaskell_q8_768f.obj");
-  const mesh::TriMesh m = mesh::load_mesh(path).mesh;
-  const dynamics::PolyhedralGravity field(m, 1900.0);
-  const auto spin = dynamics::Rotation::from_period(12.1324 * 3600.0);
+  surface_features::BodyParameters physics;
+  physics.density_kg_m3 = 1900.0;
+  physics.G = dynamics::kGravitationalConstant;
+  physics.period_s = 12.1324 * 3600.0;  // about +z
+  surface_features::SurfaceData data;
+  data.mesh = mesh::load_mesh(path).mesh;
+  const auto body = surface_features::Body::create(physics, std::move(data));
   dynamics::HopOptions hop;
   hop.max_time_s = 3600.0;
   Scenario s;
@@ -32,12 +37,11 @@ TEST(Evaluation, EpisodesAreIdenticalForOneAndTwoThreads) {
   EvaluationOptions o;
   o.runs = 12;
   o.seed = 99;
-  auto run = [&](int threads, const Policy& p) {
+  auto run = [&](int threads, const Policy& policy) {
     const tbb::global_control c(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
-    const dynamics::HopSimulator sim(m, field, spin, hop);
-    return run_episodes(sim, s, p, o);
+    return run_episodes(*body->simulator(hop), s, policy, o);
   };
-  const auto sim = std::make_shared<const dynamics::HopSimulator>(m, field, spin, hop);
+  const auto sim = body->simulator(hop);
   const RandomPolicy random(grid);
   HeuristicOptions h;
   h.v_max_m_s = grid.v_max_m_s;

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "hopnav/surface_features/body.hpp"
 #include "hopnav/rl/scenario.hpp"
 #include "hopnav/surface_features/surface_data.hpp"
 
@@ -28,7 +29,7 @@ struct SiteRuleOptions {
 ///    smoothed slope below 20°.
 /// Vertices are in metres (body frame). Throws InputError (source "sites") when the body has no
 /// flat ground or no pair of flat vertices at the traverse distance.
-std::vector<Scenario> place_scenarios(const surface_features::SurfaceData& data, const SiteRuleOptions& options = {});
+std::vector<Scenario> place_scenarios(const surface_features::Body& body, const SiteRuleOptions& options = {});
 
 /// A scenario file (the format load_scenario reads) holding `scenarios`, all with the settings
 /// of the first; `shape` names the shape model's file (empty: any body) and `comment` heads it.
