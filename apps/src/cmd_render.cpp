@@ -1,6 +1,5 @@
 // hopnav render BODY: ray-traced pictures of fields, policies, sites and hops, and the reference
 // work's figures (--figure convergence | hops | sites).
-#include <tbb/parallel_for.h>
 
 #include <fmt/format.h>
 
@@ -174,8 +173,7 @@ Command add_render(CLI::App& root) {
                   psi = policy->grid.psi_deg(best(0));
                   speed = policy->grid.speed_m_s(best(0));
                 }
-                std::vector<dynamics::HopResult> results(static_cast<std::size_t>(a->runs));
-                tbb::parallel_for(std::size_t{0}, results.size(), [&](std::size_t k) { results[k] = sim->hop(start, psi, speed, a->seed, k); });
+                const std::vector<dynamics::HopResult> results = dynamics::hop_many(*sim, start, psi, speed, a->seed, static_cast<std::size_t>(a->runs));
                 for (const auto& r : results) paths.push_back(r.path.rightCols<3>());
                 if (!camera_given) rl::view_toward(start.surface, centre, view.azimuth_deg, view.elevation_deg);
                 title = fmt::format("{} hops, psi {:.0f} deg, {:.1f} cm/s", a->runs, psi, 100.0 * speed);

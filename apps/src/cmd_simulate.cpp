@@ -1,5 +1,4 @@
 // hopnav simulate SHAPE: N noisy hops from one resting point (the reference work's Fig. 4).
-#include <tbb/parallel_for.h>
 
 #include <cstdio>
 #include <string>
@@ -9,6 +8,7 @@
 
 #include "cli.hpp"
 #include "hopnav/dynamics/cached_field.hpp"
+#include "hopnav/surface_features/body.hpp"
 #include "hopnav/dynamics/hop.hpp"
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
 #include "hopnav/core/error.hpp"
@@ -119,40 +119,38 @@ Command add_simulate(CLI::App& root) {
             const Eigen::VectorXd action = parse_numbers(a->hop, 2, "--hop");
             if (!(action(1) >= 0.0)) throw InputError("--hop", "speed must be non-negative");
             status("--from in metres (body frame); --hop heading in degrees, speed in m/s; --period-hours in hours");
-            const mesh::TriMesh body = load_body(a->shape, a->units);
-            // One scene of the shape for the check below, the cached field and the simulator.
-            const auto scene = std::make_shared<const raycast::Scene>(body);
+            surface_features::BodyParameters physics;
+            physics.density_kg_m3 = a->density;
+            physics.G = a->G;
+            physics.period_s = a->period_hours * 3600.0;  // about +z
+            std::shared_ptr<const surface_features::Body> body = surface_features::Body::from_shape(load_body(a->shape, a->units), physics);
             {
               // Checked before any long set-up.
-              const double size = (body.vertices.colwise().maxCoeff() - body.vertices.colwise().minCoeff()).norm();
-              const double gap = scene->closest_point(from)->distance;
+              const mesh::TriMesh& m = body->mesh();
+              const double size = (m.vertices.colwise().maxCoeff() - m.vertices.colwise().minCoeff()).norm();
+              const double gap = body->scene()->closest_point(from)->distance;
               if (gap > 0.05 * size) {
                 throw InputError("--from", "the point is " + fmt::format("{:.3g}", gap) + " m from the surface (more than 5% of the body's size)");
               }
             }
-            const dynamics::PolyhedralGravity exact(body, a->density, a->G);
-            std::unique_ptr<dynamics::CachedField> cached;
             if (a->field == "cached") {
               status("building the cached field ...");
               dynamics::CachedFieldOptions co;
               co.outer_radius_m = -1.0;  // tables out to the escape radius
-              cached = std::make_unique<dynamics::CachedField>(exact, co, nullptr, scene.get());
-              status("cached field built in " + fmt::format("{:.1f}", cached->stats().build_seconds) + " s");
+              body = body->with_cached_field(co);
+              status("cached field built in " + fmt::format("{:.1f}", body->cached_field()->stats().build_seconds) + " s");
             }
-            const dynamics::GravityField& field = cached ? static_cast<const dynamics::GravityField&>(*cached) : exact;
             dynamics::HopOptions options;
             options.elevation_deg = a->elevation_deg;
             options.max_time_s = a->max_hours * 3600.0;
             options.record_path = !a->out.empty();
-            const dynamics::HopSimulator sim(scene, field, dynamics::Rotation::from_period(a->period_hours * 3600.0), options);
-            const double snap = sim.scene().closest_point(from)->distance;
-            const dynamics::RestPoint start = sim.rest_point_near(from);
+            const auto sim = body->simulator(options);
+            const double snap = body->scene()->closest_point(from)->distance;
+            const dynamics::RestPoint start = sim->rest_point_near(from);
             status("start snapped " + fmt::format("{:.3g}", std::abs(snap)) + " m onto facet " + std::to_string(start.facet) + " at " +
                    fmt::format("{:.3f}", start.surface(0)) + "," + fmt::format("{:.3f}", start.surface(1)) + "," + fmt::format("{:.3f}", start.surface(2)) + " m");
-            std::vector<dynamics::HopResult> results(static_cast<std::size_t>(a->runs));
-            tbb::parallel_for(std::size_t{0}, results.size(), [&](std::size_t k) {
-              results[k] = sim.hop(start, action(0), action(1), a->seed, k);
-            });
+            const std::vector<dynamics::HopResult> results =
+                dynamics::hop_many(*sim, start, action(0), action(1), a->seed, static_cast<std::size_t>(a->runs));
             int counts[3] = {0, 0, 0};
             double time = 0.0;
             for (const auto& r : results) {

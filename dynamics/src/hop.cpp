@@ -6,6 +6,8 @@
 #include <limits>
 #include <optional>
 
+#include <oneapi/tbb/parallel_for.h>
+
 #include "hopnav/dynamics/equations_of_motion.hpp"
 #include "hopnav/core/error.hpp"
 #include "hopnav/mesh/mass_properties.hpp"
@@ -126,6 +128,13 @@ RestPoint HopSimulator::rest_point_near(const Eigen::Vector3d& p) const {
   r.normal = (n.norm() > 0.0 && n.normalized().dot(facet_normal) > 0.3) ? Eigen::Vector3d(n.normalized()) : facet_normal;
   r.position = r.surface + options_.launch_height_m * facet_normal;
   return r;
+}
+
+std::vector<HopResult> hop_many(const HopSimulator& sim, const RestPoint& start, double psi_deg, double speed_m_s, std::uint64_t seed,
+                                std::size_t runs) {
+  std::vector<HopResult> results(runs);
+  tbb::parallel_for(std::size_t{0}, runs, [&](std::size_t k) { results[k] = sim.hop(start, psi_deg, speed_m_s, seed, k); });
+  return results;
 }
 
 LaunchFrame launch_frame(const Eigen::Vector3d& normal, const Eigen::Vector3d& reference) {

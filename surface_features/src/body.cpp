@@ -13,14 +13,14 @@ namespace hopnav::surface_features {
 std::shared_ptr<const Body> Body::open(const std::filesystem::path& path, const BodyOpenOptions& options) {
   BodyFile file = load_body_file(path);
   const BodyParameters& p = file.parameters;
-  auto exact = std::make_unique<const dynamics::PolyhedralGravity>(file.gravity_mesh(), p.density_kg_m3, p.G);
+  auto exact = std::make_shared<const dynamics::PolyhedralGravity>(file.gravity_mesh(), p.density_kg_m3, p.G);
   auto body = std::const_pointer_cast<Body>(create(std::move(file), std::move(exact)));
   body->path_ = path;
   body->use_cached_ = options.cached_field;
   return body;
 }
 
-std::shared_ptr<const Body> Body::create(BodyFile file, std::unique_ptr<const dynamics::PolyhedralGravity> exact,
+std::shared_ptr<const Body> Body::create(BodyFile file, std::shared_ptr<const dynamics::PolyhedralGravity> exact,
                                          std::unique_ptr<const dynamics::CachedField> cached,
                                          std::shared_ptr<const raycast::Scene> scene) {
   if (!exact) throw Error("Body::create: an exact gravity model is required");
@@ -37,8 +37,23 @@ std::shared_ptr<const Body> Body::create(const BodyParameters& parameters, Surfa
   BodyFile file;
   file.parameters = parameters;
   file.data = std::move(data);
-  auto exact = std::make_unique<const dynamics::PolyhedralGravity>(file.data.mesh, parameters.density_kg_m3, parameters.G);
+  auto exact = std::make_shared<const dynamics::PolyhedralGravity>(file.data.mesh, parameters.density_kg_m3, parameters.G);
   return create(std::move(file), std::move(exact));
+}
+
+std::shared_ptr<const Body> Body::from_shape(mesh::TriMesh shape, const BodyParameters& parameters) {
+  SurfaceData data;
+  data.mesh = std::move(shape);
+  return create(parameters, std::move(data));
+}
+
+std::shared_ptr<const Body> Body::with_cached_field(const dynamics::CachedFieldOptions& options) const {
+  if (file_.gravity) throw Error("Body::with_cached_field: a body with a separate gravity mesh gets its cached field from preprocess");
+  const std::shared_ptr<const raycast::Scene> shared = scene();
+  auto cached = std::make_unique<const dynamics::CachedField>(*exact_, options, nullptr, shared.get());
+  auto body = std::const_pointer_cast<Body>(create(file_, exact_, std::move(cached), shared));
+  body->path_ = path_;
+  return body;
 }
 
 struct Body::Geodesics {

@@ -156,6 +156,11 @@ class HopSimulator {
   double escape_radius_ = 0.0;
 };
 
+/// `runs` noisy hops from `start` with the same command (heading ψ [deg], speed [m/s]), hop k from
+/// the stream (seed, k), in parallel: the same results for any thread count.
+std::vector<HopResult> hop_many(const HopSimulator& sim, const RestPoint& start, double psi_deg, double speed_m_s, std::uint64_t seed,
+                                std::size_t runs);
+
 /// Area-weighted vertex normals averaged over faces within `radius_m` of each vertex (unit).
 Points3 smoothed_vertex_normals(const mesh::TriMesh& mesh, const raycast::Scene& scene, double radius_m);
 

@@ -13,6 +13,7 @@
 #include <mutex>
 #include <string>
 
+#include "hopnav/dynamics/cached_field.hpp"
 #include "hopnav/dynamics/hop.hpp"
 #include "hopnav/surface_features/body_file.hpp"
 
@@ -46,11 +47,17 @@ class Body : public std::enable_shared_from_this<Body> {
   static std::shared_ptr<const Body> open(const std::filesystem::path& path, const BodyOpenOptions& options = {});
   /// A body made in memory (tests, benchmarks, preprocessing): `file` as load_body_file would
   /// return it, and its cached field's owner when it has one (built against `*exact`).
-  static std::shared_ptr<const Body> create(BodyFile file, std::unique_ptr<const dynamics::PolyhedralGravity> exact,
+  static std::shared_ptr<const Body> create(BodyFile file, std::shared_ptr<const dynamics::PolyhedralGravity> exact,
                                             std::unique_ptr<const dynamics::CachedField> cached = nullptr,
                                             std::shared_ptr<const raycast::Scene> scene = nullptr);
   /// The same from the parameters and surface data alone (the exact model is built here).
   static std::shared_ptr<const Body> create(const BodyParameters& parameters, SurfaceData data);
+  /// A body from a shape alone (`hopnav simulate`): `shape` [m, body frame] is both the contact
+  /// and the gravity mesh; no surface fields beyond the mesh.
+  static std::shared_ptr<const Body> from_shape(mesh::TriMesh shape, const BodyParameters& parameters);
+  /// This body with a cached field built for it (tables out to `options`; sharing this body's
+  /// exact model and scene).
+  [[nodiscard]] std::shared_ptr<const Body> with_cached_field(const dynamics::CachedFieldOptions& options) const;
 
   ~Body();
   Body(const Body&) = delete;
@@ -95,7 +102,7 @@ class Body : public std::enable_shared_from_this<Body> {
   Body() = default;
   std::filesystem::path path_;
   BodyFile file_;
-  std::unique_ptr<const dynamics::PolyhedralGravity> exact_;
+  std::shared_ptr<const dynamics::PolyhedralGravity> exact_;
   bool use_cached_ = false;  // load the file's cached field on first use
   mutable std::unique_ptr<const dynamics::CachedField> cached_;
   mutable std::once_flag cached_once_;
