@@ -1,4 +1,5 @@
 add_executable(surface_features_tests
+  test_body.cpp
   test_body_file.cpp
   test_feature_map.cpp
   test_sphere.cpp
