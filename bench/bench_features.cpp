@@ -1,6 +1,6 @@
 // Surface-feature benchmark: the preprocessing stages of surface_features and feature-map
-// evaluation, the timings the unit tests used to print. Figures come from
-//   build/bin/bench_features --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
+// evaluation, the timings the unit tests used to print. The table in docs/performance.md comes from
+//   build/bin/bench_features   (one run; add --benchmark_repetitions=3 for medians)
 // Stages on the full-resolution Itokawa (Gaskell 64q, 49,152 faces, 1900 kg/m^3, 12.1324 h);
 // feature maps on the q32 model (12,288 faces), 500,000 surface states. Without the shape data
 // the benchmarks skip, saying why.
@@ -100,7 +100,10 @@ void BM_HeatMethodOneSource(benchmark::State& state) {
   HOPNAV_MESH_OR_SKIP(m);
   GeodesicSolver solver(*m);
   std::int32_t source = 17;
-  for (auto _ : state) benchmark::DoNotOptimize(solver.distances_from(source++).data());
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(solver.distances_from(source).data());
+    source = static_cast<std::int32_t>((source + 1) % m->num_vertices());
+  }
 }
 BENCHMARK(BM_HeatMethodOneSource)->Unit(benchmark::kMillisecond);
 

@@ -124,11 +124,11 @@ Command add_simulate(CLI::App& root) {
             physics.G = a->G;
             physics.period_s = a->period_hours * 3600.0;  // about +z
             std::shared_ptr<const surface_features::Body> body = surface_features::Body::from_shape(load_body(a->shape, a->units), physics);
+            // Checked before any long set-up.
+            const double gap = body->scene()->closest_point(from)->distance;
             {
-              // Checked before any long set-up.
               const mesh::TriMesh& m = body->mesh();
               const double size = (m.vertices.colwise().maxCoeff() - m.vertices.colwise().minCoeff()).norm();
-              const double gap = body->scene()->closest_point(from)->distance;
               if (gap > 0.05 * size) {
                 throw InputError("--from", "the point is " + fmt::format("{:.3g}", gap) + " m from the surface (more than 5% of the body's size)");
               }
@@ -145,9 +145,8 @@ Command add_simulate(CLI::App& root) {
             options.max_time_s = a->max_hours * 3600.0;
             options.record_path = !a->out.empty();
             const auto sim = body->simulator(options);
-            const double snap = body->scene()->closest_point(from)->distance;
             const dynamics::RestPoint start = sim->rest_point_near(from);
-            status("start snapped " + fmt::format("{:.3g}", std::abs(snap)) + " m onto facet " + std::to_string(start.facet) + " at " +
+            status("start snapped " + fmt::format("{:.3g}", std::abs(gap)) + " m onto facet " + std::to_string(start.facet) + " at " +
                    fmt::format("{:.3f}", start.surface(0)) + "," + fmt::format("{:.3f}", start.surface(1)) + "," + fmt::format("{:.3f}", start.surface(2)) + " m");
             const std::vector<dynamics::HopResult> results =
                 dynamics::hop_many(*sim, start, action(0), action(1), a->seed, static_cast<std::size_t>(a->runs));

@@ -80,7 +80,7 @@ struct CachedField::Builder {
   bool separate = false;      // the gravity mesh is not the contact surface
   std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now(), fit_start;
   // The layout.
-  double altitude = 0.0, surface_cell = 0.0, reach = 0.0, outer = 0.0, near_cap = 0.0, max_cell = 0.0;
+  double altitude = 0.0, surface_cell = 0.0, reach = 0.0, outer = 0.0, near_cap = 0.0;
   Eigen::Vector3d com = Eigen::Vector3d::Zero();
   int hermite_depth = 0, L = 0;
   // The contact surface's scene (the caller's, or one built here) and the gravity mesh's, when separate.
@@ -111,7 +111,9 @@ struct CachedField::Builder {
   void layout(const raycast::Scene* surface_scene) {
     // The flight region, inside tests and fit samples follow the contact surface; the values come
     // from `exact`, whose own (gravity) mesh may be a simplified copy of it.
-    separate = &body != &exact.mesh() && mesh::mesh_digest(body) != mesh::mesh_digest(exact.mesh());
+    cf.digest_ = mesh::mesh_digest(exact.mesh());
+    const std::string surface_digest = &body == &exact.mesh() ? cf.digest_ : mesh::mesh_digest(body);
+    separate = surface_digest != cf.digest_;
     const double r_eq = std::cbrt(3.0 * exact.volume() / (4.0 * std::numbers::pi));
     altitude = options.altitude_m >= 0.0 ? options.altitude_m : r_eq;
     surface_cell = options.surface_cell_m > 0.0 ? options.surface_cell_m : r_eq / 40.0;
@@ -121,7 +123,7 @@ struct CachedField::Builder {
     if (!(options.far_ratio > 0.0)) throw InputError("cached field", "far ratio must be positive");
     near_cap = options.max_cell_m > 0.0 ? options.max_cell_m : r_eq / 10.0;
     // The largest cell sits at the outer edge of the tables.
-    max_cell = std::max({surface_cell, near_cap, options.far_ratio * std::max(outer, reach + altitude)});
+    const double max_cell = std::max({surface_cell, near_cap, options.far_ratio * std::max(outer, reach + altitude)});
     if (!(options.grading > 0.0)) throw InputError("cached field", "grading must be positive");
     if (options.fit_degree < 2 || options.fit_degree > 8) throw InputError("cached field", "fit degree must be in 2..8");
     if (options.fit_levels < 0 || options.fit_levels > 4) throw InputError("cached field", "fit levels must be in 0..4");
@@ -140,8 +142,7 @@ struct CachedField::Builder {
     cf.stats_.altitude_m = altitude;
     cf.stats_.outer_radius_m = outer;
     cf.stats_.kernel = PolyhedralGravity::kernel_name();
-    cf.digest_ = mesh::mesh_digest(exact.mesh());
-    if (separate) cf.surface_digest_ = mesh::mesh_digest(body);
+    if (separate) cf.surface_digest_ = surface_digest;
 
     const mesh::Box3 box = mesh::bounding_box(body.vertices);
     const Eigen::Vector3d lo_corner = box.min.cwiseMin(com - Eigen::Vector3d::Constant(outer));
@@ -153,7 +154,7 @@ struct CachedField::Builder {
     if (lattice_max >= (std::int64_t{1} << 21)) throw InputError("cached field", "too many cells: raise surface_cell_m");
     L = cf.depth_;
 
-    if (surface_scene && surface_scene->mesh().num_faces() != body.num_faces()) throw Error("CachedField: the scene is not of the surface");
+    if (surface_scene && mesh::mesh_digest(surface_scene->mesh()) != surface_digest) throw Error("CachedField: the scene is not of the surface");
     contact = surface_scene ? surface_scene : &own_scene.emplace(body);
     if (separate) gravity_scene.emplace(exact.mesh());  // the gravity mesh's faces, for the fitted cells
   }

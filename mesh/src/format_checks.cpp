@@ -705,7 +705,7 @@ bool is_assimp_format(const std::string& ext) {
 
 const char* assimp_format_list() { return "obj, ply, stl, off, gltf, glb"; }
 
-void check_before_assimp(const std::string& ext, std::string_view bytes, const std::string& path) {
+bool check_before_assimp(const std::string& ext, std::string_view bytes, const std::string& path) {
   if (ext == "obj" || ext == "off") check_plain_text(bytes, path, ext);
   if (ext == "ply") {
     const PlyHeader header = parse_ply_header(bytes, path);
@@ -713,6 +713,8 @@ void check_before_assimp(const std::string& ext, std::string_view bytes, const s
       throw InputError(path, "declares points but no faces: a point cloud (reconstruct a surface with `hopnav convert`)");
     }
     check_ply_mesh(bytes, header, path);
+    const bool binary = header.encoding != PlyHeader::Encoding::ascii && header.body_offset < bytes.size();
+    return !(binary && (bytes[header.body_offset] == '\n' || bytes[header.body_offset] == '\r'));
   } else if (ext == "stl") {
     check_stl(bytes, path);
   } else if (ext == "off") {
@@ -724,14 +726,7 @@ void check_before_assimp(const std::string& ext, std::string_view bytes, const s
   } else {
     throw InputError(path, "'." + ext + "' is not a format hopnav reads through assimp (" + assimp_format_list() + ")");
   }
-}
-
-bool assimp_misreads(const std::string& ext, std::string_view bytes, const std::string& path) {
-  if (ext != "ply") return false;
-  const PlyHeader header = parse_ply_header(bytes, path);
-  if (header.encoding == PlyHeader::Encoding::ascii || header.body_offset >= bytes.size()) return false;
-  const char first = bytes[header.body_offset];
-  return first == '\n' || first == '\r';
+  return true;
 }
 
 }  // namespace hopnav::mesh::detail

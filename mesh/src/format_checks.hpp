@@ -21,11 +21,9 @@ const char* assimp_format_list();
 /// indices, OBJ keywords and indices, glTF container, JSON, buffer/view/accessor bounds, node
 /// graph and side files. Also bounds the memory the import would take by the input memory limit.
 /// `path` is the file (for glTF side files); `bytes` its content. Throws InputError naming it.
-void check_before_assimp(const std::string& ext, std::string_view bytes, const std::string& path);
-
-/// True for a file assimp 5.2 is known to misread although it passed check_before_assimp: a
-/// binary PLY whose first body byte is 0x0a or 0x0d (assimp skips it as a line end and reads
-/// every value shifted — or aborts; its issue #5341). Such files go to PCL's PLY reader instead.
-bool assimp_misreads(const std::string& ext, std::string_view bytes, const std::string& path);
+/// Returns false for a valid file assimp 5.2 is known to misread: a binary PLY whose first body
+/// byte is 0x0a or 0x0d (assimp skips it as a line end and reads every value shifted — or aborts;
+/// its issue #5341). Such files go to PCL's PLY reader instead.
+[[nodiscard]] bool check_before_assimp(const std::string& ext, std::string_view bytes, const std::string& path);
 
 }  // namespace hopnav::mesh::detail

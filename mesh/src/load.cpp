@@ -4,6 +4,7 @@
 #include <cctype>
 #include <cstring>
 #include <cmath>
+#include <optional>
 #include <sstream>
 
 #include "assimp_io.hpp"
@@ -100,33 +101,40 @@ bool looks_binary(std::string_view text) {
 TriMesh read_assimp_format(const fs::path& path, const std::string& ext, const std::string& text, ParseNotes& notes,
                            std::string& format) {
   const std::string name = path.string();
-  detail::check_before_assimp(ext, text, name);
+  const bool assimp_reads_it = detail::check_before_assimp(ext, text, name);
   std::string upper = ext;
   for (char& c : upper) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
   bool points_only = false;
   TriMesh mesh;
   format = ext + " (assimp)";
-  try {
-    if (detail::assimp_misreads(ext, text, name)) throw InputError(name, "binary data starting with a line-end byte (assimp issue #5341)");
-    const std::string reply = detail::run_isolated(name, text.size(), "assimp's " + upper + " importer", [&] {
-      std::vector<std::string> child_notes;
-      bool child_points = false;
-      const TriMesh m = detail::read_with_assimp(path, ext, child_notes, child_points);
-      return detail::pack_mesh(m, child_notes, child_points);
-    });
-    mesh = detail::unpack_mesh(reply, notes, points_only);
-  } catch (const InputError& e) {
-    // assimp's PLY reader has data-dependent bugs (a first byte 0x0a after the header, above);
-    // PCL reads PLY polygon meshes independently.
-    if (ext != "ply") throw;
+  // Why assimp did not read it, when PCL's PLY reader (independent of assimp's data-dependent
+  // PLY bugs) is to try instead.
+  std::optional<std::string> assimp_problem;
+  if (!assimp_reads_it) assimp_problem = "binary data starting with a line-end byte (assimp issue #5341)";
+  if (assimp_reads_it) {
+    try {
+      const std::string reply = detail::run_isolated(name, text.size(), "assimp's " + upper + " importer", [&] {
+        std::vector<std::string> child_notes;
+        bool child_points = false;
+        const TriMesh m = detail::read_with_assimp(path, ext, child_notes, child_points);
+        return detail::pack_mesh(m, child_notes, child_points);
+      });
+      mesh = detail::unpack_mesh(reply, notes, points_only);
+    } catch (const InputError& e) {
+      if (ext != "ply") throw;
+      assimp_problem = e.problem();
+    }
+  }
+  if (assimp_problem) {
     const std::string reply = detail::run_isolated(name, text.size(), "PCL's PLY reader", [&] {
       auto read = read_ply_with_pcl(path);
-      if (!read) throw InputError(name, e.problem());
+      if (!read) throw InputError(name, *assimp_problem);
       return detail::pack_mesh(*read, {}, false);
     });
     bool unused = false;
     mesh = detail::unpack_mesh(reply, notes, unused);
-    notes.push_back(std::string("read with PCL's PLY reader (assimp: ") + e.problem() + ")");
+    notes.push_back(std::string(assimp_reads_it ? "read with PCL's PLY reader (assimp: " : "read with PCL's PLY reader (not assimp: ") +
+                    *assimp_problem + ")");
     format = "ply (pcl)";
   }
   if (points_only) {

@@ -74,15 +74,28 @@ Trained train_one(const std::string& spec, const std::shared_ptr<const surface_f
   return out;
 }
 
-/// train_policy after its checks (the samples match the body; the scenario was written for it).
-PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& body, const HopSamples& samples, const SampleFileInfo& info,
-                         const Scenario& scenario, const TrainOptions& options, const TrainProgress& progress) {
-  std::vector<std::string> candidates = options.feature_specs;
+/// What can be checked before the samples are read: they (`source`) were made on the body, with
+/// its physics and the scenario's action grid.
+void check_samples_for(const surface_features::Body& body, const SampleFileInfo& info, const Scenario& scenario, const std::string& source) {
+  const std::string where = body.path().empty() ? std::string("this body") : body.path().string();
+  if (info.body_digest != mesh::mesh_digest(body.mesh())) {
+    throw InputError(source, "was simulated on another body than " + where + " (mesh digests differ)");
+  }
+  const std::string physics = surface_features::body_physics(body.parameters());
+  if (!info.body_physics.empty() && info.body_physics != physics) {
+    throw InputError(source, "was simulated with " + info.body_physics + "; " + where + " has " + physics);
+  }
   if (info.grid.headings != scenario.headings || info.grid.speeds != scenario.speeds) {
     throw InputError(scenario.file, "scenario '" + scenario.name + "' asks for " + std::to_string(scenario.headings) + " x " +
                                         std::to_string(scenario.speeds) + " actions, the samples have " + std::to_string(info.grid.headings) +
                                         " x " + std::to_string(info.grid.speeds));
   }
+}
+
+/// train_policy after check_samples_for and the samples' own validation.
+PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& body, const HopSamples& samples, const SampleFileInfo& info,
+                         const Scenario& scenario, const std::string& source, const TrainOptions& options, const TrainProgress& progress) {
+  std::vector<std::string> candidates = options.feature_specs;
   if (candidates.empty()) candidates = scenario.feature_candidates;
   if (candidates.empty()) candidates.push_back(scenario.features);
   // The learned grid: the samples' grid without the speeds below the scenario's minimum.
@@ -102,7 +115,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     t = select_rows(t, keep);
     t.action.array() -= slowest * info.grid.headings;
   }
-  if (t.rows() == 0) throw InputError("samples", "no sample starts outside the goals and hazards");
+  if (t.rows() == 0) throw InputError(source, "no sample starts outside the goals and hazards");
   PolicyFile p;
   double best = std::numeric_limits<double>::infinity();
   for (const std::string& spec : candidates) {
@@ -145,40 +158,20 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
 
 }  // namespace
 
-PolicyFile train_policy(const std::shared_ptr<const surface_features::Body>& body, const HopSamples& samples, const SampleFileInfo& info,
-                        const Scenario& scenario, const TrainOptions& options, const TrainProgress& progress) {
-  if (!body) throw Error("train_policy: no body");
-  check_scenario_body(scenario, body->parameters().source_file);
-  if (info.body_digest != mesh::mesh_digest(body->mesh())) throw InputError("samples", "were simulated on another body (mesh digests differ)");
-  const std::string physics = surface_features::body_physics(body->parameters());
-  if (!info.body_physics.empty() && info.body_physics != physics) {
-    throw InputError("samples", "were simulated with " + info.body_physics + "; the body has " + physics);
-  }
-  validate_samples(samples, info.grid, "samples");
-  return train_checked(body, samples, info, scenario, options, progress);
-}
-
 PolicyFile train_policy(const std::shared_ptr<const surface_features::Body>& body, const std::filesystem::path& samples_file,
                         const Scenario& scenario, const TrainOptions& options, const TrainProgress& progress) {
   if (!body) throw Error("train_policy: no body");
   const std::string name = samples_file.string();
-  check_scenario_body(scenario, body->parameters().source_file);
+  check_scenario_body(scenario, body->parameters().source_file);  // before the sample file is opened
   const SampleFileInfo info = read_sample_info(samples_file);
-  const std::string where = body->path().empty() ? std::string("this body") : body->path().string();
-  if (info.body_digest != mesh::mesh_digest(body->mesh())) {
-    throw InputError(name, "was simulated on another body than " + where + " (mesh digests differ)");
-  }
-  const std::string physics = surface_features::body_physics(body->parameters());
-  if (!info.body_physics.empty() && info.body_physics != physics) {
-    throw InputError(name, "was simulated with " + info.body_physics + "; " + where + " has " + physics);
-  }
+  check_samples_for(*body, info, scenario, name);
   const HopSamples samples = read_samples(samples_file);
   validate_samples(samples, info.grid, name);
   if (options.status) {
     options.status(fmt::format("{}: {} samples (seed {}), {} x {} actions, {:.4f}-{:.4f} m/s", name, samples.rows(), info.seed,
                                info.grid.headings, info.grid.speeds, info.grid.v_min_m_s, info.grid.v_max_m_s));
   }
-  PolicyFile p = train_checked(body, samples, info, scenario, options, progress);
+  PolicyFile p = train_checked(body, samples, info, scenario, name, options, progress);
   p.samples_file = name;
   return p;
 }

@@ -33,7 +33,7 @@ void check(const PreprocessOptions& o) {
   if (!o.spin_axis.allFinite() || !(o.spin_axis.norm() > 0.0)) throw InputError("--spin-axis", "the spin axis must be a finite, non-zero vector");
   if (o.eigenfunctions < 2 || o.eigenfunctions > 2000) throw InputError("--eigenfunctions", "between 2 and 2000");
   if (!std::isfinite(o.field_cell_m)) throw InputError("--field-cell-m", "must be finite");
-  if (o.gravity_faces < 0) throw InputError("--gravity-faces", "must be positive");
+  if (o.gravity_faces < 0) throw InputError("--gravity-faces", "must not be negative (0: the shape is the gravity mesh)");
 }
 
 /// The simplified gravity mesh options.gravity_faces asks for (none when it is absent or not

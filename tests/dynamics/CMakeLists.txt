@@ -9,13 +9,16 @@ target_link_libraries(dynamics_tests PRIVATE hopnav::dynamics hopnav_test_suppor
 # cached field (about 40 s to build) is built once by the fixture test and shared through a file
 # (itokawa_q32.hpp).
 set(q32_field ${CMAKE_CURRENT_BINARY_DIR}/itokawa_q32_field.h5)
-add_test(NAME dynamics_q32_field COMMAND ${CMAKE_COMMAND} -E env HOPNAV_TEST_Q32_FIELD=${q32_field}
-  $<TARGET_FILE:dynamics_tests> --gtest_filter=Fixture.*)
+add_test(NAME dynamics_q32_field COMMAND dynamics_tests --gtest_filter=Fixture.*)
 add_test(NAME dynamics_q32_field_cleanup COMMAND ${CMAKE_COMMAND} -E rm -f ${q32_field})
-set_tests_properties(dynamics_q32_field PROPERTIES FIXTURES_SETUP q32 LABELS dynamics)
+set_tests_properties(dynamics_q32_field PROPERTIES FIXTURES_SETUP q32 LABELS dynamics
+  ENVIRONMENT "HOPNAV_TEST_Q32_FIELD=${q32_field};HOPNAV_TEST_Q32_WRITE=1")
 set_tests_properties(dynamics_q32_field_cleanup PROPERTIES FIXTURES_CLEANUP q32 LABELS dynamics)
-gtest_discover_tests(dynamics_tests DISCOVERY_TIMEOUT 60 TEST_FILTER -Fixture.*
+# Only the tests of the q32 field wait for it; the rest start at once.
+set(q32_tests "ItokawaField.*:Hop.BitIdenticalWithOneAndTwoThreads:Hop.FreeFlightConservesTheJacobiIntegral:Hop.NoTunnellingOverManyNoisyHops")
+gtest_discover_tests(dynamics_tests DISCOVERY_TIMEOUT 60 TEST_FILTER ${q32_tests}
   PROPERTIES LABELS dynamics FIXTURES_REQUIRED q32 ENVIRONMENT HOPNAV_TEST_Q32_FIELD=${q32_field})
+gtest_discover_tests(dynamics_tests DISCOVERY_TIMEOUT 60 TEST_FILTER -Fixture.*:${q32_tests} PROPERTIES LABELS dynamics)
 # The portable and AVX2 kernels too (the widest the CPU has runs by default).
 add_test(NAME dynamics_scalar_kernel
   COMMAND dynamics_tests --gtest_filter=PolyhedralGravity.*:Propagate.ErosOracleWithinOneMetreAndJacobiConserved)

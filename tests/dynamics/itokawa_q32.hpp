@@ -7,6 +7,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
+#include <stdexcept>
+#include <string>
 
 #include "hopnav/core/file_io.hpp"
 #include "hopnav/core/hdf5_file.hpp"
@@ -33,8 +35,12 @@ inline const ItokawaQ32* itokawa_q32() {
     auto s = std::make_unique<ItokawaQ32>();
     s->body = mesh::load_mesh(path).mesh;
     s->exact = std::make_unique<dynamics::PolyhedralGravity>(s->body, 1900.0);
+    // The fixture test (HOPNAV_TEST_Q32_WRITE set) builds and writes the file; every other test
+    // process with the variable set must find it, never build or write one of its own.
     const char* shared = std::getenv("HOPNAV_TEST_Q32_FIELD");
-    if (shared && *shared && std::filesystem::exists(shared)) {
+    const bool writer = std::getenv("HOPNAV_TEST_Q32_WRITE") != nullptr;
+    if (shared && *shared && !writer) {
+      if (!std::filesystem::exists(shared)) throw std::runtime_error(std::string(shared) + ": the q32 fixture file is missing (run the fixture test dynamics_q32_field)");
       const core::H5File f(shared, core::H5File::Mode::read);
       s->cached = std::make_unique<dynamics::CachedField>(dynamics::CachedField::load(f, *s->exact, "/field"));
       return s;
@@ -42,7 +48,7 @@ inline const ItokawaQ32* itokawa_q32() {
     dynamics::CachedFieldOptions options;  // defaults, with the tables extended to the escape radius as for sampling
     options.outer_radius_m = -1.0;
     s->cached = std::make_unique<dynamics::CachedField>(*s->exact, options);
-    if (shared && *shared) {
+    if (shared && *shared) {  // the writer
       core::AtomicFile out(shared);
       {
         core::H5File f(out.temp_path(), core::H5File::Mode::create);

@@ -81,7 +81,7 @@ TEST(Body, OneSceneSharedBySimulatorsAndFeatureMapsThatKeepTheBodyAlive) {
   const auto b = body->simulator();
   const std::vector<Site> sites = {{Eigen::Vector3d(300.0, 0.0, 0.0), 30.0}};
   const FeatureMap map("geodesic-sites+geodesic-bearing", body, sites);
-  const FeatureMap again("geodesic-sites", body, sites);  // the site's geodesics come from the body's cache
+  const FeatureMap again("geodesic-sites", body, sites);
   EXPECT_EQ(raycast::Scene::builds() - before, 1u);
   EXPECT_EQ(&a->scene(), &b->scene());
   EXPECT_EQ(&a->scene(), body->scene().get());

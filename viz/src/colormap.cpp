@@ -20,7 +20,7 @@ Rgb colour_at(Colormap map, double t) {
   // No colour-map library is among the dependencies; both maps are published as polynomial fits
   // (viridis: Matt Zucker's degree-6 least-squares fit of matplotlib's table; turbo: Anton
   // Mikhailov's degree-5 fit from Google's announcement): viridis within 0.02 per component, turbo
-  // within about 0.1 near its ends (tests/raycast/test_render.cpp checks both against the tables).
+  // within about 0.1 near its ends (tests/viz/test_render.cpp checks both against the tables).
   Eigen::Vector3d c;
   if (map == Colormap::viridis) {
     static const double k[7][3] = {{0.2777273272234177, 0.005407344544966578, 0.3340998053353061},

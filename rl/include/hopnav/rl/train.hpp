@@ -27,19 +27,15 @@ struct TrainOptions {
   std::function<void(const std::string&)> status;
 };
 
-/// Labels the samples for the scenario, then for each candidate feature spec builds the feature
-/// map on the body (sites: the scenario's goals and hazards; their geodesics computed once for
-/// every candidate), evaluates φ(s) and φ(s′) and runs FQI; keeps the candidate with the lowest
-/// final held-out residual and fills its per-facet table. The smart start fits the goal radial
-/// value with a length of a quarter of the body's mean vertex distance from its centroid.
-/// Checks first, throwing InputError: the scenario was written for this body's shape; the
-/// samples were made on this body (mesh digest) with its physics and the scenario's action grid.
-/// The policy records the body's physics; `samples_file` is left to the caller.
-PolicyFile train_policy(const std::shared_ptr<const surface_features::Body>& body, const HopSamples& samples, const SampleFileInfo& info,
-                        const Scenario& scenario, const TrainOptions& options = {}, const TrainProgress& progress = {});
-
-/// The same reading the samples from a sample file (checked: InputError naming it), which the
-/// policy records as its samples_file: everything `hopnav train` does.
+/// Everything `hopnav train` does. Checks first, throwing InputError: the scenario was written for
+/// the body's shape; the sample file (named in the error) is a valid dataset made on this body
+/// (mesh digest) with its physics and the scenario's action grid. Then labels the samples for the
+/// scenario, and for each candidate feature spec builds the feature map on the body (sites: the
+/// scenario's goals and hazards; their geodesics computed once for every candidate), evaluates
+/// φ(s) and φ(s′) and runs FQI; keeps the candidate with the lowest final held-out residual and
+/// fills its per-facet table. The smart start fits the goal radial value with a length of a
+/// quarter of the body's mean vertex distance from its centroid. The policy records the body's
+/// physics and the sample file.
 PolicyFile train_policy(const std::shared_ptr<const surface_features::Body>& body, const std::filesystem::path& samples_file,
                         const Scenario& scenario, const TrainOptions& options = {}, const TrainProgress& progress = {});
 

@@ -1,5 +1,5 @@
 #pragma once
-/// Moved to hopnav/viz/render.hpp (the viz module); this forwarding header is kept for one release.
+/// Moved to hopnav/viz/render.hpp (the viz module); this forwarding header (installed with viz, which it needs) is kept for one release.
 #include "hopnav/viz/render.hpp"
 
 namespace hopnav::raycast {
