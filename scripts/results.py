@@ -54,7 +54,8 @@ def train(a, scenario, features, out, ridge=None):
 
 def evaluate(a, scenario, policy, out):
     if not os.path.exists(out):
-        run([a.hopnav, "evaluate", a.body, "--scenario", f"{a.scenarios}:{scenario}", "--policy", policy, "--runs", str(a.runs),
+        # --samples: every policy flies the hop physics the samples were flown with (the heuristic too).
+        run([a.hopnav, "evaluate", a.body, "--scenario", f"{a.scenarios}:{scenario}", "--policy", policy, "--samples", a.samples, "--runs", str(a.runs),
              "--seed", str(a.seed), "--json", out])
     with open(out) as f:
         return json.load(f)
@@ -92,7 +93,7 @@ def figures(a, policies):
         run([a.hopnav, "render", a.body] + args + ["--out", out])
         shown.append((name, caption, "hopnav render BODY " + " ".join(x.replace(a.work + "/", "") for x in args) + f" --out {name}"))
     render("itokawa_convergence_uphill.png", ["--policy", policies["uphill"], "--sites", sites("uphill"), "--figure", "convergence",
-           "--size", "360x270"], "Value V = max_a Q on Itokawa after 0, 1, 5 and 15 fitted Q-iterations (uphill; cf. the reference Fig. 5).")
+           "--size", "360x270"], "Value V = max_a Q on Itokawa after the fitted Q-iterations the policy file keeps (0, 1, 5, 15, 50 as far as it ran, and its last; uphill; cf. the reference Fig. 5).")
     render("itokawa_hops_uphill.png", ["--policy", policies["uphill"], "--sites", sites("uphill"), "--figure", "hops", "--size", "640x480"],
            "20 noisy hops from the uphill start with the learned policy's action there, on the geopotential (cf. Fig. 4).")
     for s in policies:

@@ -5,4 +5,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
 cd build
-ctest --output-on-failure -j"$(nproc)" --timeout 900
+# The physics_check label (10^5 hops of the contact guarantee, scripts/physics_check.sh) is not
+# part of the default run.
+ctest --output-on-failure -j"$(nproc)" --timeout 900 -LE physics_check

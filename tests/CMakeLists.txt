@@ -6,7 +6,8 @@ target_include_directories(hopnav_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_
 target_compile_definitions(hopnav_test_support INTERFACE
   HOPNAV_SHAPES_DIR="${HOPNAV_SHAPES_DIR}"
   HOPNAV_BINARY="$<TARGET_FILE:hopnav>")
-target_link_libraries(hopnav_test_support INTERFACE GTest::gtest GTest::gtest_main hopnav_warnings)
+# hopnav::core for problem_of (InputError); apps_tests links no other hopnav library.
+target_link_libraries(hopnav_test_support INTERFACE GTest::gtest GTest::gtest_main hopnav_warnings hopnav::core)
 
 add_subdirectory(core)
 add_subdirectory(mesh)

@@ -7,6 +7,9 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
+
+#include <fmt/format.h>
 
 #include "hopnav/core/error.hpp"
 #include "hopnav/mesh/validate.hpp"
@@ -98,6 +101,43 @@ Eigen::VectorXd parse_numbers(const std::string& text, int count, const std::str
     pos = end + 1;
   }
   return v;
+}
+
+void PhysicsOptions::add_to(CLI::App& app) {
+  app.add_option("--friction", friction, "Coulomb friction coefficient mu (default 0.6, an assumption: docs/physics.md)")
+      ->check(CLI::Range(0.0, 10.0));
+  app.add_option("--gm-sigma", gm_sigma, "1-sigma relative GM uncertainty, drawn per hop (default 0.07: Itokawa's density, Abe et al. 2006)")
+      ->check(CLI::Range(0.0, 0.5));
+  app.add_option("--physics", set, "Any hop parameter as KEY=VALUE, SI units (repeatable; keys in docs/physics.md)");
+}
+
+dynamics::HopOptions PhysicsOptions::apply(const dynamics::HopOptions& base) const {
+  // Through the recorded form, so every key and value is checked exactly as a sample file's are.
+  std::map<std::string, std::string> values;
+  const std::string text = dynamics::describe(base);
+  for (std::size_t at = 0; at < text.size();) {
+    const std::size_t end = std::min(text.find(';', at), text.size());
+    const std::string item = text.substr(at, end - at);
+    values[item.substr(0, item.find('='))] = item.substr(item.find('=') + 1);
+    at = end + 1;
+  }
+  auto number = [](double x) { return fmt::format("{:.17g}", x); };
+  if (friction >= 0.0) values["friction_coefficient"] = number(friction);
+  if (gm_sigma >= 0.0) values["gm_sigma_rel"] = number(gm_sigma);
+  for (const std::string& item : set) {
+    const std::size_t eq = item.find('=');
+    if (eq == std::string::npos || eq == 0) throw InputError("--physics", "'" + item + "' is not KEY=VALUE");
+    const std::string key = item.substr(0, eq);
+    if (!values.count(key)) throw InputError("--physics", "unknown key '" + key + "' (keys: docs/physics.md)");
+    values[key] = item.substr(eq + 1);
+  }
+  std::string joined;
+  for (const auto& [key, value] : values) joined += (joined.empty() ? "" : ";") + key + "=" + value;
+  dynamics::HopOptions o = dynamics::parse_hop_options(joined, "--physics");
+  o.record_path = base.record_path;
+  o.track_jacobi = base.track_jacobi;
+  o.check_arcs = base.check_arcs;
+  return o;
 }
 
 }  // namespace hopnav::app

@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "hopnav/dynamics/hop.hpp"
 #include "hopnav/mesh/load.hpp"
 
 namespace hopnav::app {
@@ -25,6 +26,18 @@ struct Command {
 struct ThreadsOption {
   int threads = 0;
   void add_to(CLI::App& app);
+};
+
+/// The hop physics a command flies: --friction, --gm-sigma and --physics KEY=VALUE for any key of
+/// dynamics::describe (docs/physics.md lists them with units and sources).
+struct PhysicsOptions {
+  double friction = -1.0;
+  double gm_sigma = -1.0;
+  std::vector<std::string> set;
+  void add_to(CLI::App& app);
+  [[nodiscard]] bool given() const { return friction >= 0.0 || gm_sigma >= 0.0 || !set.empty(); }
+  /// `base` with every option given applied (InputError naming the option when a key or value is bad).
+  [[nodiscard]] dynamics::HopOptions apply(const dynamics::HopOptions& base) const;
 };
 
 /// Keeps the TBB limit alive while a command runs.

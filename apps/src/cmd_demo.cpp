@@ -179,8 +179,8 @@ Command add_demo(CLI::App& root) {
               for (const std::string& who : {policy, std::string("heuristic")}) {
                 const std::string name = who == "heuristic" ? "heuristic" : "learned";
                 const std::string json = path("evaluation_" + s.name + "_" + name + ".json");
-                stage({"evaluate", path("body.h5"), "--scenario", ref, "--policy", who, "--runs", std::to_string(runs), "--seed",
-                       "20261213", "--threads", threads, "--json", json},
+                stage({"evaluate", path("body.h5"), "--scenario", ref, "--policy", who, "--samples", path("samples.h5"), "--runs",
+                       std::to_string(runs), "--seed", "20261213", "--threads", threads, "--json", json},
                       json);
                 std::ifstream in(json);
                 rows.push_back({s.name, name, nlohmann::json::parse(in)});

@@ -20,8 +20,9 @@ namespace hopnav::app {
 namespace {
 
 struct EvaluateArgs {
-  std::string body, scenario, policy, json;
+  std::string body, scenario, policy, json, samples;
   ThreadsOption threads;
+  PhysicsOptions physics;
   int runs = 1000;
   std::uint64_t seed = 1;
 };
@@ -53,6 +54,8 @@ Command add_evaluate(CLI::App& root) {
   app->add_option("--runs", a->runs, "Episodes")->default_val(1000)->check(CLI::Range(1, 10000000));
   app->add_option("--seed", a->seed, "Seed: episode r is a pure function of (seed, r), apart from every training stream")->default_val(1);
   app->add_option("--json", a->json, "Also write the statistics as JSON here");
+  a->physics.add_to(*app);
+  app->add_option("--samples", a->samples, "Fly the hop physics recorded in this sample file (for the heuristic and random policies; a trained policy carries its own)");
   a->threads.add_to(*app);
   return {app, [a] {
             if (!a->json.empty()) require_output_folder(a->json);
@@ -71,7 +74,30 @@ Command add_evaluate(CLI::App& root) {
                 throw InputError(a->policy, "was trained for scenario '" + p.scenario + "', whose goals and hazards differ from '" + scenario.name + "'");
               }
             }
-            const auto sim = simulator_of(*body);
+            // The physics the policy's samples were flown with (or the sample file's, or the defaults),
+            // with the options given applied; a trained policy refuses any other.
+            dynamics::HopOptions hop_options;
+            std::string physics_source;
+            if (trained) {
+              hop_options = dynamics::parse_hop_options(trained->hop_physics, a->policy);
+              physics_source = a->policy;
+            } else if (!a->samples.empty()) {
+              hop_options = dynamics::parse_hop_options(rl::read_sample_info(a->samples).hop_physics, a->samples);
+              physics_source = a->samples;
+            }
+            if (a->physics.given()) {
+              const dynamics::HopOptions asked = a->physics.apply(hop_options);
+              if (!physics_source.empty() && dynamics::describe(asked) != dynamics::describe(hop_options)) {
+                throw InputError("--physics", "differs from the hop physics recorded in " + physics_source + " (" + dynamics::describe(hop_options) +
+                                                  "); evaluate with the physics the policy was trained on, or re-run hopnav sample and train");
+              }
+              hop_options = asked;
+            }
+            if (trained && !a->samples.empty() &&
+                dynamics::describe(dynamics::parse_hop_options(rl::read_sample_info(a->samples).hop_physics, a->samples)) != trained->hop_physics) {
+              throw InputError(a->samples, "was flown with other hop physics than " + a->policy + " was trained on");
+            }
+            const auto sim = simulator_of(*body, hop_options);
             std::unique_ptr<rl::Policy> policy;
             if (!trained) {
               const rl::ActionGrid grid = rl::default_action_grid(data, scenario.headings, scenario.speeds);

@@ -153,6 +153,11 @@ void print_body_file(const InfoArgs& args) {
       j["gravity_mesh_error"] = {{"points", e.points}, {"height_m", e.height_m}, {"max_relative", e.max_relative},
                                  {"rms_relative", e.rms_relative}, {"max_angle_deg", e.max_angle_deg}};
     }
+    if (b.field_validation) {
+      const auto& v = *b.field_validation;
+      j["cached_field_error"] = {{"points", v.points}, {"layer_m", v.layer_m}, {"max_relative", v.max_relative},
+                                 {"p99_relative", v.p99_relative}, {"rms_relative", v.rms_relative}, {"worst_height_m", v.worst_height_m}};
+    }
     j["eigenfunctions"] = d.spectral.eigenvalues.size();
     j["scales_m"] = d.scales_m;
     j["uv"] = d.uv.rows() > 0;
@@ -178,6 +183,11 @@ void print_body_file(const InfoArgs& args) {
       << e.max_angle_deg << " deg)\n";
   } else {
     s << "gravity mesh         the mesh itself\n";
+  }
+  if (b.field_validation) {
+    const auto& v = *b.field_validation;
+    s << "cached field error   at " << v.points << " held-out points 0-" << v.layer_m << " m above the surface: max relative " << v.max_relative
+      << ", p99 " << v.p99_relative << ", rms " << v.rms_relative << "\n";
   }
   s
     << "stages               cached field " << yes_no(b.has_cached_field) << ", slope yes, multi-scale (" << d.scales_m.size()

@@ -24,6 +24,7 @@ struct PreprocessArgs {
   std::string spin_axis;
   bool repair = false, no_cached_field = false;
   double field_cell_m = -1.0;
+  double max_field_error = 0.01;
   std::int64_t gravity_faces = 0;
 };
 
@@ -53,6 +54,10 @@ Command add_preprocess(CLI::App& root) {
                   "Build gravity from a copy of the shape simplified to about N faces (quadric edge collapse; contact stays "
                   "on the full shape; the error it costs is measured 1 m above the surface and stored); default: the shape itself")
       ->check(CLI::PositiveNumber);
+  app->add_option("--max-field-error", a->max_field_error,
+                  "Fail when the cached field's largest relative g error at 3000 held-out points 0-10 cm above the surface (faces, "
+                  "edges, vertices) exceeds this (0: measure only; not enforced with --gravity-faces)")
+      ->check(finite_number())->check(CLI::NonNegativeNumber)->default_val(0.01);
   app->add_flag("--no-cached-field", a->no_cached_field, "Skip the cached gravity tables (later stages then use the exact model)");
   app->add_option("--out", a->out, "Body file to write (HDF5, layout in docs/formats.md)")->required();
   a->units.add_to(*app);
@@ -86,6 +91,7 @@ Command add_preprocess(CLI::App& root) {
             o.cached_field = !a->no_cached_field;
             o.field_cell_m = a->field_cell_m;
             o.gravity_faces = a->gravity_faces;
+            o.max_field_error = a->max_field_error;
             o.source_file = a->shape;
             o.units_line = loaded.units.line();
             surface_features::PreprocessedBody pre = surface_features::preprocess_body(body, o, status);

@@ -20,7 +20,7 @@ namespace {
 
 struct RenderArgs {
   std::string body, field, policy, paths, sites, figure, out, view, size = "800x600", colormap = "viridis", range, light, hop;
-  std::string iterations = "0,1,5,15";
+  std::string iterations;
   double azimuth_deg = 45.0, elevation_deg = 25.0, distance = 1.05, fov_deg = 30.0;
   bool shadows = false;
   int runs = 20;
@@ -91,7 +91,7 @@ Command add_render(CLI::App& root) {
   app->add_option("--range", a->range, "Colour range lo,hi in the field's display unit");
   app->add_option("--light", a->light, "Directional light from azimuth,elevation [deg] (default: a headlight from the camera)");
   app->add_flag("--shadows", a->shadows, "Cast shadows from the --light");
-  app->add_option("--iterations", a->iterations, "Iterations for --figure convergence")->default_val("0,1,5,15");
+  app->add_option("--iterations", a->iterations, "Iterations for --figure convergence, e.g. 0,1,5,15 (default: every snapshot the policy file holds)");
   app->add_option("--hop", a->hop, "For --figure hops: heading psi [deg], speed [m/s] (default: the policy's action at the start)");
   app->add_option("--runs", a->runs, "For --figure hops: number of noisy hops")->default_val(20)->check(CLI::Range(1, 1000));
   app->add_option("--seed", a->seed, "For --figure hops: seed of the hop noise")->default_val(1);
@@ -144,7 +144,9 @@ Command add_render(CLI::App& root) {
             const mesh::VertexFieldTable fields = rl::vertex_fields(data, features.get(), policy.get());
             viz::Image image;
             if (a->figure == "convergence") {
-              image = rl::convergence_figure(scene, *features, *policy, parse_iterations(a->iterations), rings, view);
+              // A run that converged early holds fewer snapshots than 0,1,5,15: by default, show those it has.
+              const std::vector<int> iterations = a->iterations.empty() ? policy->snapshot_iterations : parse_iterations(a->iterations);
+              image = rl::convergence_figure(scene, *features, *policy, iterations, rings, view);
             } else {
               std::vector<Points3> paths;
               if (!a->paths.empty()) paths = rl::load_paths_csv(a->paths);
@@ -154,7 +156,8 @@ Command add_render(CLI::App& root) {
               }
               std::string key = !a->field.empty() ? a->field : policy && a->figure.empty() ? "value" : "geopotential";
               if (a->figure == "hops") {
-                dynamics::HopOptions options;
+                // The physics the policy's samples were flown with (the defaults without a policy).
+                dynamics::HopOptions options = policy ? dynamics::parse_hop_options(policy->hop_physics, a->policy) : dynamics::HopOptions{};
                 options.record_path = true;
                 const auto sim = simulator_of(*body, options);
                 const dynamics::RestPoint start = sim->rest_point_near(scenario->start);

@@ -25,6 +25,7 @@ namespace {
 struct SampleArgs {
   std::string body, out;
   ThreadsOption threads;
+  PhysicsOptions physics;
   std::int64_t n = 0, chunk = 4096;
   std::uint64_t seed = 1;
   double flat_bias_deg = 0.0;
@@ -86,6 +87,7 @@ Command add_sample(CLI::App& root) {
   app->add_option("--region", a->regions, "x,y,z,radius,weight [m]: multiply the start-state density in that ball (repeatable)");
   app->add_flag("--resume", a->resume, "Keep the chunks an interrupted run finished and do the rest");
   app->add_flag("--quiet", a->quiet, "No progress line");
+  a->physics.add_to(*app);
   a->threads.add_to(*app);
   return {app, [a] {
             require_output_folder(a->out);
@@ -95,7 +97,7 @@ Command add_sample(CLI::App& root) {
             const auto opened = surface_features::Body::open(a->body);
             const surface_features::BodyFile& body = opened->file();
             const auto& p = body.parameters;
-            const auto simulator = simulator_of(*opened);
+            const auto simulator = simulator_of(*opened, a->physics.apply({}));
             const dynamics::HopSimulator& sim = *simulator;
             const rl::ActionGrid grid = rl::default_action_grid(body.data, a->headings, a->speeds);
             char line[200];
@@ -136,7 +138,8 @@ Command add_sample(CLI::App& root) {
                 {"normal_tilt_sigma_deg", num(h.normal_tilt_sigma_deg)}, {"rest_speed_m_s", num(h.rest_speed_m_s)},
                 {"max_bounces", std::to_string(h.max_bounces)}, {"max_time_s", num(h.max_time_s)},
                 {"escape_radius_m", num(sim.escape_radius())}, {"launch_height_m", num(h.launch_height_m)},
-                {"normal_smoothing_m", num(h.normal_smoothing_m)}};
+                {"normal_smoothing_m", num(h.normal_smoothing_m)}, {"friction_coefficient", num(h.friction_coefficient)},
+                {"gm_sigma_rel", num(h.gm_sigma_rel)}};
             if (mpi.size() == 1) {
               rl::run_sampling(sim, body.data, grid, options, a->out, a->resume, attributes, progress);
             } else {

@@ -22,6 +22,7 @@ struct SimulateArgs {
   std::string shape, from, hop, out, summary, field = "exact";
   UnitsOption units;
   ThreadsOption threads;
+  PhysicsOptions physics;
   double density = 0.0, G = dynamics::kGravitationalConstant, period_hours = 0.0;
   double elevation_deg = 45.0, max_hours = 8.0;
   int runs = 20;
@@ -71,12 +72,12 @@ std::string paths_ply(const std::vector<dynamics::HopResult>& results) {
 }
 
 std::string summary_csv(const std::vector<dynamics::HopResult>& results) {
-  std::string s = "run,outcome,rest_x,rest_y,rest_z,rest_facet,time_s,bounces\n";
+  std::string s = "run,outcome,rest_x,rest_y,rest_z,rest_facet,time_s,bounces,slide_m,gm_scale\n";
   char line[256];
   for (std::size_t run = 0; run < results.size(); ++run) {
     const auto& r = results[run];
-    std::snprintf(line, sizeof line, "%zu,%s,%.17g,%.17g,%.17g,%d,%.17g,%d\n", run, dynamics::to_string(r.outcome),
-                  r.rest.surface(0), r.rest.surface(1), r.rest.surface(2), r.rest.facet, r.time_s, r.bounces);
+    std::snprintf(line, sizeof line, "%zu,%s,%.17g,%.17g,%.17g,%d,%.17g,%d,%.17g,%.17g\n", run, dynamics::to_string(r.outcome),
+                  r.rest.surface(0), r.rest.surface(1), r.rest.surface(2), r.rest.facet, r.time_s, r.bounces, r.slide_m, r.gm_scale);
     s += line;
   }
   return s;
@@ -104,9 +105,10 @@ Command add_simulate(CLI::App& root) {
   app->add_option("--field", a->field, "Gravity: exact (Werner-Scheeres at every step) or cached (tables built first)")
       ->default_val("exact")->check(CLI::IsMember({"exact", "cached"}));
   app->add_option("--out", a->out, "Sampled paths: .csv (run,t,x,y,z) or .ply (vertices with t and run, edges)");
-  app->add_option("--summary", a->summary, "CSV, one row per run: run,outcome,rest_x,rest_y,rest_z,rest_facet,time_s,bounces");
+  app->add_option("--summary", a->summary, "CSV, one row per run: run,outcome,rest_x,rest_y,rest_z,rest_facet,time_s,bounces,slide_m,gm_scale");
   a->units.add_to(*app);
   a->threads.add_to(*app);
+  a->physics.add_to(*app);
   return {app, [a] {
             if (a->out.empty() && a->summary.empty()) throw InputError("--summary", "give --summary and/or --out");
             if (!a->out.empty() && core::lower_extension(a->out) != "csv" && core::lower_extension(a->out) != "ply") {
@@ -144,24 +146,26 @@ Command add_simulate(CLI::App& root) {
             options.elevation_deg = a->elevation_deg;
             options.max_time_s = a->max_hours * 3600.0;
             options.record_path = !a->out.empty();
+            options = a->physics.apply(options);
             const auto sim = body->simulator(options);
             const dynamics::RestPoint start = sim->rest_point_near(from);
             status("start snapped " + fmt::format("{:.3g}", std::abs(gap)) + " m onto facet " + std::to_string(start.facet) + " at " +
                    fmt::format("{:.3f}", start.surface(0)) + "," + fmt::format("{:.3f}", start.surface(1)) + "," + fmt::format("{:.3f}", start.surface(2)) + " m");
             const std::vector<dynamics::HopResult> results =
                 dynamics::hop_many(*sim, start, action(0), action(1), a->seed, static_cast<std::size_t>(a->runs));
-            int counts[3] = {0, 0, 0};
-            double time = 0.0;
+            int counts[4] = {0, 0, 0, 0};
+            double time = 0.0, slide = 0.0;
             for (const auto& r : results) {
               ++counts[static_cast<int>(r.outcome)];
               time += r.time_s;
+              slide += r.slide_m;
             }
             if (!a->summary.empty()) core::write_file_atomically(a->summary, summary_csv(results));
             if (!a->out.empty()) {
               core::write_file_atomically(a->out, core::lower_extension(a->out) == "csv" ? paths_csv(results) : paths_ply(results));
             }
-            status(std::to_string(a->runs) + " hops: " + std::to_string(counts[0]) + " settled, " + std::to_string(counts[1]) +
-                   " escaped, " + std::to_string(counts[2]) + " timed out; mean time " + fmt::format("{:.1f}", time / a->runs) + " s");
+            status(fmt::format("{} hops: {} settled, {} escaped, {} timed out, {} at the bounce cap; mean time {:.1f} s, mean slide {:.3g} m",
+                               a->runs, counts[0], counts[1], counts[2], counts[3], time / a->runs, slide / a->runs));
           }};
 }
 

@@ -368,7 +368,9 @@ void check_format(const H5File& file, const FileFormat& format, const std::strin
     throw InputError(name, (root ? "not a hopnav " : object + " is not a hopnav ") + format.kind + format.hint);
   }
   if (file.int_attribute(object, "format_version").value_or(0) != format.version) {
-    throw InputError(name, (root ? "" : object + ": ") + "unsupported " + hyphenated(format.kind) + " version");
+    const auto found = file.int_attribute(object, "format_version").value_or(0);
+    throw InputError(name, (root ? "" : object + ": ") + "unsupported " + hyphenated(format.kind) + " version " + std::to_string(found) +
+                               " (this hopnav reads " + std::to_string(format.version) + ")" + format.hint);
   }
 }
 

@@ -2,6 +2,7 @@
 #include "hopnav/raycast/scene.hpp"
 
 #include <atomic>
+#include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <mutex>
@@ -82,6 +83,7 @@ struct Scene::Impl {
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
   std::string error;
+  double float_margin = 0.0;  // [m] a few float steps at the mesh's largest coordinate
 
   ~Impl() {
     if (scene) rtcReleaseScene(scene);
@@ -197,6 +199,10 @@ Scene::Scene(const mesh::TriMesh& mesh) : impl_(std::make_unique<Impl>()) {
     for (int c = 0; c < 3; ++c) s.indices[3 * f + static_cast<std::size_t>(c)] = static_cast<unsigned>(mesh.faces(static_cast<Eigen::Index>(f), c));
   }
 
+  // Embree rounds coordinates to float: one float step at the largest coordinate is at most
+  // max|x|·2^-23; eight of them bound the rounding of a ray and a triangle together.
+  s.float_margin = 8.0 * std::ldexp(std::max(mesh.vertices.cwiseAbs().maxCoeff(), 1e-30), -23);
+
   // Pseudo-normals for inside/outside signs (Bærentzen & Aanæs 2005).
   s.face_normal.resize(nf);
   s.vertex_pseudo.assign(nv, Vector3d::Zero());
@@ -295,6 +301,51 @@ std::optional<SegmentHit> Scene::first_hit(const Vector3d& from, const Vector3d&
   return hit;
 }
 
+namespace {
+
+/// Where segment from → to enters face f from outside in double precision: the crossing of its
+/// plane from the outer side (d(from) ≥ 0 ≥ d(to), not both 0), within `tolerance` of the triangle.
+std::optional<SegmentHit> entry_of(const Scene::Impl& impl, std::int32_t f, const Vector3d& from, const Vector3d& to, double tolerance) {
+  const Vector3d& n = impl.face_normal[static_cast<std::size_t>(f)];
+  const Vector3d a = impl.vertex(f, 0);
+  const double d0 = n.dot(from - a), d1 = n.dot(to - a);
+  if (!(d0 >= 0.0 && d1 <= 0.0 && d0 > d1)) return std::nullopt;
+  const double s = d0 / (d0 - d1);
+  const Vector3d x = from + s * (to - from);
+  Vector3d w;
+  int feature = 0;
+  const Vector3d on = closest_point_on_triangle(x, a, impl.vertex(f, 1), impl.vertex(f, 2), w, feature);
+  if ((on - x).norm() > tolerance) return std::nullopt;
+  SegmentHit hit;
+  hit.t = s;
+  hit.point = on;
+  hit.normal = n;
+  hit.face = f;
+  hit.u = w(1);
+  hit.v = w(2);
+  return hit;
+}
+
+}  // namespace
+
+std::optional<SegmentHit> Scene::first_entry(const Vector3d& from, const Vector3d& to) const {
+  const double length = (to - from).norm();
+  if (!(length > 0.0)) return std::nullopt;
+  // Candidates are every face within half the length (plus the float margin) of the midpoint, from
+  // Embree's BVH; each is tested in double. Not a float ray: Embree's float triangles can sit a
+  // float step off the true ones (4 mm at Kleopatra's 110 km), enough for a ray that grazes a face
+  // to miss it.
+  std::vector<std::int32_t> near;
+  faces_within(0.5 * (from + to), 0.5 * length + impl_->float_margin, near);
+  std::optional<SegmentHit> best;
+  for (const std::int32_t f : near) {
+    if (auto hit = entry_of(*impl_, f, from, to, impl_->float_margin); hit && (!best || hit->t < best->t)) best = hit;
+  }
+  return best;
+}
+
+double Scene::float_margin() const { return impl_->float_margin; }
+
 bool Scene::any_hit(const Vector3d& from, const Vector3d& to) const {
   const Vector3d d = to - from;
   const double length = d.norm();
@@ -351,7 +402,8 @@ void Scene::faces_within(const Vector3d& p, double radius, std::vector<std::int3
   query.x = static_cast<float>(p(0));
   query.y = static_cast<float>(p(1));
   query.z = static_cast<float>(p(2));
-  query.radius = static_cast<float>(radius) * (1.0f + 1e-6f) + 1e-6f;
+  // Culled in float: widened by the float margin so no face within `radius` in double is lost.
+  query.radius = static_cast<float>(radius + impl_->float_margin) * (1.0f + 1e-6f) + 1e-6f;
   RTCPointQueryContext context;
   rtcInitPointQueryContext(&context);
   rtcPointQuery(impl_->scene, &query, &context, within_callback, &q);

@@ -17,7 +17,9 @@ namespace hopnav::rl {
 
 namespace {
 
-const core::FileFormat kFormat{"hopnav-hop-samples", 1, "sample file", ""};
+// Version 2 (hopnav 0.3): friction, sliding, GM uncertainty, the max_bounces outcome, slide_m and the
+// hop_physics record. Version 1 files were flown by other physics and are refused.
+const core::FileFormat kFormat{"hopnav-hop-samples", 2, "sample file", " (re-run hopnav sample)"};
 
 std::vector<double> cumulative_weights(const surface_features::SurfaceData& data, double flat_bias_deg,
                                        const std::vector<RegionWeight>& regions) {
@@ -62,6 +64,7 @@ void write_samples(core::H5File& f, const HopSamples& s) {
   core::write_matrix(f, "/samples/time_s", s.time_s);
   core::write_matrix(f, "/samples/bounces", s.bounces);
   core::write_matrix(f, "/samples/outcome", s.outcome);
+  core::write_matrix(f, "/samples/slide_m", s.slide_m);
   f.write("/samples/contact_offsets", s.contact_offsets.data(), {s.contact_offsets.size()});
   core::write_matrix(f, "/samples/contacts", s.contacts);
 }
@@ -92,6 +95,7 @@ HopSamples read_sample_file(const std::filesystem::path& path) {
   read_into("/samples/speed_m_s", n, 1, f.read_doubles("/samples/speed_m_s"), s.speed_m_s, file);
   read_into("/samples/time_s", n, 1, f.read_doubles("/samples/time_s"), s.time_s, file);
   read_into("/samples/outcome", n, 1, f.read_uint8("/samples/outcome"), s.outcome, file);
+  read_into("/samples/slide_m", n, 1, f.read_doubles("/samples/slide_m"), s.slide_m, file);
   s.contact_offsets = f.read_int64("/samples/contact_offsets");
   std::vector<std::uint64_t> cshape;
   const auto contacts = f.read_doubles("/samples/contacts", &cshape);
@@ -125,6 +129,7 @@ HopSamples concatenate(const std::vector<HopSamples>& parts) {
     out.speed_m_s.segment(r, m) = p.speed_m_s;
     out.time_s.segment(r, m) = p.time_s;
     out.outcome.segment(r, m) = p.outcome;
+    out.slide_m.segment(r, m) = p.slide_m;
     out.contacts.middleRows(k, p.contacts.rows()) = p.contacts;
     for (std::size_t i = 1; i < p.contact_offsets.size(); ++i) out.contact_offsets.push_back(k + p.contact_offsets[i]);
     r += m;
@@ -146,6 +151,7 @@ void HopSamples::resize(Eigen::Index samples, Eigen::Index contact_rows) {
   speed_m_s.resize(samples);
   time_s.resize(samples);
   outcome.resize(samples);
+  slide_m.resize(samples);
   contacts.resize(contact_rows, 3);
 }
 
@@ -199,6 +205,7 @@ HopSamples simulate_samples(const dynamics::HopSimulator& sim, const surface_fea
     s.time_s(j) = r.time_s;
     s.bounces(j) = r.bounces;
     s.outcome(j) = static_cast<std::uint8_t>(r.outcome);
+    s.slide_m(j) = r.slide_m;
     results[static_cast<std::size_t>(j)] = std::move(r);
   });
   s.contact_offsets.assign(1, 0);
@@ -230,6 +237,7 @@ bool run_sampling(const dynamics::HopSimulator& sim, const surface_features::Sur
   for (const RegionWeight& r : options.regions) {
     describe << '/' << r.centre(0) << ',' << r.centre(1) << ',' << r.centre(2) << ',' << r.radius_m << ',' << r.weight;
   }
+  describe << '/' << dynamics::describe(sim.options());
   const std::string run_key = describe.str();
   std::vector<HopSamples> done(static_cast<std::size_t>(chunks));
   std::vector<char> have(static_cast<std::size_t>(chunks), 0);
@@ -247,7 +255,7 @@ bool run_sampling(const dynamics::HopSimulator& sim, const surface_features::Sur
       continue;  // unreadable (cut short by a crash): simulated again
     }
     if (key != run_key) {
-      throw InputError(file.string(), "belongs to another run (seed, count, chunk or body differ); start without --resume");
+      throw InputError(file.string(), "belongs to another run (seed, count, chunk, body or hop physics differ); start without --resume");
     }
     have[static_cast<std::size_t>(k)] = 1;
     finished += done[static_cast<std::size_t>(k)].rows();
@@ -284,6 +292,7 @@ bool run_sampling(const dynamics::HopSimulator& sim, const surface_features::Sur
     f.set_attribute("/", "v_min_m_s", grid.v_min_m_s);
     f.set_attribute("/", "v_max_m_s", grid.v_max_m_s);
     f.set_attribute("/", "flat_bias_deg", options.flat_bias_deg);
+    f.set_attribute("/", "hop_physics", dynamics::describe(sim.options()));
     std::vector<double> regions;
     for (const RegionWeight& r : options.regions) regions.insert(regions.end(), {r.centre(0), r.centre(1), r.centre(2), r.radius_m, r.weight});
     if (!regions.empty()) f.set_attribute("/", "regions_xyz_radius_weight", regions);
@@ -327,14 +336,18 @@ SampleFileInfo read_sample_info(const std::filesystem::path& path) {
   info.count = *count;
   info.body_digest = *digest;
   info.body_physics = f.string_attribute("/", "body_physics").value_or("");
+  info.hop_physics = f.string_attribute("/", "hop_physics").value_or("");
+  if (info.hop_physics.empty()) throw InputError(file, "records no hop_physics (re-run hopnav sample)");
+  dynamics::parse_hop_options(info.hop_physics, file);  // checked here, once, with the file's name
   return info;
 }
 
 void validate_samples(const HopSamples& s, const ActionGrid& grid, const std::string& file) {
   if (s.rows() == 0) throw InputError(file, "holds no samples");
   if (s.action.minCoeff() < 0 || s.action.maxCoeff() >= grid.size()) throw InputError(file, "an action lies outside the file's action grid");
-  if (s.outcome.maxCoeff() > 2) throw InputError(file, "an outcome is not 0 (settled), 1 (escaped) or 2 (timeout)");
-  if (!s.start.allFinite() || !s.end.allFinite() || !s.time_s.allFinite() || (s.time_s.array() < 0.0).any()) {
+  if (s.outcome.maxCoeff() > 3) throw InputError(file, "an outcome is not 0 (settled), 1 (escaped), 2 (timeout) or 3 (max_bounces)");
+  if (!s.start.allFinite() || !s.end.allFinite() || !s.time_s.allFinite() || (s.time_s.array() < 0.0).any() || !s.slide_m.allFinite() ||
+      (s.slide_m.array() < 0.0).any()) {
     throw InputError(file, "non-finite positions or negative times");
   }
 }

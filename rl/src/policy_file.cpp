@@ -11,7 +11,8 @@
 namespace hopnav::rl {
 namespace {
 
-const core::FileFormat kFormat{"hopnav-policy", 1, "policy file", ""};
+// Version 2 (hopnav 0.3): records hop_physics, the hop options its samples were flown with.
+const core::FileFormat kFormat{"hopnav-policy", 2, "policy file", " (re-run hopnav sample and hopnav train)"};
 
 std::string join(const std::vector<std::string>& items) {
   std::string out;
@@ -39,6 +40,7 @@ void save_policy_file(const std::filesystem::path& path, const PolicyFile& p) {
     f.set_attribute("/", "scenario_file", p.scenario_file);
     f.set_attribute("/", "body_digest", p.body_digest);
     f.set_attribute("/", "body_physics", p.body_physics);
+    f.set_attribute("/", "hop_physics", p.hop_physics);
     f.set_attribute("/", "samples_file", p.samples_file);
     f.set_attribute("/", "sample_seed", static_cast<std::int64_t>(p.sample_seed));
     f.set_attribute("/", "transitions", p.transitions);
@@ -125,6 +127,8 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
   p.scenario_file = text("scenario_file");
   p.body_digest = text("body_digest");
   p.body_physics = text("body_physics");
+  p.hop_physics = text("hop_physics");
+  (void)dynamics::parse_hop_options(p.hop_physics, name);
   p.samples_file = text("samples_file");
   p.sample_seed = static_cast<std::uint64_t>(integer("sample_seed"));
   p.transitions = integer("transitions");

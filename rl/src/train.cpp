@@ -62,6 +62,11 @@ Trained train_one(const std::string& spec, const std::shared_ptr<const surface_f
     return true;
   };
   out.fqi = fitted_q_iteration(std::move(d), scenario.fqi, callback);
+  // The final value too, so a convergence figure always ends where the fit did.
+  if (!out.fqi.history.empty() && (out.snapshot_iterations.empty() || out.snapshot_iterations.back() != out.fqi.history.back().iteration)) {
+    out.snapshot_iterations.push_back(out.fqi.history.back().iteration);
+    out.snapshots.push_back(out.fqi.theta);
+  }
   out.snapshot_iterations.insert(out.snapshot_iterations.begin(), 0);
   out.snapshots.insert(out.snapshots.begin(), out.fqi.initial_theta);
   out.names = fm.names();
@@ -153,6 +158,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
   p.fqi = scenario.fqi;
   p.sites = scenario.sites();
   p.body_physics = surface_features::body_physics(body->parameters());
+  p.hop_physics = info.hop_physics;
   return p;
 }
 

@@ -29,7 +29,10 @@ HopEvent classify_hop(const Scenario& scenario, std::uint8_t outcome, const Eige
     if (inside_any(scenario.hazards, contacts.row(c).transpose())) return HopEvent::hazard;
   }
   if (outcome == 1) return HopEvent::escape;
-  if (outcome == 2) return HopEvent::timeout;
+  // Still moving at the per-hop cap (2) or after the bounce cap (3): not a failure. The MDP goes on
+  // from the rest state nearest where the rover is, having paid the hop's time (−t/t_max); it has
+  // not come to rest, so it cannot count as reaching a goal (a hazard it touched still counts).
+  if (outcome == 2 || outcome == 3) return HopEvent::none;
   if (inside_any(scenario.hazards, rest)) return HopEvent::hazard;
   if (inside_any(scenario.goals, rest)) return HopEvent::goal;
   return HopEvent::none;

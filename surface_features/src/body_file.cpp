@@ -53,7 +53,8 @@ mesh::TriMesh read_mesh(const core::H5File& f, const std::string& group, const s
 }  // namespace
 
 void save_body_file(const std::filesystem::path& path, const BodyParameters& p, const SurfaceData& d,
-                    const dynamics::CachedField* cached, const StageTimings& timings, const GravityMesh* gravity) {
+                    const dynamics::CachedField* cached, const StageTimings& timings, const GravityMesh* gravity,
+                    const dynamics::NearSurfaceError* validation) {
   if (gravity ? p.gravity_digest != mesh::mesh_digest(gravity->mesh) || p.gravity_faces != gravity->mesh.num_faces()
               : !p.gravity_digest.empty() || p.gravity_faces != 0) {
     throw Error("save_body_file: gravity_digest and gravity_faces do not describe the gravity mesh");
@@ -85,6 +86,17 @@ void save_body_file(const std::filesystem::path& path, const BodyParameters& p, 
       f.set_attribute("/gravity/mesh", "max_angle_deg", e.max_angle_deg);
     }
     if (cached) cached->save(f, "/gravity/cached_field");
+    if (cached && validation) {
+      const std::string g = "/gravity/cached_field";
+      f.set_attribute(g, "validation_points", validation->points);
+      f.set_attribute(g, "validation_layer_m", validation->layer_m);
+      f.set_attribute(g, "validation_max_relative", validation->max_relative);
+      f.set_attribute(g, "validation_rms_relative", validation->rms_relative);
+      f.set_attribute(g, "validation_p99_relative", validation->p99_relative);
+      f.set_attribute(g, "validation_max_relative_faces_edges_vertices",
+                      std::vector<double>{validation->max_relative_faces, validation->max_relative_edges, validation->max_relative_vertices});
+      f.set_attribute(g, "validation_worst_height_m", validation->worst_height_m);
+    }
     f.create_group("/surface");
     core::write_matrix(f, "/surface/vertex_normals", d.slope.normal);
     core::write_matrix(f, "/surface/g_eff", d.slope.g_eff);
@@ -183,6 +195,19 @@ BodyFile load_body_file(const std::filesystem::path& path) {
     q.fill = f.double_attribute("/surface/corner_uv", "fill").value_or(0.0);
   }
   b.has_cached_field = f.exists("/gravity/cached_field");
+  if (b.has_cached_field) {
+    const std::string g = "/gravity/cached_field";
+    if (const auto points = f.int_attribute(g, "validation_points")) {
+      dynamics::NearSurfaceError e;
+      e.points = *points;
+      e.layer_m = f.double_attribute(g, "validation_layer_m").value_or(0.0);
+      e.max_relative = f.double_attribute(g, "validation_max_relative").value_or(0.0);
+      e.rms_relative = f.double_attribute(g, "validation_rms_relative").value_or(0.0);
+      e.p99_relative = f.double_attribute(g, "validation_p99_relative").value_or(0.0);
+      e.worst_height_m = f.double_attribute(g, "validation_worst_height_m").value_or(0.0);
+      b.field_validation = e;
+    }
+  }
   p.gravity_digest = f.string_attribute("/body", "gravity_digest").value_or("");
   p.gravity_faces = f.int_attribute("/body", "gravity_faces").value_or(0);
   if (!p.gravity_digest.empty()) {

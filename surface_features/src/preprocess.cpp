@@ -34,6 +34,8 @@ void check(const PreprocessOptions& o) {
   if (o.eigenfunctions < 2 || o.eigenfunctions > 2000) throw InputError("--eigenfunctions", "between 2 and 2000");
   if (!std::isfinite(o.field_cell_m)) throw InputError("--field-cell-m", "must be finite");
   if (o.gravity_faces < 0) throw InputError("--gravity-faces", "must not be negative (0: the shape is the gravity mesh)");
+  if (!std::isfinite(o.max_field_error)) throw InputError("--max-field-error", "must be finite");
+  if (o.field_validation_points < 0 || o.field_validation_points > 10000000) throw InputError("field validation", "0 to 10^7 points");
 }
 
 /// The simplified gravity mesh options.gravity_faces asks for (none when it is absent or not
@@ -102,6 +104,21 @@ PreprocessedBody preprocess_body(const mesh::TriMesh& shape, const PreprocessOpt
         std::to_string(st.fitted_cells) + " fitted cells, " + std::to_string(st.bytes / 1000000) + " MB, " +
         seconds(out.timings["cached_field"]) + " (exact nodes " + seconds(st.node_seconds) + ", fitted cells " + seconds(st.fit_seconds) +
         ", kernel " + dynamics::PolyhedralGravity::kernel_name() + ")");
+    if (options.field_validation_points > 0) {
+      const auto tv = Clock::now();
+      const dynamics::NearSurfaceError e = dynamics::compare_near_surface(*out.cached, *out.exact, shape, 0.1, options.field_validation_points);
+      out.field_validation = e;
+      out.timings["field_validation"] = since(tv);
+      say(fmt::format("      held out, 0-10 cm above the surface ({} points on faces, edges, vertices): relative g error max {:.2e} "
+                      "(faces {:.2e}, edges {:.2e}, vertices {:.2e}; worst {:.3f} m up), p99 {:.2e}, rms {:.2e}, {}",
+                      e.points, e.max_relative, e.max_relative_faces, e.max_relative_edges, e.max_relative_vertices, e.worst_height_m,
+                      e.p99_relative, e.rms_relative, seconds(out.timings["field_validation"])));
+      if (options.max_field_error > 0.0 && !out.gravity && e.max_relative > options.max_field_error) {
+        throw InputError("--max-field-error", fmt::format("the cached field's held-out error 0-10 cm above the surface is {:.3g} (largest "
+                                                          "relative), above {:.3g}: use a smaller --field-cell-m or raise the threshold",
+                                                          e.max_relative, options.max_field_error));
+      }
+    }
   }
   const dynamics::GravityField& field =
       out.cached ? static_cast<const dynamics::GravityField&>(*out.cached) : static_cast<const dynamics::GravityField&>(*out.exact);
@@ -115,7 +132,8 @@ PreprocessedBody preprocess_body(const mesh::TriMesh& shape, const PreprocessOpt
 }
 
 void save_body_file(const std::filesystem::path& path, const PreprocessedBody& body) {
-  save_body_file(path, body.parameters, body.data, body.cached.get(), body.timings, body.gravity ? &*body.gravity : nullptr);
+  save_body_file(path, body.parameters, body.data, body.cached.get(), body.timings, body.gravity ? &*body.gravity : nullptr,
+                 body.field_validation ? &*body.field_validation : nullptr);
 }
 
 }  // namespace hopnav::surface_features

@@ -186,7 +186,7 @@ TEST(Cli, SimulateWritesSummaryAndPaths) {
   std::ifstream in(summary);
   std::string line;
   std::getline(in, line);
-  EXPECT_EQ(line, "run,outcome,rest_x,rest_y,rest_z,rest_facet,time_s,bounces");
+  EXPECT_EQ(line, "run,outcome,rest_x,rest_y,rest_z,rest_facet,time_s,bounces,slide_m,gm_scale");
   int rows = 0;
   while (std::getline(in, line)) {
     ++rows;

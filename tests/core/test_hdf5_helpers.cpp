@@ -12,18 +12,7 @@
 using namespace hopnav;
 using namespace hopnav::core;
 
-namespace {
-
-std::string problem_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.problem();
-  }
-  return "no error";
-}
-
-}  // namespace
+using test::problem_of;
 
 TEST(Hdf5Helpers, MatricesRoundTripRowMajorWhateverTheirStorage) {
   const test::TempDir dir;
@@ -73,10 +62,12 @@ TEST(Hdf5Helpers, FormatStampsAreCheckedWithTheirOwnWords) {
   const H5File f(dir / "s.h5", H5File::Mode::read);
   EXPECT_EQ(f.string_attribute("/", "hopnav_version").value_or(""), std::string(hopnav::kVersion));
   EXPECT_NO_THROW(check_format(f, body));
-  EXPECT_EQ(problem_of([&] { check_format(f, FileFormat{"hopnav-body", 2, "body file", ""}); }), "unsupported body-file version");
+  EXPECT_EQ(problem_of([&] { check_format(f, FileFormat{"hopnav-body", 2, "body file", ""}); }), "unsupported body-file version 1 (this hopnav reads 2)");
   EXPECT_EQ(problem_of([&] { check_format(f, FileFormat{"hopnav-policy", 1, "policy file", ""}); }), "not a hopnav policy file");
   EXPECT_EQ(problem_of([&] { check_format(f, FileFormat{"x", 1, "body file", " (run hopnav preprocess)"}); }),
             "not a hopnav body file (run hopnav preprocess)");
-  EXPECT_EQ(problem_of([&] { check_format(f, field, "/g"); }), "/g: unsupported cached-field version");
+  EXPECT_EQ(problem_of([&] { check_format(f, field, "/g"); }), "/g: unsupported cached-field version 3 (this hopnav reads 2)");
+  EXPECT_EQ(problem_of([&] { check_format(f, FileFormat{"hopnav-body", 2, "body file", " (run hopnav preprocess)"}); }),
+            "unsupported body-file version 1 (this hopnav reads 2) (run hopnav preprocess)");
   EXPECT_EQ(problem_of([&] { check_format(f, body, "/g"); }), "/g is not a hopnav body file (run hopnav preprocess)");
 }

@@ -1,5 +1,6 @@
 add_executable(dynamics_tests
   test_cached_field.cpp
+  test_contact.cpp
   test_fixture.cpp
   test_hop.cpp
   test_polyhedral_gravity.cpp
@@ -26,3 +27,7 @@ set_tests_properties(dynamics_scalar_kernel PROPERTIES ENVIRONMENT HOPNAV_SCALAR
 add_test(NAME dynamics_avx2_kernel
   COMMAND dynamics_tests --gtest_filter=PolyhedralGravity.*:Propagate.ErosOracleWithinOneMetreAndJacobiConserved)
 set_tests_properties(dynamics_avx2_kernel PROPERTIES ENVIRONMENT HOPNAV_KERNEL=avx2 LABELS dynamics)
+# The contact guarantee over 10^5 hops (34,000 on each of Itokawa 49k, Eros and Kleopatra, with the
+# debug hook that samples every accepted arc): not in the default run, scripts/physics_check.sh.
+add_test(NAME dynamics_contact_guarantee_1e5 COMMAND dynamics_tests --gtest_filter=ContactGuarantee.*)
+set_tests_properties(dynamics_contact_guarantee_1e5 PROPERTIES LABELS physics_check ENVIRONMENT HOPNAV_CONTACT_HOPS=34000 TIMEOUT 5400)

@@ -57,7 +57,7 @@ TEST(Hop, FlatPlateFirstContactIsTheParabola) {
   EXPECT_NEAR(r.contacts(0, 0) / (vx * t), 1.0, 1e-6);
   EXPECT_NEAR(r.contacts(0, 1), 0.0, 1e-9);
   EXPECT_EQ(r.contacts(0, 2), 0.0);
-  EXPECT_EQ(r.outcome, HopOutcome::settled);
+  EXPECT_EQ(r.outcome, HopOutcome::max_bounces);  // its own outcome, not "settled"
 }
 
 TEST(Hop, EscapeAndTimeout) {

@@ -1,8 +1,13 @@
 #include <gtest/gtest.h>
 #include <oneapi/tbb/global_control.h>
 
+#include <functional>
+#include <string>
+
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
 #include "hopnav/core/error.hpp"
+#include "hopnav/core/hdf5_file.hpp"
+#include "hopnav/rl/policy_file.hpp"
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/rl/hop_dataset.hpp"
 #include "hopnav/surface_features/body.hpp"
@@ -89,7 +94,10 @@ TEST(HopDataset, SameSamplesWhateverTheThreadsAndChunks) {
   for (Eigen::Index i = 0; i < one.rows(); ++i) {
     EXPECT_EQ(one.contact_offsets[static_cast<std::size_t>(i) + 1] - one.contact_offsets[static_cast<std::size_t>(i)], one.bounces(i));
   }
-  EXPECT_GT((one.outcome.array() == 0).count(), one.rows() / 2);
+  // Most hops end on the surface: at rest, or still moving at the one-hour cap (rl continues from there).
+  EXPECT_GT((one.outcome.array() != 1).count(), one.rows() / 2);
+  EXPECT_GT((one.outcome.array() == 0).count(), one.rows() / 4);
+  EXPECT_GE(one.slide_m.minCoeff(), 0.0);
 }
 
 TEST(HopDataset, AnInterruptedRunResumesToTheSameFile) {
@@ -163,4 +171,34 @@ TEST(HopDataset, RegionWeightsAndFlatBiasShapeTheStartStates) {
   const double plain = mean_slope(read_samples(dir / "plain.h5")), flat = mean_slope(read_samples(dir / "flat.h5"));
   std::printf("mean start slope: area-uniform %.1f deg, flat bias 3 deg %.1f deg\n", plain, flat);
   EXPECT_LT(flat, plain - 2.0);
+}
+
+TEST(HopDataset, FilesOfTheOldPhysicsAreRefusedNamingWhatToRerun) {
+  // Version 1 sample and policy files were flown without friction, sliding or GM uncertainty.
+  const test::TempDir dir;
+  {
+    core::H5File f(dir / "old_samples.h5", core::H5File::Mode::create);
+    core::stamp_format(f, core::FileFormat{"hopnav-hop-samples", 1, "sample file", ""});
+    core::H5File g(dir / "old_policy.h5", core::H5File::Mode::create);
+    core::stamp_format(g, core::FileFormat{"hopnav-policy", 1, "policy file", ""});
+  }
+  const auto problem = test::problem_of;
+  EXPECT_EQ(problem([&] { (void)read_sample_info(dir / "old_samples.h5"); }),
+            "unsupported sample-file version 1 (this hopnav reads 2) (re-run hopnav sample)");
+  EXPECT_EQ(problem([&] { (void)read_samples(dir / "old_samples.h5"); }),
+            "unsupported sample-file version 1 (this hopnav reads 2) (re-run hopnav sample)");
+  EXPECT_EQ(problem([&] { (void)load_policy_file(dir / "old_policy.h5"); }),
+            "unsupported policy-file version 1 (this hopnav reads 2) (re-run hopnav sample and hopnav train)");
+}
+
+TEST(HopDataset, TheSampleFileRecordsTheHopPhysicsItWasFlownWith) {
+  const Q8Body* s = q8();
+  const test::TempDir dir;
+  SampleOptions o;
+  o.count = 8;
+  o.chunk = 8;
+  run_sampling(*s->sim, s->data, s->grid, o, dir / "s.h5", false, {});
+  const SampleFileInfo info = read_sample_info(dir / "s.h5");
+  EXPECT_EQ(info.hop_physics, dynamics::describe(s->sim->options()));
+  EXPECT_EQ(dynamics::describe(dynamics::parse_hop_options(info.hop_physics, "s.h5")), info.hop_physics);
 }

@@ -75,6 +75,7 @@ TEST(PolicyFile, RoundTripAndCorruption) {
   p.scenario_file = "s.toml";
   p.body_digest = "abc";
   p.body_physics = "density 1900 kg/m3";
+  p.hop_physics = dynamics::describe(dynamics::HopOptions{});
   p.samples_file = "x.h5";
   p.features = "geodesic-sites";
   p.feature_names = {"constant", "a", "b"};
@@ -102,6 +103,7 @@ TEST(PolicyFile, RoundTripAndCorruption) {
   EXPECT_EQ(q.feature_names, p.feature_names);
   EXPECT_EQ(q.sample_seed, 42u);
   EXPECT_EQ(q.body_physics, p.body_physics);
+  EXPECT_EQ(q.hop_physics, p.hop_physics);
   EXPECT_EQ(q.grid.size(), 4);
   ASSERT_EQ(q.history.size(), 2u);
   EXPECT_DOUBLE_EQ(q.history[1].holdout_residual, 0.24);

@@ -4,10 +4,11 @@
 
 namespace hopnav::test {
 
-/// Default hop options without control noise or contact-normal tilt: analytic flights.
+/// Default hop options without control noise, GM uncertainty or contact-normal tilt: analytic flights.
 inline dynamics::HopOptions noiseless() {
   dynamics::HopOptions o;
   o.sigma_psi_deg = o.sigma_elevation_deg = o.sigma_speed_rel = 0.0;
+  o.gm_sigma_rel = 0.0;
   o.normal_tilt_sigma_deg = 0.0;
   return o;
 }

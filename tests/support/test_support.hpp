@@ -5,8 +5,11 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <string>
 #include <unistd.h>
+
+#include "hopnav/core/error.hpp"
 
 namespace hopnav::test {
 
@@ -24,6 +27,16 @@ inline std::filesystem::path shapes_dir() {
   if (!std::filesystem::exists(var)) {                                                         \
     GTEST_SKIP() << "shape data not found: " << var << " (set HOPNAV_SHAPES_DIR)";             \
   }
+
+/// The problem text of the InputError `f` throws ("no error" when it throws none).
+inline std::string problem_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.problem();
+  }
+  return "no error";
+}
 
 /// A fresh scratch folder, removed with the object.
 class TempDir {

@@ -1,6 +1,11 @@
 // surface_features::Body and preprocess_body: ownership, one scene, the spin axis from preprocess.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
+#include <string>
+#include <vector>
+
 #include "hopnav/core/error.hpp"
 #include "hopnav/mesh/generate.hpp"
 #include "hopnav/raycast/scene.hpp"
@@ -115,4 +120,58 @@ TEST(Body, WithCachedFieldSharesTheSceneAndTheExactModel) {
   ASSERT_NE(cached->cached_field(), nullptr);
   EXPECT_EQ(&cached->field(), static_cast<const dynamics::GravityField*>(cached->cached_field()));
   EXPECT_EQ(&plain->field(), static_cast<const dynamics::GravityField*>(&plain->exact_field()));
+}
+
+TEST(Preprocess, TheCachedFieldIsValidatedNearTheSurfaceStoredAndEnforced) {
+  const mesh::TriMesh shape = ellipsoid();
+  PreprocessOptions o = options();
+  o.cached_field = true;
+  o.field_validation_points = 600;
+  o.field_cell_m = 20.0;  // coarse: quick to build
+  std::vector<std::string> lines;
+  const PreprocessedBody pre = preprocess_body(shape, o, [&](const std::string& s) { lines.push_back(s); });
+  ASSERT_TRUE(pre.field_validation.has_value());
+  const dynamics::NearSurfaceError& e = *pre.field_validation;
+  EXPECT_EQ(e.points, 600);
+  EXPECT_EQ(e.layer_m, 0.1);
+  EXPECT_GT(e.max_relative, 0.0);  // a table is not the exact model
+  EXPECT_LT(e.max_relative, o.max_field_error);
+  std::printf("held-out error 0-10 cm up: max %.3g, p99 %.3g, rms %.3g\n", e.max_relative, e.p99_relative, e.rms_relative);
+  EXPECT_LE(e.rms_relative, e.max_relative);
+  EXPECT_LE(e.p99_relative, e.max_relative);
+  EXPECT_LE(e.worst_height_m, 0.1);
+  EXPECT_EQ(std::max({e.max_relative_faces, e.max_relative_edges, e.max_relative_vertices}), e.max_relative);
+  bool printed = false;
+  for (const auto& s : lines) printed |= s.find("held out, 0-10 cm above the surface (600 points") != std::string::npos;
+  EXPECT_TRUE(printed);
+  const test::TempDir dir;
+  save_body_file(dir / "b.h5", pre);
+  const BodyFile back = load_body_file(dir / "b.h5");
+  ASSERT_TRUE(back.field_validation.has_value());
+  EXPECT_EQ(back.field_validation->max_relative, e.max_relative);
+  EXPECT_EQ(back.field_validation->points, 600);
+  // A threshold below the measured error fails, naming the option.
+  o.max_field_error = 0.5 * e.max_relative;
+  try {
+    (void)preprocess_body(shape, o);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& err) {
+    EXPECT_EQ(err.source(), "--max-field-error");
+  }
+}
+
+TEST(FieldValidation, ComparesAtFacesEdgesAndVerticesAndSeesAWrongModel) {
+  const mesh::TriMesh shape = ellipsoid();
+  const dynamics::PolyhedralGravity exact(shape, 2000.0);
+  const dynamics::NearSurfaceError same = dynamics::compare_near_surface(exact, exact, shape, 0.1, 300);
+  EXPECT_EQ(same.max_relative, 0.0);
+  const dynamics::PolyhedralGravity heavier(shape, 2200.0);  // 10 % more GM
+  const dynamics::NearSurfaceError off = dynamics::compare_near_surface(heavier, exact, shape, 0.1, 300);
+  EXPECT_NEAR(off.max_relative, 0.1, 1e-9);
+  EXPECT_NEAR(off.max_relative_edges, 0.1, 1e-9);
+  EXPECT_NEAR(off.max_relative_vertices, 0.1, 1e-9);
+  EXPECT_NEAR(off.rms_relative, 0.1, 1e-9);
+  // Reproducible, and a different seed is a different set of points.
+  EXPECT_EQ(dynamics::compare_near_surface(heavier, exact, shape, 0.1, 300, 7).worst_height_m,
+            dynamics::compare_near_surface(heavier, exact, shape, 0.1, 300, 7).worst_height_m);
 }

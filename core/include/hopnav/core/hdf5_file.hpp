@@ -78,7 +78,7 @@ struct FileFormat {
   std::string name;          ///< the "format" attribute, e.g. "hopnav-body"
   std::int64_t version = 1;  ///< the "format_version" attribute
   std::string kind;          ///< in messages, e.g. "body file" ("not a hopnav body file")
-  std::string hint;          ///< appended to the "not a" message, e.g. " (run hopnav preprocess)"
+  std::string hint;          ///< appended to the "not a" and "unsupported version" messages, e.g. " (run hopnav preprocess)"
 };
 
 /// Writes the attributes format, format_version and hopnav_version (the writing hopnav's

@@ -77,10 +77,14 @@ struct CachedFieldStats {
 };
 
 /// U and g from an adaptive octree over the flight region (from the surface up to `altitude_m`):
-/// cells clear of the body interpolate U with C¹ tricubic Hermite from exact U, ∇U and mixed second
-/// derivatives at their corners, so g = ∇U of one smooth potential (energy is conserved); cells the
-/// surface crosses, where the exact field is not smooth across the body, hold a harmonic polynomial
-/// fitted to the exact field outside the body. Far beyond the tables a multipole series answers,
+/// cells clear of the body interpolate U with tricubic Hermite from exact U, ∇U and mixed second
+/// derivatives at their corners (C¹ inside a cell and across equal neighbours; across cells of
+/// different size only to the interpolation error); cells the surface crosses, where the exact
+/// field is not smooth across the body, hold a harmonic polynomial fitted to the exact field outside
+/// the body, continuous with their neighbours only to the fit's misfit. So the field is C⁰ to table
+/// accuracy, not C¹, and free flight keeps the Jacobi integral to ~1e-4 relative near the surface
+/// (1e-9 with the exact model; Hop.FreeFlightConservesTheJacobiIntegral). Its held-out error 0–10 cm
+/// above the surface is measured by preprocess (compare_near_surface) and stored in the body file. Far beyond the tables a multipole series answers,
 /// between the tables and the series the exact model. The field is for flight outside the
 /// polyhedron it was built from (a hop's contact mesh should be its gravity mesh): inside, fitted
 /// cells continue the exterior fit, which is not the interior field (errors reach orders of

@@ -10,12 +10,13 @@ namespace hopnav::dynamics {
 struct RotatingFrameMotion {
   const GravityField& field;
   const Rotation& rotation;
+  double gm_scale = 1.0;  ///< gravity multiplied by this (a hop's draw of the GM uncertainty)
 
   State operator()(double /*t*/, const State& y) const {
     const Eigen::Vector3d r = y.head<3>(), v = y.tail<3>();
     State dy;
     dy.head<3>() = v;
-    dy.tail<3>() = rotation.acceleration(r, v, field.acceleration(r));
+    dy.tail<3>() = rotation.acceleration(r, v, gm_scale * field.acceleration(r));
     return dy;
   }
 };

@@ -77,6 +77,7 @@ class DormandPrince54 {
         h_prev_ = h;
         t_ = hits_limit ? t_limit : t_ + h;
         y_ = y_new_;
+        k1_step_ = k1_;
         k1_ = k7_;  // first same as last
         h_ = h_new;
         ++accepted_;
@@ -102,6 +103,13 @@ class DormandPrince54 {
   [[nodiscard]] const Vector& y_prev() const { return y_prev_; }
   /// Derivative f(t, y) at the current point (available without a new evaluation).
   [[nodiscard]] const Vector& derivative() const { return k1_; }
+  /// Largest norm of components [first, first + count) over the seven stage derivatives of the
+  /// last accepted step (e.g. first = 3, count = 3: the accelerations it sampled).
+  [[nodiscard]] double max_stage_norm(int first, int count) const {
+    double m = 0.0;
+    for (const Vector* k : {&k1_step_, &k2_, &k3_, &k4_, &k5_, &k6_, &k7_}) m = std::max(m, k->segment(first, count).norm());
+    return m;
+  }
   [[nodiscard]] long accepted_steps() const { return accepted_; }
   [[nodiscard]] long rejected_steps() const { return rejected_; }
   [[nodiscard]] long evaluations() const { return evaluations_; }
@@ -175,7 +183,7 @@ class DormandPrince54 {
   IntegratorOptions options_;
   double t_ = 0.0, t_prev_ = 0.0, h_ = 0.0, h_prev_ = 0.0, facold_ = 1e-4;
   Vector y_ = Vector::Zero(), y_prev_ = Vector::Zero(), y_new_ = Vector::Zero(), err_ = Vector::Zero();
-  Vector k1_, k2_, k3_, k4_, k5_, k6_, k7_;
+  Vector k1_, k2_, k3_, k4_, k5_, k6_, k7_, k1_step_ = Vector::Zero();
   Vector r1_, r2_, r3_, r4_, r5_;
   long steps_ = 0, accepted_ = 0, rejected_ = 0, evaluations_ = 0;
 };

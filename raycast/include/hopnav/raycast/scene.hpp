@@ -50,6 +50,17 @@ class Scene {
 
   /// First hit along the segment from → to, if any.
   [[nodiscard]] std::optional<SegmentHit> first_hit(const Eigen::Vector3d& from, const Eigen::Vector3d& to) const;
+  /// Where the segment first enters the body through a face from outside, decided in double
+  /// precision: every face within half its length (plus float_margin()) of its midpoint is a
+  /// candidate (Embree's BVH finds them), and one counts when the exact segment crosses its plane
+  /// from the outer side within float_margin() of the triangle. Leaving the body, or starting above
+  /// a face and moving away from it, is not an entry. `t` is the exact crossing fraction. The
+  /// contact search of the hop simulator: cost grows with the faces near the segment, so callers
+  /// keep segments short near the surface and skip those a clearance bound proves clear.
+  [[nodiscard]] std::optional<SegmentHit> first_entry(const Eigen::Vector3d& from, const Eigen::Vector3d& to) const;
+  /// Eight float steps at the mesh's largest coordinate [m]: how far Embree's single precision
+  /// can misplace a ray or a triangle (3e-4 m at Itokawa's 0.3 km, 0.1 m at Kleopatra's 110 km).
+  [[nodiscard]] double float_margin() const;
   /// True when the segment hits the surface anywhere (cheaper than first_hit).
   [[nodiscard]] bool any_hit(const Eigen::Vector3d& from, const Eigen::Vector3d& to) const;
   /// Nearest surface point within `max_distance` [m] (unbounded by default).

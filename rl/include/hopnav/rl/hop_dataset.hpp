@@ -63,7 +63,9 @@ struct HopSamples {
   Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> start, end;  ///< [m], body frame
   Eigen::VectorXi start_facet, end_facet, action, bounces;
   Eigen::VectorXd psi_deg, speed_m_s, time_s;  ///< as flown (with control noise)
-  Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1> outcome;  ///< 0 settled, 1 escaped, 2 timeout
+  /// dynamics::HopOutcome: 0 settled, 1 escaped, 2 timeout (still moving at the per-hop cap), 3 max_bounces.
+  Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1> outcome;
+  Eigen::VectorXd slide_m;  ///< path length slid on the surface [m]
   std::vector<std::int64_t> contact_offsets;  ///< size rows + 1: contacts of sample i are [o_i, o_{i+1})
   Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> contacts;
   [[nodiscard]] Eigen::Index rows() const { return start.rows(); }
@@ -99,9 +101,10 @@ struct SampleFileInfo {
   std::int64_t count = 0;
   std::string body_digest;  ///< mesh_digest of the body's mesh
   std::string body_physics;  ///< surface_features::body_physics of the body it was flown on (empty when not recorded)
+  std::string hop_physics;   ///< dynamics::describe of the hop options it was flown with (checked on reading)
 };
 
-/// Throws InputError(file) unless every action lies in `grid` and every outcome is 0, 1 or 2.
+/// Throws InputError(file) unless every action lies in `grid` and every outcome is 0–3.
 void validate_samples(const HopSamples& samples, const ActionGrid& grid, const std::string& file);
 SampleFileInfo read_sample_info(const std::filesystem::path& path);
 

@@ -25,6 +25,7 @@ struct FeatureCandidate {
 struct PolicyFile {
   std::string scenario, scenario_file, body_digest, samples_file;
   std::string body_physics;                  ///< surface_features::body_physics of the body it was trained on
+  std::string hop_physics;                   ///< dynamics::describe of the hop options its samples were flown with
   std::string features;                      ///< the feature spec chosen
   std::vector<std::string> feature_names;
   std::vector<surface_features::Site> sites;  ///< the feature map's sites (goals, then hazards)

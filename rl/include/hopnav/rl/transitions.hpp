@@ -18,8 +18,10 @@ const char* to_string(HopEvent event);
 /// True when `p` [m] lies in one of the balls.
 bool inside_any(const std::vector<surface_features::Site>& regions, const Eigen::Vector3d& p);
 
-/// Classifies one hop: `outcome` as in HopSamples (0 settled, 1 escaped, 2 timeout), `rest` the
-/// rest point [m], `contacts` every bounce point [m] (rows).
+/// Classifies one hop: `outcome` as in HopSamples (0 settled, 1 escaped, 2 timeout, 3 max_bounces),
+/// `rest` the rest point [m], `contacts` every bounce point [m] (rows). Hazard contact first, then
+/// escape; a hop still moving at a cap (2, 3) is `none`: the episode goes on from `rest` (the rest
+/// state nearest where it is), never a goal. HopEvent::timeout is the episode horizon only.
 HopEvent classify_hop(const Scenario& scenario, std::uint8_t outcome, const Eigen::Vector3d& rest,
                       const Eigen::Ref<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>& contacts);
 

@@ -54,8 +54,10 @@ std::string body_physics(const BodyParameters& p);
 /// mesh, the gravity mesh and the cached gravity field (if given), surface data, stage timings.
 /// `parameters.gravity_digest` and `gravity_faces` must describe `gravity` (set with it, empty and 0
 /// without it); otherwise throws Error.
+/// `validation` (with a cached field): its held-out error in the layer above the surface.
 void save_body_file(const std::filesystem::path& path, const BodyParameters& parameters, const SurfaceData& data,
-                    const dynamics::CachedField* cached, const StageTimings& timings, const GravityMesh* gravity = nullptr);
+                    const dynamics::CachedField* cached, const StageTimings& timings, const GravityMesh* gravity = nullptr,
+                    const dynamics::NearSurfaceError* validation = nullptr);
 
 /// A body file read back (the cached field is loaded separately, against its exact model).
 struct BodyFile {
@@ -64,6 +66,9 @@ struct BodyFile {
   StageTimings timings;
   bool has_cached_field = false;
   std::optional<GravityMesh> gravity;  ///< present when the gravity model is a simplified mesh
+  /// The cached field's held-out error against the exact model in the layer above the surface
+  /// (files written since 0.3 with a cached field; preprocess measures it).
+  std::optional<dynamics::NearSurfaceError> field_validation;
   /// The mesh the exact gravity model is built from: the gravity mesh, else the shape.
   [[nodiscard]] const mesh::TriMesh& gravity_mesh() const { return gravity ? gravity->mesh : data.mesh; }
 };

@@ -28,6 +28,16 @@ struct PreprocessOptions {
   /// Gravity from a copy of the shape simplified to about this many faces (0, or not below the
   /// shape's face count: the shape itself is the gravity mesh).
   std::int64_t gravity_faces = 0;
+  /// The cached field is checked against the exact model at this many held-out points 0–10 cm above
+  /// the surface (faces, edges, vertices: dynamics::compare_near_surface); preprocessing fails when
+  /// the largest relative g error exceeds max_field_error (≤ 0: measured, not enforced). The
+  /// default 0.01 is 2.3 × the worst measured on the shared bodies (Eros 7790 faces: 4.3e-3; Itokawa
+  /// q32 2.4e-3, Kleopatra 1.9e-3, Castalia 1.6e-3; docs/physics.md), far below the 7 % GM
+  /// uncertainty hops are flown with.
+  /// Not enforced with a separate gravity mesh, whose thin gaps under the contact surface hold
+  /// interior values by design.
+  std::int64_t field_validation_points = 3000;
+  double max_field_error = 0.01;
   std::string source_file;  ///< provenance: the shape file's name, recorded in the body file
   std::string units_line;   ///< provenance: what the loader assumed about the file's units
 };
@@ -42,6 +52,7 @@ struct PreprocessedBody {
   std::optional<GravityMesh> gravity;                  ///< with gravity_faces
   std::unique_ptr<dynamics::PolyhedralGravity> exact;  ///< of the gravity mesh (the shape without one)
   std::unique_ptr<dynamics::CachedField> cached;       ///< null with cached_field = false
+  std::optional<dynamics::NearSurfaceError> field_validation;  ///< with a cached field
   StageTimings timings;
   PreprocessedBody();
   ~PreprocessedBody();
