@@ -94,7 +94,8 @@ Command add_evaluate(CLI::App& root) {
               hop_options = asked;
             }
             if (trained && !a->samples.empty() &&
-                dynamics::describe(dynamics::parse_hop_options(rl::read_sample_info(a->samples).hop_physics, a->samples)) != trained->hop_physics) {
+                dynamics::describe(dynamics::parse_hop_options(rl::read_sample_info(a->samples).hop_physics, a->samples)) !=
+                    dynamics::describe(hop_options)) {
               throw InputError(a->samples, "was flown with other hop physics than " + a->policy + " was trained on");
             }
             const auto sim = simulator_of(*body, hop_options);

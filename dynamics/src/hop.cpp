@@ -259,6 +259,8 @@ class Flight {
       contacts_.push_back(*hit);
       if (o.record_path) path_.emplace_back(hit->time, hit->point(0), hit->point(1), hit->point(2));
       const Eigen::Vector3d v_out = rebound(at.tail<3>(), hit->normal);
+      // Still bouncing after the cap (slide, lift off, land again counts too): its own outcome.
+      if (static_cast<int>(contacts_.size()) >= o.max_bounces) return finish(HopOutcome::max_bounces, hit->time, hit->point);
       if (v_out.dot(hit->normal) < o.slide_speed_m_s) {
         // Too slow off the surface to bounce again (the Zeno limit of ever shorter bounces): slide.
         const SlideEnd s = slide(hit->point, hit->facet, v_out, hit->time);
@@ -269,7 +271,6 @@ class Flight {
         y.tail<3>() = s.v;
         continue;
       }
-      if (static_cast<int>(contacts_.size()) >= o.max_bounces) return finish(HopOutcome::max_bounces, hit->time, hit->point);
       t = hit->time;
       y.head<3>() = hit->point + o.launch_height_m * hit->normal;
       y.tail<3>() = leaving(v_out, hit->normal);
@@ -353,8 +354,11 @@ class Flight {
         double lo = ta, hi = tb;
         Eigen::Vector3d qlo = qa, qhi = qb;
         raycast::SegmentHit best = *hit;
-        while ((qhi - qlo).norm() > o.contact_tolerance_m) {
+        // At most 200 halvings, and never below the spacing of doubles (a tolerance finer than that
+        // cannot be met).
+        for (int halvings = 0; (qhi - qlo).norm() > o.contact_tolerance_m && halvings < 200; ++halvings) {
           const double tm = 0.5 * (lo + hi);
+          if (!(tm > lo && tm < hi)) break;
           const Eigen::Vector3d qm = integrator.dense(tm).template head<3>();
           ++out_.segment_queries;
           if (auto first = scene.first_entry(qlo, qm)) {
@@ -472,9 +476,9 @@ class Flight {
     v -= v.dot(n) * n;
     ++out_.slides;
     for (int step = 0;; ++step) {
-      if (step >= o.max_slide_steps) {
+      if (step >= o.max_slide_steps) {  // still moving: not a rest
         out_.slide_capped = true;
-        return {SlideEnd::rest, t, p, Eigen::Vector3d::Zero(), facet};
+        return {SlideEnd::timeout, t, p, v, facet};
       }
       if (t >= o.max_time_s) return {SlideEnd::timeout, t, p, v, facet};
       const Eigen::Vector3d r = p + o.launch_height_m * n;
@@ -506,6 +510,13 @@ class Flight {
       out_.slide_time_s += dt;
       const auto c = sim_.scene().closest_point(q);
       if (c->face != facet) {
+        // Past a convex edge the step's end lies above the surface: more than the launch height, and
+        // the rover leaves it (a polyhedral crest has no radius to hold it); less, it follows the
+        // next facet, keeping the velocity's part in its plane (an inelastic edge: assumption).
+        if (c->signed_distance > o.launch_height_m) {
+          out_.slide_m -= (q - p).norm();  // counted as flight, not slide
+          return {SlideEnd::lifted, t, q - o.launch_height_m * n, v_new, facet};
+        }
         facet = c->face;
         n = facet_normal(facet);
       }

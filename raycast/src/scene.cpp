@@ -84,6 +84,7 @@ struct Scene::Impl {
   RTCScene scene = nullptr;
   std::string error;
   double float_margin = 0.0;  // [m] a few float steps at the mesh's largest coordinate
+  double exact_tolerance = 0.0;  // [m] double rounding at the same size: 1e-12 of the largest coordinate
 
   ~Impl() {
     if (scene) rtcReleaseScene(scene);
@@ -119,13 +120,15 @@ bool closest_callback(RTCPointQueryFunctionArguments* args) {
   int feature = 0;
   const Vector3d c = closest_point_on_triangle(q->p, q->impl->vertex(f, 0), q->impl->vertex(f, 1), q->impl->vertex(f, 2), w, feature);
   const double d = (c - q->p).norm();
-  if (d < q->best) {
+  if (d < q->best || (d == q->best && f < q->face)) {  // ties (a shared edge or vertex) to the lower index
     q->best = d;
     q->face = f;
     q->feature = feature;
     q->point = c;
     q->bary = w;
-    args->query->radius = static_cast<float>(d) * (1.0f + 1e-6f) + 1e-7f;
+    // Shrunk only to the best distance plus the float margin: Embree's float boxes and query point
+    // must not cull a face that is nearer in double.
+    args->query->radius = static_cast<float>(d + q->impl->float_margin);
     return true;
   }
   return false;
@@ -202,6 +205,7 @@ Scene::Scene(const mesh::TriMesh& mesh) : impl_(std::make_unique<Impl>()) {
   // Embree rounds coordinates to float: one float step at the largest coordinate is at most
   // max|x|·2^-23; eight of them bound the rounding of a ray and a triangle together.
   s.float_margin = 8.0 * std::ldexp(std::max(mesh.vertices.cwiseAbs().maxCoeff(), 1e-30), -23);
+  s.exact_tolerance = 1e-12 * std::max(mesh.vertices.cwiseAbs().maxCoeff(), 1e-30);
 
   // Pseudo-normals for inside/outside signs (Bærentzen & Aanæs 2005).
   s.face_normal.resize(nf);
@@ -337,9 +341,15 @@ std::optional<SegmentHit> Scene::first_entry(const Vector3d& from, const Vector3
   // to miss it.
   std::vector<std::int32_t> near;
   faces_within(0.5 * (from + to), 0.5 * length + impl_->float_margin, near);
+  // The float margin only widens the culling; the decision is exact up to double rounding (a
+  // crossing on an edge shared by two faces is inside one of them). Ties go to the lower face index,
+  // whatever order the BVH returned the faces in.
   std::optional<SegmentHit> best;
   for (const std::int32_t f : near) {
-    if (auto hit = entry_of(*impl_, f, from, to, impl_->float_margin); hit && (!best || hit->t < best->t)) best = hit;
+    if (auto hit = entry_of(*impl_, f, from, to, impl_->exact_tolerance);
+        hit && (!best || hit->t < best->t || (hit->t == best->t && hit->face < best->face))) {
+      best = hit;
+    }
   }
   return best;
 }

@@ -30,9 +30,9 @@ HopEvent classify_hop(const Scenario& scenario, std::uint8_t outcome, const Eige
   }
   if (outcome == 1) return HopEvent::escape;
   // Still moving at the per-hop cap (2) or after the bounce cap (3): not a failure. The MDP goes on
-  // from the rest state nearest where the rover is, having paid the hop's time (−t/t_max); it has
-  // not come to rest, so it cannot count as reaching a goal (a hazard it touched still counts).
-  if (outcome == 2 || outcome == 3) return HopEvent::none;
+  // from the rest state nearest where the rover is, having paid the hop's time (−t/t_max), and that
+  // state is classified like a rest point (a goal or hazard region it lies in ends the episode), so
+  // no episode continues from inside a region and no sample's next state lies in one unlabelled.
   if (inside_any(scenario.hazards, rest)) return HopEvent::hazard;
   if (inside_any(scenario.goals, rest)) return HopEvent::goal;
   return HopEvent::none;

@@ -173,6 +173,29 @@ TEST(Contact, ABlockOnAnInclineSlidesOnlyAboveTheFrictionAngle) {
   }
 }
 
+TEST(Contact, ASlideLeavesTheSurfaceAtAConvexCrest) {
+  // A flat plate (x < 0) meeting a 30° down-slope (x > 0) at a convex edge along y.
+  mesh::TriMesh m;
+  const double t30 = std::tan(30.0 * std::numbers::pi / 180.0);
+  m.vertices.resize(6, 3);
+  m.vertices << -100, -100, 0, 0, -100, 0, 0, 100, 0, -100, 100, 0, 100, -100, -100 * t30, 100, 100, -100 * t30;
+  m.faces.resize(4, 3);
+  m.faces << 0, 1, 2, 0, 2, 3, 1, 4, 5, 1, 5, 2;
+  HopOptions o = fixed(0.5, 0.9, 0.6);
+  o.slide_step_m = 0.01;
+  const UniformGravity field(Eigen::Vector3d(0, 0, -kG));
+  const HopSimulator sim(m, field, Rotation{}, o);
+  // Released 1 mm up at x = −0.2 m moving +x at 1 cm/s: it lands at once and slides (0.83 m of
+  // friction on the flat), reaching the edge at 8.7 mm/s.
+  const HopResult r = sim.fly(sim.rest_point_near(Eigen::Vector3d(-0.2, 0, 0)), Eigen::Vector3d(0.01, 0, 0), 1, 0);
+  EXPECT_GE(r.slides, 2);
+  EXPECT_GE(r.bounces, 2);                  // it flew off the crest and landed again
+  EXPECT_GT(r.contacts(1, 0), 0.0);         // on the slope
+  EXPECT_LT(r.contacts(1, 2), -1e-3);       // below the crest
+  EXPECT_GT(r.rest.surface(0), 0.0);
+  EXPECT_EQ(r.outcome, HopOutcome::settled);
+}
+
 TEST(Contact, RestitutionMeasuredFromTheArcsFollowsItsDistribution) {
   HopOptions o = fixed(0.5, 0.9, 10.0);
   o.restitution_normal_min = 0.3;

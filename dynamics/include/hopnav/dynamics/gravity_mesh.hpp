@@ -28,7 +28,7 @@ GravityMeshError compare_gravity_models(const PolyhedralGravity& fine, const Pol
 /// samples any fit was made from.
 struct NearSurfaceError {
   std::int64_t points = 0;      ///< a third each on face interiors, on edges and at vertices
-  double layer_m = 0.0;         ///< heights drawn uniformly in (0, layer_m] along the local normal
+  double layer_m = 0.0;         ///< heights drawn uniformly in (0, layer_m) along the local normal
   double max_relative = 0.0;    ///< |g − g_ref| / |g_ref|
   double rms_relative = 0.0;
   double p99_relative = 0.0;
@@ -37,9 +37,10 @@ struct NearSurfaceError {
 };
 
 /// Compares `model` with `reference` at `points` random points (seeded, reproducible) above
-/// `surface` (metres): uniform in area on faces, uniform along randomly chosen edges (normal: the
-/// mean of the two faces'), and at randomly chosen vertices (area-weighted normal), each lifted by
-/// a height uniform in (0, layer_m]. Parallel; the same result for any thread count.
+/// `surface` (metres): uniform in area on faces (mesh::sample_surface), uniform along randomly
+/// chosen edges (normal: the mean of its two vertices' area-weighted normals), and at randomly
+/// chosen vertices (area-weighted normal), each lifted by a height uniform in (0, layer_m).
+/// Parallel; the same result for any thread count.
 NearSurfaceError compare_near_surface(const GravityField& model, const GravityField& reference, const mesh::TriMesh& surface,
                                       double layer_m = 0.1, std::int64_t points = 3000, std::uint64_t seed = 1);
 

@@ -70,8 +70,8 @@ struct HopOptions {
   double rest_speed_m_s = 1e-3;
   /// Length of one sliding step [m]; negative: a quarter of the contact mesh's median edge.
   double slide_step_m = -1.0;
-  int max_slide_steps = 200000;  ///< a slide still moving after this many steps ends where it is (counted)
-  int max_bounces = 60;          ///< still bouncing after this many: its own outcome, max_bounces
+  int max_slide_steps = 200000;  ///< a slide still moving after this many steps ends the hop as a timeout (slide_capped)
+  int max_bounces = 60;          ///< contacts after which a hop ends as max_bounces (slides that lift off and land count)
   /// Escape: farther than this from the centre of mass [m] with positive two-body (inertial)
   /// energy ½|v + ω×r|² − U. Negative: 4 × the body's largest vertex distance.
   double escape_radius_m = -1.0;
@@ -134,7 +134,7 @@ struct HopResult {
   double slide_m = 0.0;     ///< path length slid on the surface [m]
   double slide_time_s = 0.0;
   int slides = 0;           ///< sliding phases (a slide can lift off at a convex edge)
-  bool slide_capped = false;  ///< a slide ended at max_slide_steps rather than at rest
+  bool slide_capped = false;  ///< a slide still moving at max_slide_steps (the hop is then a timeout)
   double gm_scale = 1.0;    ///< the GM factor this hop flew
   double deepest_m = 0.0;   ///< with check_arcs: most negative signed distance seen (0 when never inside)
   double psi_deg = 0.0, elevation_deg = 0.0, speed_m_s = 0.0;  ///< as flown (with noise)

@@ -20,8 +20,9 @@ bool inside_any(const std::vector<surface_features::Site>& regions, const Eigen:
 
 /// Classifies one hop: `outcome` as in HopSamples (0 settled, 1 escaped, 2 timeout, 3 max_bounces),
 /// `rest` the rest point [m], `contacts` every bounce point [m] (rows). Hazard contact first, then
-/// escape; a hop still moving at a cap (2, 3) is `none`: the episode goes on from `rest` (the rest
-/// state nearest where it is), never a goal. HopEvent::timeout is the episode horizon only.
+/// escape; a hop still moving at a cap (2, 3) is classified by `rest`, the rest state nearest where
+/// it is, like a settled one (the episode goes on from there when it lies in no region).
+/// HopEvent::timeout is the episode horizon only.
 HopEvent classify_hop(const Scenario& scenario, std::uint8_t outcome, const Eigen::Vector3d& rest,
                       const Eigen::Ref<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>& contacts);
 
