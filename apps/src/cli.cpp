@@ -7,7 +7,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <map>
 
 #include <fmt/format.h>
 
@@ -112,28 +111,22 @@ void PhysicsOptions::add_to(CLI::App& app) {
 }
 
 dynamics::HopOptions PhysicsOptions::apply(const dynamics::HopOptions& base) const {
-  // Through the recorded form, so every key and value is checked exactly as a sample file's are.
-  std::map<std::string, std::string> values;
-  const std::string text = dynamics::describe(base);
-  for (std::size_t at = 0; at < text.size();) {
-    const std::size_t end = std::min(text.find(';', at), text.size());
-    const std::string item = text.substr(at, end - at);
-    values[item.substr(0, item.find('='))] = item.substr(item.find('=') + 1);
-    at = end + 1;
-  }
-  auto number = [](double x) { return fmt::format("{:.17g}", x); };
-  if (friction >= 0.0) values["friction_coefficient"] = number(friction);
-  if (gm_sigma >= 0.0) values["gm_sigma_rel"] = number(gm_sigma);
+  // Through the recorded form, so every key and value is checked exactly as a sample file's are:
+  // the given values are appended to base's record, and parse_hop_options lets a later key win.
+  const std::string record = ";" + dynamics::describe(base);
+  std::string text = record.substr(1);
+  auto override_with = [&](const std::string& key, const std::string& value) {
+    if (record.find(";" + key + "=") == std::string::npos) throw InputError("--physics", "unknown key '" + key + "' (keys: docs/physics.md)");
+    text += ";" + key + "=" + value;
+  };
+  if (friction >= 0.0) override_with("friction_coefficient", fmt::format("{:.17g}", friction));
+  if (gm_sigma >= 0.0) override_with("gm_sigma_rel", fmt::format("{:.17g}", gm_sigma));
   for (const std::string& item : set) {
     const std::size_t eq = item.find('=');
     if (eq == std::string::npos || eq == 0) throw InputError("--physics", "'" + item + "' is not KEY=VALUE");
-    const std::string key = item.substr(0, eq);
-    if (!values.count(key)) throw InputError("--physics", "unknown key '" + key + "' (keys: docs/physics.md)");
-    values[key] = item.substr(eq + 1);
+    override_with(item.substr(0, eq), item.substr(eq + 1));
   }
-  std::string joined;
-  for (const auto& [key, value] : values) joined += (joined.empty() ? "" : ";") + key + "=" + value;
-  dynamics::HopOptions o = dynamics::parse_hop_options(joined, "--physics");
+  dynamics::HopOptions o = dynamics::parse_hop_options(text, "--physics");
   o.record_path = base.record_path;
   o.track_jacobi = base.track_jacobi;
   o.check_arcs = base.check_arcs;

@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <optional>
 #include <iostream>
 #include <tuple>
 
@@ -78,11 +79,13 @@ Command add_evaluate(CLI::App& root) {
             // with the options given applied; a trained policy refuses any other.
             dynamics::HopOptions hop_options;
             std::string physics_source;
+            std::optional<dynamics::HopOptions> flown;  // the sample file's record, read once
+            if (!a->samples.empty()) flown = dynamics::parse_hop_options(rl::read_sample_info(a->samples).hop_physics, a->samples);
             if (trained) {
               hop_options = dynamics::parse_hop_options(trained->hop_physics, a->policy);
               physics_source = a->policy;
-            } else if (!a->samples.empty()) {
-              hop_options = dynamics::parse_hop_options(rl::read_sample_info(a->samples).hop_physics, a->samples);
+            } else if (flown) {
+              hop_options = *flown;
               physics_source = a->samples;
             }
             if (a->physics.given()) {
@@ -93,9 +96,7 @@ Command add_evaluate(CLI::App& root) {
               }
               hop_options = asked;
             }
-            if (trained && !a->samples.empty() &&
-                dynamics::describe(dynamics::parse_hop_options(rl::read_sample_info(a->samples).hop_physics, a->samples)) !=
-                    dynamics::describe(hop_options)) {
+            if (trained && flown && dynamics::describe(*flown) != dynamics::describe(hop_options)) {
               throw InputError(a->samples, "was flown with other hop physics than " + a->policy + " was trained on");
             }
             const auto sim = simulator_of(*body, hop_options);

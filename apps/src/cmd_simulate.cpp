@@ -128,12 +128,9 @@ Command add_simulate(CLI::App& root) {
             std::shared_ptr<const surface_features::Body> body = surface_features::Body::from_shape(load_body(a->shape, a->units), physics);
             // Checked before any long set-up.
             const double gap = body->scene()->closest_point(from)->distance;
-            {
-              const mesh::TriMesh& m = body->mesh();
-              const double size = (m.vertices.colwise().maxCoeff() - m.vertices.colwise().minCoeff()).norm();
-              if (gap > 0.05 * size) {
-                throw InputError("--from", "the point is " + fmt::format("{:.3g}", gap) + " m from the surface (more than 5% of the body's size)");
-              }
+            const mesh::Box3 box = mesh::bounding_box(body->mesh().vertices);
+            if (gap > 0.05 * (box.max - box.min).norm()) {
+              throw InputError("--from", "the point is " + fmt::format("{:.3g}", gap) + " m from the surface (more than 5% of the body's size)");
             }
             if (a->field == "cached") {
               status("building the cached field ...");

@@ -53,11 +53,7 @@ NearSurfaceError compare_near_surface(const GravityField& model, const GravityFi
   Eigen::MatrixX3d normals;
   Eigen::VectorXd areas;
   mesh::face_normals_and_areas(surface, normals, areas);
-  Points3 vertex_normal = Points3::Zero(surface.num_vertices(), 3);
-  for (Eigen::Index f = 0; f < surface.num_faces(); ++f) {
-    for (int k = 0; k < 3; ++k) vertex_normal.row(surface.faces(f, k)) += areas(f) * normals.row(f);
-  }
-  vertex_normal.rowwise().normalize();
+  const Points3 vertex_normal = mesh::area_weighted_vertex_normals(surface);
   // Face points as mesh::sample_surface draws them (area-uniform), one for every third point.
   const mesh::SurfaceSamples on_faces = mesh::sample_surface(surface, static_cast<Eigen::Index>((points + 2) / 3), seed);
   Points3 at(points, 3);

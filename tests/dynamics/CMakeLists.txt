@@ -7,7 +7,7 @@ add_executable(dynamics_tests
   test_propagate.cpp)
 target_link_libraries(dynamics_tests PRIVATE hopnav::dynamics hopnav_test_support TBB::tbb)
 # One CTest test per test, so that they run in parallel and each failure is seen. The q32 Itokawa
-# cached field (about 40 s to build) is built once by the fixture test and shared through a file
+# cached field (33.4 s to build, docs/performance.md) is built once by the fixture test and shared through a file
 # (itokawa_q32.hpp).
 set(q32_field ${CMAKE_CURRENT_BINARY_DIR}/itokawa_q32_field.h5)
 add_test(NAME dynamics_q32_field COMMAND dynamics_tests --gtest_filter=Fixture.*)

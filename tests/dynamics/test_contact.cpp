@@ -73,6 +73,18 @@ mesh::TriMesh shape_in_km(const std::filesystem::path& path) {
   return mesh::load_mesh(path, o).mesh;
 }
 
+/// Values measured from the flown arcs against U[lo, hi]: the Kolmogorov–Smirnov distance within its
+/// 99.9 % band (1.95/√n), and none outside [lo, hi] by more than `slack`.
+void expect_uniform(std::vector<double> x, double lo, double hi, double slack) {
+  std::sort(x.begin(), x.end());
+  const auto n = static_cast<double>(x.size());
+  double ks = 0.0;
+  for (std::size_t i = 0; i < x.size(); ++i) ks = std::max(ks, std::abs((x[i] - lo) / (hi - lo) - (static_cast<double>(i) + 0.5) / n));
+  EXPECT_LT(ks, 1.95 / std::sqrt(n));
+  EXPECT_GT(x.front(), lo - slack);
+  EXPECT_LT(x.back(), hi + slack);
+}
+
 }  // namespace
 
 TEST(Contact, MultiBounceSequenceOnAPlateIsAnalytic) {
@@ -212,13 +224,7 @@ TEST(Contact, RestitutionMeasuredFromTheArcsFollowsItsDistribution) {
     const double vz = (kG * dt * dt / 2.0 - h) / dt;
     ratio[static_cast<std::size_t>(i)] = vz / r.impact_speeds[0];
   });
-  std::sort(ratio.begin(), ratio.end());
-  // Uniform on [0.3, 0.7]: quantiles within the Kolmogorov–Smirnov 99.9 % band (1.95/√n).
-  double ks = 0.0;
-  for (int i = 0; i < runs; ++i) ks = std::max(ks, std::abs((ratio[static_cast<std::size_t>(i)] - 0.3) / 0.4 - (i + 0.5) / runs));
-  EXPECT_LT(ks, 1.95 / std::sqrt(runs));
-  EXPECT_GT(ratio.front(), 0.3 - 1e-6);
-  EXPECT_LT(ratio.back(), 0.7 + 1e-6);
+  expect_uniform(ratio, 0.3, 0.7, 1e-6);
 }
 
 TEST(Contact, SlideLengthsFollowTheDistributionOfTheTangentialRestitution) {
@@ -242,12 +248,7 @@ TEST(Contact, SlideLengthsFollowTheDistributionOfTheTangentialRestitution) {
     EXPECT_EQ(r.slides, 1);
     et[static_cast<std::size_t>(i)] = std::sqrt(2.0 * mu * kG * r.slide_m) / v;
   });
-  std::sort(et.begin(), et.end());
-  double ks = 0.0;
-  for (int i = 0; i < runs; ++i) ks = std::max(ks, std::abs((et[static_cast<std::size_t>(i)] - 0.5) / 0.4 - (i + 0.5) / runs));
-  EXPECT_LT(ks, 1.95 / std::sqrt(runs));
-  EXPECT_GT(et.front(), 0.5 - 1e-4);
-  EXPECT_LT(et.back(), 0.9 + 1e-4);
+  expect_uniform(et, 0.5, 0.9, 1e-4);
 }
 
 TEST(Contact, GravityUncertaintyScalesEachHop) {
@@ -281,6 +282,7 @@ TEST(Contact, PhysicsRecordRoundTripsAndRefusesBadValues) {
   EXPECT_EQ(describe(back), describe(o));
   EXPECT_EQ(back.friction_coefficient, 0.45);
   EXPECT_EQ(back.max_bounces, 17);
+  EXPECT_EQ(parse_hop_options(describe(o) + ";friction_coefficient=0.3", "f.h5").friction_coefficient, 0.3);  // the last value counts
   std::string text = describe(o);
   EXPECT_EQ(problem_of([&] { (void)parse_hop_options(text + ";spin=2", "f.h5"); }), "hop physics: unknown key spin");
   const std::string no_mu = text.substr(0, text.find("friction_coefficient")) + text.substr(text.find(';', text.find("friction_coefficient")) + 1);

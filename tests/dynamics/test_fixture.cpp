@@ -6,9 +6,10 @@
 
 TEST(Fixture, ItokawaQ32CachedField) {
   // Built afresh: a file left by an interrupted run may hold another build's field.
-  if (const char* shared = std::getenv("HOPNAV_TEST_Q32_FIELD")) std::filesystem::remove(shared);
-  HOPNAV_ITOKAWA_OR_SKIP(q);
   const char* shared = std::getenv("HOPNAV_TEST_Q32_FIELD");
+  if (shared) std::filesystem::remove(shared);
+  HOPNAV_ITOKAWA_OR_SKIP(q);
+  EXPECT_GT(q->cached->stats().nodes, 0);
   if (!shared) return;  // run by hand: nothing to share
   // The file the other tests will load gives the field that was built, query for query.
   ASSERT_TRUE(std::filesystem::exists(shared));

@@ -75,7 +75,12 @@ TEST(Preprocess, BadOptionsNameTheOption) {
   }
   o = options();
   o.density_kg_m3 = -1.0;
-  EXPECT_THROW((void)preprocess_body(shape, o), InputError);
+  try {
+    (void)preprocess_body(shape, o);
+    FAIL() << "a negative density was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.source(), "--density");
+  }
 }
 
 TEST(Body, OneSceneSharedBySimulatorsAndFeatureMapsThatKeepTheBodyAlive) {

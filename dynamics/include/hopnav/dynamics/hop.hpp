@@ -94,7 +94,8 @@ struct HopOptions {
 /// The physics of `o` (everything but the debug and recording switches) as one line
 /// "key=value;…" with round-trip precision: what sample and policy files record.
 std::string describe(const HopOptions& o);
-/// The inverse of describe; throws InputError(`source`, …) naming the first bad or missing key.
+/// The inverse of describe; throws InputError(`source`, …) naming the first bad or missing key. A key
+/// given twice takes its last value (PhysicsOptions appends a command line's values to a record).
 HopOptions parse_hop_options(const std::string& text, const std::string& source);
 
 /// How a hop ended. Only `settled` is at rest; `timeout` (still moving at the per-hop cap) and
