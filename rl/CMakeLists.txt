@@ -7,6 +7,7 @@ hopnav_add_module(rl
     src/onboard_table.cpp
     src/policy.cpp
     src/policy_file.cpp
+    src/reachability.cpp
     src/scenario.cpp
     src/site_rules.cpp
     src/train.cpp

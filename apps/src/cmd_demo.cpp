@@ -17,6 +17,7 @@
 #include "hopnav/core/error.hpp"
 #include "hopnav/core/file_io.hpp"
 #include "hopnav/core/version.hpp"
+#include "hopnav/rl/reachability.hpp"
 #include "hopnav/rl/site_rules.hpp"
 #include "hopnav/surface_features/body_file.hpp"
 
@@ -158,10 +159,12 @@ Command add_demo(CLI::App& root) {
             stage(pre, path("body.h5"));
             // 2. Scenarios placed by rule, written as a scenario file a user can edit.
             std::vector<rl::Scenario> scenarios = rl::place_scenarios(*surface_features::Body::open(path("body.h5"), {.cached_field = false}));
-            for (rl::Scenario& s : scenarios) {
-              s.features = a->quick ? "geodesic-sites+geodesic-bearing"
-                                    : s.name == "uphill" ? "geodesic-sites+geodesic-bearing+laplacian:63+slope+geopotential"
-                                                         : "geodesic-sites+geodesic-bearing+laplacian:32+slope+geopotential";
+            // One set of candidates for every scenario: train selects among them by validation rollouts.
+            if (a->quick) {
+              for (rl::Scenario& s : scenarios) {
+                s.features = "geodesic-sites+geodesic-bearing+laplacian:15+slope+geopotential";
+                s.feature_candidates = {s.features};
+              }
             }
             core::write_file_atomically(path("scenarios.toml"),
                                         rl::scenarios_toml(scenarios, fs::path(shape).filename().string(),
@@ -172,6 +175,23 @@ Command add_demo(CLI::App& root) {
             stage({"sample", path("body.h5"), "--n", std::to_string(samples), "--seed", std::to_string(a->seed), "--threads", threads,
                    "--quiet", "--out", path("samples.h5")},
                   path("samples.h5"));
+            // 3b. Is each scenario feasible at all? (the fastest chain of observed hops; train prints it too)
+            std::vector<std::string> feasibility;
+            {
+              const rl::HopSamples hops = rl::read_samples(path("samples.h5"));
+              const auto facets = surface_features::Body::open(path("body.h5"), {.cached_field = false})->mesh().faces.rows();
+              for (const rl::Scenario& s : scenarios) {
+                const rl::Reachability r = rl::observed_reachability(hops, s, facets);
+                feasibility.push_back(r.reachable ? fmt::format("{}: the fastest chain of observed hops reaches the goal in {} hop(s), {:.2f} h "
+                                                                "(optimistic; horizon {:.0f} h){}",
+                                                                s.name, r.hops, r.time_s / 3600.0, s.horizon_s / 3600.0,
+                                                                r.time_s > s.horizon_s ? ": NOT feasible within the horizon" : "")
+                                                  : fmt::format("{}: no chain of observed hops reaches the goal: the scenario may be "
+                                                                "infeasible (or the dataset too small)",
+                                                                s.name));
+                status("feasibility: " + feasibility.back());
+              }
+            }
             std::vector<Row> rows;
             for (const rl::Scenario& s : scenarios) {
               const std::string ref = path("scenarios.toml") + ":" + s.name, policy = path("policy_" + s.name + ".h5");
@@ -219,14 +239,27 @@ Command add_demo(CLI::App& root) {
             }
             md << "\n";
             nlohmann::json verdict;
+            std::vector<std::string> warnings;
             for (std::size_t k = 0; k + 1 < rows.size(); k += 2) {
               const bool b = beats(rows[k].r, rows[k + 1].r);
               verdict[rows[k].scenario] = b;
               md << "- " << rows[k].scenario << ": learned beats the heuristic: " << (b ? "yes" : "no") << "\n";
+              if (!b) {
+                warnings.push_back(fmt::format(
+                    "warning: scenario {}: the learned policy does not beat the heuristic (success {:.1f} % vs {:.1f} %). Next steps: more "
+                    "hops (--samples), more validation runs or candidates in {} (feature_candidates, ridge_candidates), or a check that "
+                    "the goal is reachable in the horizon; the heuristic's result is the one to rely on here.",
+                    rows[k].scenario, 100.0 * rows[k].r["success"].get<double>(), 100.0 * rows[k + 1].r["success"].get<double>(),
+                    path("scenarios.toml")));
+              }
             }
+            md << "\nFeasibility (rl::observed_reachability):\n\n";
+            for (const std::string& f : feasibility) md << "- " << f << "\n";
+            for (const std::string& w : warnings) md << "\n" << w << "\n";
             core::write_file_atomically(path("results.md"), md.str());
             core::write_file_atomically(path("results.json"), nlohmann::json{{"rows", out}, {"learned_beats_heuristic", verdict}}.dump(2) + "\n");
             std::cout << md.str();
+            for (const std::string& w : warnings) status(w);
             const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
             status(fmt::format("demo finished in {:.0f} s; everything is in {}/:", seconds, dir.string()));
             for (const char* f : {"body.h5", "scenarios.toml", "samples.h5", "policy_*.h5", "evaluation_*.json", "results.md", "results.json",

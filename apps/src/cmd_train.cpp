@@ -3,6 +3,7 @@
 
 #include <cstdio>
 #include <iostream>
+#include <cmath>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -18,11 +19,13 @@ namespace hopnav::app {
 namespace {
 
 struct TrainArgs {
-  std::string body, samples, scenario, features, out;
+  std::string body, samples, scenario, features, out, ridges;
   ThreadsOption threads;
   int max_iterations = 0;
   double ridge = -1.0;
-  bool quiet = false;
+  int validation_runs = 200;
+  std::uint64_t validation_seed = 1;
+  bool quiet = false, plain = false;
 };
 
 std::vector<std::string> split_specs(const std::string& text) {
@@ -43,11 +46,19 @@ Command add_train(CLI::App& root) {
   app->add_option("samples", a->samples, "Hop dataset from hopnav sample (same body)")->required();
   app->add_option("--scenario", a->scenario, "Scenario: FILE.toml[:NAME]")->required();
   app->add_option("--features", a->features,
-                  "Feature spec, or several separated by ';' to select the one with the lowest held-out Bellman error "
-                  "(default: the scenario's)");
+                  "Feature spec, or several separated by ';' to select among by validation rollouts "
+                  "(default: the scenario's feature_candidates)");
   app->add_option("--max-iterations", a->max_iterations, "Override the scenario's FQI iteration cap")->check(CLI::PositiveNumber);
-  app->add_option("--ridge", a->ridge, "Override the scenario's FQI ridge (Tikhonov weight per sample)")->check(finite_number())
+  app->add_option("--ridge", a->ridge, "Train with this one ridge (Tikhonov weight per sample, unit feature variance) instead of the "
+                                       "scenario's ridge_candidates")->check(finite_number())
       ->check(CLI::NonNegativeNumber);
+  app->add_option("--ridges", a->ridges, "Several ridges separated by ';' to select among (instead of the scenario's ridge_candidates)");
+  app->add_option("--validation-runs", a->validation_runs,
+                  "Validation rollouts per candidate, half from the start and half within 3 goal radii of it (0: select by held-out "
+                  "Bellman residual)")->default_val(200)->check(CLI::Range(0, 1000000));
+  app->add_option("--validation-seed", a->validation_seed, "Seed of the validation rollouts (a stream domain evaluate never uses)")->default_val(1);
+  app->add_flag("--plain-fqi", a->plain, "The reference work's least-squares FQI (no standardization, pooled shrinkage, cross-fitting or "
+                                         "averaging): an ablation");
   app->add_option("--out", a->out, "Policy file to write (HDF5, layout in docs/formats.md)")->required();
   app->add_flag("--quiet", a->quiet, "No per-iteration lines");
   a->threads.add_to(*app);
@@ -56,22 +67,43 @@ Command add_train(CLI::App& root) {
             ThreadLimit limit(a->threads.threads);
             rl::Scenario scenario = rl::load_scenario(a->scenario);
             if (a->max_iterations > 0) scenario.fqi.max_iterations = a->max_iterations;
-            if (a->ridge >= 0.0) scenario.fqi.ridge = a->ridge;
-            const auto body = surface_features::Body::open(a->body, {.cached_field = false});
+            if (a->plain) {
+              scenario.fqi.standardize = scenario.fqi.pooled_shrinkage = scenario.fqi.cross_fit = false;
+              scenario.fqi.average_last = 1;
+            }
+            const auto body = surface_features::Body::open(a->body);
             auto progress = [&](const std::string& spec, const rl::FqiIteration& it) {
               if (a->quiet || (it.iteration % 10 != 0 && it.iteration != 1)) return;
-              status(fmt::format("{}: iteration {}: max |dtheta| {:.3e}, Bellman residual train {:.4f} held-out {:.4f} ({:.2f} s)", spec,
-                                 it.iteration, it.max_delta, it.train_residual, it.holdout_residual, it.seconds));
+              status(fmt::format("{}: iteration {}: RMS dV(s') {:.3e}, max |dtheta| {:.3e}, Bellman residual train {:.4f} held-out {:.4f} "
+                                 "({:.2f} s)",
+                                 spec, it.iteration, it.value_delta, it.max_delta, it.train_residual, it.holdout_residual, it.seconds));
             };
             rl::TrainOptions options;
             options.feature_specs = split_specs(a->features);
             options.status = status;
+            if (a->ridge >= 0.0) options.ridges = {a->ridge};
+            for (const std::string& r : split_specs(a->ridges)) {
+              std::size_t used = 0;
+              double v = -1.0;
+              try {
+                v = std::stod(r, &used);
+              } catch (const std::exception&) {
+                used = 0;
+              }
+              if (used != r.size() || !(v >= 0.0) || !std::isfinite(v)) throw InputError("--ridges", "'" + r + "' is not a non-negative number");
+              options.ridges.push_back(v);
+            }
+            options.validation_runs = a->validation_runs;
+            options.validation_seed = a->validation_seed;
             const rl::PolicyFile p = rl::train_policy(body, std::filesystem::path(a->samples), scenario, options, progress);
             rl::save_policy_file(a->out, p);
-            std::cout << "| features | count | iterations | train residual | held-out residual |\n|---|---|---|---|---|\n";
+            std::cout << "| features | ridge | count | iterations | held-out residual | V(start) | validation runs | success | lower bound | "
+                         "mean time (h) |\n|---|---|---|---|---|---|---|---|---|---|\n";
             for (const rl::FeatureCandidate& c : p.candidates) {
-              std::cout << fmt::format("| {}{} | {} | {} | {:.4f} | {:.4f} |\n", c.spec, c.spec == p.features ? " (chosen)" : "", c.features,
-                                       c.iterations, c.train_residual, c.holdout_residual);
+              const bool chosen = c.spec == p.features && c.ridge == p.fqi.ridge;
+              std::cout << fmt::format("| {}{} | {:g} | {} | {} | {:.4f} | {:.3f} | {} | {:.1f} % | {:.1f} % | {:.2f} |\n", c.spec,
+                                       chosen ? " (chosen)" : "", c.ridge, c.features, c.iterations, c.holdout_residual, c.start_value,
+                                       c.validation_runs, 100.0 * c.validation_success, 100.0 * c.validation_success_lo, c.validation_mean_time_h);
             }
             const double v = p.start_value.empty() ? 0.0 : p.start_value.back();
             status(fmt::format("wrote {}: scenario {}, {} transitions, {} features, {} iterations ({}), V(start) {:.4f} "

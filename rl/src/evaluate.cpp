@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <tbb/parallel_for.h>
 #include <vector>
 
@@ -59,15 +60,29 @@ Episodes run_episodes(const dynamics::HopSimulator& sim, const Scenario& scenari
   if (inside_any(scenario.goals, start.surface) || inside_any(scenario.hazards, start.surface)) {
     throw InputError(scenario.file, "scenario '" + scenario.name + "': the start point lies in a goal or hazard region");
   }
-  const std::uint64_t hop_seed = core::mix64(options.seed ^ core::stream_tag::kEvaluationHops);
+  if (!(options.start_radius_m >= 0.0) || !std::isfinite(options.start_radius_m)) throw InputError("evaluate", "the start radius must be finite and not negative");
+  const std::uint64_t hop_seed = core::mix64(options.seed ^ (options.validation ? core::stream_tag::kValidationHops : core::stream_tag::kEvaluationHops));
+  const std::uint64_t policy_seed = options.seed ^ (options.validation ? core::stream_tag::kValidationPolicy : core::stream_tag::kEvaluationPolicy);
+  const std::uint64_t start_seed = options.seed ^ core::stream_tag::kValidationStart ^ (options.validation ? 0U : 1U);
+  const dynamics::LaunchFrame frame = sim.launch_frame(start);
+  auto start_of = [&](int r) {
+    if (options.start_radius_m == 0.0) return start;
+    core::Rng rng(start_seed, static_cast<std::uint64_t>(r));
+    for (int k = 0; k < 100; ++k) {
+      const double rho = options.start_radius_m * std::sqrt(rng.uniform()), phi = 2.0 * std::numbers::pi * rng.uniform();
+      const dynamics::RestPoint p = sim.rest_point_near(start.surface + rho * (std::cos(phi) * frame.e1 + std::sin(phi) * frame.e2));
+      if (!inside_any(scenario.goals, p.surface) && !inside_any(scenario.hazards, p.surface)) return p;
+    }
+    return start;
+  };
   const auto max_hops = static_cast<std::uint64_t>(options.max_hops);
   Episodes e;
   e.event.resize(options.runs);
   e.time_s.resize(options.runs);
   e.hops.resize(options.runs);
   tbb::parallel_for(0, options.runs, [&](int r) {
-    core::Rng rng(options.seed ^ core::stream_tag::kEvaluationPolicy, static_cast<std::uint64_t>(r));
-    dynamics::RestPoint rest = start;
+    core::Rng rng(policy_seed, static_cast<std::uint64_t>(r));
+    dynamics::RestPoint rest = start_of(r);
     double t = 0.0;
     HopEvent end = HopEvent::timeout;
     int hops = 0;

@@ -32,11 +32,13 @@ void validate(const FqiData& d, const FqiOptions& o) {
   if (d.actions < 1 || d.action.minCoeff() < 0 || d.action.maxCoeff() >= d.actions) throw InputError("fqi", "action index out of range");
   if (!(d.gamma > 0.0 && d.gamma < 1.0)) throw InputError("fqi", "gamma must lie in (0, 1)");
   if (!(d.value_max > 0.0) || !std::isfinite(d.value_max)) throw InputError("fqi", "value_max must be positive");
+  if (!(d.value_min <= 0.0) || !std::isfinite(d.value_min)) throw InputError("fqi", "value_min must be finite and not positive");
   if (!d.phi.allFinite() || !d.phi_next.allFinite() || !d.reward.allFinite() || !d.initial_value.allFinite()) {
     throw InputError("fqi", "non-finite features or rewards");
   }
-  if (o.max_iterations < 1 || !(o.tolerance > 0.0) || !(o.ridge >= 0.0) || !(o.holdout_fraction >= 0.0 && o.holdout_fraction < 1.0)) {
-    throw InputError("fqi", "bad options (iterations ≥ 1, tolerance > 0, ridge ≥ 0, holdout in [0, 1))");
+  if (o.max_iterations < 1 || !(o.tolerance > 0.0) || !(o.ridge >= 0.0) || !(o.holdout_fraction >= 0.0 && o.holdout_fraction < 1.0) ||
+      o.average_last < 1 || !(o.pooled_ridge >= 0.0)) {
+    throw InputError("fqi", "bad options (iterations ≥ 1, tolerance > 0, ridges ≥ 0, holdout in [0, 1), average_last ≥ 1)");
   }
 }
 
@@ -48,24 +50,33 @@ M gather_rows(const M& m, const std::vector<Eigen::Index>& order) {
   return out;
 }
 
-/// Rows grouped by (held out, action): training rows of action a are [begin[a], begin[a+1]),
-/// held-out rows of action a are [begin[A + a], begin[A + a + 1]).
+/// Rows grouped by (fold, action), then the held-out rows by action: training rows of fold k and
+/// action a are group k·A + a, held-out rows of action a group folds·A + a.
 struct Groups {
+  int folds = 1, actions = 1;
   std::vector<Eigen::Index> begin;
   [[nodiscard]] Eigen::Index first(int g) const { return begin[static_cast<std::size_t>(g)]; }
   [[nodiscard]] Eigen::Index count(int g) const { return begin[static_cast<std::size_t>(g) + 1] - begin[static_cast<std::size_t>(g)]; }
+  [[nodiscard]] int train(int fold, int a) const { return fold * actions + a; }
+  [[nodiscard]] int held(int a) const { return folds * actions + a; }
+  [[nodiscard]] Eigen::Index train_rows() const { return first(held(0)); }
 };
 
 Groups group_rows(FqiData& d, const FqiOptions& o) {
   const Eigen::Index n = d.phi.rows();
-  const int a_count = d.actions;
+  Groups g;
+  g.actions = d.actions;
+  g.folds = o.cross_fit ? 2 : 1;
   std::vector<int> key(static_cast<std::size_t>(n));
-  for (Eigen::Index i = 0; i < n; ++i) key[static_cast<std::size_t>(i)] = d.action(i) + (held_out(o, i) ? a_count : 0);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    // The fold hash is independent of the hold-out hash (another mix of the seed).
+    const int fold = g.folds == 2 ? static_cast<int>(core::mix64(core::mix64(o.holdout_seed ^ 0xf01dULL) ^ static_cast<std::uint64_t>(i)) & 1U) : 0;
+    key[static_cast<std::size_t>(i)] = held_out(o, i) ? g.held(d.action(i)) : g.train(fold, d.action(i));
+  }
   std::vector<Eigen::Index> order(static_cast<std::size_t>(n));
   std::iota(order.begin(), order.end(), Eigen::Index{0});
   std::stable_sort(order.begin(), order.end(), [&](Eigen::Index x, Eigen::Index y) { return key[static_cast<std::size_t>(x)] < key[static_cast<std::size_t>(y)]; });
-  Groups g;
-  g.begin.assign(static_cast<std::size_t>(2 * a_count + 1), 0);
+  g.begin.assign(static_cast<std::size_t>((g.folds + 1) * g.actions + 1), 0);
   for (const int k : key) ++g.begin[static_cast<std::size_t>(k) + 1];
   std::partial_sum(g.begin.begin(), g.begin.end(), g.begin.begin());
   d.phi = gather_rows(d.phi, order);
@@ -75,6 +86,106 @@ Groups group_rows(FqiData& d, const FqiOptions& o) {
   d.terminal = gather_rows(d.terminal, order);
   if (d.initial_value.size() > 0) d.initial_value = gather_rows(d.initial_value, order);
   return g;
+}
+
+/// The affine change of feature coordinates the fit works in: φ̃_j = (φ_j − mean_j) / scale_j for
+/// the non-constant columns, the intercept column (the first non-zero constant) unchanged and
+/// unpenalized. `penalty` is P's diagonal.
+struct Scaling {
+  Eigen::VectorXd mean, scale, penalty;
+  Eigen::Index intercept = -1;
+  double intercept_value = 1.0;
+
+  /// θ in the caller's units from the fit's parameters w (F × A).
+  [[nodiscard]] Eigen::MatrixXd to_caller(const Eigen::MatrixXd& w) const {
+    Eigen::MatrixXd theta = w.array().colwise() / scale.array();
+    if (intercept >= 0) theta.row(intercept) -= (mean.array() / scale.array()).matrix().transpose() * w / intercept_value;
+    return theta;
+  }
+  /// The fit's parameters from θ in the caller's units.
+  [[nodiscard]] Eigen::MatrixXd to_fit(const Eigen::MatrixXd& theta) const {
+    Eigen::MatrixXd w = theta.array().colwise() * scale.array();
+    if (intercept >= 0) w.row(intercept) += mean.transpose() * theta / intercept_value;
+    return w;
+  }
+};
+
+/// Fits the scaling on the training rows and applies it to phi and phi_next in place.
+Scaling standardize(FqiData& d, Eigen::Index train_rows, bool on) {
+  const Eigen::Index f = d.phi.cols();
+  Scaling s;
+  s.mean = Eigen::VectorXd::Zero(f);
+  s.scale = Eigen::VectorXd::Ones(f);
+  s.penalty = Eigen::VectorXd::Ones(f);
+  if (!on) return s;
+  const auto rows = d.phi.topRows(train_rows);
+  const Eigen::VectorXd mean = rows.colwise().mean().transpose();
+  std::vector<bool> constant(static_cast<std::size_t>(f));
+  for (Eigen::Index j = 0; j < f; ++j) {
+    const double sd = std::sqrt((rows.col(j).array() - mean(j)).square().mean());
+    constant[static_cast<std::size_t>(j)] = !(sd > 1e-12 * std::max(1.0, std::abs(mean(j))));
+    if (constant[static_cast<std::size_t>(j)]) {
+      if (s.intercept < 0 && mean(j) != 0.0) {
+        s.intercept = j;
+        s.intercept_value = mean(j);
+        s.penalty(j) = 0.0;
+      }
+    } else {
+      s.scale(j) = sd;
+    }
+  }
+  for (Eigen::Index j = 0; j < f; ++j) {
+    // Centring needs an intercept to absorb the shift; without one, columns are only scaled.
+    if (!constant[static_cast<std::size_t>(j)] && s.intercept >= 0) s.mean(j) = mean(j);
+  }
+  auto apply = [&](Eigen::MatrixXd& m) {
+    tbb::parallel_for(Eigen::Index{0}, f, [&](Eigen::Index j) {
+      if (s.scale(j) != 1.0 || s.mean(j) != 0.0) m.col(j) = (m.col(j).array() - s.mean(j)) / s.scale(j);
+    });
+  };
+  apply(d.phi);
+  apply(d.phi_next);
+  return s;
+}
+
+Eigen::MatrixXd gram_of(const Eigen::Ref<const Eigen::MatrixXd>& rows) {
+  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(rows.cols(), rows.cols());
+  G.selfadjointView<Eigen::Lower>().rankUpdate(rows.transpose());
+  G.triangularView<Eigen::StrictlyUpper>() = G.transpose();
+  return G;
+}
+
+/// The bootstrapped value of every non-terminal row, clamp(Q(s′, a*), value_min, value_max): a training
+/// row of fold k takes a* from fold k's fit and its value from the other fold's (the same fold's
+/// without cross-fitting); held-out rows act greedily on the mean fit. w holds the folds' fits
+/// side by side (F × folds·A).
+void bootstrap(const FqiData& d, const Groups& g, const Eigen::MatrixXd& w, Eigen::VectorXd& value) {
+  const Eigen::Index n = d.phi_next.rows();
+  const int a_count = g.actions, folds = g.folds;
+  const Eigen::Index fold1 = folds == 2 ? g.first(g.train(1, 0)) : g.train_rows(), train_rows = g.train_rows();
+  tbb::parallel_for(Eigen::Index{0}, (n + kBlock - 1) / kBlock, [&](Eigen::Index b) {
+    const Eigen::Index r0 = b * kBlock, len = std::min(kBlock, n - r0);
+    const Eigen::MatrixXd q = d.phi_next.middleRows(r0, len) * w;
+    for (Eigen::Index i = 0; i < len; ++i) {
+      const Eigen::Index r = r0 + i;
+      if (d.terminal(r)) {
+        value(r) = 0.0;
+        continue;
+      }
+      double v = 0.0;
+      if (r < train_rows) {
+        const int k = r < fold1 ? 0 : 1, other = folds == 2 ? 1 - k : k;
+        Eigen::Index a = 0;
+        q.row(i).segment(k * a_count, a_count).maxCoeff(&a);
+        v = q(i, other * a_count + a);
+      } else {
+        Eigen::RowVectorXd mean = q.row(i).segment(0, a_count);
+        for (int k = 1; k < folds; ++k) mean += q.row(i).segment(k * a_count, a_count);
+        v = mean.maxCoeff() / folds;
+      }
+      value(r) = std::clamp(v, d.value_min, d.value_max);
+    }
+  });
 }
 
 }  // namespace
@@ -106,83 +217,128 @@ FqiResult fitted_q_iteration(FqiData d, const FqiOptions& o, const FqiCallback& 
   const auto t0 = std::chrono::steady_clock::now();
   const Groups g = group_rows(d, o);
   const Eigen::Index n = d.phi.rows(), f = d.phi.cols();
-  const int a_count = d.actions;
-  const Eigen::Index train_rows = g.first(a_count);
+  const int a_count = d.actions, folds = g.folds;
+  const Eigen::Index train_rows = g.train_rows();
   if (train_rows == 0) throw InputError("fqi", "every sample is held out");
+  const Scaling sc = standardize(d, train_rows, o.standardize);
+  const Eigen::VectorXd P = sc.penalty;
 
-  // One Gram matrix per action, factored once (LDLT: robust to a semidefinite Gram when ridge = 0).
-  std::vector<Eigen::MatrixXd> gram(static_cast<std::size_t>(a_count));
-  std::vector<Eigen::LDLT<Eigen::MatrixXd>> factor(static_cast<std::size_t>(a_count));
-  tbb::parallel_for(0, a_count, [&](int a) {
-    const auto rows = d.phi.middleRows(g.first(a), g.count(a));
-    Eigen::MatrixXd& G = gram[static_cast<std::size_t>(a)];
-    G = Eigen::MatrixXd::Zero(f, f);
-    G.selfadjointView<Eigen::Lower>().rankUpdate(rows.transpose());
-    G.triangularView<Eigen::StrictlyUpper>() = G.transpose();
+  // Per fold and action the penalized Gram matrix, factored once (LDLT: robust to a semidefinite
+  // Gram when ridge = 0); per fold the pooled one.
+  const int fits = folds * a_count;
+  std::vector<Eigen::MatrixXd> gram(static_cast<std::size_t>(fits));
+  std::vector<Eigen::LDLT<Eigen::MatrixXd>> factor(static_cast<std::size_t>(fits)), pooled(static_cast<std::size_t>(folds));
+  tbb::parallel_for(0, fits, [&](int k) {
+    const int grp = g.train(k / a_count, k % a_count);
+    Eigen::MatrixXd& G = gram[static_cast<std::size_t>(k)];
+    G = gram_of(d.phi.middleRows(g.first(grp), g.count(grp)));
     Eigen::MatrixXd R = G;
-    R.diagonal().array() += o.ridge * static_cast<double>(std::max<Eigen::Index>(g.count(a), 1));
-    factor[static_cast<std::size_t>(a)].compute(R);
+    R.diagonal() += o.ridge * static_cast<double>(std::max<Eigen::Index>(g.count(grp), 1)) * P;
+    factor[static_cast<std::size_t>(k)].compute(R);
   });
-
-  FqiResult result;
-  result.theta = Eigen::MatrixXd::Zero(f, a_count);
-  if (o.goal_radial_init && d.initial_value.size() == n) {
-    // Least-squares fit of the initial value over every action's training rows.
-    Eigen::MatrixXd pooled = Eigen::MatrixXd::Zero(f, f);
-    for (const auto& G : gram) pooled += G;
-    pooled.diagonal().array() += o.ridge * static_cast<double>(train_rows);
-    const Eigen::VectorXd rhs = d.phi.topRows(train_rows).transpose() * d.initial_value.head(train_rows);
-    const Eigen::VectorXd theta0 = pooled.ldlt().solve(rhs);
-    result.theta.colwise() = theta0;
+  Eigen::MatrixXd all = Eigen::MatrixXd::Zero(f, f);
+  for (int k = 0; k < folds; ++k) {
+    Eigen::MatrixXd G = Eigen::MatrixXd::Zero(f, f);
+    Eigen::Index rows = 0;
+    for (int a = 0; a < a_count; ++a) {
+      G += gram[static_cast<std::size_t>(k * a_count + a)];
+      rows += g.count(g.train(k, a));
+    }
+    all += G;
+    G.diagonal() += o.pooled_ridge * static_cast<double>(std::max<Eigen::Index>(rows, 1)) * P;
+    pooled[static_cast<std::size_t>(k)].compute(G);
   }
   gram.clear();
-  result.initial_theta = result.theta;
+
+  // w: the folds' fits side by side (F × folds·A), in the fit's coordinates.
+  Eigen::MatrixXd w = Eigen::MatrixXd::Zero(f, fits);
+  if (o.goal_radial_init && d.initial_value.size() == n) {
+    // Least-squares fit of the initial value over every training row.
+    all.diagonal() += o.ridge * static_cast<double>(train_rows) * P;
+    const Eigen::VectorXd rhs = d.phi.topRows(train_rows).transpose() * d.initial_value.head(train_rows);
+    const Eigen::VectorXd w0 = all.ldlt().solve(rhs);
+    w.colwise() = w0;
+  }
+  auto mean_fit = [&](const Eigen::MatrixXd& fitted) {
+    Eigen::MatrixXd m = fitted.leftCols(a_count);
+    for (int k = 1; k < folds; ++k) m += fitted.middleCols(k * a_count, a_count);
+    return Eigen::MatrixXd(m / folds);
+  };
+  FqiResult result;
+  result.initial_theta = sc.to_caller(mean_fit(w));
+  Eigen::MatrixXd theta = result.initial_theta;
   result.setup_seconds = seconds_since(t0);
 
-  Eigen::VectorXd y(n);
-  Eigen::MatrixXd next_theta(f, a_count);
-  std::vector<double> train_sq(static_cast<std::size_t>(a_count)), hold_sq(static_cast<std::size_t>(a_count));
+  const Eigen::Index live_rows = n - static_cast<Eigen::Index>(d.terminal.cast<Eigen::Index>().sum());
+  Eigen::VectorXd boot(n), next_boot(n), y(n);
+  bootstrap(d, g, w, boot);
+  Eigen::MatrixXd next_w(f, fits), rhs(f, fits);
+  std::vector<double> train_sq(static_cast<std::size_t>(fits)), hold_sq(static_cast<std::size_t>(a_count));
+  std::vector<Eigen::MatrixXd> tail;  // the last average_last iterates of θ
   const Eigen::Index hold_rows = n - train_rows;
   for (int it = 1; it <= o.max_iterations; ++it) {
     const auto ti = std::chrono::steady_clock::now();
-    // Targets for every sample, a block of rows per task: one product gives all actions' Q(s', ·).
-    tbb::parallel_for(Eigen::Index{0}, (n + kBlock - 1) / kBlock, [&](Eigen::Index b) {
-      const Eigen::Index r0 = b * kBlock, len = std::min(kBlock, n - r0);
-      const Eigen::MatrixXd q = d.phi_next.middleRows(r0, len) * result.theta;
-      for (Eigen::Index i = 0; i < len; ++i) {
-        const Eigen::Index r = r0 + i;
-        y(r) = d.reward(r) + (d.terminal(r) ? 0.0 : d.gamma * std::clamp(q.row(i).maxCoeff(), 0.0, d.value_max));
+    y = d.reward + d.gamma * boot;
+    tbb::parallel_for(0, fits, [&](int k) {
+      const int grp = g.train(k / a_count, k % a_count);
+      const Eigen::Index r0 = g.first(grp), len = g.count(grp);
+      rhs.col(k) = d.phi.middleRows(r0, len).transpose() * y.segment(r0, len);
+    });
+    for (int k = 0; k < folds; ++k) {
+      Eigen::VectorXd pool = Eigen::VectorXd::Zero(f);
+      if (o.pooled_shrinkage && o.ridge > 0.0) {
+        Eigen::VectorXd sum = Eigen::VectorXd::Zero(f);
+        for (int a = 0; a < a_count; ++a) sum += rhs.col(k * a_count + a);  // in action order: deterministic
+        pool = pooled[static_cast<std::size_t>(k)].solve(sum);
       }
-    });
+      tbb::parallel_for(0, a_count, [&](int a) {
+        const int j = k * a_count + a, grp = g.train(k, a);
+        const Eigen::Index r0 = g.first(grp), len = g.count(grp);
+        const double weight = o.ridge * static_cast<double>(std::max<Eigen::Index>(len, 1));
+        next_w.col(j) = factor[static_cast<std::size_t>(j)].solve(rhs.col(j) + weight * P.cwiseProduct(pool));
+        train_sq[static_cast<std::size_t>(j)] = (d.phi.middleRows(r0, len) * next_w.col(j) - y.segment(r0, len)).squaredNorm();
+      });
+    }
+    const Eigen::MatrixXd fitted_mean = mean_fit(next_w);
     tbb::parallel_for(0, a_count, [&](int a) {
-      const auto s = static_cast<std::size_t>(a);
-      const Eigen::Index r0 = g.first(a), len = g.count(a);
-      next_theta.col(a) = factor[s].solve(d.phi.middleRows(r0, len).transpose() * y.segment(r0, len));
-      train_sq[s] = (d.phi.middleRows(r0, len) * next_theta.col(a) - y.segment(r0, len)).squaredNorm();
-      const Eigen::Index h0 = g.first(a_count + a), hlen = g.count(a_count + a);
-      hold_sq[s] = hlen > 0 ? (d.phi.middleRows(h0, hlen) * next_theta.col(a) - y.segment(h0, hlen)).squaredNorm() : 0.0;
+      const Eigen::Index h0 = g.first(g.held(a)), hlen = g.count(g.held(a));
+      hold_sq[static_cast<std::size_t>(a)] = hlen > 0 ? (d.phi.middleRows(h0, hlen) * fitted_mean.col(a) - y.segment(h0, hlen)).squaredNorm() : 0.0;
     });
+    bootstrap(d, g, next_w, next_boot);
     FqiIteration stats;
     stats.iteration = it;
-    stats.max_delta = (next_theta - result.theta).colwise().norm().maxCoeff();
-    // Summed in action order, so the figures do not depend on the scheduling.
+    const Eigen::MatrixXd next_theta = sc.to_caller(fitted_mean);
+    stats.max_delta = (next_theta - theta).colwise().norm().maxCoeff();
+    // RMS, not max: with cross-fitting a row's bootstrapped value jumps where its fold's argmax
+    // flips between actions the other fold values differently, so the max never settles.
+    stats.value_delta = std::sqrt((next_boot - boot).squaredNorm() / static_cast<double>(std::max<Eigen::Index>(live_rows, 1)));
+    // Summed in a fixed order, so the figures do not depend on the scheduling.
     double train_total = 0.0, hold_total = 0.0;
-    for (int a = 0; a < a_count; ++a) {
-      train_total += train_sq[static_cast<std::size_t>(a)];
-      hold_total += hold_sq[static_cast<std::size_t>(a)];
-    }
+    for (const double v : train_sq) train_total += v;
+    for (const double v : hold_sq) hold_total += v;
     stats.train_residual = std::sqrt(train_total / static_cast<double>(train_rows));
     stats.holdout_residual = hold_rows > 0 ? std::sqrt(hold_total / static_cast<double>(hold_rows)) : std::numeric_limits<double>::quiet_NaN();
-    result.theta.swap(next_theta);
+    w.swap(next_w);
+    boot.swap(next_boot);
+    theta = next_theta;
     stats.seconds = seconds_since(ti);
     result.history.push_back(stats);
     if (!std::isfinite(stats.max_delta)) throw InternalError("fqi: the iteration diverged (non-finite parameters)");
-    const bool go_on = !callback || callback(stats, result.theta);
-    if (stats.max_delta < o.tolerance) {
+    tail.push_back(theta);
+    if (static_cast<int>(tail.size()) > o.average_last) tail.erase(tail.begin());
+    const bool go_on = !callback || callback(stats, theta);
+    if (stats.value_delta < o.tolerance) {
       result.converged = true;
       break;
     }
     if (!go_on) break;
+  }
+  result.theta = theta;
+  if (!result.converged && tail.size() > 1 && static_cast<int>(result.history.size()) == o.max_iterations) {
+    result.theta = Eigen::MatrixXd::Zero(f, a_count);
+    for (const Eigen::MatrixXd& t : tail) result.theta += t;
+    result.theta /= static_cast<double>(tail.size());
+    result.averaged = true;
   }
   return result;
 }

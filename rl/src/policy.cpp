@@ -68,15 +68,30 @@ HopCommand HeuristicPolicy::act(const dynamics::RestPoint& rest, core::Rng& /*rn
   sim_->field().potential_acceleration(p, u, g);
   const dynamics::Rotation& rot = sim_->rotation();
   const Eigen::Vector3d g_eff = g - rot.omega.cross(rot.omega.cross(p));
-  double cap = options_.v_max_m_s;
-  if (options_.cap_at_escape) cap = std::min(cap, std::sqrt(2.0 * std::max(0.0, u + rot.centrifugal_potential(p))));
-  const HeuristicHop h = heuristic_hop(p, rest.normal, g_eff, *goal, sim_->options().elevation_deg, cap);
+  const HeuristicHop h = heuristic_hop(p, rest.normal, g_eff, *goal, sim_->options().elevation_deg, options_.v_max_m_s);
   const dynamics::LaunchFrame frame = sim_->launch_frame(rest);
   const Eigen::Vector3d t = h.direction - h.direction.dot(frame.normal) * frame.normal;
   HopCommand cmd;
   cmd.psi_deg = std::atan2(t.dot(frame.e2), t.dot(frame.e1)) * 180.0 / std::numbers::pi;
   if (cmd.psi_deg < 0.0) cmd.psi_deg += 360.0;
   cmd.speed_m_s = h.speed_m_s;
+  if (options_.cap_at_escape) {
+    // The noise-free hop at the planned speed plus the noise margin must come back down; if it
+    // does not, bisect for the largest speed that does. Deterministic: a fixed stream.
+    const double margin = 1.0 + options_.margin_sigma * sim_->options().sigma_speed_rel;
+    auto safe = [&](double v) {
+      const dynamics::HopResult r = sim_->fly(rest, sim_->launch_velocity(rest, cmd.psi_deg, sim_->options().elevation_deg, v * margin), 0, 0);
+      return r.outcome != dynamics::HopOutcome::escaped && r.outcome != dynamics::HopOutcome::timeout;
+    };
+    if (!safe(cmd.speed_m_s)) {
+      double lo = 0.0, hi = cmd.speed_m_s;
+      for (int k = 0; k < options_.bisection_steps; ++k) {
+        const double mid = 0.5 * (lo + hi);
+        (safe(mid) ? lo : hi) = mid;
+      }
+      cmd.speed_m_s = lo;
+    }
+  }
   return cmd;
 }
 

@@ -12,7 +12,9 @@ namespace hopnav::rl {
 namespace {
 
 // Version 2 (hopnav 0.3): records hop_physics, the hop options its samples were flown with.
-const core::FileFormat kFormat{"hopnav-policy", 2, "policy file", " (re-run hopnav sample and hopnav train)"};
+// Version 3 (hopnav 0.4): the learner's options (fqi_standardize, fqi_pooled_shrinkage,
+// fqi_pooled_ridge, fqi_cross_fit, fqi_average_last), /training/value_delta and the candidates' validation figures.
+const core::FileFormat kFormat{"hopnav-policy", 3, "policy file", " (re-run hopnav train)"};
 
 std::string join(const std::vector<std::string>& items) {
   std::string out;
@@ -56,6 +58,11 @@ void save_policy_file(const std::filesystem::path& path, const PolicyFile& p) {
     f.set_attribute("/", "fqi_tolerance", p.fqi.tolerance);
     f.set_attribute("/", "fqi_max_iterations", static_cast<std::int64_t>(p.fqi.max_iterations));
     f.set_attribute("/", "fqi_holdout", p.fqi.holdout_fraction);
+    f.set_attribute("/", "fqi_standardize", static_cast<std::int64_t>(p.fqi.standardize));
+    f.set_attribute("/", "fqi_pooled_shrinkage", static_cast<std::int64_t>(p.fqi.pooled_shrinkage));
+    f.set_attribute("/", "fqi_cross_fit", static_cast<std::int64_t>(p.fqi.cross_fit));
+    f.set_attribute("/", "fqi_pooled_ridge", p.fqi.pooled_ridge);
+    f.set_attribute("/", "fqi_average_last", static_cast<std::int64_t>(p.fqi.average_last));
     f.set_attribute("/", "fqi_init", std::string(p.fqi.goal_radial_init ? "goal-radial" : "zero"));
     f.set_attribute("/", "converged", static_cast<std::int64_t>(p.converged));
     std::vector<double> sites;
@@ -64,14 +71,16 @@ void save_policy_file(const std::filesystem::path& path, const PolicyFile& p) {
     // theta row-major F × A: column a holds action a's parameters.
     const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> theta = p.theta;
     f.write("/theta", theta.data(), {static_cast<std::uint64_t>(theta.rows()), static_cast<std::uint64_t>(theta.cols())});
-    std::vector<double> delta, train, hold, secs;
+    std::vector<double> delta, vdelta, train, hold, secs;
     for (const FqiIteration& it : p.history) {
       delta.push_back(it.max_delta);
+      vdelta.push_back(it.value_delta);
       train.push_back(it.train_residual);
       hold.push_back(it.holdout_residual);
       secs.push_back(it.seconds);
     }
     write_vector(f, "/training/max_delta", delta);
+    write_vector(f, "/training/value_delta", vdelta);
     write_vector(f, "/training/train_residual", train);
     write_vector(f, "/training/holdout_residual", hold);
     write_vector(f, "/training/seconds", secs);
@@ -89,13 +98,16 @@ void save_policy_file(const std::filesystem::path& path, const PolicyFile& p) {
     f.write("/training/snapshot_iterations", its.data(), {its.size()});
     f.create_group("/selection");
     std::vector<std::string> specs;
-    std::vector<double> cand;
+    std::vector<double> cand, val;
     for (const FeatureCandidate& c : p.candidates) {
       specs.push_back(c.spec);
       cand.insert(cand.end(), {static_cast<double>(c.features), static_cast<double>(c.iterations), c.train_residual, c.holdout_residual});
+      val.insert(val.end(), {c.ridge, static_cast<double>(c.validation_runs), c.validation_success, c.validation_success_lo,
+                             c.validation_mean_time_h, c.start_value});
     }
     f.set_attribute("/selection", "specs", join(specs));
     f.write("/selection/features_iterations_train_holdout", cand.data(), {p.candidates.size(), 4});
+    f.write("/selection/ridge_runs_success_lo_time_h_start_value", val.data(), {p.candidates.size(), 6});
     f.write("/table/best_action", p.table.best_action.data(), {static_cast<std::uint64_t>(p.table.best_action.size())});
     f.write("/table/value", p.table.value.data(), {static_cast<std::uint64_t>(p.table.value.size())});
   }
@@ -142,6 +154,11 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
   p.fqi.max_iterations = static_cast<int>(integer("fqi_max_iterations"));
   p.fqi.holdout_fraction = number("fqi_holdout");
   p.fqi.goal_radial_init = text("fqi_init") == "goal-radial";
+  p.fqi.standardize = integer("fqi_standardize") != 0;
+  p.fqi.pooled_shrinkage = integer("fqi_pooled_shrinkage") != 0;
+  p.fqi.cross_fit = integer("fqi_cross_fit") != 0;
+  p.fqi.pooled_ridge = number("fqi_pooled_ridge");
+  p.fqi.average_last = static_cast<int>(integer("fqi_average_last"));
   p.converged = integer("converged") != 0;
   if (!(p.gamma > 0.0 && p.gamma < 1.0) || !(p.t_max_s > 0.0)) throw InputError(name, "bad gamma or t_max_s");
   const auto site_values = f.doubles_attribute("/", "sites_xyz_radius");
@@ -163,9 +180,12 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
       theta.data(), static_cast<Eigen::Index>(shape[0]), static_cast<Eigen::Index>(shape[1]));
   if (!p.theta.allFinite()) throw InputError(name, "/theta holds non-finite values");
   const auto delta = f.read_doubles("/training/max_delta"), train = f.read_doubles("/training/train_residual"),
-             hold = f.read_doubles("/training/holdout_residual"), secs = f.read_doubles("/training/seconds");
-  if (train.size() != delta.size() || hold.size() != delta.size() || secs.size() != delta.size()) throw InputError(name, "/training lengths differ");
-  for (std::size_t i = 0; i < delta.size(); ++i) p.history.push_back({static_cast<int>(i + 1), delta[i], train[i], hold[i], secs[i]});
+             hold = f.read_doubles("/training/holdout_residual"), secs = f.read_doubles("/training/seconds"),
+             vdelta = f.read_doubles("/training/value_delta");
+  if (train.size() != delta.size() || hold.size() != delta.size() || secs.size() != delta.size() || vdelta.size() != delta.size()) {
+    throw InputError(name, "/training lengths differ");
+  }
+  for (std::size_t i = 0; i < delta.size(); ++i) p.history.push_back({static_cast<int>(i + 1), delta[i], train[i], hold[i], secs[i], vdelta[i]});
   p.start_value = f.read_doubles("/training/start_value");
   const std::vector<std::int32_t> its = f.read_int32("/training/snapshot_iterations");
   std::vector<std::uint64_t> sshape;
@@ -182,11 +202,21 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
   }
   const std::vector<std::string> specs = split(f.string_attribute("/selection", "specs").value_or(""));
   const std::vector<double> cand = f.read_doubles("/selection/features_iterations_train_holdout", &shape);
-  if (cand.size() != 4 * specs.size()) throw InputError(name, "/selection does not match its specs");
+  const std::vector<double> val = f.read_doubles("/selection/ridge_runs_success_lo_time_h_start_value");
+  if (cand.size() != 4 * specs.size() || val.size() != 6 * specs.size()) throw InputError(name, "/selection does not match its specs");
   for (std::size_t i = 0; i < specs.size(); ++i) {
-    const double count = cand[4 * i], iterations = cand[4 * i + 1];
-    if (!(count >= 0.0 && count <= 1e9 && iterations >= 0.0 && iterations <= 1e9)) throw InputError(name, "/selection holds a bad feature count or iteration count");
-    p.candidates.push_back({specs[i], static_cast<int>(count), static_cast<int>(iterations), cand[4 * i + 2], cand[4 * i + 3]});
+    const double count = cand[4 * i], iterations = cand[4 * i + 1], runs = val[6 * i + 1];
+    if (!(count >= 0.0 && count <= 1e9 && iterations >= 0.0 && iterations <= 1e9 && runs >= 0.0 && runs <= 1e9)) {
+      throw InputError(name, "/selection holds a bad feature, iteration or run count");
+    }
+    FeatureCandidate c{specs[i], static_cast<int>(count), static_cast<int>(iterations), cand[4 * i + 2], cand[4 * i + 3]};
+    c.ridge = val[6 * i];
+    c.validation_runs = static_cast<int>(runs);
+    c.validation_success = val[6 * i + 2];
+    c.validation_success_lo = val[6 * i + 3];
+    c.validation_mean_time_h = val[6 * i + 4];
+    c.start_value = val[6 * i + 5];
+    p.candidates.push_back(c);
   }
   const std::vector<std::int32_t> best = f.read_int32("/table/best_action");
   const std::vector<double> value = f.read_doubles("/table/value");

@@ -92,12 +92,21 @@ class Reader {
       } else if (k.str() == "holdout") {
         o.holdout_fraction = number(v, key);
         if (o.holdout_fraction < 0.0 || o.holdout_fraction >= 1.0) fail(key, "must lie in [0, 1)");
+      } else if (k.str() == "standardize" || k.str() == "pooled_shrinkage" || k.str() == "cross_fit") {
+        if (!v.is_boolean()) fail(key, "expected true or false");
+        const bool b = *v.value<bool>();
+        (k.str() == "standardize" ? o.standardize : k.str() == "pooled_shrinkage" ? o.pooled_shrinkage : o.cross_fit) = b;
+      } else if (k.str() == "pooled_ridge") {
+        o.pooled_ridge = number(v, key);
+        if (o.pooled_ridge < 0.0) fail(key, "must not be negative");
+      } else if (k.str() == "average_last") {
+        o.average_last = integer(v, key, 1, 100000);
       } else if (k.str() == "init") {
         const std::string init = text(v, key);
         if (init != "goal-radial" && init != "zero") fail(key, "expected \"goal-radial\" or \"zero\"");
         o.goal_radial_init = init == "goal-radial";
       } else {
-        fail(key, "unknown key (expected max_iterations, tolerance, ridge, holdout, init)");
+        fail(key, "unknown key (expected max_iterations, tolerance, ridge, holdout, init, standardize, pooled_shrinkage, pooled_ridge, cross_fit, average_last)");
       }
     }
   }
@@ -129,6 +138,17 @@ class Reader {
       } else if (key == "min_speed_m_s") {
         s.min_speed_m_s = number(v, key);
         if (s.min_speed_m_s < 0.0) fail(key, "must not be negative");
+      } else if (key == "min_speed_fraction") {
+        s.min_speed_fraction = number(v, key);
+        if (s.min_speed_fraction < 0.0 || s.min_speed_fraction >= 1.0) fail(key, "must lie in [0, 1)");
+      } else if (key == "ridge_candidates") {
+        const toml::array* a = v.as_array();
+        if (!a || a->empty()) fail(key, "expected a non-empty array of ridge values");
+        s.ridge_candidates.clear();
+        for (const toml::node& item : *a) {
+          s.ridge_candidates.push_back(number(item, key));
+          if (s.ridge_candidates.back() < 0.0) fail(key, "must not be negative");
+        }
       } else if (key == "features") {
         s.features = text(v, key);
       } else if (key == "feature_candidates") {

@@ -56,9 +56,8 @@ Scenario base_scenario(const std::string& name, const std::string& description) 
   Scenario s;
   s.name = name;
   s.description = description;
-  s.min_speed_m_s = 0.03;
   s.features = "geodesic-sites+geodesic-bearing+laplacian:32+slope+geopotential";
-  s.fqi.ridge = 1e-4;
+  s.feature_candidates = {s.features, "geodesic-sites+geodesic-bearing+laplacian:63+slope+geopotential"};
   return s;
 }
 
@@ -133,7 +132,6 @@ std::vector<Scenario> place_scenarios(const surface_features::Body& body, const 
   hazard.start = D;
   hazard.goals = {{B, r_goal}};
   hazard.hazards = {{C, r_hazard}};
-  hazard.fqi.ridge = 1e-2;  // the setting that kept Itokawa's hazard policy off the hazard (docs/results.md, Ridge)
   out.push_back(hazard);
   Scenario up = base_scenario("uphill", "from the deepest flat level to the highest potential energy");
   up.start = E;
@@ -152,17 +150,25 @@ std::string scenarios_toml(const std::vector<Scenario>& scenarios, const std::st
   auto point = [](const Eigen::Vector3d& p) { return fmt::format("[{:.3f}, {:.3f}, {:.3f}]", p.x(), p.y(), p.z()); };
   if (!shape.empty()) o << "shape = \"" << shape << "\"\n";
   o << "\n[defaults]\n"
-    << fmt::format("t_max_hours = {}\nhorizon_hours = {}\ngamma = {}\nheadings = {}\nspeeds = {}\nmin_speed_m_s = {}\n", d.t_max_s / 3600.0,
-                   d.horizon_s / 3600.0, d.gamma, d.headings, d.speeds, d.min_speed_m_s)
-    << "features = \"" << d.features << "\"\n";
+    << fmt::format("t_max_hours = {}\nhorizon_hours = {}\ngamma = {}\nheadings = {}\nspeeds = {}\n", d.t_max_s / 3600.0,
+                   d.horizon_s / 3600.0, d.gamma, d.headings, d.speeds);
+  if (d.min_speed_m_s > 0.0) o << fmt::format("min_speed_m_s = {}\n", d.min_speed_m_s);
+  o << fmt::format("min_speed_fraction = {}\n", d.min_speed_fraction) << "features = \"" << d.features << "\"\n";
+  if (!d.ridge_candidates.empty()) {
+    o << "ridge_candidates = [";
+    for (std::size_t k = 0; k < d.ridge_candidates.size(); ++k) o << (k ? ", " : "") << d.ridge_candidates[k];
+    o << "]\n";
+  }
   if (!d.feature_candidates.empty()) {
     o << "feature_candidates = [\n";
     for (const auto& c : d.feature_candidates) o << "  \"" << c << "\",\n";
     o << "]\n";
   }
   o << "\n[defaults.fqi]\n"
-    << fmt::format("max_iterations = {}\ntolerance = {}\nridge = {}\nholdout = {}\ninit = \"{}\"\n", d.fqi.max_iterations, d.fqi.tolerance,
-                   d.fqi.ridge, d.fqi.holdout_fraction, d.fqi.goal_radial_init ? "goal-radial" : "zero");
+    << fmt::format("max_iterations = {}\ntolerance = {}\nridge = {}\nholdout = {}\ninit = \"{}\"\nstandardize = {}\npooled_shrinkage = {}\n"
+                   "pooled_ridge = {}\ncross_fit = {}\naverage_last = {}\n",
+                   d.fqi.max_iterations, d.fqi.tolerance, d.fqi.ridge, d.fqi.holdout_fraction, d.fqi.goal_radial_init ? "goal-radial" : "zero",
+                   d.fqi.standardize, d.fqi.pooled_shrinkage, d.fqi.pooled_ridge, d.fqi.cross_fit, d.fqi.average_last);
   for (const Scenario& s : scenarios) {
     o << "\n[scenarios." << s.name << "]\n";
     if (!s.description.empty()) o << "description = \"" << s.description << "\"\n";

@@ -1,12 +1,16 @@
 #include "hopnav/rl/train.hpp"
 
+#include <cmath>
 #include <limits>
+#include <optional>
 
 #include "hopnav/core/error.hpp"
 #include "hopnav/mesh/tri_mesh.hpp"
 #include <fmt/format.h>
 
 #include "hopnav/surface_features/body.hpp"
+#include "hopnav/rl/evaluate.hpp"
+#include "hopnav/rl/reachability.hpp"
 #include "hopnav/rl/transitions.hpp"
 
 namespace hopnav::rl {
@@ -30,27 +34,42 @@ struct Trained {
   FacetTable table;  ///< made while the feature map exists (building it again would redo the geodesics)
 };
 
-Trained train_one(const std::string& spec, const std::shared_ptr<const surface_features::Body>& body, const Transitions& t,
-                  const Scenario& scenario, int actions, const TrainProgress& progress) {
+/// A feature map and the transitions' features on it, shared by every ridge of one spec.
+struct Featured {
+  std::shared_ptr<const surface_features::FeatureMap> map;
+  FqiData data;
+  Eigen::MatrixXd phi_start;
+};
+
+Featured featurize(const std::string& spec, const std::shared_ptr<const surface_features::Body>& body, const Transitions& t,
+                   const Scenario& scenario, int actions) {
   const surface_features::SurfaceData& data = body->data();
-  const surface_features::FeatureMap fm(spec, body, scenario.sites());
-  FqiData d;
-  d.phi = fm.evaluate(t.start);
-  d.phi_next = fm.evaluate(t.next);
+  Featured f;
+  f.map = std::make_shared<const surface_features::FeatureMap>(spec, body, scenario.sites());
+  FqiData& d = f.data;
+  d.phi = f.map->evaluate(t.start);
+  d.phi_next = f.map->evaluate(t.next);
   d.action = t.action;
   d.reward = t.reward;
   d.terminal = (t.event.array() != 0).cast<std::uint8_t>();
   d.actions = actions;
   d.gamma = scenario.gamma;
+  // The lowest return an episode can earn: a hazard or escape after the whole horizon of hops.
+  d.value_min = -(1.0 + scenario.horizon_s / scenario.t_max_s);
   if (scenario.fqi.goal_radial_init) d.initial_value = goal_radial_value(t.start, scenario, 0.25 * mean_radius(data.mesh));
   Points3 start(1, 3);
   start.row(0) = scenario.start.transpose();
-  const Eigen::MatrixXd phi_start = fm.evaluate(start);
+  f.phi_start = f.map->evaluate(start);
+  return f;
+}
+
+Trained train_one(const Featured& f, const FqiOptions& fqi, const mesh::TriMesh& mesh, const TrainProgress& progress) {
+  const std::string& spec = f.map->spec();
   Trained out;
   auto callback = [&](const FqiIteration& it, const Eigen::MatrixXd& theta) {
     Eigen::VectorXd v;
     Eigen::VectorXi a;
-    greedy(phi_start, theta, v, a);
+    greedy(f.phi_start, theta, v, a);
     out.start_value.push_back(v(0));
     for (const int k : kSnapshotIterations) {
       if (it.iteration == k) {
@@ -61,22 +80,70 @@ Trained train_one(const std::string& spec, const std::shared_ptr<const surface_f
     if (progress) progress(spec, it);
     return true;
   };
-  out.fqi = fitted_q_iteration(std::move(d), scenario.fqi, callback);
+  out.fqi = fitted_q_iteration(f.data, fqi, callback);
   // The final value too, so a convergence figure always ends where the fit did.
-  if (!out.fqi.history.empty() && (out.snapshot_iterations.empty() || out.snapshot_iterations.back() != out.fqi.history.back().iteration)) {
+  if (!out.fqi.history.empty() && (out.snapshot_iterations.empty() || out.snapshot_iterations.back() != out.fqi.history.back().iteration ||
+                                   out.fqi.averaged)) {
     out.snapshot_iterations.push_back(out.fqi.history.back().iteration);
     out.snapshots.push_back(out.fqi.theta);
   }
   out.snapshot_iterations.insert(out.snapshot_iterations.begin(), 0);
   out.snapshots.insert(out.snapshots.begin(), out.fqi.initial_theta);
-  out.names = fm.names();
-  out.table = facet_table(fm, out.fqi.theta, data.mesh);
+  out.names = f.map->names();
+  out.table = facet_table(*f.map, out.fqi.theta, mesh);
   out.candidate.spec = spec;
-  out.candidate.features = static_cast<int>(fm.size());
+  out.candidate.ridge = fqi.ridge;
+  out.candidate.features = static_cast<int>(f.map->size());
   out.candidate.iterations = static_cast<int>(out.fqi.history.size());
   out.candidate.train_residual = out.fqi.history.back().train_residual;
   out.candidate.holdout_residual = out.fqi.history.back().holdout_residual;
+  Eigen::VectorXd v;
+  Eigen::VectorXi a;
+  greedy(f.phi_start, out.fqi.theta, v, a);
+  out.candidate.start_value = v(0);
   return out;
+}
+
+/// Flies the candidate's greedy policy for validation (TrainOptions::validation_runs).
+void validate(FeatureCandidate& c, const Featured& f, const Eigen::MatrixXd& theta, const ActionGrid& grid, const dynamics::HopSimulator& sim,
+              const Scenario& scenario, const TrainOptions& options) {
+  const LearnedPolicy policy(f.map, theta, grid);
+  EvaluationOptions e;
+  e.validation = true;
+  e.seed = options.validation_seed;
+  e.runs = (options.validation_runs + 1) / 2;
+  const Episodes at_start = run_episodes(sim, scenario, policy, e);
+  e.runs = options.validation_runs - e.runs;
+  e.start_radius_m = 3.0 * scenario.goals.front().radius_m;
+  Episodes all = at_start;
+  if (e.runs > 0) {
+    const Episodes near = run_episodes(sim, scenario, policy, e);
+    const Eigen::Index n0 = at_start.rows(), n1 = near.rows();
+    all.event.conservativeResize(n0 + n1);
+    all.time_s.conservativeResize(n0 + n1);
+    all.hops.conservativeResize(n0 + n1);
+    all.event.tail(n1) = near.event;
+    all.time_s.tail(n1) = near.time_s;
+    all.hops.tail(n1) = near.hops;
+  }
+  const EvaluationSummary s = summarize(all);
+  c.validation_runs = s.runs;
+  c.validation_success = s.success.value;
+  c.validation_success_lo = s.success.lo;
+  c.validation_mean_time_h = s.mean_time_h.value;
+}
+
+/// Whether candidate a is preferred to b (see train_policy).
+bool better(const FeatureCandidate& a, const FeatureCandidate& b) {
+  if (a.validation_runs == 0 || b.validation_runs == 0) {
+    auto score = [](const FeatureCandidate& c) { return std::isnan(c.holdout_residual) ? c.train_residual : c.holdout_residual; };
+    return score(a) < score(b);
+  }
+  constexpr double kTie = 0.01;  // lower bounds this close are a tie, decided by time
+  if (std::abs(a.validation_success_lo - b.validation_success_lo) > kTie) return a.validation_success_lo > b.validation_success_lo;
+  const double ta = std::isnan(a.validation_mean_time_h) ? std::numeric_limits<double>::infinity() : a.validation_mean_time_h;
+  const double tb = std::isnan(b.validation_mean_time_h) ? std::numeric_limits<double>::infinity() : b.validation_mean_time_h;
+  return ta < tb;
 }
 
 /// What can be checked before the samples are read: they (`source`) were made on the body, with
@@ -104,9 +171,10 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
   if (candidates.empty()) candidates = scenario.feature_candidates;
   if (candidates.empty()) candidates.push_back(scenario.features);
   // The learned grid: the samples' grid without the speeds below the scenario's minimum.
+  const double min_speed = scenario.min_speed_m_s > 0.0 ? scenario.min_speed_m_s : scenario.min_speed_fraction * info.grid.v_max_m_s;
   int slowest = 0;
-  while (slowest < info.grid.speeds && info.grid.speed_m_s(slowest * info.grid.headings) < scenario.min_speed_m_s * (1.0 - 1e-12)) ++slowest;
-  if (slowest == info.grid.speeds) throw InputError(scenario.file, "min_speed_m_s leaves no speed of the action grid");
+  while (slowest < info.grid.speeds && info.grid.speed_m_s(slowest * info.grid.headings) < min_speed * (1.0 - 1e-12)) ++slowest;
+  if (slowest == info.grid.speeds) throw InputError(scenario.file, "min_speed_m_s / min_speed_fraction leaves no speed of the action grid");
   ActionGrid grid = info.grid;
   grid.speeds = info.grid.speeds - slowest;
   grid.v_min_m_s = info.grid.speed_m_s(slowest * info.grid.headings);
@@ -121,32 +189,46 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     t.action.array() -= slowest * info.grid.headings;
   }
   if (t.rows() == 0) throw InputError(source, "no sample starts outside the goals and hazards");
+  std::vector<double> ridges = options.ridges;
+  if (ridges.empty()) ridges = scenario.ridge_candidates;
+  if (ridges.empty()) ridges.push_back(scenario.fqi.ridge);
+  const auto sim = options.validation_runs > 0 ? body->simulator(dynamics::parse_hop_options(info.hop_physics, source)) : nullptr;
   PolicyFile p;
-  double best = std::numeric_limits<double>::infinity();
+  std::optional<Trained> best;
   for (const std::string& spec : candidates) {
-    Trained r;
+    Featured f;
     try {
-      r = train_one(spec, body, t, scenario, grid.size(), progress);
+      f = featurize(spec, body, t, scenario, grid.size());
     } catch (const InputError& e) {
       if (e.source() != "features") throw;
       throw InputError(scenario.file, "scenario '" + scenario.name + "': features '" + spec + "': " + e.problem());
     }
-    p.candidates.push_back(r.candidate);
-    // NaN (no held-out rows) never wins over a number; the first candidate is kept then.
-    const double score = std::isnan(r.candidate.holdout_residual) ? r.candidate.train_residual : r.candidate.holdout_residual;
-    if (score < best || p.theta.size() == 0) {
-      best = score;
-      p.features = spec;
-      p.feature_names = r.names;
-      p.theta = r.fqi.theta;
-      p.history = r.fqi.history;
-      p.start_value = r.start_value;
-      p.converged = r.fqi.converged;
-      p.snapshot_iterations = r.snapshot_iterations;
-      p.snapshots = r.snapshots;
-      p.table = std::move(r.table);
+    for (const double ridge : ridges) {
+      FqiOptions fqi = scenario.fqi;
+      fqi.ridge = ridge;
+      Trained r = train_one(f, fqi, body->data().mesh, progress);
+      if (sim) validate(r.candidate, f, r.fqi.theta, grid, *sim, scenario, options);
+      if (options.status) {
+        options.status(fmt::format("candidate {} ridge {:g}: {} iterations{}, V(start) {:.3f}, validation success {:.1f} % (lower bound {:.1f} %), "
+                                   "mean time {:.2f} h",
+                                   spec, ridge, r.candidate.iterations, r.fqi.converged ? "" : " (not converged)", r.candidate.start_value,
+                                   100.0 * r.candidate.validation_success, 100.0 * r.candidate.validation_success_lo,
+                                   r.candidate.validation_mean_time_h));
+      }
+      p.candidates.push_back(r.candidate);
+      if (!best || better(r.candidate, best->candidate)) best = std::move(r);
     }
   }
+  Trained& r = *best;
+  p.features = r.candidate.spec;
+  p.feature_names = r.names;
+  p.theta = r.fqi.theta;
+  p.history = r.fqi.history;
+  p.start_value = r.start_value;
+  p.converged = r.fqi.converged;
+  p.snapshot_iterations = r.snapshot_iterations;
+  p.snapshots = r.snapshots;
+  p.table = std::move(r.table);
   p.scenario = scenario.name;
   p.scenario_file = scenario.file;
   p.body_digest = info.body_digest;
@@ -156,6 +238,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
   p.gamma = scenario.gamma;
   p.t_max_s = scenario.t_max_s;
   p.fqi = scenario.fqi;
+  p.fqi.ridge = r.candidate.ridge;
   p.sites = scenario.sites();
   p.body_physics = surface_features::body_physics(body->parameters());
   p.hop_physics = info.hop_physics;
@@ -176,6 +259,15 @@ PolicyFile train_policy(const std::shared_ptr<const surface_features::Body>& bod
   if (options.status) {
     options.status(fmt::format("{}: {} samples (seed {}), {} x {} actions, {:.4f}-{:.4f} m/s", name, samples.rows(), info.seed,
                                info.grid.headings, info.grid.speeds, info.grid.v_min_m_s, info.grid.v_max_m_s));
+  }
+  if (options.status) {
+    const Reachability r = observed_reachability(samples, scenario, body->mesh().faces.rows());
+    options.status(r.reachable ? fmt::format("feasibility: the fastest chain of observed hops reaches the goal in {} hop(s), {:.2f} h "
+                                             "(optimistic; horizon {:.1f} h)",
+                                             r.hops, r.time_s / 3600.0, scenario.horizon_s / 3600.0)
+                               : fmt::format("feasibility: no chain of observed hops reaches the goal ({} facets reachable): more "
+                                             "samples, or a scenario no policy can solve",
+                                             r.facets_reached));
   }
   PolicyFile p = train_checked(body, samples, info, scenario, name, options, progress);
   p.samples_file = name;

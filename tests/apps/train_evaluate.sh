@@ -26,11 +26,12 @@ start_m = [-125.7, 32.5, 94.8]
 goals = [{ centre_m = [0.6, 2.9, 123.1], radius_m = 25.0 }]
 hazards = [{ centre_m = [-48.7, 14.0, 117.0], radius_m = 25.0 }]
 TOML
-# Selection between two feature sets by held-out Bellman error: both listed, one chosen.
-"$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:flat" --quiet \
-  --features "geodesic-sites;geodesic-sites+geodesic-bearing+slope" --out "$dir/selected.h5" > "$dir/train.md" 2>/dev/null
+# Selection among two feature sets × two ridges by validation rollouts: all four listed, one chosen.
+"$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:flat" --quiet --validation-runs 100 \
+  --features "geodesic-sites;geodesic-sites+geodesic-bearing+slope" --ridges "0.01;0.1" --out "$dir/selected.h5" > "$dir/train.md" 2> "$dir/train.log"
 [[ $(grep -c "(chosen)" "$dir/train.md") == 1 ]]
-[[ $(grep -c "^| geodesic" "$dir/train.md") == 2 ]]
+[[ $(grep -c "^| geodesic" "$dir/train.md") == 4 ]]
+grep -q "^feasibility: the fastest chain of observed hops reaches the goal" "$dir/train.log"
 # The scenario's own features for the evaluation (a dataset this small suits the smallest set).
 "$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:flat" --quiet --out "$dir/flat.h5" > /dev/null 2>&1
 for policy in "$dir/flat.h5" heuristic random; do
@@ -98,10 +99,14 @@ with h5py.File(f"{d}/flat.h5", "r") as f:
     its = list(f["training/snapshot_iterations"][:])
     assert its[0] == 0 and its == sorted(its) and f["training/theta_snapshots"].shape == (len(its),) + f["theta"].shape
 with h5py.File(f"{d}/selected.h5", "r") as f:
-    assert f["selection/features_iterations_train_holdout"].shape == (2, 4)
-    hold = f["selection/features_iterations_train_holdout"][:, 3]
+    assert f["selection/features_iterations_train_holdout"].shape == (4, 4)
+    val = f["selection/ridge_runs_success_lo_time_h_start_value"][:]
+    assert val.shape == (4, 6) and (val[:, 1] == 100).all(), val
     specs = text(f["selection"].attrs["specs"]).split("\n")
-    assert text(f.attrs["features"]) == specs[int(hold.argmin())], "the chosen set has the lowest held-out residual"
+    chosen = [i for i in range(4) if specs[i] == text(f.attrs["features"]) and val[i, 0] == f.attrs["fqi_ridge"]]
+    assert len(chosen) == 1, (specs, val)
+    # The highest Wilson lower bound of validation success wins (ties within 0.01 go to the faster).
+    assert val[chosen[0], 3] >= val[:, 3].max() - 0.01, val
 learned, random = r["flat"]["success"], r["random"]["success"]
 print("success: learned %.3f heuristic %.3f random %.3f" % (learned, r["heuristic"]["success"], random))
 assert learned >= 0.8 and learned > random + 0.3, "the learned policy must beat the random floor by far"

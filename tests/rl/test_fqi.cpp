@@ -3,6 +3,7 @@
 
 #include <array>
 #include <cmath>
+#include <random>
 
 #include "hopnav/core/error.hpp"
 #include "hopnav/rl/fqi.hpp"
@@ -88,6 +89,8 @@ Eigen::MatrixXd value_iteration(double gamma) {
 
 FqiOptions exact_options() {
   FqiOptions o;
+  o.standardize = o.pooled_shrinkage = o.cross_fit = false;  // the plain estimator: exact on exact data
+  o.average_last = 1;
   o.ridge = 0.0;
   o.holdout_fraction = 0.0;
   o.tolerance = 1e-9;
@@ -188,4 +191,137 @@ TEST(Fqi, GreedyPicksTheLargestAndFloorsAtStay) {
   EXPECT_DOUBLE_EQ(v(0), 0.7);
   EXPECT_EQ(a(1), 2);
   EXPECT_DOUBLE_EQ(v(1), 0.0);  // every action negative: staying (0) is better
+}
+
+namespace {
+
+/// Two states: from s every action leads (reward 0) to s′, where every one of `actions` actions
+/// ends the episode with a reward drawn from N(0.5, 0.3²). True values: Q(s′, ·) = 0.5 and
+/// Q(s, ·) = γ·0.5; the max over noisy per-action fits at s′ overestimates V(s′).
+FqiData bias_data(int actions, int per_action, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0.5, 0.3);
+  const Eigen::Index m = 2LL * actions * per_action;
+  FqiData d;
+  d.phi = Eigen::MatrixXd::Zero(m, 2);
+  d.phi_next = Eigen::MatrixXd::Zero(m, 2);
+  d.action.resize(m);
+  d.reward.resize(m);
+  d.terminal.resize(m);
+  Eigen::Index i = 0;
+  for (int a = 0; a < actions; ++a) {
+    for (int k = 0; k < per_action; ++k, ++i) {  // s → s′
+      d.phi(i, 0) = 1.0;
+      d.phi_next(i, 1) = 1.0;
+      d.action(i) = a;
+      d.reward(i) = 0.0;
+      d.terminal(i) = 0;
+    }
+    for (int k = 0; k < per_action; ++k, ++i) {  // s′ → end
+      d.phi(i, 1) = 1.0;
+      d.action(i) = a;
+      d.reward(i) = noise(rng);
+      d.terminal(i) = 1;
+    }
+  }
+  d.actions = actions;
+  d.gamma = 0.9;
+  return d;
+}
+
+}  // namespace
+
+TEST(Fqi, CrossFittingRemovesTheMaximizationBias) {
+  // Ten datasets; the plain estimator's V(s) exceeds γ·0.5 by about γ·0.3·E[max of 32 normals]/√40
+  // ≈ 0.09, the cross-fitted one is unbiased or pessimistic.
+  FqiOptions plain = exact_options();
+  plain.max_iterations = 50;
+  FqiOptions cross = plain;
+  cross.cross_fit = true;
+  double bias_plain = 0.0, bias_cross = 0.0;
+  const int reps = 10;
+  for (int rep = 0; rep < reps; ++rep) {
+    const FqiData d = bias_data(32, 40, 100U + static_cast<unsigned>(rep));
+    const double truth = d.gamma * 0.5;
+    bias_plain += (fitted_q_iteration(d, plain).theta.row(0).maxCoeff() - truth) / reps;
+    bias_cross += (fitted_q_iteration(d, cross).theta.row(0).maxCoeff() - truth) / reps;
+  }
+  EXPECT_GT(bias_plain, 0.06);
+  EXPECT_LT(bias_cross, 0.03);
+  EXPECT_GT(bias_cross, -0.08);
+}
+
+TEST(Fqi, StandardizedFitIgnoresFeatureUnits) {
+  // With a constant feature, the standardized learner's Q is invariant to each feature's scale
+  // and offset (the ridge acts on unit-variance features, the intercept is free); the plain one's
+  // is not.
+  FqiData d = grid_data();
+  const Eigen::Index m = d.phi.rows();
+  FqiData base;
+  base = d;
+  base.phi.conservativeResize(m, Grid::states + 1);
+  base.phi_next.conservativeResize(m, Grid::states + 1);
+  base.phi.rightCols(Grid::states) = d.phi;
+  base.phi_next.rightCols(Grid::states) = d.phi_next;
+  base.phi.col(0).setOnes();
+  base.phi_next.col(0).setOnes();
+  FqiData scaled = base;
+  for (Eigen::Index j = 1; j <= Grid::states; ++j) {
+    const double c = 0.01 * static_cast<double>(j), off = 0.1 * static_cast<double>(j % 3);
+    scaled.phi.col(j) = (c * base.phi.col(j)).array() + off;
+    scaled.phi_next.col(j) = (c * base.phi_next.col(j)).array() + off;
+  }
+  FqiOptions o;
+  o.ridge = 1e-2;
+  o.holdout_fraction = 0.0;
+  o.max_iterations = 30;
+  o.goal_radial_init = false;
+  o.cross_fit = false;  // one fit per action, so the comparison is exact
+  const FqiResult a = fitted_q_iteration(base, o), b = fitted_q_iteration(scaled, o);
+  const Eigen::MatrixXd qa = base.phi * a.theta, qb = scaled.phi * b.theta;
+  EXPECT_LT((qa - qb).cwiseAbs().maxCoeff(), 1e-8);
+  o.standardize = false;
+  const FqiResult c = fitted_q_iteration(base, o), e = fitted_q_iteration(scaled, o);
+  EXPECT_GT((base.phi * c.theta - scaled.phi * e.theta).cwiseAbs().maxCoeff(), 1e-3);
+}
+
+TEST(Fqi, StrongShrinkageGivesEveryActionThePooledShape) {
+  // With a huge ridge and pooled shrinkage, actions differ only in their (unpenalized)
+  // intercepts; without pooling the slopes shrink to 0 instead.
+  FqiData d = grid_data();
+  const Eigen::Index m = d.phi.rows();
+  d.phi.conservativeResize(m, Grid::states + 1);
+  d.phi_next.conservativeResize(m, Grid::states + 1);
+  d.phi.rightCols(Grid::states) = grid_data().phi;
+  d.phi_next.rightCols(Grid::states) = grid_data().phi_next;
+  d.phi.col(0).setOnes();
+  d.phi_next.col(0).setOnes();
+  FqiOptions o;
+  o.ridge = 1e6;
+  o.holdout_fraction = 0.0;
+  o.max_iterations = 20;
+  o.goal_radial_init = false;
+  o.cross_fit = false;
+  const FqiResult pooled = fitted_q_iteration(d, o);
+  const Eigen::MatrixXd slopes = pooled.theta.bottomRows(Grid::states);
+  for (int a = 1; a < Grid::actions; ++a) EXPECT_LT((slopes.col(a) - slopes.col(0)).cwiseAbs().maxCoeff(), 1e-4);
+  EXPECT_GT(slopes.col(0).cwiseAbs().maxCoeff(), 1e-2);  // a real shape, not 0
+  o.pooled_shrinkage = false;
+  const FqiResult zero = fitted_q_iteration(d, o);
+  EXPECT_LT(zero.theta.bottomRows(Grid::states).cwiseAbs().maxCoeff(), 1e-3);
+}
+
+TEST(Fqi, ConvergenceIsMeasuredOnTheValuesAtNextStates) {
+  FqiOptions o = exact_options();
+  o.tolerance = 1e-6;
+  const FqiResult r = fitted_q_iteration(grid_data(), o);
+  ASSERT_TRUE(r.converged);
+  EXPECT_LT(r.history.back().value_delta, 1e-6);
+  EXPECT_GE(r.history.front().value_delta, 1e-6);
+  // Capped before convergence: the tail average of the last iterates.
+  o.max_iterations = 5;
+  o.average_last = 3;
+  const FqiResult capped = fitted_q_iteration(grid_data(), o);
+  EXPECT_FALSE(capped.converged);
+  EXPECT_TRUE(capped.averaged);
 }

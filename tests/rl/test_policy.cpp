@@ -5,6 +5,7 @@
 
 #include "hopnav/dynamics/gravity_field.hpp"
 #include "hopnav/core/error.hpp"
+#include "hopnav/mesh/generate.hpp"
 #include "hopnav/rl/policy.hpp"
 #include "hop_options.hpp"
 #include "mesh_builders.hpp"
@@ -16,6 +17,20 @@ namespace {
 
 using hopnav::test::noiseless;
 using hopnav::test::plate;
+
+/// GM/r² towards the origin (the heuristic's cap needs a body's escape, not its exact field).
+class PointMass final : public dynamics::GravityField {
+ public:
+  explicit PointMass(double gm) : gm_(gm) {}
+  void potential_acceleration(const Eigen::Vector3d& x, double& potential, Eigen::Vector3d& acceleration) const override {
+    const double r = x.norm();
+    potential = gm_ / r;
+    acceleration = -gm_ / (r * r * r) * x;
+  }
+
+ private:
+  double gm_;
+};
 
 }  // namespace
 
@@ -73,4 +88,46 @@ TEST(Policies, RandomIsUniformOverTheGridAndReproducible) {
     EXPECT_DOUBLE_EQ(c.speed_m_s, grid.speed_m_s(c.action));
   }
   for (const int c : counts) EXPECT_NEAR(c, 1000, 150);
+}
+
+TEST(Heuristic, CapsAtTheEscapeSpeedOfThePlannedDirectionOnAFastRotator) {
+  // A 100 m sphere (GM 0.56 m³/s², surface escape √(2GM/R) = 0.106 m/s) spinning in 3 h (ω R =
+  // 0.058 m/s at the equator). The goal is on the far side, so the planned speed is far above
+  // escape; the isotropic cap √(2 U_eff) lets a prograde hop escape, the direction's own cap
+  // (with its 3σ speed margin) does not, and the noisy hops flown at the command come back down.
+  mesh::TriMesh sphere = mesh::geodesic_sphere(8);
+  sphere.vertices *= 100.0;
+  const double gm = 0.5592;
+  const PointMass field(gm);
+  const dynamics::Rotation rot = dynamics::Rotation::from_period(3.0 * 3600.0);
+  dynamics::HopOptions options;
+  options.max_time_s = 4.0 * 3600.0;
+  options.gm_sigma_rel = 0.0;
+  const auto sim = std::make_shared<const dynamics::HopSimulator>(sphere, field, rot, options);
+  const dynamics::RestPoint start = sim->rest_point_near(Eigen::Vector3d(100.0, 0.0, 0.0));
+  const Eigen::Vector3d goal = sim->rest_point_near(Eigen::Vector3d(-30.0, 95.0, 0.0)).surface;  // prograde (+y at +x for ω along +z)
+  HeuristicOptions o;
+  o.v_max_m_s = 0.3;
+  const HeuristicPolicy policy(sim, {goal}, o);
+  core::Rng rng(1);
+  const HopCommand cmd = policy.act(start, rng);
+  double u = 0.0;
+  Eigen::Vector3d g;
+  field.potential_acceleration(start.position, u, g);
+  const double isotropic = std::sqrt(2.0 * (u + rot.centrifugal_potential(start.position)));
+  EXPECT_LT(cmd.speed_m_s, isotropic / (1.0 + 3.0 * options.sigma_speed_rel));
+  EXPECT_GT(cmd.speed_m_s, 0.1 * isotropic);  // a cap, not a collapse
+  // The old cap, flown noise-free in the same direction, escapes or stays aloft to the cap.
+  const auto flown = [&](double v) {
+    return sim->fly(start, sim->launch_velocity(start, cmd.psi_deg, options.elevation_deg, v), 0, 0).outcome;
+  };
+  const dynamics::HopOutcome old = flown(isotropic);
+  EXPECT_TRUE(old == dynamics::HopOutcome::escaped || old == dynamics::HopOutcome::timeout);
+  int escaped = 0, timeout = 0;
+  for (int k = 0; k < 40; ++k) {
+    const dynamics::HopOutcome out = sim->hop(start, cmd.psi_deg, cmd.speed_m_s, 7, static_cast<std::uint64_t>(k)).outcome;
+    escaped += out == dynamics::HopOutcome::escaped;
+    timeout += out == dynamics::HopOutcome::timeout;
+  }
+  EXPECT_LE(escaped, 1) << cmd.speed_m_s << " " << isotropic << " timeouts " << timeout;
 }

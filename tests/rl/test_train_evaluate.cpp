@@ -9,6 +9,7 @@
 #include "hopnav/raycast/scene.hpp"
 #include "hopnav/rl/evaluate.hpp"
 #include "hopnav/rl/policy_file.hpp"
+#include "hopnav/rl/reachability.hpp"
 #include "hopnav/surface_features/body.hpp"
 #include "test_support.hpp"
 
@@ -123,4 +124,59 @@ TEST(PolicyFile, RoundTripAndCorruption) {
   std::filesystem::copy_file(file, dir.path() / "cut.h5");
   std::filesystem::resize_file(dir.path() / "cut.h5", size / 2);
   EXPECT_THROW(load_policy_file(dir.path() / "cut.h5"), InputError);
+}
+
+TEST(Reachability, FastestChainOfObservedHops) {
+  // Facets 0..5 along a line, x = 10·facet: hops 0→1 (100 s), 1→2 (100 s), 2→goal (100 s), and a
+  // slow shortcut 0→goal (1000 s); 3→4 is never reached; a hazard hop from 1 is no edge.
+  struct Hop {
+    int from, to;
+    double time;
+    bool hazard = false;
+  };
+  const std::vector<Hop> hops = {{0, 1, 100.0}, {1, 2, 100.0}, {2, 5, 100.0}, {0, 5, 1000.0}, {3, 4, 1.0}, {1, 5, 1.0, true}};
+  HopSamples s;
+  s.resize(static_cast<Eigen::Index>(hops.size()), 1);
+  s.contact_offsets.assign(hops.size() + 1, 0);
+  for (std::size_t i = 0; i < hops.size(); ++i) {
+    const auto r = static_cast<Eigen::Index>(i);
+    s.start.row(r) = Eigen::RowVector3d(10.0 * hops[i].from, 0.0, 0.0);
+    s.end.row(r) = Eigen::RowVector3d(10.0 * hops[i].to, 0.0, 0.0);
+    s.start_facet(r) = hops[i].from;
+    s.end_facet(r) = hops[i].to;
+    s.action(r) = 0;
+    s.bounces(r) = 0;
+    s.psi_deg(r) = 0.0;
+    s.speed_m_s(r) = 0.1;
+    s.time_s(r) = hops[i].time;
+    s.outcome(r) = 0;
+    s.slide_m(r) = 0.0;
+    s.contact_offsets[i + 1] = s.contact_offsets[i];
+  }
+  // The hazard hop touches the hazard ball around x = 15 (its one contact).
+  s.contacts.resize(1, 3);
+  s.contacts.row(0) = Eigen::RowVector3d(15.0, 0.0, 0.0);
+  s.contact_offsets.back() = 1;
+  Scenario sc;
+  sc.name = "line";
+  sc.start = Eigen::Vector3d::Zero();
+  sc.goals = {{Eigen::Vector3d(50.0, 0.0, 0.0), 2.0}};
+  sc.hazards = {{Eigen::Vector3d(15.0, 0.0, 0.0), 1.0}};
+  const Reachability r = observed_reachability(s, sc, 6);
+  ASSERT_TRUE(r.reachable);
+  EXPECT_DOUBLE_EQ(r.time_s, 300.0);
+  EXPECT_EQ(r.hops, 3);
+  // Without the 2→goal link only the slow shortcut is left; without both, nothing.
+  HopSamples cut = s;
+  cut.end_facet(2) = 3;
+  cut.end.row(2) = Eigen::RowVector3d(30.0, 0.0, 0.0);
+  const Reachability slow = observed_reachability(cut, sc, 6);
+  ASSERT_TRUE(slow.reachable);
+  EXPECT_DOUBLE_EQ(slow.time_s, 1000.0);
+  cut.end.row(3) = Eigen::RowVector3d(40.0, 0.0, 0.0);
+  cut.end_facet(3) = 4;
+  const Reachability none = observed_reachability(cut, sc, 6);
+  EXPECT_FALSE(none.reachable);
+  EXPECT_GE(none.facets_reached, 3);
+  EXPECT_THROW(observed_reachability(s, sc, 3), InputError);
 }

@@ -22,6 +22,11 @@ inline constexpr std::uint64_t kSampleStart = 0x5374617274537461ULL;
 inline constexpr std::uint64_t kEvaluationHops = 0xe7a1'0a7e'5eed'0001ULL;
 /// Evaluation: a randomized policy's choices, XORed into the seed; run r keeps stream r.
 inline constexpr std::uint64_t kEvaluationPolicy = 0x9011'c7a9'0000'0002ULL;
+/// Validation rollouts (hopnav train's selection): the hops', the policy's and the start points'
+/// streams, a domain of their own so that selection never sees an evaluation's hops.
+inline constexpr std::uint64_t kValidationHops = 0x7a11'da7e'5eed'0003ULL;
+inline constexpr std::uint64_t kValidationPolicy = 0x7a11'da7e'9011'0004ULL;
+inline constexpr std::uint64_t kValidationStart = 0x7a11'da7e'57a7'0005ULL;
 }  // namespace stream_tag
 
 /// SplitMix64 finalizer: a bijective 64-bit mix.

@@ -17,6 +17,14 @@ struct EvaluationOptions {
   /// (mixed with a tag), so they never repeat the training dataset's streams (seed, i).
   std::uint64_t seed = 1;
   int max_hops = 10000;  ///< an episode still going after this many hops is a timeout
+  /// 0: every episode starts at the scenario start. > 0 [m]: episode r starts at the rest point
+  /// nearest a point drawn uniformly on the disc of this radius in the start's tangent plane
+  /// (from stream r of its own), redrawn while it lies in a goal or hazard (the scenario start
+  /// after 100 draws).
+  double start_radius_m = 0.0;
+  /// Draw hops, choices and starts from the validation domain of streams (train's selection)
+  /// instead of evaluate's: the two never share a stream.
+  bool validation = false;
 };
 
 /// One row per episode.

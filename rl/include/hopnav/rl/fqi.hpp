@@ -8,17 +8,39 @@
 
 namespace hopnav::rl {
 
-/// FQI settings, with the defaults the scenarios use.
+/// FQI settings, with the defaults the scenarios use. The defaults make the robust learner of
+/// docs/learning.md ("The learner"); standardize = pooled_shrinkage = cross_fit = false and
+/// average_last = 1 give the plain least-squares FQI of the reference work (an ablation).
 struct FqiOptions {
-  int max_iterations = 400;      ///< iteration cap
-  double tolerance = 1e-4;       ///< stop when max_a ‖θ_a(k+1) − θ_a(k)‖₂ < tolerance
-  /// Tikhonov weight per action: θ_a = (Φ_aᵀΦ_a + ridge·n_a·I)⁻¹ Φ_aᵀ y_a (n_a: that action's
-  /// training samples; features lie in [0, 1], so ridge is relative to the Gram's scale).
-  double ridge = 1e-6;
+  int max_iterations = 100;  ///< iteration cap
+  /// Stop when the bootstrapped values clamp(V(s′)) at the sampled (non-terminal) next states
+  /// change by less than this, RMS, from one iteration to the next (value units: the goal bonus is 1).
+  double tolerance = 2e-3;
+  /// Tikhonov weight per sample: action a's fit pays ridge·n_a·‖P(θ_a − θ_pool)‖² (n_a: its
+  /// training samples; P leaves the intercept out; θ_pool the pooled fit, or 0 without
+  /// pooled_shrinkage). With standardized features ridge is relative to unit variance.
+  double ridge = 1e-2;
   double holdout_fraction = 0.1;  ///< samples kept out of the fit, for the held-out Bellman residual
   std::uint64_t holdout_seed = 0x5eed;  ///< which samples are held out (a hash of seed and row)
   /// Start from the least-squares fit of a goal radial value (true) or from zero.
   bool goal_radial_init = true;
+  /// Centre and scale every non-constant feature to unit variance over the training rows and
+  /// leave the constant feature (the intercept) unpenalized. Without it, features in [0, 1] with
+  /// small second moments are switched off by the ridge one group at a time, and Q shrinks to 0.
+  bool standardize = true;
+  /// Shrink each action's parameters toward one fit pooled over all actions rather than toward
+  /// 0: actions with few informative samples borrow the pooled shape instead of collapsing.
+  bool pooled_shrinkage = true;
+  /// The pooled fit's own Tikhonov weight per sample (a light one: it sees every action's rows).
+  double pooled_ridge = 1e-4;
+  /// Cross-fitted ("double") FQI against the maximization bias: the training rows split in two
+  /// folds by a hash; each fold's targets take the action its own fit prefers and the value the
+  /// other fold's fit gives it (van Hasselt 2010's double estimator); the policy is the mean of
+  /// the two fits.
+  bool cross_fit = true;
+  /// When the cap is reached without converging, θ is the mean of the last this many iterates
+  /// (Polyak–Ruppert tail averaging; 1: the last iterate).
+  int average_last = 20;
 };
 
 /// The transitions FQI learns from, one row each (all rows of the same feature map).
@@ -33,25 +55,31 @@ struct FqiData {
   Eigen::VectorXd initial_value;
   int actions = 0;
   double gamma = 0.99;
-  /// The largest value a state can have (1 for hopnav's rewards: the goal bonus, less time).
-  /// Bootstrapped values are clamped to [0, value_max]: 0 is the "stay" action, and without the
-  /// upper bound least-squares FQI can diverge where one action's fit extrapolates upward and
-  /// the max picks it every iteration (seen on Itokawa: growth ×1.27 per iteration).
+  /// Bootstrapped values are clamped to [value_min, value_max]. value_max: the largest value a
+  /// state can have (1 for hopnav's rewards: the goal bonus, less time); without it least-squares
+  /// FQI can diverge where one action's fit extrapolates upward and the max picks it every
+  /// iteration (seen on Itokawa: growth ×1.27 per iteration). value_min: 0 is the reference work's
+  /// "stay" action; hopnav train passes the lowest return an episode can earn instead, because
+  /// a floor at 0 stops value from propagating where the goal is more than t_max away (Eros
+  /// uphill: V = 0 everywhere) and biases noisy targets near 0 upward.
+  double value_min = 0.0;
   double value_max = 1.0;
 };
 
 /// What one iteration did.
 struct FqiIteration {
   int iteration = 0;              ///< 1-based
-  double max_delta = 0.0;         ///< max_a ‖Δθ_a‖₂
+  double max_delta = 0.0;         ///< max_a ‖Δθ_a‖₂ (the policy's θ, original feature units)
   double train_residual = 0.0;    ///< RMS of φ(s)ᵀθ_a − y over the training samples
   double holdout_residual = 0.0;  ///< the same over the held-out samples (NaN when none)
   double seconds = 0.0;
+  double value_delta = 0.0;  ///< RMS over the sampled non-terminal next states of ΔV(s′) (what convergence tests)
 };
 
 struct FqiResult {
   Eigen::MatrixXd initial_theta;  ///< F × A, where the iteration started (smart start or zero)
-  Eigen::MatrixXd theta;  ///< F × A
+  Eigen::MatrixXd theta;  ///< F × A, in the caller's feature units (standardization undone)
+  bool averaged = false;  ///< θ is the tail average (the cap was reached)
   std::vector<FqiIteration> history;
   bool converged = false;
   double setup_seconds = 0.0;  ///< grouping and the Gram factorizations
@@ -60,11 +88,13 @@ struct FqiResult {
 /// Called after every iteration with the new θ (F × A); returning false stops early.
 using FqiCallback = std::function<bool(const FqiIteration&, const Eigen::MatrixXd&)>;
 
-/// Runs FQI: targets y = r + γ (1 − terminal) clamp(max_a' φ(s')ᵀθ_a', 0, value_max) for all
-/// samples in one matrix product per block (the 0 is the "stay" action), then θ_a = G_a⁻¹ Φ_aᵀ y_a with each
-/// action's Gram matrix G_a factored once (LDLᵀ) and reused every iteration, parallel over
-/// actions. Deterministic: the result does not depend on the thread count. Throws InputError
-/// ("fqi") for inconsistent sizes, actions out of range or non-finite data.
+/// Runs FQI: targets y = r + γ (1 − terminal) clamp(Q(s′, a*), value_min, value_max) for all samples in
+/// one matrix product per block (a* the greedy action, chosen and
+/// valued as `cross_fit` says), then per action the penalized least-squares fit of FqiOptions
+/// with each fold's and action's matrix factored once (LDLᵀ) and reused every iteration,
+/// parallel over actions. The callback sees the policy's θ in the caller's units.
+/// Deterministic: the result does not depend on the thread count. Throws InputError ("fqi") for
+/// inconsistent sizes, actions out of range or non-finite data.
 FqiResult fitted_q_iteration(FqiData data, const FqiOptions& options, const FqiCallback& callback = {});
 
 /// The greedy value max(0, max_a φᵀθ_a) of each row of `phi` (N × F) and its best action.

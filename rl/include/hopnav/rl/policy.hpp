@@ -44,12 +44,18 @@ HeuristicHop heuristic_hop(const Eigen::Vector3d& position, const Eigen::Vector3
 
 struct HeuristicOptions {
   double v_max_m_s = 0.0;  ///< the largest speed [m/s] (the action grid's)
-  /// Also cap at the local escape speed √(2 U_eff) (U_eff = U + ½|ω×r|², U > 0 convention).
+  /// Also cap at the escape speed of the planned direction: the largest speed v whose hop, flown
+  /// without control noise at v·(1 + margin_sigma·σ_speed), neither escapes nor times out (found
+  /// by bisection with HopSimulator::fly on a fixed stream). The isotropic √(2 U_eff) it replaces
+  /// overestimates escape on fast rotators (prograde hops gain ω×r).
   bool cap_at_escape = true;
+  double margin_sigma = 3.0;  ///< speed-noise margin of the cap, in σ of HopOptions::sigma_speed_rel
+  int bisection_steps = 12;   ///< halvings of the cap's bracket (2^-12 of v_max)
 };
 
 /// "Hop toward the goal" (Hockman & Pavone 2017): heuristic_hop with the local effective gravity
-/// g − ω×(ω×r), toward the nearest goal centre, flown as a continuous (ψ, v) command.
+/// g − ω×(ω×r), toward the nearest goal centre, flown as a continuous (ψ, v) command, capped at
+/// the planned direction's escape speed (HeuristicOptions::cap_at_escape).
 class HeuristicPolicy final : public Policy {
  public:
   /// Goals [m, body frame]; the policy shares the simulator (its field, rotation and frames).

@@ -14,12 +14,18 @@
 
 namespace hopnav::rl {
 
-/// One candidate feature set tried during selection.
+/// One candidate (feature set, regularization) tried during selection, with its validation
+/// rollouts (docs/learning.md, "Selection").
 struct FeatureCandidate {
   std::string spec;
   int features = 0;
   int iterations = 0;
   double train_residual = 0.0, holdout_residual = 0.0;  ///< at the last iteration
+  double ridge = 0.0;
+  int validation_runs = 0;  ///< 0: not validated (selection by held-out residual)
+  double validation_success = 0.0, validation_success_lo = 0.0;  ///< fraction and its Wilson 95 % lower bound
+  double validation_mean_time_h = 0.0;  ///< of the successful validation runs (NaN: none)
+  double start_value = 0.0;             ///< max(0, max_a Q) at the scenario start
 };
 
 struct PolicyFile {

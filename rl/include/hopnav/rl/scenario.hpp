@@ -25,13 +25,19 @@ struct Scenario {
   double horizon_s = 24.0 * 3600.0;  ///< evaluation horizon
   double gamma = 0.99;
   int headings = 8, speeds = 10;     ///< the action grid (speeds from the body, see default_action_grid)
-  /// Grid speeds below this [m/s] are left out of learning and of the learned policy (0: none).
-  /// The slowest hops move the rover about a metre for a few minutes: their Q is a near copy of
-  /// the state's own value, and wherever the fit overestimates that value a greedy policy keeps
-  /// choosing them and stalls (seen on Itokawa: up to 16 % of runs timed out).
+  /// Grid speeds below min_speed_fraction × the grid's top speed (itself 80 % of the body's mean
+  /// surface escape speed) are left out of learning and of the learned policy; min_speed_m_s > 0
+  /// overrides it with an absolute speed [m/s]. The slowest hops move the rover a few metres for
+  /// a few minutes: their Q is a near copy of the state's own value, and wherever the fit
+  /// overestimates that value a greedy policy keeps choosing them and stalls (seen on Itokawa:
+  /// up to 16 % of runs timed out). 0.2 leaves out the two slowest of the default ten speeds.
+  double min_speed_fraction = 0.2;
   double min_speed_m_s = 0.0;
+  /// Regularization values `hopnav train` selects among by validation rollouts (FqiOptions::ridge,
+  /// relative to unit feature variance); empty: just fqi.ridge.
+  std::vector<double> ridge_candidates = {1e-2, 3e-2, 1e-1};
   std::string features = "geodesic-sites+laplacian:16+slope+geopotential";
-  /// Candidate feature specs for selection by held-out Bellman error (empty: just `features`).
+  /// Candidate feature specs for selection by validation rollouts (empty: just `features`).
   std::vector<std::string> feature_candidates;
   FqiOptions fqi;
 

@@ -1,7 +1,8 @@
 #pragma once
-/// Training a policy for a scenario from a hop dataset, with feature-set selection by held-out
-/// Bellman error: the one-shot function behind `hopnav train`.
+/// Training a policy for a scenario from a hop dataset, with the learner's feature set and
+/// regularization selected by validation rollouts: the one-shot function behind `hopnav train`.
 #include <filesystem>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
@@ -23,6 +24,13 @@ using TrainProgress = std::function<void(const std::string& spec, const FqiItera
 struct TrainOptions {
   /// Candidate feature specs (empty: the scenario's feature_candidates, or its features).
   std::vector<std::string> feature_specs;
+  /// Candidate ridge values (empty: the scenario's ridge_candidates, or its fqi.ridge).
+  std::vector<double> ridges;
+  /// Validation rollouts per candidate: half from the scenario start, half from random starts
+  /// within 3 goal radii of it (EvaluationOptions::start_radius_m), all in the validation domain
+  /// of streams (never evaluate's). 0: no rollouts; the lowest held-out residual is kept.
+  int validation_runs = 200;
+  std::uint64_t validation_seed = 1;
   /// Status lines (what was read); the caller prints them.
   std::function<void(const std::string&)> status;
 };
@@ -32,10 +40,13 @@ struct TrainOptions {
 /// (mesh digest) with its physics and the scenario's action grid. Then labels the samples for the
 /// scenario, and for each candidate feature spec builds the feature map on the body (sites: the
 /// scenario's goals and hazards; their geodesics computed once for every candidate), evaluates
-/// φ(s) and φ(s′) and runs FQI; keeps the candidate with the lowest final held-out residual and
-/// fills its per-facet table. The smart start fits the goal radial value with a length of a
+/// φ(s) and φ(s′) and runs FQI for each ridge; keeps the candidate selected as below and fills
+/// its per-facet table. The smart start fits the goal radial value with a length of a
 /// quarter of the body's mean vertex distance from its centroid. The policy records the body's
-/// physics and the sample file.
+/// physics and the sample file. Every candidate is (feature spec, ridge); each is flown for
+/// validation_runs validation episodes and the one with the highest Wilson 95 % lower bound of
+/// success wins, ties (lower bounds within 0.01 of the best) going to the smallest mean time of
+/// the successful runs. The policy file records every candidate with its figures.
 PolicyFile train_policy(const std::shared_ptr<const surface_features::Body>& body, const std::filesystem::path& samples_file,
                         const Scenario& scenario, const TrainOptions& options = {}, const TrainProgress& progress = {});
 
