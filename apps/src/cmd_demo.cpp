@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -64,12 +65,17 @@ std::string hours(const nlohmann::json& r, const char* key) {
   return r[key].is_null() ? "–" : fmt::format("{:.2f}", r[key].get<double>());
 }
 
-/// Learned beats heuristic: more successes (by 2 points), or as many (within 1 point) sooner.
-bool beats(const nlohmann::json& learned, const nlohmann::json& heuristic) {
+/// Learned is at least as good as the heuristic (issue 19's criterion): a success rate no lower,
+/// or, where the 95 % interval of the difference in success (Newcombe's hybrid score interval
+/// from the two Wilson intervals) includes 0, a mean time of successes no worse.
+bool not_worse(const nlohmann::json& learned, const nlohmann::json& heuristic) {
   const double ls = learned["success"].get<double>(), hs = heuristic["success"].get<double>();
-  if (ls > hs + 0.02) return true;
-  if (ls + 0.01 < hs || learned["mean_time_h"].is_null()) return false;
-  return heuristic["mean_time_h"].is_null() || learned["mean_time_h"].get<double>() < heuristic["mean_time_h"].get<double>();
+  if (ls >= hs) return true;
+  const double l_hi = learned["success_ci"][1].get<double>(), h_lo = heuristic["success_ci"][0].get<double>();
+  const double diff = ls - hs;
+  const double hi = diff + std::sqrt((l_hi - ls) * (l_hi - ls) + (hs - h_lo) * (hs - h_lo));
+  if (hi < 0.0 || learned["mean_time_h"].is_null()) return false;
+  return heuristic["mean_time_h"].is_null() || learned["mean_time_h"].get<double>() <= heuristic["mean_time_h"].get<double>();
 }
 
 }  // namespace
@@ -241,12 +247,12 @@ Command add_demo(CLI::App& root) {
             nlohmann::json verdict;
             std::vector<std::string> warnings;
             for (std::size_t k = 0; k + 1 < rows.size(); k += 2) {
-              const bool b = beats(rows[k].r, rows[k + 1].r);
+              const bool b = not_worse(rows[k].r, rows[k + 1].r);
               verdict[rows[k].scenario] = b;
-              md << "- " << rows[k].scenario << ": learned beats the heuristic: " << (b ? "yes" : "no") << "\n";
+              md << "- " << rows[k].scenario << ": learned at least as good as the heuristic: " << (b ? "yes" : "no") << "\n";
               if (!b) {
                 warnings.push_back(fmt::format(
-                    "warning: scenario {}: the learned policy does not beat the heuristic (success {:.1f} % vs {:.1f} %). Next steps: more "
+                    "warning: scenario {}: the learned policy is worse than the heuristic (success {:.1f} % vs {:.1f} %). Next steps: more "
                     "hops (--samples), more validation runs or candidates in {} (feature_candidates, ridge_candidates), or a check that "
                     "the goal is reachable in the horizon; the heuristic's result is the one to rely on here.",
                     rows[k].scenario, 100.0 * rows[k].r["success"].get<double>(), 100.0 * rows[k + 1].r["success"].get<double>(),
@@ -257,7 +263,7 @@ Command add_demo(CLI::App& root) {
             for (const std::string& f : feasibility) md << "- " << f << "\n";
             for (const std::string& w : warnings) md << "\n" << w << "\n";
             core::write_file_atomically(path("results.md"), md.str());
-            core::write_file_atomically(path("results.json"), nlohmann::json{{"rows", out}, {"learned_beats_heuristic", verdict}}.dump(2) + "\n");
+            core::write_file_atomically(path("results.json"), nlohmann::json{{"rows", out}, {"learned_not_worse", verdict}}.dump(2) + "\n");
             std::cout << md.str();
             for (const std::string& w : warnings) status(w);
             const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

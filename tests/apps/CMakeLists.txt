@@ -44,3 +44,11 @@ if(hopnav_python)
     COMMAND ${hopnav_python} ${PROJECT_SOURCE_DIR}/tests/hostile/run_hostile.py $<TARGET_FILE:hopnav> "${HOPNAV_SHAPES_DIR}")
   set_tests_properties(hostile_inputs PROPERTIES LABELS "apps;robustness" TIMEOUT 300)
 endif()
+
+# Learned at least as good as the heuristic on a generated body whose seed comes from the commit
+# (demo --quick with 100,000 hops and 200 runs; about two minutes).
+if(hopnav_python)
+  add_test(NAME learned_vs_heuristic
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/learned_vs_heuristic.sh $<TARGET_FILE:hopnav> ${PROJECT_SOURCE_DIR} ${hopnav_python})
+  set_tests_properties(learned_vs_heuristic PROPERTIES LABELS apps TIMEOUT 600)
+endif()

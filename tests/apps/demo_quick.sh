@@ -20,7 +20,7 @@ scen = tomllib.load(open(f"{d}/scenarios.toml", "rb"))
 assert set(scen["scenarios"]) == {"flat", "hazard", "uphill"}
 assert "hazards" in scen["scenarios"]["hazard"] and "hazards" not in scen["scenarios"]["flat"]
 r = json.load(open(f"{d}/results.json"))
-assert len(r["rows"]) == 6 and set(r["learned_beats_heuristic"]) == {"flat", "hazard", "uphill"}
+assert len(r["rows"]) == 6 and set(r["learned_not_worse"]) == {"flat", "hazard", "uphill"}
 for row in r["rows"]:
     assert row["runs"] == 100 and 0.0 <= row["success"] <= 1.0, row
 for name in ("body", "samples", "policy_flat", "policy_hazard", "policy_uphill"):

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Learned policies are at least as good as the heuristic (hopnav demo's verdict: success no lower,
+# or, where the 95 % interval of the difference includes 0, mean time no worse) in all three
+# scenarios, on a generated body whose seed is derived from the commit, so that every commit
+# meets a body nobody tuned for. Usage: learned_vs_heuristic.sh HOPNAV SOURCE_DIR PYTHON
+# (HOPNAV_BODY_SEED overrides the seed; without git the seed is 1).
+set -euo pipefail
+hopnav=$1 source=$2 python=$3
+seed=${HOPNAV_BODY_SEED:-}
+if [[ -z $seed ]]; then
+  commit=$(git -C "$source" rev-parse HEAD 2>/dev/null || echo 1)
+  seed=$((16#${commit:0:7}))
+fi
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+echo "generated body seed $seed"
+"$hopnav" generate --kind contact-binary --faces 1280 --seed "$seed" --out "$dir/body.obj" 2>/dev/null
+"$hopnav" demo --quick --shape "$dir/body.obj" --units m --samples 100000 --runs 200 --seed "$seed" --out "$dir/demo" > "$dir/results.md" 2> "$dir/stderr.txt" ||
+  { cat "$dir/stderr.txt"; exit 1; }
+cat "$dir/results.md"
+"$python" - "$dir/demo/results.json" <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1]))
+worse = [s for s, ok in r["learned_not_worse"].items() if not ok]
+assert set(r["learned_not_worse"]) == {"flat", "hazard", "uphill"}, r["learned_not_worse"]
+assert not worse, f"the learned policy is worse than the heuristic in: {', '.join(worse)}"
+print("learned at least as good as the heuristic in every scenario: ok")
+PY
