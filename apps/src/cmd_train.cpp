@@ -97,12 +97,12 @@ Command add_train(CLI::App& root) {
             options.validation_seed = a->validation_seed;
             const rl::PolicyFile p = rl::train_policy(body, std::filesystem::path(a->samples), scenario, options, progress);
             rl::save_policy_file(a->out, p);
-            std::cout << "| features | ridge | count | iterations | held-out residual | V(start) | validation runs | success | lower bound | "
-                         "mean time (h) |\n|---|---|---|---|---|---|---|---|---|---|\n";
+            std::cout << "| features | learner | ridge | count | iterations | held-out residual | V(start) | validation runs | success | lower bound | "
+                         "mean time (h) |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
             for (const rl::FeatureCandidate& c : p.candidates) {
-              const bool chosen = c.spec == p.features && c.ridge == p.fqi.ridge;
-              std::cout << fmt::format("| {}{} | {:g} | {} | {} | {:.4f} | {:.3f} | {} | {:.1f} % | {:.1f} % | {:.2f} |\n", c.spec,
-                                       chosen ? " (chosen)" : "", c.ridge, c.features, c.iterations, c.holdout_residual, c.start_value,
+              const bool chosen = c.spec == p.features && c.ridge == p.fqi.ridge && (c.learner == "plain") == !p.fqi.standardize;
+              std::cout << fmt::format("| {}{} | {} | {:g} | {} | {} | {:.4f} | {:.3f} | {} | {:.1f} % | {:.1f} % | {:.2f} |\n", c.spec,
+                                       chosen ? " (chosen)" : "", c.learner, c.ridge, c.features, c.iterations, c.holdout_residual, c.start_value,
                                        c.validation_runs, 100.0 * c.validation_success, 100.0 * c.validation_success_lo, c.validation_mean_time_h);
             }
             const double v = p.start_value.empty() ? 0.0 : p.start_value.back();

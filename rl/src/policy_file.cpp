@@ -97,15 +97,17 @@ void save_policy_file(const std::filesystem::path& path, const PolicyFile& p) {
     std::vector<std::int32_t> its(p.snapshot_iterations.begin(), p.snapshot_iterations.end());
     f.write("/training/snapshot_iterations", its.data(), {its.size()});
     f.create_group("/selection");
-    std::vector<std::string> specs;
+    std::vector<std::string> specs, learners;
     std::vector<double> cand, val;
     for (const FeatureCandidate& c : p.candidates) {
       specs.push_back(c.spec);
+      learners.push_back(c.learner);
       cand.insert(cand.end(), {static_cast<double>(c.features), static_cast<double>(c.iterations), c.train_residual, c.holdout_residual});
       val.insert(val.end(), {c.ridge, static_cast<double>(c.validation_runs), c.validation_success, c.validation_success_lo,
                              c.validation_mean_time_h, c.start_value});
     }
     f.set_attribute("/selection", "specs", join(specs));
+    f.set_attribute("/selection", "learners", join(learners));
     f.write("/selection/features_iterations_train_holdout", cand.data(), {p.candidates.size(), 4});
     f.write("/selection/ridge_runs_success_lo_time_h_start_value", val.data(), {p.candidates.size(), 6});
     f.write("/table/best_action", p.table.best_action.data(), {static_cast<std::uint64_t>(p.table.best_action.size())});
@@ -203,13 +205,18 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
   const std::vector<std::string> specs = split(f.string_attribute("/selection", "specs").value_or(""));
   const std::vector<double> cand = f.read_doubles("/selection/features_iterations_train_holdout", &shape);
   const std::vector<double> val = f.read_doubles("/selection/ridge_runs_success_lo_time_h_start_value");
-  if (cand.size() != 4 * specs.size() || val.size() != 6 * specs.size()) throw InputError(name, "/selection does not match its specs");
+  const std::vector<std::string> learners = split(f.string_attribute("/selection", "learners").value_or(""));
+  if (cand.size() != 4 * specs.size() || val.size() != 6 * specs.size() || learners.size() != specs.size()) {
+    throw InputError(name, "/selection does not match its specs");
+  }
   for (std::size_t i = 0; i < specs.size(); ++i) {
     const double count = cand[4 * i], iterations = cand[4 * i + 1], runs = val[6 * i + 1];
     if (!(count >= 0.0 && count <= 1e9 && iterations >= 0.0 && iterations <= 1e9 && runs >= 0.0 && runs <= 1e9)) {
       throw InputError(name, "/selection holds a bad feature, iteration or run count");
     }
     FeatureCandidate c{specs[i], static_cast<int>(count), static_cast<int>(iterations), cand[4 * i + 2], cand[4 * i + 3]};
+    if (learners[i] != "robust" && learners[i] != "plain") throw InputError(name, "/selection names an unknown learner '" + learners[i] + "'");
+    c.learner = learners[i];
     c.ridge = val[6 * i];
     c.validation_runs = static_cast<int>(runs);
     c.validation_success = val[6 * i + 2];

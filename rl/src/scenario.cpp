@@ -141,6 +141,12 @@ class Reader {
       } else if (key == "min_speed_fraction") {
         s.min_speed_fraction = number(v, key);
         if (s.min_speed_fraction < 0.0 || s.min_speed_fraction >= 1.0) fail(key, "must lie in [0, 1)");
+      } else if (key == "plain_candidate") {
+        if (!v.is_boolean()) fail(key, "expected true or false");
+        s.plain_candidate = *v.value<bool>();
+      } else if (key == "plain_ridge") {
+        s.plain_ridge = number(v, key);
+        if (s.plain_ridge < 0.0) fail(key, "must not be negative");
       } else if (key == "ridge_candidates") {
         const toml::array* a = v.as_array();
         if (!a || a->empty()) fail(key, "expected a non-empty array of ridge values");

@@ -159,6 +159,7 @@ std::string scenarios_toml(const std::vector<Scenario>& scenarios, const std::st
     for (std::size_t k = 0; k < d.ridge_candidates.size(); ++k) o << (k ? ", " : "") << d.ridge_candidates[k];
     o << "]\n";
   }
+  o << fmt::format("plain_candidate = {}\nplain_ridge = {}\n", d.plain_candidate, d.plain_ridge);
   if (!d.feature_candidates.empty()) {
     o << "feature_candidates = [\n";
     for (const auto& c : d.feature_candidates) o << "  \"" << c << "\",\n";

@@ -32,7 +32,10 @@ struct Trained {
   std::vector<Eigen::MatrixXd> snapshots;
   std::vector<std::string> names;
   FacetTable table;  ///< made while the feature map exists (building it again would redo the geodesics)
+  FqiOptions fqi_options;
 };
+
+bool is_plain(const FqiOptions& o) { return !o.standardize && !o.pooled_shrinkage && !o.cross_fit; }
 
 /// A feature map and the transitions' features on it, shared by every ridge of one spec.
 struct Featured {
@@ -92,7 +95,9 @@ Trained train_one(const Featured& f, const FqiOptions& fqi, const mesh::TriMesh&
   out.names = f.map->names();
   out.table = facet_table(*f.map, out.fqi.theta, mesh);
   out.candidate.spec = spec;
+  out.candidate.learner = is_plain(fqi) ? "plain" : "robust";
   out.candidate.ridge = fqi.ridge;
+  out.fqi_options = fqi;
   out.candidate.features = static_cast<int>(f.map->size());
   out.candidate.iterations = static_cast<int>(out.fqi.history.size());
   out.candidate.train_residual = out.fqi.history.back().train_residual;
@@ -189,9 +194,23 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     t.action.array() -= slowest * info.grid.headings;
   }
   if (t.rows() == 0) throw InputError(source, "no sample starts outside the goals and hazards");
+  // The learners to try: the scenario's fqi settings at each candidate ridge, and, unless the
+  // ridges were given or the settings are the plain learner already, the plain learner at its ridge.
+  std::vector<FqiOptions> learners;
   std::vector<double> ridges = options.ridges;
   if (ridges.empty()) ridges = scenario.ridge_candidates;
   if (ridges.empty()) ridges.push_back(scenario.fqi.ridge);
+  for (const double ridge : ridges) {
+    learners.push_back(scenario.fqi);
+    learners.back().ridge = ridge;
+  }
+  if (options.ridges.empty() && scenario.plain_candidate && !is_plain(scenario.fqi)) {
+    FqiOptions plain = scenario.fqi;
+    plain.standardize = plain.pooled_shrinkage = plain.cross_fit = false;
+    plain.average_last = 1;
+    plain.ridge = scenario.plain_ridge;
+    learners.push_back(plain);
+  }
   const auto sim = options.validation_runs > 0 ? body->simulator(dynamics::parse_hop_options(info.hop_physics, source)) : nullptr;
   PolicyFile p;
   std::optional<Trained> best;
@@ -203,15 +222,13 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
       if (e.source() != "features") throw;
       throw InputError(scenario.file, "scenario '" + scenario.name + "': features '" + spec + "': " + e.problem());
     }
-    for (const double ridge : ridges) {
-      FqiOptions fqi = scenario.fqi;
-      fqi.ridge = ridge;
+    for (const FqiOptions& fqi : learners) {
       Trained r = train_one(f, fqi, body->data().mesh, progress);
       if (sim) validate(r.candidate, f, r.fqi.theta, grid, *sim, scenario, options);
       if (options.status) {
-        options.status(fmt::format("candidate {} ridge {:g}: {} iterations{}, V(start) {:.3f}, validation success {:.1f} % (lower bound {:.1f} %), "
+        options.status(fmt::format("candidate {} {} ridge {:g}: {} iterations{}, V(start) {:.3f}, validation success {:.1f} % (lower bound {:.1f} %), "
                                    "mean time {:.2f} h",
-                                   spec, ridge, r.candidate.iterations, r.fqi.converged ? "" : " (not converged)", r.candidate.start_value,
+                                   spec, r.candidate.learner, fqi.ridge, r.candidate.iterations, r.fqi.converged ? "" : " (not converged)", r.candidate.start_value,
                                    100.0 * r.candidate.validation_success, 100.0 * r.candidate.validation_success_lo,
                                    r.candidate.validation_mean_time_h));
       }
@@ -237,8 +254,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
   p.grid = grid;
   p.gamma = scenario.gamma;
   p.t_max_s = scenario.t_max_s;
-  p.fqi = scenario.fqi;
-  p.fqi.ridge = r.candidate.ridge;
+  p.fqi = r.fqi_options;
   p.sites = scenario.sites();
   p.body_physics = surface_features::body_physics(body->parameters());
   p.hop_physics = info.hop_physics;

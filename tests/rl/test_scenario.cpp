@@ -34,8 +34,13 @@ start_m = [0, 0, 1]
 goals = [{ centre_m = [0, 10, 0], radius_m = 2.5 }]
 hazards = [{ centre_m = [0, 5, 0], radius_m = 1 }]
 gamma = 0.9
+ridge_candidates = [0.5, 2]
+plain_candidate = false
+min_speed_fraction = 0.3
 [scenarios.b.fqi]
 init = "zero"
+cross_fit = false
+average_last = 7
 )";
 
 }  // namespace
@@ -69,6 +74,17 @@ TEST(Scenario, DefaultsAndOverrides) {
   EXPECT_DOUBLE_EQ(b.gamma, 0.9);
   EXPECT_FALSE(b.fqi.goal_radial_init);
   EXPECT_DOUBLE_EQ(b.fqi.tolerance, 1e-5);  // from [defaults.fqi], kept beside the scenario's own fqi keys
+  EXPECT_EQ(b.ridge_candidates, (std::vector<double>{0.5, 2.0}));
+  EXPECT_FALSE(b.plain_candidate);
+  EXPECT_DOUBLE_EQ(b.min_speed_fraction, 0.3);
+  EXPECT_FALSE(b.fqi.cross_fit);
+  EXPECT_TRUE(b.fqi.standardize);
+  EXPECT_EQ(b.fqi.average_last, 7);
+  // The defaults: the robust learner, three ridges, the plain candidate, a relative minimum speed.
+  EXPECT_EQ(a.ridge_candidates, (std::vector<double>{1e-2, 3e-2, 1e-1}));
+  EXPECT_TRUE(a.plain_candidate && a.fqi.standardize && a.fqi.pooled_shrinkage && a.fqi.cross_fit);
+  EXPECT_DOUBLE_EQ(a.min_speed_fraction, 0.2);
+  EXPECT_DOUBLE_EQ(a.min_speed_m_s, 0.0);
   ASSERT_EQ(b.sites().size(), 2u);
   EXPECT_DOUBLE_EQ(b.sites()[1].radius_m, 1.0);
   EXPECT_THROW(check_scenario_body(b, "/x/other.obj"), InputError);
@@ -101,6 +117,12 @@ TEST(Scenario, BadFilesNameTheFileAndTheProblem) {
   EXPECT_NE(message("[scenarios.a]\nstart_m = [1,2,3]\ngoals = [{ centre_m = [0,0,0], radius_m = 1 }]\n[scenarios.a.fqi]\ninit = \"smart\"\n", "")
                 .find("init"),
             std::string::npos);
+  const std::string ok = "[scenarios.a]\nstart_m = [1,2,3]\ngoals = [{ centre_m = [0,0,0], radius_m = 1 }]\n";
+  EXPECT_NE(message(ok + "ridge_candidates = []\n", "").find("ridge_candidates"), std::string::npos);
+  EXPECT_NE(message(ok + "ridge_candidates = [0.1, -1]\n", "").find("negative"), std::string::npos);
+  EXPECT_NE(message(ok + "min_speed_fraction = 1.5\n", "").find("min_speed_fraction"), std::string::npos);
+  EXPECT_NE(message(ok + "plain_candidate = 3\n", "").find("true or false"), std::string::npos);
+  EXPECT_NE(message(ok + "[scenarios.a.fqi]\ncross_fit = \"yes\"\n", "").find("fqi.cross_fit"), std::string::npos);
   EXPECT_THROW(load_scenario((dir.path() / "missing.toml").string() + ":a"), InputError);
 }
 

@@ -21,6 +21,7 @@ struct FeatureCandidate {
   int features = 0;
   int iterations = 0;
   double train_residual = 0.0, holdout_residual = 0.0;  ///< at the last iteration
+  std::string learner = "robust";  ///< "robust" (docs/learning.md) or "plain" (the reference work's FQI)
   double ridge = 0.0;
   int validation_runs = 0;  ///< 0: not validated (selection by held-out residual)
   double validation_success = 0.0, validation_success_lo = 0.0;  ///< fraction and its Wilson 95 % lower bound

@@ -36,6 +36,11 @@ struct Scenario {
   /// Regularization values `hopnav train` selects among by validation rollouts (FqiOptions::ridge,
   /// relative to unit feature variance); empty: just fqi.ridge.
   std::vector<double> ridge_candidates = {1e-2, 3e-2, 1e-1};
+  /// Also try the plain learner (the reference work's FQI: min–max features, one ridge on every
+  /// parameter, no pooling, no cross-fitting) at plain_ridge, once per feature set: selection by
+  /// validation chooses the learner too. Not tried when train is given its ridges.
+  bool plain_candidate = true;
+  double plain_ridge = 1e-2;
   std::string features = "geodesic-sites+laplacian:16+slope+geopotential";
   /// Candidate feature specs for selection by validation rollouts (empty: just `features`).
   std::vector<std::string> feature_candidates;
