@@ -26,17 +26,6 @@ def hours(row):
     return "–" if row["mean_time_h"] is None else f"{row['mean_time_h']:.2f}"
 
 
-def not_worse(l, h):
-    """hopnav demo's verdict (apps/src/cmd_demo.cpp, not_worse): success no lower, or, where the 95 %
-    interval of the difference (Newcombe's hybrid score interval) includes 0, mean time no worse."""
-    if l["success"] >= h["success"]:
-        return True
-    hi = l["success"] - h["success"] + ((l["success_ci"][1] - l["success"]) ** 2 + (h["success"] - h["success_ci"][0]) ** 2) ** 0.5
-    if hi < 0.0 or l["mean_time_h"] is None:
-        return False
-    return h["mean_time_h"] is None or l["mean_time_h"] <= h["mean_time_h"]
-
-
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("dirs", nargs="+", metavar="NAME=DEMO_DIR")
@@ -62,7 +51,7 @@ def main():
             chain = chains.get(s, "–")
             m = re.match(r"the fastest chain of observed hops reaches the goal in (\d+) hop\(s\), ([\d.]+) h", chain)
             chain = f"{m.group(1)} hops, {m.group(2)} h" if m else chain
-            verdict = "yes" if not_worse(l, h) else "**no**"
+            verdict = "yes" if r["learned_not_worse"][s] else "**no**"
             lines.append(f"| {name} | {s} | {pct(l['success'])} {interval(l, 'success')} | {hours(l)} | "
                          f"{pct(h['success'])} {interval(h, 'success')} | {hours(h)} | {verdict} | {chain} |")
     text = "\n".join(lines) + "\n\nDemo options (`demo_options.txt`):\n\n" + "\n".join(options) + "\n"

@@ -19,7 +19,8 @@ namespace hopnav::app {
 namespace {
 
 struct TrainArgs {
-  std::string body, samples, scenario, features, out, ridges;
+  std::string body, samples, scenario, features, out;
+  std::vector<double> ridges;
   ThreadsOption threads;
   int max_iterations = 0;
   double ridge = -1.0;
@@ -52,7 +53,10 @@ Command add_train(CLI::App& root) {
   app->add_option("--ridge", a->ridge, "Train with this one ridge (Tikhonov weight per sample, unit feature variance) instead of the "
                                        "scenario's ridge_candidates")->check(finite_number())
       ->check(CLI::NonNegativeNumber);
-  app->add_option("--ridges", a->ridges, "Several ridges separated by ';' to select among (instead of the scenario's ridge_candidates)");
+  app->add_option("--ridges", a->ridges, "Several ridges separated by ';' to select among (instead of the scenario's ridge_candidates)")
+      ->delimiter(';')
+      ->check(finite_number())
+      ->check(CLI::NonNegativeNumber);
   app->add_option("--validation-runs", a->validation_runs,
                   "Validation rollouts per candidate, half from the start and half within 3 goal radii of it (0: select by held-out "
                   "Bellman residual)")->default_val(200)->check(CLI::Range(0, 1000000));
@@ -82,17 +86,7 @@ Command add_train(CLI::App& root) {
             options.feature_specs = split_specs(a->features);
             options.status = status;
             if (a->ridge >= 0.0) options.ridges = {a->ridge};
-            for (const std::string& r : split_specs(a->ridges)) {
-              std::size_t used = 0;
-              double v = -1.0;
-              try {
-                v = std::stod(r, &used);
-              } catch (const std::exception&) {
-                used = 0;
-              }
-              if (used != r.size() || !(v >= 0.0) || !std::isfinite(v)) throw InputError("--ridges", "'" + r + "' is not a non-negative number");
-              options.ridges.push_back(v);
-            }
+            options.ridges.insert(options.ridges.end(), a->ridges.begin(), a->ridges.end());
             options.validation_runs = a->validation_runs;
             options.validation_seed = a->validation_seed;
             const rl::PolicyFile p = rl::train_policy(body, std::filesystem::path(a->samples), scenario, options, progress);

@@ -63,7 +63,7 @@ Episodes run_episodes(const dynamics::HopSimulator& sim, const Scenario& scenari
   if (!(options.start_radius_m >= 0.0) || !std::isfinite(options.start_radius_m)) throw InputError("evaluate", "the start radius must be finite and not negative");
   const std::uint64_t hop_seed = core::mix64(options.seed ^ (options.validation ? core::stream_tag::kValidationHops : core::stream_tag::kEvaluationHops));
   const std::uint64_t policy_seed = options.seed ^ (options.validation ? core::stream_tag::kValidationPolicy : core::stream_tag::kEvaluationPolicy);
-  const std::uint64_t start_seed = options.seed ^ core::stream_tag::kValidationStart ^ (options.validation ? 0U : 1U);
+  const std::uint64_t start_seed = options.seed ^ (options.validation ? core::stream_tag::kValidationStart : core::stream_tag::kEvaluationStart);
   const dynamics::LaunchFrame frame = sim.launch_frame(start);
   auto start_of = [&](int r) {
     if (options.start_radius_m == 0.0) return start;

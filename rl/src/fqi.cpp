@@ -102,12 +102,6 @@ struct Scaling {
     if (intercept >= 0) theta.row(intercept) -= (mean.array() / scale.array()).matrix().transpose() * w / intercept_value;
     return theta;
   }
-  /// The fit's parameters from θ in the caller's units.
-  [[nodiscard]] Eigen::MatrixXd to_fit(const Eigen::MatrixXd& theta) const {
-    Eigen::MatrixXd w = theta.array().colwise() * scale.array();
-    if (intercept >= 0) w.row(intercept) += mean.transpose() * theta / intercept_value;
-    return w;
-  }
 };
 
 /// Fits the scaling on the training rows and applies it to phi and phi_next in place.

@@ -53,19 +53,7 @@ mesh::TriMesh incline(double half, double angle) {
   return m;
 }
 
-/// GM/r² towards the origin: the contact tests need a body's geometry, not its exact field.
-class PointMass final : public GravityField {
- public:
-  explicit PointMass(double gm) : gm_(gm) {}
-  void potential_acceleration(const Eigen::Vector3d& x, double& potential, Eigen::Vector3d& acceleration) const override {
-    const double r = x.norm();
-    potential = gm_ / r;
-    acceleration = -gm_ / (r * r * r) * x;
-  }
-
- private:
-  double gm_;
-};
+using hopnav::test::PointMass;
 
 mesh::TriMesh shape_in_km(const std::filesystem::path& path) {
   mesh::LoadOptions o;

@@ -18,19 +18,7 @@ namespace {
 using hopnav::test::noiseless;
 using hopnav::test::plate;
 
-/// GM/r² towards the origin (the heuristic's cap needs a body's escape, not its exact field).
-class PointMass final : public dynamics::GravityField {
- public:
-  explicit PointMass(double gm) : gm_(gm) {}
-  void potential_acceleration(const Eigen::Vector3d& x, double& potential, Eigen::Vector3d& acceleration) const override {
-    const double r = x.norm();
-    potential = gm_ / r;
-    acceleration = -gm_ / (r * r * r) * x;
-  }
-
- private:
-  double gm_;
-};
+using hopnav::test::PointMass;
 
 }  // namespace
 
@@ -116,13 +104,17 @@ TEST(Heuristic, CapsAtTheEscapeSpeedOfThePlannedDirectionOnAFastRotator) {
   field.potential_acceleration(start.position, u, g);
   const double isotropic = std::sqrt(2.0 * (u + rot.centrifugal_potential(start.position)));
   EXPECT_LT(cmd.speed_m_s, isotropic / (1.0 + 3.0 * options.sigma_speed_rel));
-  EXPECT_GT(cmd.speed_m_s, 0.1 * isotropic);  // a cap, not a collapse
   // The old cap, flown noise-free in the same direction, escapes or stays aloft to the cap.
-  const auto flown = [&](double v) {
-    return sim->fly(start, sim->launch_velocity(start, cmd.psi_deg, options.elevation_deg, v), 0, 0).outcome;
+  const auto lost = [&](double v) {
+    const dynamics::HopOutcome out = sim->fly(start, sim->launch_velocity(start, cmd.psi_deg, options.elevation_deg, v), 0, 0).outcome;
+    return out == dynamics::HopOutcome::escaped || out == dynamics::HopOutcome::timeout;
   };
-  const dynamics::HopOutcome old = flown(isotropic);
-  EXPECT_TRUE(old == dynamics::HopOutcome::escaped || old == dynamics::HopOutcome::timeout);
+  EXPECT_TRUE(lost(isotropic));
+  // The cap is the boundary itself (a cap, not a collapse): the command with its 3σ margin comes
+  // back down, one bisection step (v_max / 2^12) more does not.
+  const double margin = 1.0 + o.margin_sigma * options.sigma_speed_rel, step = o.v_max_m_s / std::ldexp(1.0, o.bisection_steps);
+  EXPECT_FALSE(lost(cmd.speed_m_s * margin));
+  EXPECT_TRUE(lost((cmd.speed_m_s + step) * margin));
   int escaped = 0, timeout = 0;
   for (int k = 0; k < 40; ++k) {
     const dynamics::HopOutcome out = sim->hop(start, cmd.psi_deg, cmd.speed_m_s, 7, static_cast<std::uint64_t>(k)).outcome;

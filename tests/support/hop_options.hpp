@@ -1,5 +1,6 @@
 #pragma once
-// Hop options shared by the dynamics and rl tests.
+// Hop options and a gravity field shared by the dynamics and rl tests.
+#include "hopnav/dynamics/gravity_field.hpp"
 #include "hopnav/dynamics/hop.hpp"
 
 namespace hopnav::test {
@@ -12,5 +13,19 @@ inline dynamics::HopOptions noiseless() {
   o.normal_tilt_sigma_deg = 0.0;
   return o;
 }
+
+/// GM/r² towards the origin: for tests that need a body's geometry or escape, not its exact field.
+class PointMass final : public dynamics::GravityField {
+ public:
+  explicit PointMass(double gm) : gm_(gm) {}
+  void potential_acceleration(const Eigen::Vector3d& x, double& potential, Eigen::Vector3d& acceleration) const override {
+    const double r = x.norm();
+    potential = gm_ / r;
+    acceleration = -gm_ / (r * r * r) * x;
+  }
+
+ private:
+  double gm_;
+};
 
 }  // namespace hopnav::test

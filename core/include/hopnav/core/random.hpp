@@ -27,6 +27,8 @@ inline constexpr std::uint64_t kEvaluationPolicy = 0x9011'c7a9'0000'0002ULL;
 inline constexpr std::uint64_t kValidationHops = 0x7a11'da7e'5eed'0003ULL;
 inline constexpr std::uint64_t kValidationPolicy = 0x7a11'da7e'9011'0004ULL;
 inline constexpr std::uint64_t kValidationStart = 0x7a11'da7e'57a7'0005ULL;
+/// Evaluation with random starts near the scenario start (EvaluationOptions::start_radius_m).
+inline constexpr std::uint64_t kEvaluationStart = 0xe7a1'0a7e'57a7'0006ULL;
 }  // namespace stream_tag
 
 /// SplitMix64 finalizer: a bijective 64-bit mix.
