@@ -1,5 +1,6 @@
 hopnav_add_module(rl
   SOURCES
+    src/calibration.cpp
     src/evaluate.cpp
     src/figures.cpp
     src/fqi.cpp

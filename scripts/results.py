@@ -1,213 +1,285 @@
 #!/usr/bin/env python3
-"""Regenerates docs/results.md: the three Itokawa scenarios x {heuristic, learned with the
-reference work's features, learned with the best surface-native set}, an ablation over feature
-families, and the value-function convergence data (docs/results_convergence.csv).
+"""Regenerates docs/results.md by the protocol of issue 19: the shipped configuration, frozen before
+the test, trained on several dataset seeds; the reference work's features (xyz) selected by the
+same procedure; a test seed no selection ever saw; success within t_max and within the horizon;
+P(goal by t) curves; ratios to the in-project heuristic; a regularization sweep around the
+selected value; the time maps against rollouts.
 
-  scripts/results.py --hopnav build/bin/hopnav --body itokawa49k.h5 --samples samples500k.h5 \
-      [--scenarios scenarios/itokawa.toml] [--runs 1000] [--seed 20261213] [--work results_work]
+  scripts/results.py --hopnav build/bin/hopnav --shape ../shared/shapes/itokawa_gaskell64q_49152f.ply \\
+      --units km --density 1900 --period-hours 12.1324 --scenarios scenarios/itokawa.toml \\
+      [--dataset-seeds 1,2,3,4,5] [--samples 200000] [--runs 500] [--test-seed 4242] [--work results_work]
 
-The body file comes from `hopnav preprocess itokawa_gaskell64q_49152f.ply --density 1900
---period-hours 12.1324`, the samples from `hopnav sample BODY --n 500000 --seed 1`.
-Needs h5py (python3-h5py) for the convergence data.
+Every stage's output is kept in --work (named after the inputs and the hopnav version) and reused,
+so an interrupted run continues. Needs h5py (python3-h5py) to read the policy files.
 """
 import argparse
+import csv
+import hashlib
 import json
+import math
 import os
 import subprocess
 import sys
 import time
 
+SCENARIOS = ["flat", "hazard", "uphill"]
+# The reference work's features (Hockman & Pavone 2017): Euclidean site distances and xyz
+# monomials up to degree 5, selected among the same ridges and learners as the surface set.
 REFERENCE = "euclid-sites+xyz-monomials:5"
-ABLATION = [
-    ("geodesic distance only", "geodesic-sites"),
-    ("+ geodesic bearing", "geodesic-sites+geodesic-bearing"),
-    ("+ Laplace-Beltrami 32 (slope-blind)", "geodesic-sites+geodesic-bearing+laplacian:32"),
-    ("+ slope, geopotential (slope-aware)", "geodesic-sites+geodesic-bearing+laplacian:32+slope+geopotential"),
-    ("+ multi-scale slope, roughness", "geodesic-sites+geodesic-bearing+laplacian:32+slope+geopotential+slope-multiscale+roughness"),
-    ("Laplace-Beltrami 63 instead of 32 (slope-aware)", "geodesic-sites+geodesic-bearing+laplacian:63+slope+geopotential"),
-    ("xyz monomials 5, no sites", "xyz-monomials:5"),
-]
-# The reference work's learned row (Hockman & Pavone 2017), per scenario: success, mean time [h].
-REFERENCE_LEARNED = {"flat": (0.99, 2.9), "hazard": (0.98, 3.6), "uphill": (0.96, 5.7)}
+SWEEP = [10 ** -0.5, 10 ** 0.5]  # a decade around the selected ridge
 
 
-def run(cmd):
+def run(cmd, quiet=False):
     print("+", " ".join(cmd), file=sys.stderr, flush=True)
-    out = subprocess.run(cmd, check=True, stdout=subprocess.PIPE, text=True)
+    out = subprocess.run(cmd, check=True, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL if quiet else None, text=True)
     return out.stdout
 
 
-RIDGES = ["1e-6", "1e-4", "1e-3", "3e-3", "1e-2"]
-RIDGE_SET = "geodesic-sites+geodesic-bearing+laplacian:32+slope+geopotential"
+def once(path, cmd):
+    """Runs cmd unless its output `path` exists (stages write atomically)."""
+    if not os.path.exists(path):
+        run(cmd, quiet=True)
+    return path
 
 
-def train(a, scenario, features, out, ridge=None):
-    cmd = [a.hopnav, "train", a.body, a.samples, "--scenario", f"{a.scenarios}:{scenario}", "--out", out, "--quiet"]
-    if features:
-        cmd += ["--features", features]
-    if ridge:
-        cmd += ["--ridge", ridge]
-    if not os.path.exists(out):
-        run(cmd)
-    return out
+def read_episodes(path):
+    with open(path) as f:
+        return [(row["event"], float(row["time_s"])) for row in csv.DictReader(f)]
 
 
-def evaluate(a, scenario, policy, out):
-    if not os.path.exists(out):
-        # --samples: every policy flies the hop physics the samples were flown with (the heuristic too).
-        run([a.hopnav, "evaluate", a.body, "--scenario", f"{a.scenarios}:{scenario}", "--policy", policy, "--samples", a.samples, "--runs", str(a.runs),
-             "--seed", str(a.seed), "--json", out])
-    with open(out) as f:
-        return json.load(f)
+def stats(episodes, t_max_s):
+    n = len(episodes)
+    goal = [t for e, t in episodes if e == "goal"]
+    return {
+        "success": len(goal) / n,
+        "success_tmax": sum(1 for t in goal if t <= t_max_s) / n,
+        "hazard": sum(1 for e, _ in episodes if e == "hazard") / n,
+        "mean_time_h": (sum(goal) / len(goal) / 3600.0) if goal else float("nan"),
+    }
 
 
-def pct(r, key):
-    lo, hi = r[key + "_ci"]
-    return f"{100 * r[key]:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]"
+def mean_sd(values):
+    v = [x for x in values if not math.isnan(x)]
+    if not v:
+        return float("nan"), float("nan")
+    m = sum(v) / len(v)
+    return m, (math.sqrt(sum((x - m) ** 2 for x in v) / (len(v) - 1)) if len(v) > 1 else 0.0)
 
 
-def hours(r, key):
-    if r[key] is None:
-        return "–"
-    lo, hi = r[key.replace("_h", "_ci")]
-    return f"{r[key]:.2f} [{lo:.2f}, {hi:.2f}]"
-
-
-def policy_info(path):
+def policy_attrs(path):
     import h5py
     with h5py.File(path, "r") as f:
-        hist = {k: f["/training/" + k][:] for k in ("max_delta", "train_residual", "holdout_residual", "start_value", "seconds")}
-        features = f.attrs["features"]
-        return (features.decode() if isinstance(features, bytes) else str(features)), hist
+        text = lambda k: f.attrs[k].decode() if isinstance(f.attrs[k], bytes) else str(f.attrs[k])
+        specs = f["/selection"].attrs["specs"]
+        specs = (specs.decode() if isinstance(specs, bytes) else str(specs)).split("\n")
+        return {"features": text("features"), "ridge": float(f.attrs["fqi_ridge"]), "plain": int(f.attrs["fqi_standardize"]) == 0,
+                "candidates": len(specs), "time_model": text("time_model")}
 
 
-def figures(a, policies):
-    """The reference work's Fig. 4-6 for the surface-native policies, rendered by hopnav render
-    into docs/images (deterministic: same inputs, same bytes); returns the results.md section."""
-    images = os.path.join(os.path.dirname(a.out), "images")
-    os.makedirs(images, exist_ok=True)
-    sites = lambda s: f"{a.scenarios}:{s}"
-    shown = []
-    def render(name, args, caption):
-        out = os.path.join(images, name)
-        run([a.hopnav, "render", a.body] + args + ["--out", out])
-        shown.append((name, caption, "hopnav render BODY " + " ".join(x.replace(a.work + "/", "") for x in args) + f" --out {name}"))
-    render("itokawa_convergence_uphill.png", ["--policy", policies["uphill"], "--sites", sites("uphill"), "--figure", "convergence",
-           "--size", "360x270"], "Value V = max_a Q on Itokawa after the fitted Q-iterations the policy file keeps (0, 1, 5, 15, 50 as far as it ran, and its last; uphill; cf. the reference Fig. 5).")
-    render("itokawa_hops_uphill.png", ["--policy", policies["uphill"], "--sites", sites("uphill"), "--figure", "hops", "--size", "640x480"],
-           "20 noisy hops from the uphill start with the learned policy's action there, on the geopotential (cf. Fig. 4).")
-    for s in policies:
-        render(f"itokawa_sites_{s}.png", ["--sites", sites(s), "--figure", "sites", "--size", "480x360"],
-               f"Scenario {s}: goal (green), hazard (red) and start (white) on the geopotential (cf. Fig. 6)." if s == "hazard" else
-               f"Scenario {s}: goal (green) and start (white) on the geopotential (cf. Fig. 6).")
-    render("itokawa_time_hazard.png", ["--policy", policies["hazard"], "--sites", sites("hazard"), "--field", "time", "--view", "+z",
-           "--size", "640x480"], "Expected time to the goal t_max (1 - V) of the hazard policy, seen from +z.")
-    lines = ["## Figures", "", "Rendered by `hopnav render` (Embree, headlight, viridis); the command under each picture "
-             "(POLICY files are this script's `--work` outputs).", ""]
-    for name, caption, cmd in shown:
-        lines += [f"![{caption}](images/{name})", "", caption, "", f"`{cmd}`", ""]
-    return lines
+def goal_by_time_svg(curves, horizon_h, t_max_h, path):
+    """P(goal by t) per scenario (one panel each): the empirical cumulative incidence of the goal
+    (Kaplan-Meier with only the horizon censoring, so the two coincide), pooled over dataset seeds."""
+    w, h, pad = 300, 220, 40
+    colours = {"surface": "#1b9e77", "xyz": "#7570b3", "heuristic": "#d95f02"}
+    parts = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{w * len(curves)}" height="{h + 30}" font-family="sans-serif" font-size="11">',
+             f'<rect width="100%" height="100%" fill="white"/>']
+    for k, (scenario, per_policy) in enumerate(curves.items()):
+        x0 = k * w + pad
+        sx = lambda t: x0 + (w - pad - 10) * t / horizon_h
+        sy = lambda p: 10 + (h - pad) * (1 - p)
+        parts.append(f'<rect x="{x0}" y="10" width="{w - pad - 10}" height="{h - pad}" fill="none" stroke="#888"/>')
+        parts.append(f'<text x="{x0 + 5}" y="24">{scenario}</text>')
+        parts.append(f'<line x1="{sx(t_max_h):.1f}" y1="10" x2="{sx(t_max_h):.1f}" y2="{h - pad + 10}" stroke="#bbb" stroke-dasharray="3,3"/>')
+        for tick in range(0, int(horizon_h) + 1, 6):
+            parts.append(f'<text x="{sx(tick) - 4:.1f}" y="{h - pad + 24}">{tick}</text>')
+        for p in (0.0, 0.5, 1.0):
+            parts.append(f'<text x="{x0 - 24}" y="{sy(p) + 4:.1f}">{p:.1f}</text>')
+        for name, episodes in per_policy.items():
+            times = sorted(t / 3600.0 for e, t in episodes if e == "goal")
+            n = len(episodes)
+            pts, p = [(sx(0), sy(0))], 0.0
+            for i, t in enumerate(times):
+                pts.append((sx(t), sy(p)))
+                p = (i + 1) / n
+                pts.append((sx(t), sy(p)))
+            pts.append((sx(horizon_h), sy(p)))
+            parts.append(f'<polyline fill="none" stroke="{colours[name]}" stroke-width="1.5" points="' +
+                         " ".join(f"{x:.1f},{y:.1f}" for x, y in pts) + '"/>')
+    legend_x = 10
+    for name, c in colours.items():
+        parts.append(f'<rect x="{legend_x}" y="{h + 12}" width="12" height="4" fill="{c}"/><text x="{legend_x + 16}" y="{h + 18}">{name}</text>')
+        legend_x += 90
+    parts.append(f'<text x="{legend_x + 10}" y="{h + 18}">time [h] (dashed: t_max); y: P(goal by t)</text></svg>')
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
+        f.write("\n".join(parts) + "\n")
+    os.replace(tmp, path)
 
 
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--hopnav", default="build/bin/hopnav")
-    p.add_argument("--body", required=True)
-    p.add_argument("--samples", required=True)
+    p.add_argument("--shape", required=True)
+    p.add_argument("--units", default="km")
+    p.add_argument("--density", type=float, required=True)
+    p.add_argument("--period-hours", type=float, required=True)
     p.add_argument("--scenarios", default="scenarios/itokawa.toml")
-    p.add_argument("--runs", type=int, default=1000)
-    p.add_argument("--seed", type=int, default=20261213)
+    p.add_argument("--dataset-seeds", default="1,2,3,4,5")
+    p.add_argument("--samples", type=int, default=200000)
+    p.add_argument("--runs", type=int, default=500)
+    p.add_argument("--test-seed", type=int, default=4242)
+    p.add_argument("--calibration-facets", type=int, default=40)
     p.add_argument("--work", default="results_work")
     p.add_argument("--out", default="docs/results.md")
     a = p.parse_args()
-    # Cached results live in a folder named after everything they depend on (the hopnav version,
-    # the scenarios file, the body and dataset files, runs, seed), so changed inputs or another
-    # hopnav never reuse stale policies.
-    import hashlib
+    seeds = [int(s) for s in a.dataset_seeds.split(",")]
+    version = run([a.hopnav, "--version"]).strip()
     h = hashlib.sha1()
-    h.update(run([a.hopnav, "--version"]).strip().encode())
-    for path in (a.scenarios, a.body, a.samples):
-        st = os.stat(path)
-        h.update(f"{os.path.abspath(path)}:{st.st_size}:{st.st_mtime_ns}".encode())
+    h.update(version.encode())
     h.update(open(a.scenarios, "rb").read())
-    h.update(f"{a.runs}:{a.seed}".encode())
-    a.work = os.path.join(a.work, h.hexdigest()[:12])
-    os.makedirs(a.work, exist_ok=True)
+    st = os.stat(a.shape)
+    h.update(f"{os.path.abspath(a.shape)}:{st.st_size}:{a.units}:{a.density}:{a.period_hours}:{a.samples}:{a.runs}:{a.test_seed}".encode())
+    work = os.path.join(a.work, h.hexdigest()[:12])
+    os.makedirs(work, exist_ok=True)
+    W = lambda name: os.path.join(work, name)
     t0 = time.time()
-    scenarios = ["flat", "hazard", "uphill"]
-    main_rows, ablation_rows, ridge_rows, convergence = [], [], [], []
-    for s in scenarios:
-        w = lambda name: os.path.join(a.work, f"{s}_{name}")
-        heuristic = evaluate(a, s, "heuristic", w("heuristic.json"))
-        xyz = train(a, s, REFERENCE, w("xyz.h5"))
-        surf = train(a, s, None, w("surface.h5"))
-        rx = evaluate(a, s, xyz, w("xyz.json"))
-        rs = evaluate(a, s, surf, w("surface.json"))
-        chosen, hist = policy_info(surf)
-        main_rows.append((s, "heuristic", "–", heuristic))
-        main_rows.append((s, "learned, reference features", REFERENCE, rx))
-        main_rows.append((s, "learned, surface-native", chosen, rs))
-        for label, path in (("xyz", xyz), ("surface", surf)):
-            _, h = policy_info(path)
-            for i in range(len(h["max_delta"])):
-                convergence.append((s, label, i + 1, h["max_delta"][i], h["train_residual"][i], h["holdout_residual"][i], h["start_value"][i]))
-        for label, spec in ABLATION:
-            pol = train(a, s, spec, w("ablation_" + spec.replace("+", "_").replace(":", "") + ".h5"))
-            r = evaluate(a, s, pol, pol[:-3] + ".json")
-            _, h = policy_info(pol)
-            ablation_rows.append((s, label, spec, h["holdout_residual"][-1], len(h["max_delta"]), r))
-        for ridge in RIDGES:
-            pol = train(a, s, RIDGE_SET, w(f"ridge_{ridge}.h5"), ridge)
-            r = evaluate(a, s, pol, pol[:-3] + ".json")
-            _, h = policy_info(pol)
-            ridge_rows.append((s, ridge, h["holdout_residual"][-1], h["start_value"][-1], len(h["max_delta"]), r))
-    with open(os.path.join(os.path.dirname(a.out), "results_convergence.csv") + ".tmp", "w") as f:
-        f.write("scenario,features,iteration,max_delta,train_residual,holdout_residual,start_value\n")
-        for row in convergence:
-            f.write(",".join(str(x) for x in row) + "\n")
-    os.replace(os.path.join(os.path.dirname(a.out), "results_convergence.csv") + ".tmp", os.path.join(os.path.dirname(a.out), "results_convergence.csv"))
-    lines = ["# Results: Itokawa, three scenarios", "",
-             "Generated by `scripts/results.py` (do not edit by hand); %d runs per row, evaluation seed %d; training and "
-             "evaluation results are cached in `--work`, so a rerun redoes only what is missing (this one took %.0f s)." % (a.runs, a.seed, time.time() - t0),
-             "", f"Body: `{os.path.basename(a.body)}`; dataset: `{os.path.basename(a.samples)}`; scenarios: `{a.scenarios}` (sites and their choice explained there).",
-             "The body file is `hopnav preprocess itokawa_gaskell64q_49152f.ply --density 1900 --period-hours 12.1324`, the dataset "
-             "`hopnav sample BODY --n 500000 --seed 1` (area-uniform start states, uniform actions, 5-80 % of the mean surface escape speed).",
-             "Rates with Wilson 95 % intervals, mean time with a normal 95 % interval, median time with an order-statistic 95 % interval; times of successful runs only, in hours.",
-             "", "| scenario | policy | features | success | mean time (h) | median time (h) | hazard | escape | timeout | mean hops |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
-    for s, name, spec, r in main_rows:
-        lines.append(f"| {s} | {name} | `{spec}` | {pct(r, 'success')} | {hours(r, 'mean_time_h')} | {hours(r, 'median_time_h')} | "
-                     f"{pct(r, 'hazard')} | {pct(r, 'escape')} | {pct(r, 'timeout')} | {r['mean_hops']:.1f} |")
-    lines += ["", "The reference work's learned row (xyz monomials, its own Itokawa model and sites): " +
-              ", ".join(f"{s} {100 * v[0]:.0f} % in {v[1]} h" for s, v in REFERENCE_LEARNED.items()) + ".", ""]
-    lines += ["## Checks against the bar", ""]
-    by = {(s, n): r for s, n, _, r in main_rows}
-    for s in scenarios:
-        h, x, u = by[(s, "heuristic")], by[(s, "learned, reference features")], by[(s, "learned, surface-native")]
-        ok_order = u["success"] >= x["success"] >= h["success"]
-        ok_97 = u["success"] >= 0.97
-        ref_t = REFERENCE_LEARNED[s][1]
-        ok_t = u["mean_time_h"] is not None and u["mean_time_h"] <= ref_t
-        lines.append(f"- {s}: surface {100 * u['success']:.1f} % ≥ xyz {100 * x['success']:.1f} % ≥ heuristic {100 * h['success']:.1f} %: "
-                     f"{'yes' if ok_order else 'NO'}; surface ≥ 97 %: {'yes' if ok_97 else 'NO'}; "
-                     f"surface mean time {u['mean_time_h'] if u['mean_time_h'] is None else round(u['mean_time_h'], 2)} h ≤ reference {ref_t} h: {'yes' if ok_t else 'NO'}")
-    lines += ["", "## Ablation over feature families", "",
-              "Held-out Bellman residual (RMS over the 10 % of samples kept out of the fit, at the last iteration) and the policy's evaluation.", "",
-              "| scenario | features | spec | held-out residual | iterations | success | mean time (h) | hazard | timeout |", "|---|---|---|---|---|---|---|---|---|"]
-    for s, label, spec, res, its, r in ablation_rows:
-        lines.append(f"| {s} | {label} | `{spec}` | {res:.4f} | {its} | {pct(r, 'success')} | {hours(r, 'mean_time_h')} | {pct(r, 'hazard')} | {pct(r, 'timeout')} |")
-    lines += ["", "## Ridge", "", f"The surface-native set `{RIDGE_SET}` trained with each ridge (Tikhonov weight per sample); "
-              "the scenarios file takes the best per scenario.", "",
-              "| scenario | ridge | held-out residual | V(start) | iterations | success | mean time (h) | hazard | timeout | mean hops |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
-    for s, ridge, res, v0, its, r in ridge_rows:
-        lines.append(f"| {s} | {ridge} | {res:.4f} | {v0:.3f} | {its} | {pct(r, 'success')} | {hours(r, 'mean_time_h')} | {pct(r, 'hazard')} | "
-                     f"{pct(r, 'timeout')} | {r['mean_hops']:.1f} |")
-    lines += ["", "## Convergence", "", "`docs/results_convergence.csv`: per scenario, feature set and iteration: max_a ‖Δθ_a‖, the training and held-out Bellman residuals and V(start).", ""]
-    lines += figures(a, {s: os.path.join(a.work, f"{s}_surface.h5") for s in scenarios})
+    body = once(W("body.h5"), [a.hopnav, "preprocess", a.shape, "--units", a.units, "--density", str(a.density), "--period-hours",
+                               str(a.period_hours), "--out", W("body.h5")])
+    ref = lambda s: f"{a.scenarios}:{s}"
+    import tomllib
+    defaults = tomllib.load(open(a.scenarios, "rb"))["defaults"]
+    t_max_s, horizon_s = 3600.0 * defaults["t_max_hours"], 3600.0 * defaults["horizon_hours"]
+
+    def evaluate(scenario, policy, name, samples):
+        csv_path, json_path = W(f"episodes_{name}.csv"), W(f"evaluation_{name}.json")
+        if not os.path.exists(csv_path):
+            run([a.hopnav, "evaluate", body, "--scenario", ref(scenario), "--policy", policy, "--samples", samples, "--runs", str(a.runs),
+                 "--seed", str(a.test_seed), "--json", json_path, "--episodes", csv_path], quiet=True)
+        return read_episodes(csv_path)
+
+    results = {s: {"surface": {}, "xyz": {}} for s in SCENARIOS}
+    attrs = {s: {"surface": {}, "xyz": {}} for s in SCENARIOS}
+    for seed in seeds:
+        samples = once(W(f"samples_{seed}.h5"), [a.hopnav, "sample", body, "--n", str(a.samples), "--seed", str(seed), "--quiet",
+                                                 "--out", W(f"samples_{seed}.h5")])
+        for s in SCENARIOS:
+            for kind, extra in (("surface", []), ("xyz", ["--features", REFERENCE])):
+                pol = once(W(f"policy_{kind}_{s}_{seed}.h5"), [a.hopnav, "train", body, samples, "--scenario", ref(s), "--quiet", "--out",
+                                                               W(f"policy_{kind}_{s}_{seed}.h5")] + extra)
+                attrs[s][kind][seed] = policy_attrs(pol)
+                results[s][kind][seed] = evaluate(s, pol, f"{kind}_{s}_{seed}", samples)
+    first = W(f"samples_{seeds[0]}.h5")
+    heuristic = {s: evaluate(s, "heuristic", f"heuristic_{s}", first) for s in SCENARIOS}
+
+    # The regularization sweep: the selected learner and features of the first dataset seed at a
+    # decade around its ridge.
+    sweep = {}
+    for s in SCENARIOS:
+        sel = attrs[s]["surface"][seeds[0]]
+        rows = [(sel["ridge"], stats(results[s]["surface"][seeds[0]], t_max_s)["success"])]
+        for f in SWEEP:
+            r = sel["ridge"] * f
+            name = f"sweep_{s}_{r:.3g}"
+            cmd = [a.hopnav, "train", body, first, "--scenario", ref(s), "--features", sel["features"], "--ridge", f"{r:.6g}", "--quiet",
+                   "--out", W(f"policy_{name}.h5")] + (["--plain-fqi"] if sel["plain"] else [])
+            pol = once(W(f"policy_{name}.h5"), cmd)
+            rows.append((r, stats(evaluate(s, pol, name, first), t_max_s)["success"]))
+        sweep[s] = sorted(rows)
+
+    # The time maps of the first seed's surface policies against rollouts.
+    calibration = {}
+    for s in SCENARIOS:
+        out = W(f"calibration_{s}.json")
+        if not os.path.exists(out):
+            run([a.hopnav, "evaluate", body, "--scenario", ref(s), "--policy", W(f"policy_surface_{s}_{seeds[0]}.h5"), "--runs", "2",
+                 "--seed", str(a.test_seed), "--time-calibration", str(a.calibration_facets), "--calibration-runs", "40", "--json", out],
+                quiet=True)
+        calibration[s] = json.load(open(out))["time_calibration"]
+
+    images = os.path.join(os.path.dirname(a.out), "images")
+    os.makedirs(images, exist_ok=True)
+    curves = {s: {"surface": [e for seed in seeds for e in results[s]["surface"][seed]],
+                  "xyz": [e for seed in seeds for e in results[s]["xyz"][seed]], "heuristic": heuristic[s]} for s in SCENARIOS}
+    goal_by_time_svg(curves, horizon_s / 3600.0, t_max_s / 3600.0, os.path.join(images, "itokawa_goal_by_time.svg"))
+
+    # The report.
+    L = ["# Results: Itokawa under the protocol (hopnav " + version.split()[-1] + ")", "",
+         f"Generated by `scripts/results.py` in {(time.time() - t0) / 60:.0f} min of this run (stages already in `--work` are reused).", "",
+         "## Protocol", "",
+         f"- Body: `{os.path.basename(a.shape)}` (`--units {a.units}`), {a.density:g} kg/m^3, period {a.period_hours:g} h; scenarios "
+         f"`{a.scenarios}` (flat, hazard, uphill; t_max {t_max_s / 3600:g} h, horizon {horizon_s / 3600:g} h).",
+         "- Configuration frozen before the test: the shipped scenario file and hopnav's defaults, no option per body, scenario or seed. "
+         "`hopnav train` selects learner, ridge and feature set by validation rollouts on streams `evaluate` never uses "
+         "(docs/learning.md); the test seed below was never used in any choice.",
+         f"- Dataset seeds {', '.join(map(str, seeds))}: {a.samples} hops each (`hopnav sample --seed k`); every policy flown "
+         f"{a.runs} episodes on test seed {a.test_seed} (`hopnav evaluate --seed {a.test_seed}`). Mean ± sd over the dataset seeds.",
+         f"- surface = the shipped candidates; xyz = the reference work's features `{REFERENCE}` selected by the same procedure "
+         "(the same ridges and learners). The heuristic is the in-project \"hop toward the goal\" at its best (escape-speed cap), "
+         "flown once per scenario (it needs no data).",
+         "- Configurations tried by selection, per train: " +
+         ", ".join(f"{s} surface {attrs[s]['surface'][seeds[0]]['candidates']}, xyz {attrs[s]['xyz'][seeds[0]]['candidates']}" for s in SCENARIOS) +
+         " candidates. Design choices made before this run (0.4: the ridge grid, the plain candidate, the value floor) were made "
+         "on validation figures of Eros and Castalia, never on a test seed; this script has no setting of its own to tune.",
+         "", "## Success and time (mean ± sd over dataset seeds)", "",
+         "| scenario | policy | success (horizon) | success within t_max | mean time of successes (h) | hazard | success / heuristic | time / heuristic |",
+         "|---|---|---|---|---|---|---|---|"]
+    verdict = []
+    for s in SCENARIOS:
+        hs = stats(heuristic[s], t_max_s)
+        per = {}
+        for kind in ("surface", "xyz"):
+            st = [stats(results[s][kind][seed], t_max_s) for seed in seeds]
+            per[kind] = st
+            m = {k: mean_sd([x[k] for x in st]) for k in st[0]}
+            ratio_s = m["success"][0] / hs["success"] if hs["success"] > 0 else float("inf")
+            ratio_t = m["mean_time_h"][0] / hs["mean_time_h"] if hs["mean_time_h"] == hs["mean_time_h"] else float("nan")
+            L.append(f"| {s} | {kind} | {100 * m['success'][0]:.1f} ± {100 * m['success'][1]:.1f} % | {100 * m['success_tmax'][0]:.1f} ± "
+                     f"{100 * m['success_tmax'][1]:.1f} % | {m['mean_time_h'][0]:.2f} ± {m['mean_time_h'][1]:.2f} | {100 * m['hazard'][0]:.1f} % | "
+                     f"{ratio_s:.2f} | {ratio_t:.2f} |")
+        L.append(f"| {s} | heuristic | {100 * hs['success']:.1f} % | {100 * hs['success_tmax']:.1f} % | {hs['mean_time_h']:.2f} | "
+                 f"{100 * hs['hazard']:.1f} % | 1 | 1 |")
+        surface_ok = all(x["success"] >= 0.97 for x in per["surface"])
+        order_ok = mean_sd([x["success"] for x in per["surface"]])[0] >= mean_sd([x["success"] for x in per["xyz"]])[0] >= hs["success"]
+        verdict.append((s, surface_ok, order_ok, min(x["success"] for x in per["surface"])))
+    L += ["", "Per dataset seed (success within the horizon, surface / xyz):", "",
+          "| scenario | " + " | ".join(f"seed {k}" for k in seeds) + " |", "|---|" + "---|" * len(seeds)]
+    for s in SCENARIOS:
+        L.append(f"| {s} | " + " | ".join(f"{100 * stats(results[s]['surface'][k], t_max_s)['success']:.1f} / "
+                                        f"{100 * stats(results[s]['xyz'][k], t_max_s)['success']:.1f} %" for k in seeds) + " |")
+    L += ["", "Selected per seed (surface): " + "; ".join(
+        f"{s}: " + ", ".join(f"{'plain' if attrs[s]['surface'][k]['plain'] else 'robust'} {attrs[s]['surface'][k]['ridge']:g} "
+                            f"{attrs[s]['surface'][k]['features'].split('+')[2] if len(attrs[s]['surface'][k]['features'].split('+')) > 2 else attrs[s]['surface'][k]['features']}"
+                            for k in seeds) for s in SCENARIOS), "",
+          "**Itokawa check** (surface-native ≥ 97 % in every scenario on every dataset seed, and surface ≥ xyz ≥ heuristic in mean success):", ""]
+    for s, ok, order, worst in verdict:
+        L.append(f"- {s}: ≥ 97 % on every seed: {'yes' if ok else 'no'} (lowest {100 * worst:.1f} %); surface ≥ xyz ≥ heuristic: {'yes' if order else 'no'}")
+    L += ["", "![P(goal by t), pooled over the dataset seeds](images/itokawa_goal_by_time.svg)", "",
+          "P(goal by t) per scenario (the Kaplan–Meier estimate; with censoring only at the horizon it is the empirical fraction of "
+          "episodes that reached the goal by t), pooled over the dataset seeds; dashed: t_max.", "",
+          "## Regularization sweep (no cliffs)", "",
+          f"The selected learner and features of dataset seed {seeds[0]}, retrained at a decade around the selected ridge "
+          f"(×10^-0.5, ×10^0.5), {a.runs} test episodes each. Requirement: success varies ≤ 10 points.", "",
+          "| scenario | learner, features | ridge: success | spread | ≤ 10 points |", "|---|---|---|---|---|"]
+    for s in SCENARIOS:
+        sel = attrs[s]["surface"][seeds[0]]
+        spread = max(x for _, x in sweep[s]) - min(x for _, x in sweep[s])
+        L.append(f"| {s} | {'plain' if sel['plain'] else 'robust'}, `{sel['features']}` | " +
+                 ", ".join(f"{r:.3g}: {100 * x:.1f} %" for r, x in sweep[s]) + f" | {100 * spread:.1f} | {'yes' if spread <= 0.10 else 'no'} |")
+    L += ["", "## Time maps against rollouts", "",
+          f"`hopnav evaluate --time-calibration {a.calibration_facets} --calibration-runs 40` on dataset seed {seeds[0]}'s surface policies: "
+          "the map's expected time until the episode ends against the mean of 40 rollouts from each of the facets drawn by area "
+          "(docs/learning.md \"Time maps\").", "",
+          "| scenario | time model | median relative error | pooled relative error |", "|---|---|---|---|"]
+    for s in SCENARIOS:
+        c = calibration[s]
+        L.append(f"| {s} | {attrs[s]['surface'][seeds[0]]['time_model']} | {100 * c['median_relative_error']:.1f} % | "
+                 f"{100 * c['pooled_relative_error']:.1f} % |")
+    L += ["", "## Other bodies", "",
+          "The four shared bodies with their published densities and periods (`hopnav demo --shape`, default options): "
+          "docs/results_bodies.md.", ""]
     tmp = a.out + ".tmp"
     with open(tmp, "w") as f:
-        f.write("\n".join(lines))
+        f.write("\n".join(L) + "\n")
     os.replace(tmp, a.out)
     print(f"wrote {a.out}", file=sys.stderr)
 

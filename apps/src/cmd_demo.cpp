@@ -205,9 +205,11 @@ Command add_demo(CLI::App& root) {
               for (const std::string& who : {policy, std::string("heuristic")}) {
                 const std::string name = who == "heuristic" ? "heuristic" : "learned";
                 const std::string json = path("evaluation_" + s.name + "_" + name + ".json");
-                stage({"evaluate", path("body.h5"), "--scenario", ref, "--policy", who, "--samples", path("samples.h5"), "--runs",
-                       std::to_string(runs), "--seed", "20261213", "--threads", threads, "--json", json},
-                      json);
+                std::vector<std::string> args = {"evaluate", path("body.h5"), "--scenario", ref, "--policy", who, "--samples", path("samples.h5"), "--runs",
+                                                 std::to_string(runs), "--seed", "20261213", "--threads", threads, "--json", json};
+                // The learned policy's time map, checked against rollouts from sampled facets.
+                if (name == "learned") args.insert(args.end(), {"--time-calibration", a->quick ? "24" : "40", "--calibration-runs", "40"});
+                stage(args, json);
                 std::ifstream in(json);
                 rows.push_back({s.name, name, nlohmann::json::parse(in)});
               }
@@ -259,11 +261,22 @@ Command add_demo(CLI::App& root) {
                     path("scenarios.toml")));
               }
             }
+            md << "\nTime maps against rollouts (expected time until the episode ends, at facets drawn by area; `hopnav evaluate "
+                  "--time-calibration`):\n\n";
+            nlohmann::json calibration;
+            for (const Row& r : rows) {
+              if (!r.r.contains("time_calibration")) continue;
+              const nlohmann::json& c = r.r["time_calibration"];
+              calibration[r.scenario] = {{"median_relative_error", c["median_relative_error"]}, {"pooled_relative_error", c["pooled_relative_error"]}};
+              md << fmt::format("- {}: median relative error {:.1f} %, pooled {:.1f} % ({} facets x {} runs)\n", r.scenario,
+                                100.0 * c["median_relative_error"].get<double>(), 100.0 * c["pooled_relative_error"].get<double>(),
+                                c["facets"].get<int>(), c["runs_per_facet"].get<int>());
+            }
             md << "\nFeasibility (rl::observed_reachability):\n\n";
             for (const std::string& f : feasibility) md << "- " << f << "\n";
             for (const std::string& w : warnings) md << "\n" << w << "\n";
             core::write_file_atomically(path("results.md"), md.str());
-            core::write_file_atomically(path("results.json"), nlohmann::json{{"rows", out}, {"learned_not_worse", verdict}}.dump(2) + "\n");
+            core::write_file_atomically(path("results.json"), nlohmann::json{{"rows", out}, {"learned_not_worse", verdict}, {"time_calibration", calibration}}.dump(2) + "\n");
             std::cout << md.str();
             for (const std::string& w : warnings) status(w);
             const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

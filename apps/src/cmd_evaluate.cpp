@@ -13,6 +13,7 @@
 #include "cli.hpp"
 #include "hopnav/core/error.hpp"
 #include "hopnav/core/file_io.hpp"
+#include "hopnav/rl/calibration.hpp"
 #include "hopnav/rl/evaluate.hpp"
 #include "hopnav/rl/policy_file.hpp"
 #include "hopnav/rl/value_maps.hpp"
@@ -21,11 +22,12 @@ namespace hopnav::app {
 namespace {
 
 struct EvaluateArgs {
-  std::string body, scenario, policy, json, samples;
+  std::string body, scenario, policy, json, samples, episodes;
   ThreadsOption threads;
   PhysicsOptions physics;
   int runs = 1000;
   std::uint64_t seed = 1;
+  int calibration_facets = 0, calibration_runs = 25;
 };
 
 nlohmann::json number(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
@@ -55,11 +57,20 @@ Command add_evaluate(CLI::App& root) {
   app->add_option("--runs", a->runs, "Episodes")->default_val(1000)->check(CLI::Range(1, 10000000));
   app->add_option("--seed", a->seed, "Seed: episode r is a pure function of (seed, r), apart from every training stream")->default_val(1);
   app->add_option("--json", a->json, "Also write the statistics as JSON here");
+  app->add_option("--episodes", a->episodes, "Also write every episode as CSV here: run,event,time_s,hops (event: goal, hazard, escape, timeout)");
+  app->add_option("--time-calibration", a->calibration_facets,
+                  "Also check the policy's time map against rollouts from this many facets drawn by area (a trained policy only)")
+      ->check(CLI::Range(1, 100000));
+  app->add_option("--calibration-runs", a->calibration_runs, "Rollouts per facet of --time-calibration")->default_val(25)->check(CLI::Range(2, 100000));
   a->physics.add_to(*app);
   app->add_option("--samples", a->samples, "Fly the hop physics recorded in this sample file (for the heuristic and random policies; a trained policy carries its own)");
   a->threads.add_to(*app);
   return {app, [a] {
             if (!a->json.empty()) require_output_folder(a->json);
+            if (!a->episodes.empty()) require_output_folder(a->episodes);
+            if (a->calibration_facets > 0 && (a->policy == "heuristic" || a->policy == "random")) {
+              throw InputError("--time-calibration", "needs a trained policy (the heuristic and random policies have no time map)");
+            }
             ThreadLimit limit(a->threads.threads);
             const rl::Scenario scenario = rl::load_scenario(a->scenario);
             const auto body = surface_features::Body::open(a->body);
@@ -112,9 +123,12 @@ Command add_evaluate(CLI::App& root) {
                 h.v_max_m_s = grid.v_max_m_s;
                 policy = std::make_unique<rl::HeuristicPolicy>(sim, goals, h);
               }
-            } else {
+            }
+            std::shared_ptr<const surface_features::FeatureMap> features;
+            if (trained) {
               const rl::PolicyFile& p = *trained;
-              policy = std::make_unique<rl::LearnedPolicy>(rl::policy_feature_map(p, a->policy, body), p.theta, p.grid);
+              features = rl::policy_feature_map(p, a->policy, body);
+              policy = std::make_unique<rl::LearnedPolicy>(features, p.theta, p.grid);
             }
             status(fmt::format("{}: scenario {} ({} goal, {} hazard regions), {} runs, seed {}, horizon {:.1f} h", a->policy, scenario.name,
                                scenario.goals.size(), scenario.hazards.size(), a->runs, a->seed, scenario.horizon_s / 3600.0));
@@ -128,6 +142,35 @@ Command add_evaluate(CLI::App& root) {
                       << fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1f} [{:.1f}, {:.1f}] |\n", scenario.name, a->policy, s.runs,
                                      pct(s.success), hours(s.mean_time_h), hours(s.median_time_h), pct(s.hazard), pct(s.escape), pct(s.timeout),
                                      s.mean_hops.value, s.mean_hops.lo, s.mean_hops.hi);
+            if (!a->episodes.empty()) {
+              std::string csv = "run,event,time_s,hops\n";
+              for (Eigen::Index r = 0; r < episodes.rows(); ++r) {
+                csv += fmt::format("{},{},{:.17g},{}\n", r, rl::to_string(static_cast<rl::HopEvent>(episodes.event(r))), episodes.time_s(r),
+                                   episodes.hops(r));
+              }
+              core::write_file_atomically(a->episodes, csv);
+            }
+            nlohmann::json calibration;
+            if (a->calibration_facets > 0) {
+              rl::TimeCalibrationOptions c;
+              c.facets = a->calibration_facets;
+              c.runs = a->calibration_runs;
+              c.seed = a->seed;
+              const rl::TimeCalibration t = rl::calibrate_time_map(*sim, scenario, *trained, features, body->mesh(), c);
+              status(fmt::format("time map against rollouts from {} facets ({} runs each): median relative error {:.1f} %, pooled {:.1f} %",
+                                 t.facet.size(), c.runs, 100.0 * t.median_relative_error, 100.0 * t.pooled_relative_error));
+              calibration = {{"facets", t.facet.size()},
+                             {"runs_per_facet", c.runs},
+                             {"median_relative_error", t.median_relative_error},
+                             {"pooled_relative_error", t.pooled_relative_error},
+                             {"facet", std::vector<int>(t.facet.data(), t.facet.data() + t.facet.size())},
+                             {"predicted_h", std::vector<double>(t.predicted_s.data(), t.predicted_s.data() + t.predicted_s.size())},
+                             {"measured_h", std::vector<double>(t.measured_s.data(), t.measured_s.data() + t.measured_s.size())},
+                             {"measured_se_h", std::vector<double>(t.measured_se_s.data(), t.measured_se_s.data() + t.measured_se_s.size())}};
+              for (const char* k : {"predicted_h", "measured_h", "measured_se_h"}) {
+                for (auto& x : calibration[k]) x = x.get<double>() / 3600.0;
+              }
+            }
             if (!a->json.empty()) {
               nlohmann::json j = {{"scenario", scenario.name}, {"policy", a->policy}, {"seed", a->seed}, {"runs", s.runs},
                                   {"horizon_h", scenario.horizon_s / 3600.0}};
@@ -141,6 +184,7 @@ Command add_evaluate(CLI::App& root) {
                 j[key] = number(e->value);
                 j[ci_key] = interval(*e);
               }
+              if (!calibration.is_null()) j["time_calibration"] = calibration;
               core::write_file_atomically(a->json, j.dump(2) + "\n");
             }
           }};

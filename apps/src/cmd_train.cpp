@@ -101,9 +101,9 @@ Command add_train(CLI::App& root) {
             }
             const double v = p.start_value.empty() ? 0.0 : p.start_value.back();
             status(fmt::format("wrote {}: scenario {}, {} transitions, {} features, {} iterations ({}), V(start) {:.4f} "
-                               "(t_max (1 - V) = {:.2f} h)",
+                               "(expected time to the end of an episode from the start, by the time model: {:.2f} h)",
                                a->out, p.scenario, p.transitions, p.feature_names.size(), p.history.size(),
-                               p.converged ? "converged" : "iteration cap", v, p.t_max_s * (1.0 - v) / 3600.0));
+                               p.converged ? "converged" : "iteration cap", v, p.start_time_s / 3600.0));
           }};
 }
 

@@ -65,7 +65,18 @@ Episodes run_episodes(const dynamics::HopSimulator& sim, const Scenario& scenari
   const std::uint64_t policy_seed = options.seed ^ (options.validation ? core::stream_tag::kValidationPolicy : core::stream_tag::kEvaluationPolicy);
   const std::uint64_t start_seed = options.seed ^ (options.validation ? core::stream_tag::kValidationStart : core::stream_tag::kEvaluationStart);
   const dynamics::LaunchFrame frame = sim.launch_frame(start);
+  std::vector<dynamics::RestPoint> listed;
+  if (options.starts.rows() > 0) {
+    if (options.start_radius_m != 0.0) throw InputError("evaluate", "listed starts and a start radius exclude each other");
+    for (Eigen::Index k = 0; k < options.starts.rows(); ++k) {
+      listed.push_back(sim.rest_point_near(options.starts.row(k).transpose()));
+      if (inside_any(scenario.goals, listed.back().surface) || inside_any(scenario.hazards, listed.back().surface)) {
+        throw InputError("evaluate", "listed start " + std::to_string(k) + " lies in a goal or hazard region");
+      }
+    }
+  }
   auto start_of = [&](int r) {
+    if (!listed.empty()) return listed[static_cast<std::size_t>(r) % listed.size()];
     if (options.start_radius_m == 0.0) return start;
     core::Rng rng(start_seed, static_cast<std::uint64_t>(r));
     for (int k = 0; k < 100; ++k) {
@@ -80,6 +91,8 @@ Episodes run_episodes(const dynamics::HopSimulator& sim, const Scenario& scenari
   e.event.resize(options.runs);
   e.time_s.resize(options.runs);
   e.hops.resize(options.runs);
+  std::vector<std::vector<Eigen::Vector3d>> visited(options.record_states ? static_cast<std::size_t>(options.runs) : 0);
+  std::vector<std::vector<double>> at(visited.size());
   tbb::parallel_for(0, options.runs, [&](int r) {
     core::Rng rng(policy_seed, static_cast<std::uint64_t>(r));
     dynamics::RestPoint rest = start_of(r);
@@ -87,6 +100,10 @@ Episodes run_episodes(const dynamics::HopSimulator& sim, const Scenario& scenari
     HopEvent end = HopEvent::timeout;
     int hops = 0;
     while (static_cast<std::uint64_t>(hops) < max_hops) {
+      if (options.record_states) {
+        visited[static_cast<std::size_t>(r)].push_back(rest.surface);
+        at[static_cast<std::size_t>(r)].push_back(t);
+      }
       const HopCommand cmd = policy.act(rest, rng);
       const dynamics::HopResult h = sim.hop(rest, cmd.psi_deg, cmd.speed_m_s, hop_seed, static_cast<std::uint64_t>(r) * max_hops + static_cast<std::uint64_t>(hops));
       ++hops;
@@ -107,6 +124,19 @@ Episodes run_episodes(const dynamics::HopSimulator& sim, const Scenario& scenari
     e.time_s(r) = t;
     e.hops(r) = hops;
   });
+  if (options.record_states) {
+    std::size_t total = 0;
+    for (const auto& v : visited) total += v.size();
+    e.states.resize(static_cast<Eigen::Index>(total), 3);
+    e.remaining_s.resize(static_cast<Eigen::Index>(total));
+    Eigen::Index row = 0;
+    for (std::size_t r = 0; r < visited.size(); ++r) {
+      for (std::size_t k = 0; k < visited[r].size(); ++k, ++row) {
+        e.states.row(row) = visited[r][k].transpose();
+        e.remaining_s(row) = e.time_s(static_cast<Eigen::Index>(r)) - at[r][k];
+      }
+    }
+  }
   return e;
 }
 

@@ -30,7 +30,13 @@ void validate(const FqiData& d, const FqiOptions& o) {
     throw InputError("fqi", "features, actions, rewards and terminal flags differ in length");
   }
   if (d.actions < 1 || d.action.minCoeff() < 0 || d.action.maxCoeff() >= d.actions) throw InputError("fqi", "action index out of range");
-  if (!(d.gamma > 0.0 && d.gamma < 1.0)) throw InputError("fqi", "gamma must lie in (0, 1)");
+  const bool evaluation = d.next_action.size() > 0;
+  if (evaluation && (d.next_action.size() != n || d.next_action.minCoeff() < 0 || d.next_action.maxCoeff() >= d.actions)) {
+    throw InputError("fqi", "next actions differ in length or lie out of range");
+  }
+  if (!(d.gamma > 0.0 && (d.gamma < 1.0 || (evaluation && d.gamma == 1.0)))) {
+    throw InputError("fqi", evaluation ? "gamma must lie in (0, 1]" : "gamma must lie in (0, 1)");
+  }
   if (!(d.value_max > 0.0) || !std::isfinite(d.value_max)) throw InputError("fqi", "value_max must be positive");
   if (!(d.value_min <= 0.0) || !std::isfinite(d.value_min)) throw InputError("fqi", "value_min must be finite and not positive");
   if (!d.phi.allFinite() || !d.phi_next.allFinite() || !d.reward.allFinite() || !d.initial_value.allFinite()) {
@@ -85,6 +91,7 @@ Groups group_rows(FqiData& d, const FqiOptions& o) {
   d.reward = gather_rows(d.reward, order);
   d.terminal = gather_rows(d.terminal, order);
   if (d.initial_value.size() > 0) d.initial_value = gather_rows(d.initial_value, order);
+  if (d.next_action.size() > 0) d.next_action = gather_rows(d.next_action, order);
   return g;
 }
 
@@ -167,7 +174,11 @@ void bootstrap(const FqiData& d, const Groups& g, const Eigen::MatrixXd& w, Eige
         continue;
       }
       double v = 0.0;
-      if (r < train_rows) {
+      if (d.next_action.size() > 0) {
+        // Policy evaluation: the fixed next action, valued by the mean of the folds' fits.
+        for (int k = 0; k < folds; ++k) v += q(i, k * a_count + d.next_action(r));
+        v /= folds;
+      } else if (r < train_rows) {
         const int k = r < fold1 ? 0 : 1, other = folds == 2 ? 1 - k : k;
         Eigen::Index a = 0;
         q.row(i).segment(k * a_count, a_count).maxCoeff(&a);
@@ -187,6 +198,24 @@ void bootstrap(const FqiData& d, const Groups& g, const Eigen::MatrixXd& w, Eige
 bool held_out(const FqiOptions& options, std::int64_t row) {
   const std::uint64_t h = core::mix64(options.holdout_seed ^ core::mix64(static_cast<std::uint64_t>(row)));
   return static_cast<double>(h >> 11) * 0x1.0p-53 < options.holdout_fraction;
+}
+
+Eigen::MatrixXd fit_time_to_end(FqiData d, const Eigen::VectorXd& hop_time_s, const Eigen::MatrixXd& theta, double t_max_s, double horizon_s,
+                                FqiOptions o) {
+  if (hop_time_s.size() != d.phi.rows()) throw InputError("fqi", "hop times differ in length from the transitions");
+  if (!(t_max_s > 0.0) || !(horizon_s > 0.0)) throw InputError("fqi", "t_max and the horizon must be positive");
+  if (!hop_time_s.allFinite() || hop_time_s.minCoeff() < 0.0) throw InputError("fqi", "hop times must be finite and not negative");
+  Eigen::VectorXd unused;
+  greedy(d.phi_next, theta, unused, d.next_action);
+  // In units of t_max, so the tolerance reads as for the value (a fraction of t_max).
+  d.reward = hop_time_s / t_max_s;
+  d.gamma = 1.0;
+  d.value_min = 0.0;
+  d.value_max = horizon_s / t_max_s;
+  d.initial_value.resize(0);
+  o.cross_fit = false;
+  o.goal_radial_init = false;
+  return fitted_q_iteration(std::move(d), o).theta * t_max_s;
 }
 
 void greedy(const Eigen::MatrixXd& phi, const Eigen::MatrixXd& theta, Eigen::VectorXd& value, Eigen::VectorXi& best_action) {

@@ -124,13 +124,23 @@ HopCommand LearnedPolicy::act(const dynamics::RestPoint& rest, core::Rng& /*rng*
   return cmd;
 }
 
-FacetTable facet_table(const surface_features::FeatureMap& features, const Eigen::MatrixXd& theta, const mesh::TriMesh& mesh) {
+Eigen::VectorXd expected_time(const Eigen::MatrixXd& phi, const Eigen::MatrixXd& time_theta, const Eigen::VectorXi& action, double horizon_s) {
+  if (phi.cols() != time_theta.rows() || action.size() != phi.rows()) throw InputError("policy", "the time model does not match the features");
+  Eigen::VectorXd t(phi.rows());
+  for (Eigen::Index i = 0; i < phi.rows(); ++i) t(i) = std::clamp(phi.row(i).dot(time_theta.col(action(i))), 0.0, horizon_s);
+  return t;
+}
+
+FacetTable facet_table(const surface_features::FeatureMap& features, const Eigen::MatrixXd& theta, const Eigen::MatrixXd& time_theta,
+                       double horizon_s, const mesh::TriMesh& mesh) {
   Points3 centroids(mesh.faces.rows(), 3);
   for (Eigen::Index f = 0; f < mesh.faces.rows(); ++f) {
     centroids.row(f) = (mesh.vertices.row(mesh.faces(f, 0)) + mesh.vertices.row(mesh.faces(f, 1)) + mesh.vertices.row(mesh.faces(f, 2))) / 3.0;
   }
   FacetTable t;
-  greedy(features.evaluate(centroids), theta, t.value, t.best_action);
+  const Eigen::MatrixXd phi = features.evaluate(centroids);
+  greedy(phi, theta, t.value, t.best_action);
+  t.time_s = expected_time(phi, time_theta, t.best_action, horizon_s);
   return t;
 }
 

@@ -14,7 +14,7 @@ namespace {
 // Version 2 (hopnav 0.3): records hop_physics, the hop options its samples were flown with.
 // Version 3 (hopnav 0.4): the learner's options (fqi_standardize, fqi_pooled_shrinkage,
 // fqi_pooled_ridge, fqi_cross_fit, fqi_average_last), /training/value_delta and the candidates' validation figures.
-const core::FileFormat kFormat{"hopnav-policy", 3, "policy file", " (re-run hopnav train)"};
+const core::FileFormat kFormat{"hopnav-policy", 4, "policy file", " (re-run hopnav train)"};
 
 std::string join(const std::vector<std::string>& items) {
   std::string out;
@@ -54,6 +54,9 @@ void save_policy_file(const std::filesystem::path& path, const PolicyFile& p) {
     f.set_attribute("/", "v_max_m_s", p.grid.v_max_m_s);
     f.set_attribute("/", "gamma", p.gamma);
     f.set_attribute("/", "t_max_s", p.t_max_s);
+    f.set_attribute("/", "horizon_s", p.horizon_s);
+    f.set_attribute("/", "time_model", p.time_model);
+    f.set_attribute("/", "start_time_s", p.start_time_s);
     f.set_attribute("/", "fqi_ridge", p.fqi.ridge);
     f.set_attribute("/", "fqi_tolerance", p.fqi.tolerance);
     f.set_attribute("/", "fqi_max_iterations", static_cast<std::int64_t>(p.fqi.max_iterations));
@@ -71,6 +74,11 @@ void save_policy_file(const std::filesystem::path& path, const PolicyFile& p) {
     // theta row-major F × A: column a holds action a's parameters.
     const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> theta = p.theta;
     f.write("/theta", theta.data(), {static_cast<std::uint64_t>(theta.rows()), static_cast<std::uint64_t>(theta.cols())});
+    if (p.time_theta.rows() != p.theta.rows() || p.time_theta.cols() != p.theta.cols()) {
+      throw InternalError("policy file: the time model has another shape than theta");
+    }
+    const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> time_theta = p.time_theta;
+    f.write("/time_theta", time_theta.data(), {static_cast<std::uint64_t>(theta.rows()), static_cast<std::uint64_t>(theta.cols())});
     std::vector<double> delta, vdelta, train, hold, secs;
     for (const FqiIteration& it : p.history) {
       delta.push_back(it.max_delta);
@@ -112,6 +120,7 @@ void save_policy_file(const std::filesystem::path& path, const PolicyFile& p) {
     f.write("/selection/ridge_runs_success_lo_time_h_start_value", val.data(), {p.candidates.size(), 6});
     f.write("/table/best_action", p.table.best_action.data(), {static_cast<std::uint64_t>(p.table.best_action.size())});
     f.write("/table/value", p.table.value.data(), {static_cast<std::uint64_t>(p.table.value.size())});
+    f.write("/table/time_s", p.table.time_s.data(), {static_cast<std::uint64_t>(p.table.time_s.size())});
   }
   file.commit();
 }
@@ -151,6 +160,9 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
   p.grid = checked_action_grid(integer("headings"), integer("speeds"), number("v_min_m_s"), number("v_max_m_s"), name);
   p.gamma = number("gamma");
   p.t_max_s = number("t_max_s");
+  p.horizon_s = number("horizon_s");
+  p.time_model = text("time_model");
+  p.start_time_s = number("start_time_s");
   p.fqi.ridge = number("fqi_ridge");
   p.fqi.tolerance = number("fqi_tolerance");
   p.fqi.max_iterations = static_cast<int>(integer("fqi_max_iterations"));
@@ -162,7 +174,9 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
   p.fqi.pooled_ridge = number("fqi_pooled_ridge");
   p.fqi.average_last = static_cast<int>(integer("fqi_average_last"));
   p.converged = integer("converged") != 0;
-  if (!(p.gamma > 0.0 && p.gamma < 1.0) || !(p.t_max_s > 0.0)) throw InputError(name, "bad gamma or t_max_s");
+  if (!(p.gamma > 0.0 && p.gamma < 1.0) || !(p.t_max_s > 0.0) || !(p.horizon_s > 0.0)) {
+    throw InputError(name, "bad gamma, t_max_s or horizon_s");
+  }
   const auto site_values = f.doubles_attribute("/", "sites_xyz_radius");
   if (!site_values) throw InputError(name, "missing attribute sites_xyz_radius");
   const std::vector<double>& sites = *site_values;
@@ -181,6 +195,12 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
   p.theta = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
       theta.data(), static_cast<Eigen::Index>(shape[0]), static_cast<Eigen::Index>(shape[1]));
   if (!p.theta.allFinite()) throw InputError(name, "/theta holds non-finite values");
+  std::vector<std::uint64_t> tshape;
+  const std::vector<double> time_theta = f.read_doubles("/time_theta", &tshape);
+  if (tshape != shape) throw InputError(name, "/time_theta does not match /theta");
+  p.time_theta = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      time_theta.data(), static_cast<Eigen::Index>(shape[0]), static_cast<Eigen::Index>(shape[1]));
+  if (!p.time_theta.allFinite()) throw InputError(name, "/time_theta holds non-finite values");
   const auto delta = f.read_doubles("/training/max_delta"), train = f.read_doubles("/training/train_residual"),
              hold = f.read_doubles("/training/holdout_residual"), secs = f.read_doubles("/training/seconds"),
              vdelta = f.read_doubles("/training/value_delta");
@@ -226,8 +246,12 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
     p.candidates.push_back(c);
   }
   const std::vector<std::int32_t> best = f.read_int32("/table/best_action");
-  const std::vector<double> value = f.read_doubles("/table/value");
-  if (best.size() != value.size()) throw InputError(name, "/table lengths differ");
+  const std::vector<double> value = f.read_doubles("/table/value"), time = f.read_doubles("/table/time_s");
+  if (best.size() != value.size() || time.size() != value.size()) throw InputError(name, "/table lengths differ");
+  p.table.time_s = Eigen::Map<const Eigen::VectorXd>(time.data(), static_cast<Eigen::Index>(time.size()));
+  if (!p.table.time_s.allFinite() || (p.table.time_s.size() > 0 && p.table.time_s.minCoeff() < 0.0)) {
+    throw InputError(name, "/table/time_s holds negative or non-finite times");
+  }
   p.table.best_action = Eigen::Map<const Eigen::VectorXi>(best.data(), static_cast<Eigen::Index>(best.size()));
   p.table.value = Eigen::Map<const Eigen::VectorXd>(value.data(), static_cast<Eigen::Index>(value.size()));
   if (p.table.best_action.size() > 0 && (p.table.best_action.minCoeff() < 0 || p.table.best_action.maxCoeff() >= p.grid.size())) {

@@ -147,6 +147,23 @@ class Reader {
       } else if (key == "plain_ridge") {
         s.plain_ridge = number(v, key);
         if (s.plain_ridge < 0.0) fail(key, "must not be negative");
+      } else if (key == "time_ridge") {
+        s.time_ridge = number(v, key);
+        if (s.time_ridge < 0.0) fail(key, "must not be negative");
+      } else if (key == "time_model") {
+        const auto text = v.value<std::string>();
+        if (!text || (*text != "rollouts" && *text != "fqe")) fail(key, "expected \"rollouts\" or \"fqe\"");
+        s.time_model = *text;
+      } else if (key == "time_rollouts") {
+        s.time_rollouts = integer(v, key, 1, 10000000);
+      } else if (key == "time_ridges") {
+        const toml::array* a = v.as_array();
+        if (!a || a->empty()) fail(key, "expected a non-empty array of ridge values");
+        s.time_ridges.clear();
+        for (const toml::node& x : *a) {
+          s.time_ridges.push_back(number(x, key));
+          if (s.time_ridges.back() < 0.0) fail(key, "must not be negative");
+        }
       } else if (key == "ridge_candidates") {
         const toml::array* a = v.as_array();
         if (!a || a->empty()) fail(key, "expected a non-empty array of ridge values");

@@ -159,7 +159,10 @@ std::string scenarios_toml(const std::vector<Scenario>& scenarios, const std::st
     for (std::size_t k = 0; k < d.ridge_candidates.size(); ++k) o << (k ? ", " : "") << d.ridge_candidates[k];
     o << "]\n";
   }
-  o << fmt::format("plain_candidate = {}\nplain_ridge = {}\n", d.plain_candidate, d.plain_ridge);
+  o << fmt::format("plain_candidate = {}\nplain_ridge = {}\ntime_model = \"{}\"\ntime_rollouts = {}\ntime_ridge = {}\ntime_ridges = [", d.plain_candidate,
+                   d.plain_ridge, d.time_model, d.time_rollouts, d.time_ridge);
+  for (std::size_t k = 0; k < d.time_ridges.size(); ++k) o << (k ? ", " : "") << d.time_ridges[k];
+  o << "]\n";
   if (!d.feature_candidates.empty()) {
     o << "feature_candidates = [\n";
     for (const auto& c : d.feature_candidates) o << "  \"" << c << "\",\n";

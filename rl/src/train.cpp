@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "hopnav/surface_features/body.hpp"
+#include "hopnav/rl/calibration.hpp"
 #include "hopnav/rl/evaluate.hpp"
 #include "hopnav/rl/reachability.hpp"
 #include "hopnav/rl/transitions.hpp"
@@ -31,7 +32,6 @@ struct Trained {
   std::vector<int> snapshot_iterations;
   std::vector<Eigen::MatrixXd> snapshots;
   std::vector<std::string> names;
-  FacetTable table;  ///< made while the feature map exists (building it again would redo the geodesics)
   FqiOptions fqi_options;
 };
 
@@ -66,7 +66,7 @@ Featured featurize(const std::string& spec, const std::shared_ptr<const surface_
   return f;
 }
 
-Trained train_one(const Featured& f, const FqiOptions& fqi, const mesh::TriMesh& mesh, const TrainProgress& progress) {
+Trained train_one(const Featured& f, const FqiOptions& fqi, const TrainProgress& progress) {
   const std::string& spec = f.map->spec();
   Trained out;
   auto callback = [&](const FqiIteration& it, const Eigen::MatrixXd& theta) {
@@ -93,7 +93,6 @@ Trained train_one(const Featured& f, const FqiOptions& fqi, const mesh::TriMesh&
   out.snapshot_iterations.insert(out.snapshot_iterations.begin(), 0);
   out.snapshots.insert(out.snapshots.begin(), out.fqi.initial_theta);
   out.names = f.map->names();
-  out.table = facet_table(*f.map, out.fqi.theta, mesh);
   out.candidate.spec = spec;
   out.candidate.learner = is_plain(fqi) ? "plain" : "robust";
   out.candidate.ridge = fqi.ridge;
@@ -214,16 +213,18 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
   const auto sim = options.validation_runs > 0 ? body->simulator(dynamics::parse_hop_options(info.hop_physics, source)) : nullptr;
   PolicyFile p;
   std::optional<Trained> best;
+  std::shared_ptr<const Featured> best_features;  // the winner's map and features (kept, not copied)
   for (const std::string& spec : candidates) {
-    Featured f;
+    std::shared_ptr<const Featured> featured;
     try {
-      f = featurize(spec, body, t, scenario, grid.size());
+      featured = std::make_shared<const Featured>(featurize(spec, body, t, scenario, grid.size()));
     } catch (const InputError& e) {
       if (e.source() != "features") throw;
       throw InputError(scenario.file, "scenario '" + scenario.name + "': features '" + spec + "': " + e.problem());
     }
+    const Featured& f = *featured;
     for (const FqiOptions& fqi : learners) {
-      Trained r = train_one(f, fqi, body->data().mesh, progress);
+      Trained r = train_one(f, fqi, progress);
       if (sim) validate(r.candidate, f, r.fqi.theta, grid, *sim, scenario, options);
       if (options.status) {
         options.status(fmt::format("candidate {} {} ridge {:g}: {} iterations{}, V(start) {:.3f}, validation success {:.1f} % (lower bound {:.1f} %), "
@@ -233,10 +234,46 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
                                    r.candidate.validation_mean_time_h));
       }
       p.candidates.push_back(r.candidate);
-      if (!best || better(r.candidate, best->candidate)) best = std::move(r);
+      if (!best || better(r.candidate, best->candidate)) {
+        best = std::move(r);
+        best_features = featured;
+      }
     }
   }
   Trained& r = *best;
+  // The time model of the winner, and its table (while its feature map exists: building it again
+  // would redo the geodesics).
+  {
+    FqiOptions fqe = r.fqi_options;
+    fqe.ridge = scenario.time_ridge;
+    Eigen::MatrixXd fqe_model = fit_time_to_end(best_features->data, t.time_s, r.fqi.theta, scenario.t_max_s, scenario.horizon_s, fqe);
+    if (scenario.time_model == "fqe" || !sim) {
+      p.time_theta = std::move(fqe_model);
+      p.time_model = fmt::format("fqe ridge {:g}", scenario.time_ridge);
+    } else {
+      TimeModelOptions time_options;
+      time_options.runs = scenario.time_rollouts;
+      time_options.seed = options.validation_seed;
+      time_options.ridges = scenario.time_ridges;
+      const TimeModel m = time_model_from_rollouts(*sim, scenario, best_features->map, r.fqi.theta, grid, body->data().mesh, time_options,
+                                                   {{fmt::format("fqe ridge {:g}", scenario.time_ridge), fqe_model}});
+      p.time_theta = m.time_theta;
+      p.time_model = m.name;
+      if (options.status) {
+        std::string tried;
+        for (std::size_t k = 0; k < m.tried.size(); ++k) tried += fmt::format("{}{} {:.2f} h", k ? ", " : "", m.tried[k], m.holdout_rmse_s[k] / 3600.0);
+        options.status("time model: " + m.name + " (held-out RMS error per candidate: " + tried + ")");
+      }
+    }
+  }
+  p.horizon_s = scenario.horizon_s;
+  {
+    Eigen::VectorXd v;
+    Eigen::VectorXi a;
+    greedy(best_features->phi_start, r.fqi.theta, v, a);
+    p.start_time_s = expected_time(best_features->phi_start, p.time_theta, a, scenario.horizon_s)(0);
+  }
+  p.table = facet_table(*best_features->map, r.fqi.theta, p.time_theta, scenario.horizon_s, body->data().mesh);
   p.features = r.candidate.spec;
   p.feature_names = r.names;
   p.theta = r.fqi.theta;
@@ -245,7 +282,6 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
   p.converged = r.fqi.converged;
   p.snapshot_iterations = r.snapshot_iterations;
   p.snapshots = r.snapshots;
-  p.table = std::move(r.table);
   p.scenario = scenario.name;
   p.scenario_file = scenario.file;
   p.body_digest = info.body_digest;

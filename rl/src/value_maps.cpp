@@ -59,7 +59,9 @@ mesh::VertexFieldTable vertex_fields(const surface_features::SurfaceData& data, 
       speed(i) = policy->grid.speed_m_s(best(i));
     }
     columns.emplace_back("value", value);
-    columns.emplace_back("time_to_goal_s", policy->t_max_s * (1.0 - value.array()));
+    // The time model (FQE of hop times under the policy), not t_max(1 − V): V discounts and
+    // mixes in the hazard penalty, so t_max(1 − V) misreads time (issue 19: 5.7 h read, 3.15 h flown).
+    columns.emplace_back("time_to_goal_s", expected_time(features->at_vertices(), policy->time_theta, best, policy->horizon_s));
     columns.emplace_back("best_action", best.cast<double>());
     columns.emplace_back("best_psi_deg", psi);
     columns.emplace_back("best_speed_m_s", speed);
@@ -99,7 +101,7 @@ DisplayField display_field(const mesh::VertexFieldTable& fields, const std::stri
   } else if (key == "time") {
     d.values = column("time_to_goal_s") / 3600.0;
     d.label = "expected time to goal [h]";
-    d.range = {0.0, policy != nullptr ? policy->t_max_s / 3600.0 : d.values.maxCoeff()};
+    d.range = {0.0, policy != nullptr ? policy->horizon_s / 3600.0 : d.values.maxCoeff()};
   } else if (key == "action") {
     d.values = column("best_action");
     d.label = "best action [index]";

@@ -119,6 +119,7 @@ TEST(ValueMaps, DisplayFieldsNeedWhatTheyShow) {
   fields.values.col(3).setConstant(7200.0);
   PolicyFile p;
   p.t_max_s = 8 * 3600.0;
+  p.horizon_s = 8 * 3600.0;
   const DisplayField time = display_field(fields, "time", &p);
   EXPECT_DOUBLE_EQ(time.values(0), 2.0);  // hours
   EXPECT_DOUBLE_EQ(time.range.hi, 8.0);

@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <Eigen/LU>
 #include <oneapi/tbb/global_control.h>
 
 #include <array>
@@ -324,4 +325,37 @@ TEST(Fqi, ConvergenceIsMeasuredOnTheValuesAtNextStates) {
   const FqiResult capped = fitted_q_iteration(grid_data(), o);
   EXPECT_FALSE(capped.converged);
   EXPECT_TRUE(capped.averaged);
+}
+
+// The time model is fitted Q evaluation of the hop times under the greedy policy: on the grid
+// world with one-hot features and exact data it must equal the expected number of steps to a
+// terminal state, solved exactly from the MDP's linear equations.
+TEST(Fqi, TimeModelIsTheExpectedTimeToTheEnd) {
+  auto policy = [](int s) { return s % Grid::n == Grid::n - 1 ? 1 : 0; };  // right, then up the wall
+  Eigen::MatrixXd theta = Eigen::MatrixXd::Zero(Grid::states, Grid::actions);
+  for (int s = 0; s < Grid::states; ++s) theta(s, policy(s)) = 1.0;
+  // T = 1 + P T over the non-terminal states, with P the policy's transition matrix.
+  Eigen::MatrixXd A = Eigen::MatrixXd::Identity(Grid::states, Grid::states);
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(Grid::states);
+  for (int s = 0; s < Grid::states; ++s) {
+    if (Grid::terminal(s)) continue;
+    b(s) = 1.0;
+    for (const auto& [t, p] : Grid::outcomes(s, policy(s))) {
+      if (!Grid::terminal(t)) A(s, t) -= p;
+    }
+  }
+  const Eigen::VectorXd exact = A.partialPivLu().solve(b);
+  FqiData d = grid_data();
+  const Eigen::VectorXd hop_time = Eigen::VectorXd::Constant(d.phi.rows(), 2.0);  // 2 s per step
+  const Eigen::MatrixXd beta = fit_time_to_end(std::move(d), hop_time, theta, 10.0, 1e4, exact_options());
+  double worst = 0.0;
+  for (int s = 0; s < Grid::states; ++s) {
+    if (!Grid::terminal(s)) worst = std::max(worst, std::abs(beta(s, policy(s)) - 2.0 * exact(s)));
+  }
+  EXPECT_LT(worst, 1e-3) << "exact time from the corner " << 2.0 * exact(0) << " s";
+  EXPECT_GT(exact(0), 8.0);  // the corner is at least 8 moves from the goal: a non-trivial check
+  // The horizon caps it.
+  const Eigen::MatrixXd capped = fit_time_to_end(grid_data(), hop_time, theta, 10.0, 5.0, exact_options());
+  EXPECT_LE(capped.maxCoeff(), 5.0 + 2.0 + 1e-9);
+  EXPECT_THROW(fit_time_to_end(grid_data(), Eigen::VectorXd::Constant(3, 1.0), theta, 10.0, 1e4, exact_options()), InputError);
 }

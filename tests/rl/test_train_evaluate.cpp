@@ -63,6 +63,25 @@ TEST(Evaluation, EpisodesAreIdenticalForOneAndTwoThreads) {
   other.seed = 100;
   const Episodes x = run_episodes(*sim, s, random, o), y = run_episodes(*sim, s, random, other);
   EXPECT_NE(x.time_s, y.time_s);
+  // Recorded states (the time model's data): one per decision, episodes in order; the first of
+  // each is its start and has the whole episode ahead, the rest less; listed starts are used.
+  EvaluationOptions rec = o;
+  rec.record_states = true;
+  rec.starts = Points3(2, 3);
+  rec.starts.row(0) = s.start.transpose();
+  rec.starts.row(1) = Eigen::RowVector3d(-100.0, 60.0, 90.0);
+  const Episodes with = run_episodes(*sim, s, random, rec);
+  ASSERT_EQ(with.states.rows(), with.hops.sum());
+  Eigen::Index row = 0;
+  for (Eigen::Index r = 0; r < with.rows(); ++r) {
+    const Eigen::Vector3d listed = sim->rest_point_near(rec.starts.row(r % 2).transpose()).surface;
+    EXPECT_LT((with.states.row(row).transpose() - listed).norm(), 1e-9) << "episode " << r;
+    EXPECT_DOUBLE_EQ(with.remaining_s(row), with.time_s(r));
+    for (int k = 1; k < with.hops(r); ++k) EXPECT_LT(with.remaining_s(row + k), with.remaining_s(row + k - 1));
+    row += with.hops(r);
+  }
+  rec.start_radius_m = 10.0;
+  EXPECT_THROW(run_episodes(*sim, s, random, rec), InputError);
   // A start inside the goal is refused.
   Scenario bad = s;
   bad.start = s.goals[0].centre;
@@ -89,6 +108,10 @@ TEST(PolicyFile, RoundTripAndCorruption) {
   p.grid.v_max_m_s = 0.1;
   p.t_max_s = 100.0;
   p.theta = Eigen::MatrixXd::Random(3, 4);
+  p.time_theta = Eigen::MatrixXd::Random(3, 4);
+  p.horizon_s = 500.0;
+  p.start_time_s = 42.0;
+  p.time_model = "rollouts";
   p.history = {{1, 0.5, 0.2, 0.25, 0.01}, {2, 0.01, 0.19, 0.24, 0.01}};
   p.start_value = {0.3, 0.31};
   p.converged = true;
@@ -97,10 +120,16 @@ TEST(PolicyFile, RoundTripAndCorruption) {
   p.candidates = {{"geodesic-sites", 3, 2, 0.19, 0.24}, {"slope", 2, 5, 0.3, 0.35}};
   p.table.best_action = Eigen::VectorXi::LinSpaced(5, 0, 3);
   p.table.value = Eigen::VectorXd::LinSpaced(5, 0.0, 1.0);
+  p.table.time_s = Eigen::VectorXd::LinSpaced(5, 10.0, 50.0);
   const auto file = dir.path() / "p.h5";
   save_policy_file(file, p);
   const PolicyFile q = load_policy_file(file);
   EXPECT_EQ(q.theta, p.theta);
+  EXPECT_EQ(q.time_theta, p.time_theta);
+  EXPECT_EQ(q.horizon_s, 500.0);
+  EXPECT_EQ(q.start_time_s, 42.0);
+  EXPECT_EQ(q.time_model, "rollouts");
+  EXPECT_EQ(q.table.time_s, p.table.time_s);
   EXPECT_EQ(q.feature_names, p.feature_names);
   EXPECT_EQ(q.sample_seed, 42u);
   EXPECT_EQ(q.body_physics, p.body_physics);

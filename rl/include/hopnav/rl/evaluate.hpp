@@ -25,6 +25,12 @@ struct EvaluationOptions {
   /// Draw hops, choices and starts from the validation domain of streams (train's selection)
   /// instead of evaluate's: the two never share a stream.
   bool validation = false;
+  /// Not empty: episode r starts at the rest point nearest starts.row(r % rows) [m, body frame]
+  /// instead (start_radius_m must be 0; each must lie outside the goals and hazards).
+  Points3 starts;
+  /// Record every rest state an episode acts from, and the time left until it ends
+  /// (Episodes::states, remaining_s): the data of Monte Carlo policy evaluation.
+  bool record_states = false;
 };
 
 /// One row per episode.
@@ -32,6 +38,10 @@ struct Episodes {
   Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1> event;  ///< HopEvent: goal (success), hazard, escape or timeout
   Eigen::VectorXd time_s;   ///< episode time at its end [s]
   Eigen::VectorXi hops;
+  /// With EvaluationOptions::record_states, one row per decision, episodes in order: the rest
+  /// state [m] and the time [s] from it to the episode's end (the horizon for a timeout).
+  Points3 states;
+  Eigen::VectorXd remaining_s;
   [[nodiscard]] Eigen::Index rows() const { return event.size(); }
 };
 

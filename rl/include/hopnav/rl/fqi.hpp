@@ -64,6 +64,11 @@ struct FqiData {
   /// uphill: V = 0 everywhere) and biases noisy targets near 0 upward.
   double value_min = 0.0;
   double value_max = 1.0;
+  /// N, optional: fitted Q *evaluation* of a fixed policy (FQE, Le et al. 2019) instead of
+  /// control — each row bootstraps Q(s′, next_action) instead of the greedy action. With it
+  /// gamma may be 1 (an undiscounted cost such as time, bounded by value_max) and cross_fit is
+  /// not needed (no maximization, no maximization bias). Empty: FQI (the max).
+  Eigen::VectorXi next_action;
 };
 
 /// What one iteration did.
@@ -96,6 +101,15 @@ using FqiCallback = std::function<bool(const FqiIteration&, const Eigen::MatrixX
 /// Deterministic: the result does not depend on the thread count. Throws InputError ("fqi") for
 /// inconsistent sizes, actions out of range or non-finite data.
 FqiResult fitted_q_iteration(FqiData data, const FqiOptions& options, const FqiCallback& callback = {});
+
+/// The expected time [s] until the episode ends (goal, hazard, escape, or the scenario's horizon)
+/// when the greedy policy of `theta` is flown: FQE of the hop times t on the same transitions
+/// (`data`: FQI's rows; the rewards are replaced by t/t_max, every terminal row ends the sum),
+/// Q_T(s, a) = t + Q_T(s′, π(s′)), clamped to [0, horizon_s], fitted with `options` (cross_fit
+/// off, start from 0). Returns F × A parameters in seconds: T(s) = φ(s)ᵀ result.col(π(s)).
+/// This is what the exported time maps show (calibrated against rollouts by the demo).
+Eigen::MatrixXd fit_time_to_end(FqiData data, const Eigen::VectorXd& hop_time_s, const Eigen::MatrixXd& theta, double t_max_s,
+                                double horizon_s, FqiOptions options);
 
 /// The greedy value max(0, max_a φᵀθ_a) of each row of `phi` (N × F) and its best action.
 void greedy(const Eigen::MatrixXd& phi, const Eigen::MatrixXd& theta, Eigen::VectorXd& value, Eigen::VectorXi& best_action);

@@ -94,12 +94,19 @@ class LearnedPolicy final : public Policy {
   ActionGrid grid_;
 };
 
-/// The onboard table: per facet (at its centroid) the best grid action and its value
-/// max(0, max_a Q).
+/// The onboard table: per facet (at its centroid) the best grid action, its value
+/// max(0, max_a Q) and the expected time [s] until the episode ends (the time model).
 struct FacetTable {
   Eigen::VectorXi best_action;
   Eigen::VectorXd value;
+  Eigen::VectorXd time_s;
 };
-FacetTable facet_table(const surface_features::FeatureMap& features, const Eigen::MatrixXd& theta, const mesh::TriMesh& mesh);
+/// `time_theta` (F × A, s; see fit_time_to_end) and `horizon_s` [s] give time_s.
+FacetTable facet_table(const surface_features::FeatureMap& features, const Eigen::MatrixXd& theta, const Eigen::MatrixXd& time_theta,
+                       double horizon_s, const mesh::TriMesh& mesh);
+
+/// The time model at each row of `phi` (N × F) for the actions `action` (N):
+/// clamp(φᵢᵀ time_theta.col(aᵢ), 0, horizon_s) [s].
+Eigen::VectorXd expected_time(const Eigen::MatrixXd& phi, const Eigen::MatrixXd& time_theta, const Eigen::VectorXi& action, double horizon_s);
 
 }  // namespace hopnav::rl

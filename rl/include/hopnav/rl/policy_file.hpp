@@ -41,6 +41,12 @@ struct PolicyFile {
   ActionGrid grid;
   double gamma = 0.99, t_max_s = 0.0;
   Eigen::MatrixXd theta;                     ///< F × A
+  /// F × A [s]: the time model (fit_time_to_end): the expected time until the episode ends from
+  /// s is φ(s)ᵀ time_theta.col(π(s)), clamped to [0, horizon_s].
+  Eigen::MatrixXd time_theta;
+  std::string time_model;                    ///< how time_theta was made: "rollouts" or "fqe"
+  double horizon_s = 0.0;                    ///< the scenario's episode horizon [s]
+  double start_time_s = 0.0;                 ///< the time model at the scenario start [s]
   FqiOptions fqi;
   std::vector<FqiIteration> history;
   std::vector<double> start_value;           ///< V(start) after each iteration (convergence data)

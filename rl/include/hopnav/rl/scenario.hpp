@@ -41,6 +41,14 @@ struct Scenario {
   /// validation chooses the learner too. Not tried when train is given its ridges.
   bool plain_candidate = true;
   double plain_ridge = 1e-2;
+  /// The time maps' model (docs/learning.md "Time maps"): "rollouts" selects among Monte Carlo
+  /// fits at time_ridges (time_model_from_rollouts, time_rollouts episodes from facets drawn by
+  /// area) and fitted Q evaluation at time_ridge (fit_time_to_end) by held-out rollouts; "fqe"
+  /// takes FQE alone (no simulation, but its fit errors compound over the hops).
+  std::string time_model = "rollouts";
+  int time_rollouts = 1000;
+  std::vector<double> time_ridges = {1e-4, 1e-3, 1e-2};
+  double time_ridge = 1e-3;
   std::string features = "geodesic-sites+laplacian:16+slope+geopotential";
   /// Candidate feature specs for selection by validation rollouts (empty: just `features`).
   std::vector<std::string> feature_candidates;

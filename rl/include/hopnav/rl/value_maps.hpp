@@ -30,7 +30,7 @@ void vertex_values(const Eigen::MatrixXd& phi, const Eigen::MatrixXd& theta, Eig
                    Eigen::VectorXi& best_action);
 
 /// Every per-vertex field, SI (column names carry the unit): with a policy value [–],
-/// time_to_goal_s = t_max(1 − V), best_action [index], best_psi_deg, best_speed_m_s; always
+/// time_to_goal_s [s] = the policy's time model (expected time until the episode ends), best_action [index], best_psi_deg, best_speed_m_s; always
 /// slope_deg, geopotential_m2_s2 (U_eff, U > 0) and roughness_<r>m_deg (normal spread per scale).
 mesh::VertexFieldTable vertex_fields(const surface_features::SurfaceData& data, const surface_features::FeatureMap* features = nullptr,
                                      const PolicyFile* policy = nullptr);
