@@ -27,6 +27,7 @@ struct TrainArgs {
   int validation_runs = 200;
   std::uint64_t validation_seed = 1;
   bool quiet = false, plain = false;
+  std::vector<std::string> learners;
 };
 
 std::vector<std::string> split_specs(const std::string& text) {
@@ -63,6 +64,9 @@ Command add_train(CLI::App& root) {
   app->add_option("--validation-seed", a->validation_seed, "Seed of the validation rollouts (a stream domain evaluate never uses)")->default_val(1);
   app->add_flag("--plain-fqi", a->plain, "The reference work's least-squares FQI (no standardization, pooled shrinkage, cross-fitting or "
                                          "averaging): an ablation");
+  app->add_option("--learners", a->learners, "Learners to select among, comma-separated: robust, plain, lspi (default: the scenario's)")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"robust", "plain", "lspi"}));
   app->add_option("--out", a->out, "Policy file to write (HDF5, layout in docs/formats.md)")->required();
   app->add_flag("--quiet", a->quiet, "No per-iteration lines");
   a->threads.add_to(*app);
@@ -89,12 +93,13 @@ Command add_train(CLI::App& root) {
             options.ridges.insert(options.ridges.end(), a->ridges.begin(), a->ridges.end());
             options.validation_runs = a->validation_runs;
             options.validation_seed = a->validation_seed;
+            options.learners = a->learners;
             const rl::PolicyFile p = rl::train_policy(body, std::filesystem::path(a->samples), scenario, options, progress);
             rl::save_policy_file(a->out, p);
             std::cout << "| features | learner | ridge | count | iterations | held-out residual | V(start) | validation runs | success | lower bound | "
                          "mean time (h) |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
             for (const rl::FeatureCandidate& c : p.candidates) {
-              const bool chosen = c.spec == p.features && c.ridge == p.fqi.ridge && (c.learner == "plain") == !p.fqi.standardize;
+              const bool chosen = c.spec == p.features && c.ridge == p.fqi.ridge && c.learner == rl::learner_name(p.fqi);
               std::cout << fmt::format("| {}{} | {} | {:g} | {} | {} | {:.4f} | {:.3f} | {} | {:.1f} % | {:.1f} % | {:.2f} |\n", c.spec,
                                        chosen ? " (chosen)" : "", c.learner, c.ridge, c.features, c.iterations, c.holdout_residual, c.start_value,
                                        c.validation_runs, 100.0 * c.validation_success, 100.0 * c.validation_success_lo, c.validation_mean_time_h);

@@ -3,6 +3,7 @@
 #include "hopnav/rl/fqi.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/LU>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -195,9 +196,114 @@ void bootstrap(const FqiData& d, const Groups& g, const Eigen::MatrixXd& w, Eige
 
 }  // namespace
 
+const char* learner_name(const FqiOptions& o) {
+  if (o.method == FqiOptions::Method::lspi) return "lspi";
+  return !o.standardize && !o.pooled_shrinkage && !o.cross_fit ? "plain" : "robust";
+}
+
 bool held_out(const FqiOptions& options, std::int64_t row) {
   const std::uint64_t h = core::mix64(options.holdout_seed ^ core::mix64(static_cast<std::uint64_t>(row)));
   return static_cast<double>(h >> 11) * 0x1.0p-53 < options.holdout_fraction;
+}
+
+FqiResult least_squares_policy_iteration(FqiData d, const FqiOptions& options, const FqiCallback& callback) {
+  FqiOptions o = options;
+  o.cross_fit = false;  // one fit: the folds are FQI's
+  validate(d, o);
+  if (d.next_action.size() > 0) throw InputError("fqi", "LSPI learns a policy: next actions are not an input");
+  const auto t0 = std::chrono::steady_clock::now();
+  const Groups g = group_rows(d, o);
+  const Eigen::Index f = d.phi.cols(), train_rows = g.train_rows();
+  const int a_count = d.actions;
+  if (train_rows == 0) throw InputError("fqi", "every sample is held out");
+  const Scaling sc = standardize(d, train_rows, o.standardize);
+  const Eigen::Index dim = f * a_count;
+  // The parts that do not change with the policy: each action's Gram block (with its ridge) and b.
+  Eigen::MatrixXd D = Eigen::MatrixXd::Zero(dim, dim);
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(dim);
+  tbb::parallel_for(0, a_count, [&](int a) {
+    const Eigen::Index r0 = g.first(g.train(0, a)), len = g.count(g.train(0, a));
+    Eigen::MatrixXd G = gram_of(d.phi.middleRows(r0, len));
+    G.diagonal() += o.ridge * static_cast<double>(std::max<Eigen::Index>(len, 1)) * sc.penalty;
+    D.block(a * f, a * f, f, f) = G;
+    b.segment(a * f, f) = d.phi.middleRows(r0, len).transpose() * d.reward.segment(r0, len);
+  });
+  // The starting policy: greedy in the least-squares fit of the initial value (all actions alike:
+  // action 0) — or action 0 everywhere.
+  Eigen::MatrixXd w = Eigen::MatrixXd::Zero(f, a_count);
+  Eigen::VectorXi next(train_rows);
+  next.setZero();
+  FqiResult result;
+  result.initial_theta = sc.to_caller(w);
+  result.setup_seconds = seconds_since(t0);
+  Eigen::MatrixXd theta = result.initial_theta;
+  Eigen::VectorXd v_old = Eigen::VectorXd::Zero(train_rows);
+  for (int it = 1; it <= o.max_iterations; ++it) {
+    const auto ti = std::chrono::steady_clock::now();
+    // A = D − γ C, C's block (a, a′) = Σ over rows of action a whose next greedy action is a′.
+    Eigen::MatrixXd A = D;
+    std::vector<Eigen::MatrixXd> rows_c(static_cast<std::size_t>(a_count));
+    tbb::parallel_for(0, a_count, [&](int a) {
+      const Eigen::Index r0 = g.first(g.train(0, a)), len = g.count(g.train(0, a));
+      Eigen::MatrixXd C = Eigen::MatrixXd::Zero(f, dim);  // block row a of C
+      for (Eigen::Index i = r0; i < r0 + len; ++i) {
+        if (d.terminal(i)) continue;
+        C.middleCols(next(i) * f, f).noalias() += d.phi.row(i).transpose() * d.phi_next.row(i);
+      }
+      rows_c[static_cast<std::size_t>(a)] = std::move(C);
+    });
+    for (int a = 0; a < a_count; ++a) A.middleRows(a * f, f) -= d.gamma * rows_c[static_cast<std::size_t>(a)];
+    const Eigen::VectorXd solution = A.partialPivLu().solve(b);
+    const Eigen::MatrixXd next_w = Eigen::Map<const Eigen::MatrixXd>(solution.data(), f, a_count);
+    if (!next_w.allFinite()) throw InternalError("fqi: LSPI produced non-finite parameters (a singular system: raise the ridge)");
+    // The new policy at the sampled next states, its value there, and the Bellman residual.
+    Eigen::VectorXi new_next(train_rows);
+    Eigen::VectorXd v_new(train_rows);
+    tbb::parallel_for(Eigen::Index{0}, (train_rows + kBlock - 1) / kBlock, [&](Eigen::Index blk) {
+      const Eigen::Index r0 = blk * kBlock, len = std::min(kBlock, train_rows - r0);
+      const Eigen::MatrixXd q = d.phi_next.middleRows(r0, len) * next_w;
+      for (Eigen::Index i = 0; i < len; ++i) {
+        const double best = q.row(i).maxCoeff();
+        // Ties (within rounding) go to the lowest action, so equal actions do not flip forever.
+        Eigen::Index a = 0;
+        while (q(i, a) < best - 1e-12 * (1.0 + std::abs(best))) ++a;
+        v_new(r0 + i) = d.terminal(r0 + i) ? 0.0 : best;
+        new_next(r0 + i) = static_cast<int>(a);
+      }
+    });
+    Eigen::Index changed = 0, live = 0;
+    double sq = 0.0;
+    for (Eigen::Index i = 0; i < train_rows; ++i) {
+      if (d.terminal(i)) continue;
+      ++live;
+      changed += new_next(i) != next(i) ? 1 : 0;
+    }
+    for (int a = 0; a < a_count; ++a) {
+      const Eigen::Index r0 = g.first(g.train(0, a)), len = g.count(g.train(0, a));
+      const Eigen::VectorXd y = d.reward.segment(r0, len) + d.gamma * v_new.segment(r0, len);
+      sq += (d.phi.middleRows(r0, len) * next_w.col(a) - y).squaredNorm();
+    }
+    FqiIteration stats;
+    stats.iteration = it;
+    stats.max_delta = live > 0 ? static_cast<double>(changed) / static_cast<double>(live) : 0.0;
+    stats.value_delta = std::sqrt((v_new - v_old).squaredNorm() / static_cast<double>(std::max<Eigen::Index>(live, 1)));
+    stats.train_residual = std::sqrt(sq / static_cast<double>(train_rows));
+    stats.holdout_residual = std::numeric_limits<double>::quiet_NaN();
+    w = next_w;
+    next = new_next;
+    v_old = v_new;
+    theta = sc.to_caller(w);
+    stats.seconds = seconds_since(ti);
+    result.history.push_back(stats);
+    const bool go_on = !callback || callback(stats, theta);
+    if (stats.max_delta < o.tolerance) {
+      result.converged = true;
+      break;
+    }
+    if (!go_on) break;
+  }
+  result.theta = theta;
+  return result;
 }
 
 Eigen::MatrixXd fit_time_to_end(FqiData d, const Eigen::VectorXd& hop_time_s, const Eigen::MatrixXd& theta, double t_max_s, double horizon_s,

@@ -67,6 +67,7 @@ void save_policy_file(const std::filesystem::path& path, const PolicyFile& p) {
     f.set_attribute("/", "fqi_pooled_ridge", p.fqi.pooled_ridge);
     f.set_attribute("/", "fqi_average_last", static_cast<std::int64_t>(p.fqi.average_last));
     f.set_attribute("/", "fqi_init", std::string(p.fqi.goal_radial_init ? "goal-radial" : "zero"));
+    f.set_attribute("/", "learner", std::string(learner_name(p.fqi)));
     f.set_attribute("/", "converged", static_cast<std::int64_t>(p.converged));
     std::vector<double> sites;
     for (const auto& s : p.sites) sites.insert(sites.end(), {s.centre(0), s.centre(1), s.centre(2), s.radius_m});
@@ -168,6 +169,10 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
   p.fqi.max_iterations = static_cast<int>(integer("fqi_max_iterations"));
   p.fqi.holdout_fraction = number("fqi_holdout");
   p.fqi.goal_radial_init = text("fqi_init") == "goal-radial";
+  // Absent in files written before LSPI existed (the same layout otherwise): FQI.
+  const std::string learner = f.string_attribute("/", "learner").value_or("robust");
+  if (learner != "robust" && learner != "plain" && learner != "lspi") throw InputError(name, "unknown learner '" + learner + "'");
+  p.fqi.method = learner == "lspi" ? FqiOptions::Method::lspi : FqiOptions::Method::fqi;
   p.fqi.standardize = integer("fqi_standardize") != 0;
   p.fqi.pooled_shrinkage = integer("fqi_pooled_shrinkage") != 0;
   p.fqi.cross_fit = integer("fqi_cross_fit") != 0;
@@ -235,7 +240,7 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
       throw InputError(name, "/selection holds a bad feature, iteration or run count");
     }
     FeatureCandidate c{specs[i], static_cast<int>(count), static_cast<int>(iterations), cand[4 * i + 2], cand[4 * i + 3]};
-    if (learners[i] != "robust" && learners[i] != "plain") throw InputError(name, "/selection names an unknown learner '" + learners[i] + "'");
+    if (learners[i] != "robust" && learners[i] != "plain" && learners[i] != "lspi") throw InputError(name, "/selection names an unknown learner '" + learners[i] + "'");
     c.learner = learners[i];
     c.ridge = val[6 * i];
     c.validation_runs = static_cast<int>(runs);

@@ -147,6 +147,17 @@ class Reader {
       } else if (key == "plain_ridge") {
         s.plain_ridge = number(v, key);
         if (s.plain_ridge < 0.0) fail(key, "must not be negative");
+      } else if (key == "lspi_candidate") {
+        if (!v.is_boolean()) fail(key, "expected true or false");
+        s.lspi_candidate = *v.value<bool>();
+      } else if (key == "lspi_ridge") {
+        s.lspi_ridge = number(v, key);
+        if (s.lspi_ridge < 0.0) fail(key, "must not be negative");
+      } else if (key == "lspi_iterations") {
+        s.lspi_iterations = integer(v, key, 1, 1000);
+      } else if (key == "lspi_tolerance") {
+        s.lspi_tolerance = number(v, key);
+        if (!(s.lspi_tolerance > 0.0 && s.lspi_tolerance < 1.0)) fail(key, "must lie in (0, 1)");
       } else if (key == "time_ridge") {
         s.time_ridge = number(v, key);
         if (s.time_ridge < 0.0) fail(key, "must not be negative");

@@ -163,6 +163,8 @@ std::string scenarios_toml(const std::vector<Scenario>& scenarios, const std::st
                    d.plain_ridge, d.time_model, d.time_rollouts, d.time_ridge);
   for (std::size_t k = 0; k < d.time_ridges.size(); ++k) o << (k ? ", " : "") << d.time_ridges[k];
   o << "]\n";
+  o << fmt::format("lspi_candidate = {}\nlspi_ridge = {}\nlspi_iterations = {}\nlspi_tolerance = {}\n", d.lspi_candidate, d.lspi_ridge,
+                   d.lspi_iterations, d.lspi_tolerance);
   if (!d.feature_candidates.empty()) {
     o << "feature_candidates = [\n";
     for (const auto& c : d.feature_candidates) o << "  \"" << c << "\",\n";

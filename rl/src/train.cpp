@@ -1,5 +1,6 @@
 #include "hopnav/rl/train.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -35,7 +36,7 @@ struct Trained {
   FqiOptions fqi_options;
 };
 
-bool is_plain(const FqiOptions& o) { return !o.standardize && !o.pooled_shrinkage && !o.cross_fit; }
+bool is_plain(const FqiOptions& o) { return std::string(learner_name(o)) == "plain"; }
 
 /// A feature map and the transitions' features on it, shared by every ridge of one spec.
 struct Featured {
@@ -83,7 +84,8 @@ Trained train_one(const Featured& f, const FqiOptions& fqi, const TrainProgress&
     if (progress) progress(spec, it);
     return true;
   };
-  out.fqi = fitted_q_iteration(f.data, fqi, callback);
+  out.fqi = fqi.method == FqiOptions::Method::lspi ? least_squares_policy_iteration(f.data, fqi, callback)
+                                                   : fitted_q_iteration(f.data, fqi, callback);
   // The final value too, so a convergence figure always ends where the fit did.
   if (!out.fqi.history.empty() && (out.snapshot_iterations.empty() || out.snapshot_iterations.back() != out.fqi.history.back().iteration ||
                                    out.fqi.averaged)) {
@@ -94,7 +96,7 @@ Trained train_one(const Featured& f, const FqiOptions& fqi, const TrainProgress&
   out.snapshots.insert(out.snapshots.begin(), out.fqi.initial_theta);
   out.names = f.map->names();
   out.candidate.spec = spec;
-  out.candidate.learner = is_plain(fqi) ? "plain" : "robust";
+  out.candidate.learner = learner_name(fqi);
   out.candidate.ridge = fqi.ridge;
   out.fqi_options = fqi;
   out.candidate.features = static_cast<int>(f.map->size());
@@ -193,22 +195,41 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     t.action.array() -= slowest * info.grid.headings;
   }
   if (t.rows() == 0) throw InputError(source, "no sample starts outside the goals and hazards");
-  // The learners to try: the scenario's fqi settings at each candidate ridge, and, unless the
-  // ridges were given or the settings are the plain learner already, the plain learner at its ridge.
-  std::vector<FqiOptions> learners;
+  // The learners to try (TrainOptions::learners, or the scenario's): the fqi settings at each
+  // candidate ridge; the plain learner at plain_ridge; LSPI at lspi_ridge (those two at the given
+  // ridges instead when train is given learners and ridges).
   std::vector<double> ridges = options.ridges;
   if (ridges.empty()) ridges = scenario.ridge_candidates;
   if (ridges.empty()) ridges.push_back(scenario.fqi.ridge);
-  for (const double ridge : ridges) {
-    learners.push_back(scenario.fqi);
-    learners.back().ridge = ridge;
+  std::vector<std::string> kinds = options.learners;
+  if (kinds.empty()) {
+    kinds.push_back("fqi");
+    if (options.ridges.empty() && scenario.plain_candidate && !is_plain(scenario.fqi)) kinds.push_back("plain");
+    if (scenario.lspi_candidate) kinds.push_back("lspi");
   }
-  if (options.ridges.empty() && scenario.plain_candidate && !is_plain(scenario.fqi)) {
-    FqiOptions plain = scenario.fqi;
-    plain.standardize = plain.pooled_shrinkage = plain.cross_fit = false;
-    plain.average_last = 1;
-    plain.ridge = scenario.plain_ridge;
-    learners.push_back(plain);
+  const bool given = !options.learners.empty() && !options.ridges.empty();
+  std::vector<FqiOptions> learners;
+  for (const std::string& kind : kinds) {
+    FqiOptions o = scenario.fqi;
+    std::vector<double> at = ridges;
+    if (kind == "robust") {
+      o.standardize = o.pooled_shrinkage = o.cross_fit = true;
+    } else if (kind == "plain") {
+      o.standardize = o.pooled_shrinkage = o.cross_fit = false;
+      o.average_last = 1;
+      if (!given) at = {scenario.plain_ridge};
+    } else if (kind == "lspi") {
+      o.method = FqiOptions::Method::lspi;
+      o.max_iterations = std::min(scenario.fqi.max_iterations, scenario.lspi_iterations);
+      o.tolerance = scenario.lspi_tolerance;
+      if (!given) at = {scenario.lspi_ridge};
+    } else if (kind != "fqi") {
+      throw InputError("--learners", "unknown learner '" + kind + "' (expected robust, plain or lspi)");
+    }
+    for (const double ridge : at) {
+      learners.push_back(o);
+      learners.back().ridge = ridge;
+    }
   }
   const auto sim = options.validation_runs > 0 ? body->simulator(dynamics::parse_hop_options(info.hop_physics, source)) : nullptr;
   PolicyFile p;

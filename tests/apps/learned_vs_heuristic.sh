@@ -26,7 +26,7 @@ assert set(r["learned_not_worse"]) == {"flat", "hazard", "uphill"}, r["learned_n
 assert not worse, f"the learned policy is worse than the heuristic in: {', '.join(worse)}"
 print("learned at least as good as the heuristic in every scenario: ok")
 # The time maps agree with rollouts from sampled facets (pooled relative error). Issue 19 asks for
-# 20 %; measured on generated bodies 7-16 % on flat and hazard, 13-23 % on uphill
+# 20 %; measured on generated bodies 5-15 % on flat and hazard, 13-23 % on uphill
 # (docs/learning.md "Time maps"), so the test holds the maps to 25 %: it fails on a map that
 # reads time from the value (t_max (1 - V)) or on a broken model, not on the known uphill spread.
 cal = r["time_calibration"]

@@ -43,6 +43,15 @@ done
 "$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:flat" --policy "$dir/flat.h5" --runs 150 --seed 5 --threads 1 \
   --json "$dir/flat1.json" > /dev/null 2>&1
 cmp "$dir/flat.json" "$dir/flat1.json"
+# The learner ablation: LSPI alone is selected, recorded and flown; --episodes writes every episode.
+"$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:flat" --quiet --validation-runs 40 --learners lspi \
+  --out "$dir/lspi.h5" > "$dir/lspi.md" 2>/dev/null
+grep -q "| lspi | .*(chosen)\|(chosen) | lspi |" "$dir/lspi.md"
+[[ $(grep -c "^| geodesic" "$dir/lspi.md") == 1 ]]
+"$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:flat" --policy "$dir/lspi.h5" --runs 20 --seed 5 --episodes "$dir/lspi.csv" \
+  --time-calibration 3 --calibration-runs 4 > /dev/null 2> "$dir/lspi.log"
+[[ $(wc -l < "$dir/lspi.csv") == 21 ]] && head -1 "$dir/lspi.csv" | grep -q "^run,event,time_s,hops$"
+grep -q "time map against rollouts from 3 facets" "$dir/lspi.log"
 # Errors: a policy of another scenario, an unknown scenario, a corrupt policy file, a sample file
 # of another body; each one line, exit code 1, nothing written.
 expect_error() {
@@ -57,6 +66,8 @@ expect_error() {
 }
 expect_error "trained for scenario 'flat'" "$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:hazard" --policy "$dir/flat.h5" \
   --runs 5 --json "$dir/none.json"
+expect_error "learners: lsq" "$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:flat" --learners lsq --out "$dir/none.h5"
+expect_error "time-calibration: needs a trained policy" "$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:flat" --policy heuristic --time-calibration 3
 expect_error "no scenario 'steep'" "$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:steep" --out "$dir/none.h5"
 head -c 5000 "$dir/flat.h5" > "$dir/cut.h5"
 expect_error "cut.h5" "$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:flat" --policy "$dir/cut.h5" --runs 5

@@ -359,3 +359,26 @@ TEST(Fqi, TimeModelIsTheExpectedTimeToTheEnd) {
   EXPECT_LE(capped.maxCoeff(), 5.0 + 2.0 + 1e-9);
   EXPECT_THROW(fit_time_to_end(grid_data(), Eigen::VectorXd::Constant(3, 1.0), theta, 10.0, 1e4, exact_options()), InputError);
 }
+
+// LSPI on exact data with one-hot features is exact policy iteration: it must end at the optimal
+// policy and its Q, i.e. value iteration's (whose clamps are inactive on this grid world).
+TEST(Fqi, LspiIsPolicyIterationOnExactData) {
+  FqiOptions o = exact_options();
+  o.method = FqiOptions::Method::lspi;
+  o.max_iterations = 50;
+  o.tolerance = 1e-12;  // until no next state changes its action
+  FqiData d = grid_data();
+  const double gamma = d.gamma;
+  const FqiResult r = least_squares_policy_iteration(std::move(d), o);
+  ASSERT_TRUE(r.converged) << r.history.size() << " iterations";
+  EXPECT_LT(r.history.size(), 20u);  // policy iteration converges in few steps
+  const Eigen::MatrixXd exact = value_iteration(gamma);
+  double worst = 0.0;
+  for (int s = 0; s < Grid::states; ++s) {
+    if (!Grid::terminal(s)) worst = std::max(worst, (r.theta.row(s) - exact.row(s)).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(worst, 1e-6);
+  FqiData bad = grid_data();
+  bad.next_action = Eigen::VectorXi::Zero(bad.phi.rows());
+  EXPECT_THROW(least_squares_policy_iteration(std::move(bad), o), InputError);
+}

@@ -38,6 +38,8 @@ ridge_candidates = [0.5, 2]
 plain_candidate = false
 min_speed_fraction = 0.3
 time_ridge = 0.002
+lspi_candidate = true
+lspi_ridge = 0.05
 [scenarios.b.fqi]
 init = "zero"
 cross_fit = false
@@ -79,6 +81,8 @@ TEST(Scenario, DefaultsAndOverrides) {
   EXPECT_FALSE(b.plain_candidate);
   EXPECT_DOUBLE_EQ(b.min_speed_fraction, 0.3);
   EXPECT_DOUBLE_EQ(b.time_ridge, 0.002);
+  EXPECT_TRUE(b.lspi_candidate);
+  EXPECT_DOUBLE_EQ(b.lspi_ridge, 0.05);
   EXPECT_FALSE(b.fqi.cross_fit);
   EXPECT_TRUE(b.fqi.standardize);
   EXPECT_EQ(b.fqi.average_last, 7);
@@ -87,6 +91,7 @@ TEST(Scenario, DefaultsAndOverrides) {
   EXPECT_TRUE(a.plain_candidate && a.fqi.standardize && a.fqi.pooled_shrinkage && a.fqi.cross_fit);
   EXPECT_DOUBLE_EQ(a.min_speed_fraction, 0.2);
   EXPECT_DOUBLE_EQ(a.time_ridge, 1e-3);
+  EXPECT_FALSE(a.lspi_candidate);
   EXPECT_DOUBLE_EQ(a.min_speed_m_s, 0.0);
   ASSERT_EQ(b.sites().size(), 2u);
   EXPECT_DOUBLE_EQ(b.sites()[1].radius_m, 1.0);
@@ -126,6 +131,7 @@ TEST(Scenario, BadFilesNameTheFileAndTheProblem) {
   EXPECT_NE(message(ok + "min_speed_fraction = 1.5\n", "").find("min_speed_fraction"), std::string::npos);
   EXPECT_NE(message(ok + "plain_candidate = 3\n", "").find("true or false"), std::string::npos);
   EXPECT_NE(message(ok + "time_ridge = -1\n", "").find("time_ridge"), std::string::npos);
+  EXPECT_NE(message(ok + "lspi_tolerance = 2\n", "").find("lspi_tolerance"), std::string::npos);
   EXPECT_NE(message(ok + "[scenarios.a.fqi]\ncross_fit = \"yes\"\n", "").find("fqi.cross_fit"), std::string::npos);
   EXPECT_THROW(load_scenario((dir.path() / "missing.toml").string() + ":a"), InputError);
 }

@@ -112,6 +112,7 @@ TEST(PolicyFile, RoundTripAndCorruption) {
   p.horizon_s = 500.0;
   p.start_time_s = 42.0;
   p.time_model = "rollouts";
+  p.fqi.method = FqiOptions::Method::lspi;
   p.history = {{1, 0.5, 0.2, 0.25, 0.01}, {2, 0.01, 0.19, 0.24, 0.01}};
   p.start_value = {0.3, 0.31};
   p.converged = true;
@@ -129,6 +130,7 @@ TEST(PolicyFile, RoundTripAndCorruption) {
   EXPECT_EQ(q.horizon_s, 500.0);
   EXPECT_EQ(q.start_time_s, 42.0);
   EXPECT_EQ(q.time_model, "rollouts");
+  EXPECT_EQ(q.fqi.method, FqiOptions::Method::lspi);
   EXPECT_EQ(q.table.time_s, p.table.time_s);
   EXPECT_EQ(q.feature_names, p.feature_names);
   EXPECT_EQ(q.sample_seed, 42u);

@@ -41,6 +41,11 @@ struct FqiOptions {
   /// When the cap is reached without converging, θ is the mean of the last this many iterates
   /// (Polyak–Ruppert tail averaging; 1: the last iterate).
   int average_last = 20;
+  /// The learner: fitted Q-iteration (the default) or least-squares policy iteration (LSPI,
+  /// Lagoudakis & Parr 2003; an ablation on the same data and features, see
+  /// least_squares_policy_iteration). LSPI uses standardize, ridge, holdout and max_iterations
+  /// (its policy iterations); pooled shrinkage, cross-fitting, averaging and the clamps are FQI's.
+  enum class Method { fqi, lspi } method = Method::fqi;
 };
 
 /// The transitions FQI learns from, one row each (all rows of the same feature map).
@@ -102,6 +107,15 @@ using FqiCallback = std::function<bool(const FqiIteration&, const Eigen::MatrixX
 /// inconsistent sizes, actions out of range or non-finite data.
 FqiResult fitted_q_iteration(FqiData data, const FqiOptions& options, const FqiCallback& callback = {});
 
+/// LSPI: policy iteration where each policy π is evaluated by LSTDQ on the transitions, solving
+/// Σᵢ ψᵢ (ψᵢ − γ(1 − termᵢ) ψ(s′ᵢ, π(s′ᵢ)))ᵀ w + ridge·n_a·P w = Σᵢ ψᵢ rᵢ for all actions' parameters at
+/// once (ψ(s, a): φ(s) in action a's block; standardized features as in FqiOptions), then π ← greedy(w),
+/// starting from the greedy policy of the least-squares fit of `initial_value` (or action 0).
+/// Stops when fewer than `options.tolerance` of the sampled next states change their greedy action
+/// (or at max_iterations). One dense solve of size F·A per iteration (F·A ≈ 5000: seconds).
+/// Result as FqiResult (history: value_delta = RMS change of V(s′), max_delta = fraction of changed actions).
+FqiResult least_squares_policy_iteration(FqiData data, const FqiOptions& options, const FqiCallback& callback = {});
+
 /// The expected time [s] until the episode ends (goal, hazard, escape, or the scenario's horizon)
 /// when the greedy policy of `theta` is flown: FQE of the hop times t on the same transitions
 /// (`data`: FQI's rows; the rewards are replaced by t/t_max, every terminal row ends the sum),
@@ -113,6 +127,10 @@ Eigen::MatrixXd fit_time_to_end(FqiData data, const Eigen::VectorXd& hop_time_s,
 
 /// The greedy value max(0, max_a φᵀθ_a) of each row of `phi` (N × F) and its best action.
 void greedy(const Eigen::MatrixXd& phi, const Eigen::MatrixXd& theta, Eigen::VectorXd& value, Eigen::VectorXi& best_action);
+
+/// The learner's name in tables and policy files: "lspi", "plain" (FQI with standardize,
+/// pooled_shrinkage and cross_fit off: the reference work's) or "robust".
+const char* learner_name(const FqiOptions& options);
 
 /// Whether row i is held out under `options` (a hash of the seed and the row).
 bool held_out(const FqiOptions& options, std::int64_t row);

@@ -41,6 +41,13 @@ struct Scenario {
   /// validation chooses the learner too. Not tried when train is given its ridges.
   bool plain_candidate = true;
   double plain_ridge = 1e-2;
+  /// Also try LSPI (an ablation: policy iteration with LSTDQ on the same data and features) once
+  /// per feature set, at lspi_ridge, for at most lspi_iterations policy iterations, stopping when
+  /// fewer than lspi_tolerance of the sampled next states change their greedy action.
+  bool lspi_candidate = false;
+  double lspi_ridge = 1e-2;
+  int lspi_iterations = 20;
+  double lspi_tolerance = 1e-3;
   /// The time maps' model (docs/learning.md "Time maps"): "rollouts" selects among Monte Carlo
   /// fits at time_ridges (time_model_from_rollouts, time_rollouts episodes from facets drawn by
   /// area) and fitted Q evaluation at time_ridge (fit_time_to_end) by held-out rollouts; "fqe"

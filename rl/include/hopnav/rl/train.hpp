@@ -31,6 +31,12 @@ struct TrainOptions {
   /// of streams (never evaluate's). 0: no rollouts; the lowest held-out residual is kept.
   int validation_runs = 200;
   std::uint64_t validation_seed = 1;
+  /// The learners to try, of "robust" (docs/learning.md), "plain" (the reference work's FQI) and
+  /// "lspi" (least_squares_policy_iteration): robust at each ridge, plain at the scenario's
+  /// plain_ridge and lspi at its lspi_ridge (each at the given `ridges` when those are given too).
+  /// Empty: the scenario's fqi settings at each ridge, plus plain when plain_candidate (and no
+  /// ridges are given), plus lspi when lspi_candidate.
+  std::vector<std::string> learners;
   /// Status lines (what was read); the caller prints them.
   std::function<void(const std::string&)> status;
 };
