@@ -186,6 +186,17 @@ def main():
             rows.append((r, stats(evaluate(s, pol, name, first), t_max_s)["success"]))
         sweep[s] = sorted(rows)
 
+    # The learner ablation on the first dataset seed: each learner alone, selected by the same
+    # validation procedure over the same feature candidates.
+    ablation = {}
+    for s in SCENARIOS:
+        ablation[s] = {}
+        for learner in ("plain", "lspi", "kernel"):
+            name = f"learner_{learner}_{s}"
+            pol = once(W(f"policy_{name}.h5"), [a.hopnav, "train", body, first, "--scenario", ref(s), "--learners", learner, "--quiet",
+                                                "--out", W(f"policy_{name}.h5")])
+            ablation[s][learner] = stats(evaluate(s, pol, name, first), t_max_s)
+
     # The time maps of the first seed's surface policies against rollouts.
     calibration = {}
     for s in SCENARIOS:
@@ -265,6 +276,15 @@ def main():
         spread = max(x for _, x in sweep[s]) - min(x for _, x in sweep[s])
         L.append(f"| {s} | {'plain' if sel['plain'] else 'robust'}, `{sel['features']}` | " +
                  ", ".join(f"{r:.3g}: {100 * x:.1f} %" for r, x in sweep[s]) + f" | {100 * spread:.1f} | {'yes' if spread <= 0.10 else 'no'} |")
+    L += ["", "## Learner ablation", "",
+          f"Dataset seed {seeds[0]}: each learner alone over the same feature candidates, selected by the same validation rollouts "
+          "(`hopnav train --learners L`), then the same test episodes. \"selection\" is the shipped default (robust at each ridge and "
+          "plain). LSPI and the kernel averager (`geodesic-kernel:256`): docs/learning.md.", "",
+          "| scenario | selection | plain only | LSPI only | kernel averager only |", "|---|---|---|---|---|"]
+    for s in SCENARIOS:
+        sel = stats(results[s]["surface"][seeds[0]], t_max_s)
+        cell = lambda x: f"{100 * x['success']:.1f} % ({x['mean_time_h']:.2f} h)"
+        L.append(f"| {s} | {cell(sel)} | {cell(ablation[s]['plain'])} | {cell(ablation[s]['lspi'])} | {cell(ablation[s]['kernel'])} |")
     L += ["", "## Time maps against rollouts", "",
           f"`hopnav evaluate --time-calibration {a.calibration_facets} --calibration-runs 40` on dataset seed {seeds[0]}'s surface policies: "
           "the map's expected time until the episode ends against the mean of 40 rollouts from each of the facets drawn by area "

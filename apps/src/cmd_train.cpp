@@ -64,9 +64,10 @@ Command add_train(CLI::App& root) {
   app->add_option("--validation-seed", a->validation_seed, "Seed of the validation rollouts (a stream domain evaluate never uses)")->default_val(1);
   app->add_flag("--plain-fqi", a->plain, "The reference work's least-squares FQI (no standardization, pooled shrinkage, cross-fitting or "
                                          "averaging): an ablation");
-  app->add_option("--learners", a->learners, "Learners to select among, comma-separated: robust, plain, lspi (default: the scenario's)")
+  app->add_option("--learners", a->learners,
+                  "Learners to select among, comma-separated: robust, plain, lspi, kernel (the averager on kernel_features; default: the scenario's)")
       ->delimiter(',')
-      ->check(CLI::IsMember({"robust", "plain", "lspi"}));
+      ->check(CLI::IsMember({"robust", "plain", "lspi", "kernel"}));
   app->add_option("--out", a->out, "Policy file to write (HDF5, layout in docs/formats.md)")->required();
   app->add_flag("--quiet", a->quiet, "No per-iteration lines");
   a->threads.add_to(*app);

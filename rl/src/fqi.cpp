@@ -198,6 +198,7 @@ void bootstrap(const FqiData& d, const Groups& g, const Eigen::MatrixXd& w, Eige
 
 const char* learner_name(const FqiOptions& o) {
   if (o.method == FqiOptions::Method::lspi) return "lspi";
+  if (o.method == FqiOptions::Method::averager) return "kernel";
   return !o.standardize && !o.pooled_shrinkage && !o.cross_fit ? "plain" : "robust";
 }
 
@@ -349,15 +350,36 @@ FqiResult fitted_q_iteration(FqiData d, const FqiOptions& o, const FqiCallback& 
   const int a_count = d.actions, folds = g.folds;
   const Eigen::Index train_rows = g.train_rows();
   if (train_rows == 0) throw InputError("fqi", "every sample is held out");
-  const Scaling sc = standardize(d, train_rows, o.standardize);
+  const bool averager = o.method == FqiOptions::Method::averager;
+  const Scaling sc = standardize(d, train_rows, o.standardize && !averager);
   const Eigen::VectorXd P = sc.penalty;
+  // The averager's weight columns (the non-constant ones) and each fit's weight mass per column.
+  Eigen::VectorXd is_weight = Eigen::VectorXd::Zero(f);
+  if (averager) {
+    const Eigen::VectorXd lo = d.phi.topRows(train_rows).colwise().minCoeff().transpose(), hi = d.phi.topRows(train_rows).colwise().maxCoeff().transpose();
+    for (Eigen::Index j = 0; j < f; ++j) is_weight(j) = hi(j) > lo(j) ? 1.0 : 0.0;
+    const Eigen::VectorXd sum = d.phi * is_weight, sum_next = d.phi_next * is_weight;
+    // (The next states of terminal rows are never valued.)
+    const Eigen::ArrayXd next_off = (sum_next.array() - 1.0).abs() * (1.0 - d.terminal.cast<double>().array());
+    if (d.phi.minCoeff() < 0.0 || d.phi_next.minCoeff() < 0.0 || (sum.array() - 1.0).abs().maxCoeff() > 1e-6 || next_off.maxCoeff() > 1e-6) {
+      throw InputError("fqi", "the kernel averager needs weights: non-negative features summing to 1 per row (geodesic-kernel:M alone)");
+    }
+  }
+  const double weights = std::max(is_weight.sum(), 1.0);
 
   // Per fold and action the penalized Gram matrix, factored once (LDLT: robust to a semidefinite
-  // Gram when ridge = 0); per fold the pooled one.
+  // Gram when ridge = 0); per fold the pooled one. The averager needs only the masses.
   const int fits = folds * a_count;
   std::vector<Eigen::MatrixXd> gram(static_cast<std::size_t>(fits));
   std::vector<Eigen::LDLT<Eigen::MatrixXd>> factor(static_cast<std::size_t>(fits)), pooled(static_cast<std::size_t>(folds));
-  tbb::parallel_for(0, fits, [&](int k) {
+  Eigen::MatrixXd mass = Eigen::MatrixXd::Zero(f, fits);
+  if (averager) {
+    tbb::parallel_for(0, fits, [&](int k) {
+      const int grp = g.train(k / a_count, k % a_count);
+      mass.col(k) = d.phi.middleRows(g.first(grp), g.count(grp)).colwise().sum().transpose().cwiseProduct(is_weight);
+    });
+  }
+  if (!averager) tbb::parallel_for(0, fits, [&](int k) {
     const int grp = g.train(k / a_count, k % a_count);
     Eigen::MatrixXd& G = gram[static_cast<std::size_t>(k)];
     G = gram_of(d.phi.middleRows(g.first(grp), g.count(grp)));
@@ -366,7 +388,7 @@ FqiResult fitted_q_iteration(FqiData d, const FqiOptions& o, const FqiCallback& 
     factor[static_cast<std::size_t>(k)].compute(R);
   });
   Eigen::MatrixXd all = Eigen::MatrixXd::Zero(f, f);
-  for (int k = 0; k < folds; ++k) {
+  for (int k = 0; k < folds && !averager; ++k) {
     Eigen::MatrixXd G = Eigen::MatrixXd::Zero(f, f);
     Eigen::Index rows = 0;
     for (int a = 0; a < a_count; ++a) {
@@ -381,7 +403,12 @@ FqiResult fitted_q_iteration(FqiData d, const FqiOptions& o, const FqiCallback& 
 
   // w: the folds' fits side by side (F × folds·A), in the fit's coordinates.
   Eigen::MatrixXd w = Eigen::MatrixXd::Zero(f, fits);
-  if (o.goal_radial_init && d.initial_value.size() == n) {
+  if (averager && o.goal_radial_init && d.initial_value.size() == n) {
+    // The weighted mean of the initial value at every centre.
+    const Eigen::VectorXd total = d.phi.topRows(train_rows).colwise().sum().transpose().cwiseProduct(is_weight);
+    const Eigen::VectorXd rhs = (d.phi.topRows(train_rows).transpose() * d.initial_value.head(train_rows)).cwiseProduct(is_weight);
+    w.colwise() = (total.array() > 0.0).select(rhs.array() / total.array(), 0.0).matrix();
+  } else if (o.goal_radial_init && d.initial_value.size() == n) {
     // Least-squares fit of the initial value over every training row.
     all.diagonal() += o.ridge * static_cast<double>(train_rows) * P;
     const Eigen::VectorXd rhs = d.phi.topRows(train_rows).transpose() * d.initial_value.head(train_rows);
@@ -413,7 +440,24 @@ FqiResult fitted_q_iteration(FqiData d, const FqiOptions& o, const FqiCallback& 
       const Eigen::Index r0 = g.first(grp), len = g.count(grp);
       rhs.col(k) = d.phi.middleRows(r0, len).transpose() * y.segment(r0, len);
     });
-    for (int k = 0; k < folds; ++k) {
+    for (int k = 0; k < folds && averager; ++k) {
+      // Weighted means per centre, shrunk toward the mean over all actions (an average too).
+      Eigen::VectorXd sum = Eigen::VectorXd::Zero(f), total = Eigen::VectorXd::Zero(f);
+      for (int a = 0; a < a_count; ++a) {
+        sum += rhs.col(k * a_count + a).cwiseProduct(is_weight);
+        total += mass.col(k * a_count + a);
+      }
+      const Eigen::VectorXd pool = (total.array() > 0.0).select(sum.array() / total.array(), 0.0).matrix();
+      tbb::parallel_for(0, a_count, [&](int a) {
+        const int j = k * a_count + a, grp = g.train(k, a);
+        const Eigen::Index r0 = g.first(grp), len = g.count(grp);
+        const double m = o.ridge * static_cast<double>(len) / weights;
+        const Eigen::ArrayXd num = rhs.col(j).cwiseProduct(is_weight).array() + m * pool.array(), den = mass.col(j).array() + m;
+        next_w.col(j) = (den > 0.0).select(num / den, pool.array()).matrix().cwiseProduct(is_weight);
+        train_sq[static_cast<std::size_t>(j)] = (d.phi.middleRows(r0, len) * next_w.col(j) - y.segment(r0, len)).squaredNorm();
+      });
+    }
+    for (int k = 0; k < folds && !averager; ++k) {
       Eigen::VectorXd pool = Eigen::VectorXd::Zero(f);
       if (o.pooled_shrinkage && o.ridge > 0.0) {
         Eigen::VectorXd sum = Eigen::VectorXd::Zero(f);

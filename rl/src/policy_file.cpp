@@ -171,8 +171,10 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
   p.fqi.goal_radial_init = text("fqi_init") == "goal-radial";
   // Absent in files written before LSPI existed (the same layout otherwise): FQI.
   const std::string learner = f.string_attribute("/", "learner").value_or("robust");
-  if (learner != "robust" && learner != "plain" && learner != "lspi") throw InputError(name, "unknown learner '" + learner + "'");
-  p.fqi.method = learner == "lspi" ? FqiOptions::Method::lspi : FqiOptions::Method::fqi;
+  if (learner != "robust" && learner != "plain" && learner != "lspi" && learner != "kernel") {
+    throw InputError(name, "unknown learner '" + learner + "'");
+  }
+  p.fqi.method = learner == "lspi" ? FqiOptions::Method::lspi : learner == "kernel" ? FqiOptions::Method::averager : FqiOptions::Method::fqi;
   p.fqi.standardize = integer("fqi_standardize") != 0;
   p.fqi.pooled_shrinkage = integer("fqi_pooled_shrinkage") != 0;
   p.fqi.cross_fit = integer("fqi_cross_fit") != 0;
@@ -240,7 +242,7 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
       throw InputError(name, "/selection holds a bad feature, iteration or run count");
     }
     FeatureCandidate c{specs[i], static_cast<int>(count), static_cast<int>(iterations), cand[4 * i + 2], cand[4 * i + 3]};
-    if (learners[i] != "robust" && learners[i] != "plain" && learners[i] != "lspi") throw InputError(name, "/selection names an unknown learner '" + learners[i] + "'");
+    if (learners[i] != "robust" && learners[i] != "plain" && learners[i] != "lspi" && learners[i] != "kernel") throw InputError(name, "/selection names an unknown learner '" + learners[i] + "'");
     c.learner = learners[i];
     c.ridge = val[6 * i];
     c.validation_runs = static_cast<int>(runs);

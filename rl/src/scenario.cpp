@@ -147,6 +147,14 @@ class Reader {
       } else if (key == "plain_ridge") {
         s.plain_ridge = number(v, key);
         if (s.plain_ridge < 0.0) fail(key, "must not be negative");
+      } else if (key == "kernel_candidate") {
+        if (!v.is_boolean()) fail(key, "expected true or false");
+        s.kernel_candidate = *v.value<bool>();
+      } else if (key == "kernel_features") {
+        s.kernel_features = text(v, key);
+      } else if (key == "kernel_ridge") {
+        s.kernel_ridge = number(v, key);
+        if (s.kernel_ridge < 0.0) fail(key, "must not be negative");
       } else if (key == "lspi_candidate") {
         if (!v.is_boolean()) fail(key, "expected true or false");
         s.lspi_candidate = *v.value<bool>();

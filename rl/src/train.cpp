@@ -206,12 +206,25 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     kinds.push_back("fqi");
     if (options.ridges.empty() && scenario.plain_candidate && !is_plain(scenario.fqi)) kinds.push_back("plain");
     if (scenario.lspi_candidate) kinds.push_back("lspi");
+    if (scenario.kernel_candidate) kinds.push_back("kernel");
   }
   const bool given = !options.learners.empty() && !options.ridges.empty();
-  std::vector<FqiOptions> learners;
+  std::vector<FqiOptions> learners, kernel_learners;
   for (const std::string& kind : kinds) {
     FqiOptions o = scenario.fqi;
     std::vector<double> at = ridges;
+    if (kind == "kernel") {
+      // The averager on its own features (kernel_features), at kernel_ridge or the given ridges.
+      o.method = FqiOptions::Method::averager;
+      // Without cross-fitting: the double estimator's argmax-from-one-fold breaks the averager's
+      // contraction (measured: not converged after 400 iterations with it).
+      o.standardize = o.pooled_shrinkage = o.cross_fit = false;
+      for (const double ridge : given ? ridges : std::vector<double>{scenario.kernel_ridge}) {
+        kernel_learners.push_back(o);
+        kernel_learners.back().ridge = ridge;
+      }
+      continue;
+    }
     if (kind == "robust") {
       o.standardize = o.pooled_shrinkage = o.cross_fit = true;
     } else if (kind == "plain") {
@@ -224,7 +237,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
       o.tolerance = scenario.lspi_tolerance;
       if (!given) at = {scenario.lspi_ridge};
     } else if (kind != "fqi") {
-      throw InputError("--learners", "unknown learner '" + kind + "' (expected robust, plain or lspi)");
+      throw InputError("--learners", "unknown learner '" + kind + "' (expected robust, plain, lspi or kernel)");
     }
     for (const double ridge : at) {
       learners.push_back(o);
@@ -235,7 +248,13 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
   PolicyFile p;
   std::optional<Trained> best;
   std::shared_ptr<const Featured> best_features;  // the winner's map and features (kept, not copied)
-  for (const std::string& spec : candidates) {
+  // What to train: every feature candidate with the linear learners, the kernel spec with the averager.
+  std::vector<std::pair<std::string, const std::vector<FqiOptions>*>> plan;
+  if (!learners.empty()) {
+    for (const std::string& spec : candidates) plan.emplace_back(spec, &learners);
+  }
+  if (!kernel_learners.empty()) plan.emplace_back(scenario.kernel_features, &kernel_learners);
+  for (const auto& [spec, to_try] : plan) {
     std::shared_ptr<const Featured> featured;
     try {
       featured = std::make_shared<const Featured>(featurize(spec, body, t, scenario, grid.size()));
@@ -244,7 +263,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
       throw InputError(scenario.file, "scenario '" + scenario.name + "': features '" + spec + "': " + e.problem());
     }
     const Featured& f = *featured;
-    for (const FqiOptions& fqi : learners) {
+    for (const FqiOptions& fqi : *to_try) {
       Trained r = train_one(f, fqi, progress);
       if (sim) validate(r.candidate, f, r.fqi.theta, grid, *sim, scenario, options);
       if (options.status) {

@@ -7,6 +7,7 @@
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <limits>
 
 #include "hopnav/core/error.hpp"
 #include "hopnav/dynamics/hop.hpp"
@@ -103,6 +104,7 @@ struct FeatureMap::Term {
   Eigen::MatrixXd components;
   Eigen::RowVectorXd lo, span;                   // normalization to [0, 1]
   std::vector<std::string> names;
+  bool unit = false;  // already in [0, 1] and meant as is (geodesic-kernel): no normalization
 
   [[nodiscard]] Eigen::Index cols() const { return static_cast<Eigen::Index>(names.size()); }
   [[nodiscard]] Eigen::MatrixXd raw(const Locations& l, const mesh::TriMesh& m) const;
@@ -322,6 +324,55 @@ struct FeatureMap::Builder {
     t.names = site_names("geodesic", snapped.size());
   }
 
+  /// geodesic-kernel:M — a partition of unity over M centres on the surface, for the kernel
+  /// averager (docs/learning.md): the centres by farthest-point sampling in heat-method geodesic
+  /// distance, seeded at the sites (their nearest vertices, so goals and hazards are resolved),
+  /// then at vertex 0; per vertex w_c = exp(−(d_c/h)²) over the centres within 3h, normalized to
+  /// sum 1, h the covering radius (the largest distance from a vertex to its nearest centre).
+  /// Barycentric interpolation keeps the sum at 1 anywhere on the surface; the term is not
+  /// rescaled to [0, 1] (FeatureMap's normalization would break the sum).
+  void geodesic_kernel(Term& t, const std::string& text, const std::string& arg) {
+    const mesh::TriMesh& m = data.mesh;
+    const Eigen::Index nv = m.num_vertices();
+    const int count = parse_int(arg, text);
+    if (count > nv) throw InputError("features", "'" + text + "': more centres than the mesh has vertices");
+    if (!distances_from && !geodesics) geodesics = std::make_unique<GeodesicSolver>(m);
+    auto from = [&](std::int32_t v) { return distances_from ? distances_from(v) : geodesics->distances_from(v); };
+    std::vector<std::int32_t> seeds;
+    for (const Site& site : snapped) {
+      Eigen::Index v = 0;
+      (m.vertices.rowwise() - site.centre.transpose()).rowwise().squaredNorm().minCoeff(&v);
+      if (std::find(seeds.begin(), seeds.end(), static_cast<std::int32_t>(v)) == seeds.end()) seeds.push_back(static_cast<std::int32_t>(v));
+    }
+    if (seeds.empty()) seeds.push_back(0);
+    Eigen::MatrixXd d(nv, count);
+    Eigen::VectorXd nearest = Eigen::VectorXd::Constant(nv, std::numeric_limits<double>::infinity());
+    for (int c = 0; c < count; ++c) {
+      std::int32_t v = 0;
+      if (c < static_cast<int>(seeds.size())) {
+        v = seeds[static_cast<std::size_t>(c)];
+      } else {
+        Eigen::Index far = 0;
+        nearest.maxCoeff(&far);
+        v = static_cast<std::int32_t>(far);
+      }
+      d.col(c) = from(v);
+      nearest = nearest.cwiseMin(d.col(c));
+    }
+    const double h = std::max(nearest.maxCoeff(), 1e-12);
+    t.vertex_values = Eigen::MatrixXd::Zero(nv, count);
+    tbb::parallel_for(Eigen::Index{0}, nv, [&](Eigen::Index i) {
+      double sum = 0.0;
+      for (int c = 0; c < count; ++c) {
+        const double x = d(i, c) / h;
+        if (x < 3.0) sum += (t.vertex_values(i, c) = std::exp(-x * x));
+      }
+      t.vertex_values.row(i) /= sum;  // > 0: the nearest centre lies within h
+    });
+    t.unit = true;
+    t.names = indexed("kernel", count);
+  }
+
   void geodesic_bearing(Term& t, const std::string& text, const std::string& arg) {
     if (snapped.empty()) throw InputError("features", "'" + text + "' needs goal or hazard sites");
     // geodesic-bearing:N: only the first N sites (a scenario lists its goals first).
@@ -419,7 +470,7 @@ struct FeatureMap::Builder {
       {"uv-monomials", true, &Builder::uv_monomials},     {"laplacian", true, &Builder::laplacian},
       {"slope", false, &Builder::slope},                  {"slope-multiscale", false, &Builder::slope_multiscale},
       {"roughness", false, &Builder::roughness},          {"geopotential", false, &Builder::geopotential},
-      {"pca", true, &Builder::pca},
+      {"pca", true, &Builder::pca},                      {"geodesic-kernel", true, &Builder::geodesic_kernel},
   };
 };
 
@@ -464,8 +515,8 @@ FeatureMap::FeatureMap(const std::string& spec, const SurfaceData& data, const r
     // Normalization over the vertices (for per-corner values: over every corner, which bound
     // every interpolated value, seam sides included).
     const Eigen::MatrixXd raw = t.kind == Term::Kind::corner ? t.vertex_values : t.raw(s.vertices, m);
-    t.lo = raw.colwise().minCoeff();
-    t.span = raw.colwise().maxCoeff() - t.lo;
+    t.lo = t.unit ? Eigen::RowVectorXd::Zero(raw.cols()) : Eigen::RowVectorXd(raw.colwise().minCoeff());
+    t.span = t.unit ? Eigen::RowVectorXd::Ones(raw.cols()) : Eigen::RowVectorXd(raw.colwise().maxCoeff() - t.lo);
     for (Eigen::Index c = 0; c < t.span.size(); ++c) {
       if (!(t.span(c) > 0.0)) t.span(c) = 1.0;  // a feature constant over the body reads 0
     }

@@ -43,11 +43,12 @@ done
 "$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:flat" --policy "$dir/flat.h5" --runs 150 --seed 5 --threads 1 \
   --json "$dir/flat1.json" > /dev/null 2>&1
 cmp "$dir/flat.json" "$dir/flat1.json"
-# The learner ablation: LSPI alone is selected, recorded and flown; --episodes writes every episode.
-"$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:flat" --quiet --validation-runs 40 --learners lspi \
+# The learner ablation: LSPI and the kernel averager (on its own features) are trained, selected
+# between, recorded and flown; --episodes writes every episode.
+"$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:flat" --quiet --validation-runs 40 --learners lspi,kernel \
   --out "$dir/lspi.h5" > "$dir/lspi.md" 2>/dev/null
-grep -q "| lspi | .*(chosen)\|(chosen) | lspi |" "$dir/lspi.md"
-[[ $(grep -c "^| geodesic" "$dir/lspi.md") == 1 ]]
+grep -q "(chosen)" "$dir/lspi.md"
+[[ $(grep -c "^| geodesic-kernel:256 .*| kernel |" "$dir/lspi.md") == 1 && $(grep -c "| lspi |" "$dir/lspi.md") == 1 ]]
 "$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:flat" --policy "$dir/lspi.h5" --runs 20 --seed 5 --episodes "$dir/lspi.csv" \
   --time-calibration 3 --calibration-runs 4 > /dev/null 2> "$dir/lspi.log"
 [[ $(wc -l < "$dir/lspi.csv") == 21 ]] && head -1 "$dir/lspi.csv" | grep -q "^run,event,time_s,hops$"

@@ -382,3 +382,35 @@ TEST(Fqi, LspiIsPolicyIterationOnExactData) {
   bad.next_action = Eigen::VectorXi::Zero(bad.phi.rows());
   EXPECT_THROW(least_squares_policy_iteration(std::move(bad), o), InputError);
 }
+
+// The kernel averager with one-hot weights (each state its own centre) and no shrinkage is
+// tabular FQI: exact value iteration on exact data. Features that are not weights are refused.
+TEST(Fqi, KernelAveragerWithOneHotWeightsIsValueIteration) {
+  FqiOptions o = exact_options();
+  o.method = FqiOptions::Method::averager;
+  FqiData d = grid_data();
+  const double gamma = d.gamma;
+  const FqiResult r = fitted_q_iteration(std::move(d), o);
+  ASSERT_TRUE(r.converged);
+  const Eigen::MatrixXd exact = value_iteration(gamma);
+  double worst = 0.0;
+  for (int s = 0; s < Grid::states; ++s) {
+    if (!Grid::terminal(s)) worst = std::max(worst, (r.theta.row(s) - exact.row(s)).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(worst, 1e-6);
+  // Strong shrinkage leaves every action the mean over actions at each centre; moderate shrinkage
+  // still converges (a contraction whatever the ridge) to something between.
+  o.ridge = 1e9;
+  const FqiResult pooled = fitted_q_iteration(grid_data(), o);
+  ASSERT_TRUE(pooled.converged);
+  for (int s = 0; s < Grid::states; ++s) {
+    if (!Grid::terminal(s)) {
+      EXPECT_LT(pooled.theta.row(s).maxCoeff() - pooled.theta.row(s).minCoeff(), 1e-6);
+    }
+  }
+  o.ridge = 1.0;
+  EXPECT_TRUE(fitted_q_iteration(grid_data(), o).converged);
+  FqiData bad = grid_data();
+  bad.phi *= 2.0;  // rows sum to 2
+  EXPECT_THROW(fitted_q_iteration(std::move(bad), o), InputError);
+}

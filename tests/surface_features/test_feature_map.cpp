@@ -170,3 +170,27 @@ TEST(FeatureMap, GeodesicBearingOfTheFirstSitesOnly) {
   EXPECT_THROW(FeatureMap("geodesic-bearing:3", data, scene, sites), InputError);
   EXPECT_THROW(FeatureMap("geodesic-bearing:0", data, scene, sites), InputError);
 }
+
+// The kernel averager's features: a partition of unity over the centres at every state (not
+// rescaled), the first centres at the sites, each centre's own weight largest at its vertex.
+TEST(FeatureMap, GeodesicKernelIsAPartitionOfUnity) {
+  const ItokawaBody* b = itokawa_q32();
+  if (!b) GTEST_SKIP() << "shape data not found";
+  const std::vector<Site> sites = {{Eigen::Vector3d(-200, 0, 60), 15.0}};
+  const FeatureMap map("geodesic-kernel:40", b->data, *b->scene, sites);
+  ASSERT_EQ(map.size(), 41);
+  const Points3 states = mesh::sample_surface(b->data.mesh, 20000, 9).points;
+  const Eigen::MatrixXd f = map.evaluate(states);
+  EXPECT_GE(f.minCoeff(), 0.0);
+  EXPECT_LT((f.rightCols(40).rowwise().sum().array() - 1.0).abs().maxCoeff(), 1e-9);
+  // Near the site, the site's centre (the first) carries the most weight.
+  Points3 at_site(1, 3);
+  at_site.row(0) = b->scene->closest_point(sites[0].centre)->point.transpose();
+  Eigen::Index best = 0;
+  map.evaluate(at_site).row(0).tail(40).maxCoeff(&best);
+  EXPECT_EQ(best, 0);
+  // Weights spread: no state leans on one centre alone, and every centre carries some weight.
+  EXPECT_LT(f.rightCols(40).rowwise().maxCoeff().minCoeff(), 1.0);
+  EXPECT_TRUE((f.rightCols(40).colwise().sum().array() > 0.0).all());
+  EXPECT_THROW(FeatureMap("geodesic-kernel:100000", b->data, *b->scene), InputError);
+}

@@ -45,7 +45,15 @@ struct FqiOptions {
   /// Lagoudakis & Parr 2003; an ablation on the same data and features, see
   /// least_squares_policy_iteration). LSPI uses standardize, ridge, holdout and max_iterations
   /// (its policy iterations); pooled shrinkage, cross-fitting, averaging and the clamps are FQI's.
-  enum class Method { fqi, lspi } method = Method::fqi;
+  ///
+  /// Method::averager is the kernel averager (Ormoneit & Sen 2002; Gordon 1995's averagers): the
+  /// features must be non-negative weights summing to 1 per row, apart from constant columns
+  /// (geodesic-kernel:M), and each action's parameter at centre c is the weighted mean of its
+  /// targets, θ_a(c) = (Σᵢ wᵢc yᵢ + m·pool(c)) / (Σᵢ wᵢc + m), shrunk toward the mean over all
+  /// actions with m = ridge·n_a/M pseudo-samples. Q(s, a) = Σ_c w_c(s) θ_a(c) is then an average of
+  /// averages, so the iteration is a γ-contraction in the max norm and converges — the guarantee
+  /// least squares lacks. No standardization; cross_fit and average_last apply as for FQI.
+  enum class Method { fqi, lspi, averager } method = Method::fqi;
 };
 
 /// The transitions FQI learns from, one row each (all rows of the same feature map).
@@ -128,7 +136,7 @@ Eigen::MatrixXd fit_time_to_end(FqiData data, const Eigen::VectorXd& hop_time_s,
 /// The greedy value max(0, max_a φᵀθ_a) of each row of `phi` (N × F) and its best action.
 void greedy(const Eigen::MatrixXd& phi, const Eigen::MatrixXd& theta, Eigen::VectorXd& value, Eigen::VectorXi& best_action);
 
-/// The learner's name in tables and policy files: "lspi", "plain" (FQI with standardize,
+/// The learner's name in tables and policy files: "kernel" (the averager), "lspi", "plain" (FQI with standardize,
 /// pooled_shrinkage and cross_fit off: the reference work's) or "robust".
 const char* learner_name(const FqiOptions& options);
 

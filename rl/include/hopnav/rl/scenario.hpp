@@ -44,6 +44,11 @@ struct Scenario {
   /// Also try LSPI (an ablation: policy iteration with LSTDQ on the same data and features) once
   /// per feature set, at lspi_ridge, for at most lspi_iterations policy iterations, stopping when
   /// fewer than lspi_tolerance of the sampled next states change their greedy action.
+  /// Also try the kernel averager (FqiOptions::Method::averager) on kernel_features, at
+  /// kernel_ridge (its pseudo-sample weight toward the mean over actions).
+  bool kernel_candidate = false;
+  std::string kernel_features = "geodesic-kernel:256";
+  double kernel_ridge = 0.1;
   bool lspi_candidate = false;
   double lspi_ridge = 1e-2;
   int lspi_iterations = 20;

@@ -32,10 +32,12 @@ struct TrainOptions {
   int validation_runs = 200;
   std::uint64_t validation_seed = 1;
   /// The learners to try, of "robust" (docs/learning.md), "plain" (the reference work's FQI) and
-  /// "lspi" (least_squares_policy_iteration): robust at each ridge, plain at the scenario's
-  /// plain_ridge and lspi at its lspi_ridge (each at the given `ridges` when those are given too).
+  /// "lspi" (least_squares_policy_iteration), "kernel" (the averager, on the scenario's
+  /// kernel_features instead of the feature candidates): robust at each ridge, plain at the
+  /// scenario's plain_ridge, lspi at its lspi_ridge, kernel at its kernel_ridge (each at the
+  /// given `ridges` when those are given too).
   /// Empty: the scenario's fqi settings at each ridge, plus plain when plain_candidate (and no
-  /// ridges are given), plus lspi when lspi_candidate.
+  /// ridges are given), plus lspi when lspi_candidate, plus kernel when kernel_candidate.
   std::vector<std::string> learners;
   /// Status lines (what was read); the caller prints them.
   std::function<void(const std::string&)> status;
