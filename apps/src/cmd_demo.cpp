@@ -172,10 +172,9 @@ Command add_demo(CLI::App& root) {
                 s.feature_candidates = {s.features};
               }
             }
-            core::write_file_atomically(path("scenarios.toml"),
-                                        rl::scenarios_toml(scenarios, fs::path(shape).filename().string(),
-                                                           "Scenarios placed by hopnav demo's rule (rl::place_scenarios) on " +
-                                                               fs::path(shape).filename().string() + "; coordinates in metres, body frame."));
+            const std::string placed = "Scenarios placed by hopnav demo's rule (rl::place_scenarios) on " + fs::path(shape).filename().string() +
+                                       "; coordinates in metres, body frame.";
+            core::write_file_atomically(path("scenarios.toml"), rl::scenarios_toml(scenarios, fs::path(shape).filename().string(), placed));
             status(fmt::format("[{}] scenarios placed by rule: {}", ++step, path("scenarios.toml")));
             // 3. Data, policies, evaluation.
             stage({"sample", path("body.h5"), "--n", std::to_string(samples), "--seed", std::to_string(a->seed), "--threads", threads,
@@ -197,6 +196,10 @@ Command add_demo(CLI::App& root) {
                                                                 s.name));
                 status("feasibility: " + feasibility.back());
               }
+              // The check's figures go into the scenario file too, where a user edits the sites.
+              std::string comment = placed + "\nFeasibility on samples.h5 (rl::observed_reachability, optimistic):";
+              for (const std::string& f : feasibility) comment += "\n  " + f;
+              core::write_file_atomically(path("scenarios.toml"), rl::scenarios_toml(scenarios, fs::path(shape).filename().string(), comment));
             }
             std::vector<Row> rows;
             for (const rl::Scenario& s : scenarios) {

@@ -7,6 +7,7 @@ trap 'rm -rf "$dir"' EXIT
 "$hopnav" demo --quick --out "$dir/demo" > "$dir/stdout.md" 2> "$dir/stderr.txt" || { cat "$dir/stderr.txt"; exit 1; }
 grep -q "^| flat | learned |" "$dir/stdout.md"
 grep -q "demo finished" "$dir/stderr.txt"
+grep -q "^#   flat: the fastest chain of observed hops" "$dir/demo/scenarios.toml"
 # The same command again continues the finished demo: every stage skipped, the same results.
 rm "$dir/demo/results.md" "$dir/demo/evaluation_hazard_learned.json"
 "$hopnav" demo --quick --out "$dir/demo" > "$dir/again.md" 2> "$dir/again.txt"
