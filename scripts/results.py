@@ -96,13 +96,13 @@ def goal_by_time_svg(curves, horizon_h, t_max_h, path):
             parts.append(f'<text x="{x0 - 24}" y="{sy(p) + 4:.1f}">{p:.1f}</text>')
         for name, episodes in per_policy.items():
             times = sorted(t / 3600.0 for e, t in episodes if e == "goal")
-            n = len(episodes)
-            pts, p = [(sx(0), sy(0))], 0.0
-            for i, t in enumerate(times):
-                pts.append((sx(t), sy(p)))
-                p = (i + 1) / n
-                pts.append((sx(t), sy(p)))
-            pts.append((sx(horizon_h), sy(p)))
+            n, steps, k = len(episodes), 500, 0
+            pts = []
+            for j in range(steps + 1):  # the step function sampled on a grid finer than the plot's pixels
+                t = horizon_h * j / steps
+                while k < len(times) and times[k] <= t:
+                    k += 1
+                pts.append((sx(t), sy(k / n)))
             parts.append(f'<polyline fill="none" stroke="{colours[name]}" stroke-width="1.5" points="' +
                          " ".join(f"{x:.1f},{y:.1f}" for x, y in pts) + '"/>')
     legend_x = 10
@@ -114,6 +114,34 @@ def goal_by_time_svg(curves, horizon_h, t_max_h, path):
     with open(tmp, "w") as f:
         f.write("\n".join(parts) + "\n")
     os.replace(tmp, path)
+
+
+def figures(a, body, work, policies):
+    """The reference work's Fig. 4-6 for the surface-native policies, rendered by hopnav render
+    into docs/images (deterministic: same inputs, same bytes); returns the results.md section."""
+    images = os.path.join(os.path.dirname(a.out), "images")
+    os.makedirs(images, exist_ok=True)
+    sites = lambda s: f"{a.scenarios}:{s}"
+    shown = []
+    def render(name, args, caption):
+        out = os.path.join(images, name)
+        run([a.hopnav, "render", body] + args + ["--out", out], quiet=True)
+        shown.append((name, caption, "hopnav render BODY " + " ".join(x.replace(work + "/", "") for x in args) + f" --out {name}"))
+    render("itokawa_convergence_uphill.png", ["--policy", policies["uphill"], "--sites", sites("uphill"), "--figure", "convergence",
+           "--size", "360x270"], "Value V = max_a Q on Itokawa after the fitted Q-iterations the policy file keeps (0, 1, 5, 15, 50 as far as it ran, and its last; uphill; cf. the reference Fig. 5).")
+    render("itokawa_hops_uphill.png", ["--policy", policies["uphill"], "--sites", sites("uphill"), "--figure", "hops", "--size", "640x480"],
+           "20 noisy hops from the uphill start with the learned policy's action there, on the geopotential (cf. Fig. 4).")
+    for s in policies:
+        render(f"itokawa_sites_{s}.png", ["--sites", sites(s), "--figure", "sites", "--size", "480x360"],
+               f"Scenario {s}: goal (green), hazard (red) and start (white) on the geopotential (cf. Fig. 6)." if s == "hazard" else
+               f"Scenario {s}: goal (green) and start (white) on the geopotential (cf. Fig. 6).")
+    render("itokawa_time_hazard.png", ["--policy", policies["hazard"], "--sites", sites("hazard"), "--field", "time", "--view", "+z",
+           "--size", "640x480"], "Expected time to the goal (the policy's time model) of the hazard policy, seen from +z.")
+    lines = ["## Figures", "", "Rendered by `hopnav render` (Embree, headlight, viridis); the command under each picture "
+             "(POLICY files are this script's `--work` outputs).", ""]
+    for name, caption, cmd in shown:
+        lines += [f"![{caption}](images/{name})", "", caption, "", f"`{cmd}`", ""]
+    return lines
 
 
 def main():
@@ -294,9 +322,15 @@ def main():
         c = calibration[s]
         L.append(f"| {s} | {attrs[s]['surface'][seeds[0]]['time_model']} | {100 * c['median_relative_error']:.1f} % | "
                  f"{100 * c['pooled_relative_error']:.1f} % |")
-    L += ["", "## Other bodies", "",
-          "The four shared bodies with their published densities and periods (`hopnav demo --shape`, default options): "
-          "docs/results_bodies.md.", ""]
+    L += [""] + figures(a, body, work, {s: W(f"policy_surface_{s}_{seeds[0]}.h5") for s in SCENARIOS})
+    L += ["", "## Every shared body", "",
+          "`hopnav demo --shape` on the four shared bodies with their published densities and periods, default options, one "
+          "dataset seed each (hopnav 0.4's learner, which 0.5 keeps; method, caveats and the 0.3 numbers: "
+          "docs/results_bodies.md, made by scripts/bodies_table.py):", ""]
+    bodies = os.path.join(os.path.dirname(a.out), "results_bodies.md")
+    if os.path.exists(bodies):
+        table = [line.rstrip("\n") for line in open(bodies) if line.startswith("|")]
+        L += table[:14] + [""]
     tmp = a.out + ".tmp"
     with open(tmp, "w") as f:
         f.write("\n".join(L) + "\n")

@@ -101,7 +101,9 @@ DisplayField display_field(const mesh::VertexFieldTable& fields, const std::stri
   } else if (key == "time") {
     d.values = column("time_to_goal_s") / 3600.0;
     d.label = "expected time to goal [h]";
-    d.range = {0.0, policy != nullptr ? policy->horizon_s / 3600.0 : d.values.maxCoeff()};
+    // Up to t_max, or to the longest time shown (at most the horizon) where that is longer.
+    d.range = {0.0, policy != nullptr ? std::min(policy->horizon_s / 3600.0, std::max(policy->t_max_s / 3600.0, d.values.maxCoeff()))
+                                      : d.values.maxCoeff()};
   } else if (key == "action") {
     d.values = column("best_action");
     d.label = "best action [index]";
