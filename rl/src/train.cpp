@@ -70,11 +70,11 @@ Featured featurize(const std::string& spec, const std::shared_ptr<const surface_
 Trained train_one(const Featured& f, const FqiOptions& fqi, const TrainProgress& progress) {
   const std::string& spec = f.map->spec();
   Trained out;
+  // V(start) unfloored (max_a Q, which the value floor lets go below 0): a value of −0.3 says
+  // more than the 0.000 the displays' max(0, ·) shows.
+  auto start_value = [&](const Eigen::MatrixXd& theta) { return (f.phi_start.row(0) * theta).maxCoeff(); };
   auto callback = [&](const FqiIteration& it, const Eigen::MatrixXd& theta) {
-    Eigen::VectorXd v;
-    Eigen::VectorXi a;
-    greedy(f.phi_start, theta, v, a);
-    out.start_value.push_back(v(0));
+    out.start_value.push_back(start_value(theta));
     for (const int k : kSnapshotIterations) {
       if (it.iteration == k) {
         out.snapshot_iterations.push_back(k);
@@ -103,10 +103,7 @@ Trained train_one(const Featured& f, const FqiOptions& fqi, const TrainProgress&
   out.candidate.iterations = static_cast<int>(out.fqi.history.size());
   out.candidate.train_residual = out.fqi.history.back().train_residual;
   out.candidate.holdout_residual = out.fqi.history.back().holdout_residual;
-  Eigen::VectorXd v;
-  Eigen::VectorXi a;
-  greedy(f.phi_start, out.fqi.theta, v, a);
-  out.candidate.start_value = v(0);
+  out.candidate.start_value = start_value(out.fqi.theta);
   return out;
 }
 

@@ -26,7 +26,7 @@ struct FeatureCandidate {
   int validation_runs = 0;  ///< 0: not validated (selection by held-out residual)
   double validation_success = 0.0, validation_success_lo = 0.0;  ///< fraction and its Wilson 95 % lower bound
   double validation_mean_time_h = 0.0;  ///< of the successful validation runs (NaN: none)
-  double start_value = 0.0;             ///< max(0, max_a Q) at the scenario start
+  double start_value = 0.0;             ///< max_a Q at the scenario start (not floored at 0)
 };
 
 struct PolicyFile {
