@@ -30,6 +30,12 @@ struct EvaluateArgs {
   int calibration_facets = 0, calibration_runs = 25;
 };
 
+std::vector<double> hours_of(const Eigen::VectorXd& seconds) {
+  std::vector<double> h(static_cast<std::size_t>(seconds.size()));
+  for (Eigen::Index i = 0; i < seconds.size(); ++i) h[static_cast<std::size_t>(i)] = seconds(i) / 3600.0;
+  return h;
+}
+
 nlohmann::json number(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
 nlohmann::json interval(const rl::Estimate& e) { return {number(e.lo), number(e.hi)}; }
 
@@ -164,12 +170,9 @@ Command add_evaluate(CLI::App& root) {
                              {"median_relative_error", t.median_relative_error},
                              {"pooled_relative_error", t.pooled_relative_error},
                              {"facet", std::vector<int>(t.facet.data(), t.facet.data() + t.facet.size())},
-                             {"predicted_h", std::vector<double>(t.predicted_s.data(), t.predicted_s.data() + t.predicted_s.size())},
-                             {"measured_h", std::vector<double>(t.measured_s.data(), t.measured_s.data() + t.measured_s.size())},
-                             {"measured_se_h", std::vector<double>(t.measured_se_s.data(), t.measured_se_s.data() + t.measured_se_s.size())}};
-              for (const char* k : {"predicted_h", "measured_h", "measured_se_h"}) {
-                for (auto& x : calibration[k]) x = x.get<double>() / 3600.0;
-              }
+                             {"predicted_h", hours_of(t.predicted_s)},
+                             {"measured_h", hours_of(t.measured_s)},
+                             {"measured_se_h", hours_of(t.measured_se_s)}};
             }
             if (!a->json.empty()) {
               nlohmann::json j = {{"scenario", scenario.name}, {"policy", a->policy}, {"seed", a->seed}, {"runs", s.runs},

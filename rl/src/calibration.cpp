@@ -140,11 +140,6 @@ Eigen::VectorXd ridge_fit(const Eigen::MatrixXd& X, const Eigen::VectorXd& y, do
   return beta;
 }
 
-Eigen::MatrixXd rows_of(const Eigen::MatrixXd& m, const std::vector<Eigen::Index>& rows) {
-  Eigen::MatrixXd out(static_cast<Eigen::Index>(rows.size()), m.cols());
-  for (std::size_t k = 0; k < rows.size(); ++k) out.row(static_cast<Eigen::Index>(k)) = m.row(rows[k]);
-  return out;
-}
 
 }  // namespace
 
@@ -181,14 +176,9 @@ TimeModel time_model_from_rollouts(const dynamics::HopSimulator& sim, const Scen
   }
   if (row != X.rows()) throw InternalError("time model: recorded states and hop counts differ");
   if (fit.empty() || judge.empty()) throw InputError("time model", "too few recorded states to fit and judge a time model");
-  const Eigen::MatrixXd X_fit = rows_of(X, fit), X_judge = rows_of(X, judge);
-  Eigen::VectorXd y_fit(static_cast<Eigen::Index>(fit.size())), y_judge(static_cast<Eigen::Index>(judge.size()));
-  Eigen::VectorXi a_judge(static_cast<Eigen::Index>(judge.size()));
-  for (std::size_t k = 0; k < fit.size(); ++k) y_fit(static_cast<Eigen::Index>(k)) = y(fit[k]);
-  for (std::size_t k = 0; k < judge.size(); ++k) {
-    y_judge(static_cast<Eigen::Index>(k)) = y(judge[k]);
-    a_judge(static_cast<Eigen::Index>(k)) = action(judge[k]);
-  }
+  const Eigen::MatrixXd X_fit = X(fit, Eigen::all), X_judge = X(judge, Eigen::all);
+  const Eigen::VectorXd y_fit = y(fit), y_judge = y(judge);
+  const Eigen::VectorXi a_judge = action(judge);
   // RMS error on single-episode targets: their noise adds the same variance to every candidate's
   // mean square, so the order is that of the model errors.
   auto score = [&](const Eigen::MatrixXd& model) {

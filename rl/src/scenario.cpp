@@ -32,6 +32,25 @@ class Reader {
     if (v <= 0.0) fail(key, "must be positive");
     return v;
   }
+  bool boolean(const toml::node& n, const std::string& key) const {
+    if (!n.is_boolean()) fail(key, "expected true or false");
+    return *n.value<bool>();
+  }
+  double non_negative(const toml::node& n, const std::string& key) const {
+    const double v = number(n, key);
+    if (v < 0.0) fail(key, "must not be negative");
+    return v;
+  }
+  /// A non-empty array of ridge values, none negative.
+  std::vector<double> ridges(const toml::node& n, const std::string& key) const {
+    const toml::array* a = n.as_array();
+    if (!a || a->empty()) fail(key, "expected a non-empty array of ridge values");
+    std::vector<double> out;
+    for (const toml::node& item : *a) {
+      out.push_back(non_negative(item, key));
+    }
+    return out;
+  }
   int integer(const toml::node& n, const std::string& key, int lo, int hi) const {
     const std::optional<std::int64_t> v = n.value<std::int64_t>();
     if (!n.is_integer() || !v || *v < lo || *v > hi) {
@@ -87,18 +106,14 @@ class Reader {
       } else if (k.str() == "tolerance") {
         o.tolerance = positive(v, key);
       } else if (k.str() == "ridge") {
-        o.ridge = number(v, key);
-        if (o.ridge < 0.0) fail(key, "must not be negative");
+        o.ridge = non_negative(v, key);
       } else if (k.str() == "holdout") {
         o.holdout_fraction = number(v, key);
         if (o.holdout_fraction < 0.0 || o.holdout_fraction >= 1.0) fail(key, "must lie in [0, 1)");
       } else if (k.str() == "standardize" || k.str() == "pooled_shrinkage" || k.str() == "cross_fit") {
-        if (!v.is_boolean()) fail(key, "expected true or false");
-        const bool b = *v.value<bool>();
-        (k.str() == "standardize" ? o.standardize : k.str() == "pooled_shrinkage" ? o.pooled_shrinkage : o.cross_fit) = b;
+        (k.str() == "standardize" ? o.standardize : k.str() == "pooled_shrinkage" ? o.pooled_shrinkage : o.cross_fit) = boolean(v, key);
       } else if (k.str() == "pooled_ridge") {
-        o.pooled_ridge = number(v, key);
-        if (o.pooled_ridge < 0.0) fail(key, "must not be negative");
+        o.pooled_ridge = non_negative(v, key);
       } else if (k.str() == "average_last") {
         o.average_last = integer(v, key, 1, 100000);
       } else if (k.str() == "init") {
@@ -136,39 +151,31 @@ class Reader {
       } else if (key == "speeds") {
         s.speeds = integer(v, key, 1, 1000);
       } else if (key == "min_speed_m_s") {
-        s.min_speed_m_s = number(v, key);
-        if (s.min_speed_m_s < 0.0) fail(key, "must not be negative");
+        s.min_speed_m_s = non_negative(v, key);
       } else if (key == "min_speed_fraction") {
         s.min_speed_fraction = number(v, key);
         if (s.min_speed_fraction < 0.0 || s.min_speed_fraction >= 1.0) fail(key, "must lie in [0, 1)");
       } else if (key == "plain_candidate") {
-        if (!v.is_boolean()) fail(key, "expected true or false");
-        s.plain_candidate = *v.value<bool>();
+        s.plain_candidate = boolean(v, key);
       } else if (key == "plain_ridge") {
-        s.plain_ridge = number(v, key);
-        if (s.plain_ridge < 0.0) fail(key, "must not be negative");
+        s.plain_ridge = non_negative(v, key);
       } else if (key == "kernel_candidate") {
-        if (!v.is_boolean()) fail(key, "expected true or false");
-        s.kernel_candidate = *v.value<bool>();
+        s.kernel_candidate = boolean(v, key);
       } else if (key == "kernel_features") {
         s.kernel_features = text(v, key);
       } else if (key == "kernel_ridge") {
-        s.kernel_ridge = number(v, key);
-        if (s.kernel_ridge < 0.0) fail(key, "must not be negative");
+        s.kernel_ridge = non_negative(v, key);
       } else if (key == "lspi_candidate") {
-        if (!v.is_boolean()) fail(key, "expected true or false");
-        s.lspi_candidate = *v.value<bool>();
+        s.lspi_candidate = boolean(v, key);
       } else if (key == "lspi_ridge") {
-        s.lspi_ridge = number(v, key);
-        if (s.lspi_ridge < 0.0) fail(key, "must not be negative");
+        s.lspi_ridge = non_negative(v, key);
       } else if (key == "lspi_iterations") {
         s.lspi_iterations = integer(v, key, 1, 1000);
       } else if (key == "lspi_tolerance") {
         s.lspi_tolerance = number(v, key);
         if (!(s.lspi_tolerance > 0.0 && s.lspi_tolerance < 1.0)) fail(key, "must lie in (0, 1)");
       } else if (key == "time_ridge") {
-        s.time_ridge = number(v, key);
-        if (s.time_ridge < 0.0) fail(key, "must not be negative");
+        s.time_ridge = non_negative(v, key);
       } else if (key == "time_model") {
         const auto text = v.value<std::string>();
         if (!text || (*text != "rollouts" && *text != "fqe")) fail(key, "expected \"rollouts\" or \"fqe\"");
@@ -176,21 +183,9 @@ class Reader {
       } else if (key == "time_rollouts") {
         s.time_rollouts = integer(v, key, 1, 10000000);
       } else if (key == "time_ridges") {
-        const toml::array* a = v.as_array();
-        if (!a || a->empty()) fail(key, "expected a non-empty array of ridge values");
-        s.time_ridges.clear();
-        for (const toml::node& x : *a) {
-          s.time_ridges.push_back(number(x, key));
-          if (s.time_ridges.back() < 0.0) fail(key, "must not be negative");
-        }
+        s.time_ridges = ridges(v, key);
       } else if (key == "ridge_candidates") {
-        const toml::array* a = v.as_array();
-        if (!a || a->empty()) fail(key, "expected a non-empty array of ridge values");
-        s.ridge_candidates.clear();
-        for (const toml::node& item : *a) {
-          s.ridge_candidates.push_back(number(item, key));
-          if (s.ridge_candidates.back() < 0.0) fail(key, "must not be negative");
-        }
+        s.ridge_candidates = ridges(v, key);
       } else if (key == "features") {
         s.features = text(v, key);
       } else if (key == "feature_candidates") {

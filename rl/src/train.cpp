@@ -149,6 +149,56 @@ bool better(const FeatureCandidate& a, const FeatureCandidate& b) {
   return ta < tb;
 }
 
+/// The learners to try (TrainOptions::learners, or the scenario's): the fqi settings and the
+/// robust learner at each candidate ridge; plain, LSPI and the kernel averager at their own ridge
+/// (at the given ridges when train is given learners and ridges). The kernel averager's come
+/// back apart in `kernel`: it learns on its own features.
+void learner_settings(const Scenario& scenario, const TrainOptions& options, std::vector<FqiOptions>& linear, std::vector<FqiOptions>& kernel) {
+  std::vector<double> ridges = options.ridges;
+  if (ridges.empty()) ridges = scenario.ridge_candidates;
+  if (ridges.empty()) ridges.push_back(scenario.fqi.ridge);
+  std::vector<std::string> kinds = options.learners;
+  if (kinds.empty()) {
+    kinds.push_back("fqi");
+    if (options.ridges.empty() && scenario.plain_candidate && !is_plain(scenario.fqi)) kinds.push_back("plain");
+    if (scenario.lspi_candidate) kinds.push_back("lspi");
+    if (scenario.kernel_candidate) kinds.push_back("kernel");
+  }
+  const bool given = !options.learners.empty() && !options.ridges.empty();
+  for (const std::string& kind : kinds) {
+    FqiOptions o = scenario.fqi;
+    std::vector<double> at = ridges;
+    auto own_ridge = [&](double r) {
+      if (!given) at = {r};
+    };
+    if (kind == "robust") {
+      o.standardize = o.pooled_shrinkage = o.cross_fit = true;
+    } else if (kind == "plain") {
+      o.standardize = o.pooled_shrinkage = o.cross_fit = false;
+      o.average_last = 1;
+      own_ridge(scenario.plain_ridge);
+    } else if (kind == "lspi") {
+      o.method = FqiOptions::Method::lspi;
+      o.max_iterations = std::min(scenario.fqi.max_iterations, scenario.lspi_iterations);
+      o.tolerance = scenario.lspi_tolerance;
+      own_ridge(scenario.lspi_ridge);
+    } else if (kind == "kernel") {
+      o.method = FqiOptions::Method::averager;
+      // Without cross-fitting: the double estimator's argmax-from-one-fold breaks the averager's
+      // contraction (measured: not converged after 400 iterations with it).
+      o.standardize = o.pooled_shrinkage = o.cross_fit = false;
+      own_ridge(scenario.kernel_ridge);
+    } else if (kind != "fqi") {
+      throw InputError("--learners", "unknown learner '" + kind + "' (expected robust, plain, lspi or kernel)");
+    }
+    std::vector<FqiOptions>& out = kind == "kernel" ? kernel : linear;
+    for (const double ridge : at) {
+      out.push_back(o);
+      out.back().ridge = ridge;
+    }
+  }
+}
+
 /// What can be checked before the samples are read: they (`source`) were made on the body, with
 /// its physics and the scenario's action grid.
 void check_samples_for(const surface_features::Body& body, const SampleFileInfo& info, const Scenario& scenario, const std::string& source) {
@@ -192,55 +242,8 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     t.action.array() -= slowest * info.grid.headings;
   }
   if (t.rows() == 0) throw InputError(source, "no sample starts outside the goals and hazards");
-  // The learners to try (TrainOptions::learners, or the scenario's): the fqi settings at each
-  // candidate ridge; the plain learner at plain_ridge; LSPI at lspi_ridge (those two at the given
-  // ridges instead when train is given learners and ridges).
-  std::vector<double> ridges = options.ridges;
-  if (ridges.empty()) ridges = scenario.ridge_candidates;
-  if (ridges.empty()) ridges.push_back(scenario.fqi.ridge);
-  std::vector<std::string> kinds = options.learners;
-  if (kinds.empty()) {
-    kinds.push_back("fqi");
-    if (options.ridges.empty() && scenario.plain_candidate && !is_plain(scenario.fqi)) kinds.push_back("plain");
-    if (scenario.lspi_candidate) kinds.push_back("lspi");
-    if (scenario.kernel_candidate) kinds.push_back("kernel");
-  }
-  const bool given = !options.learners.empty() && !options.ridges.empty();
   std::vector<FqiOptions> learners, kernel_learners;
-  for (const std::string& kind : kinds) {
-    FqiOptions o = scenario.fqi;
-    std::vector<double> at = ridges;
-    if (kind == "kernel") {
-      // The averager on its own features (kernel_features), at kernel_ridge or the given ridges.
-      o.method = FqiOptions::Method::averager;
-      // Without cross-fitting: the double estimator's argmax-from-one-fold breaks the averager's
-      // contraction (measured: not converged after 400 iterations with it).
-      o.standardize = o.pooled_shrinkage = o.cross_fit = false;
-      for (const double ridge : given ? ridges : std::vector<double>{scenario.kernel_ridge}) {
-        kernel_learners.push_back(o);
-        kernel_learners.back().ridge = ridge;
-      }
-      continue;
-    }
-    if (kind == "robust") {
-      o.standardize = o.pooled_shrinkage = o.cross_fit = true;
-    } else if (kind == "plain") {
-      o.standardize = o.pooled_shrinkage = o.cross_fit = false;
-      o.average_last = 1;
-      if (!given) at = {scenario.plain_ridge};
-    } else if (kind == "lspi") {
-      o.method = FqiOptions::Method::lspi;
-      o.max_iterations = std::min(scenario.fqi.max_iterations, scenario.lspi_iterations);
-      o.tolerance = scenario.lspi_tolerance;
-      if (!given) at = {scenario.lspi_ridge};
-    } else if (kind != "fqi") {
-      throw InputError("--learners", "unknown learner '" + kind + "' (expected robust, plain, lspi or kernel)");
-    }
-    for (const double ridge : at) {
-      learners.push_back(o);
-      learners.back().ridge = ridge;
-    }
-  }
+  learner_settings(scenario, options, learners, kernel_learners);
   const auto sim = options.validation_runs > 0 ? body->simulator(dynamics::parse_hop_options(info.hop_physics, source)) : nullptr;
   PolicyFile p;
   std::optional<Trained> best;

@@ -52,7 +52,8 @@ mesh::VertexFieldTable vertex_fields(const surface_features::SurfaceData& data, 
   if (features != nullptr && policy != nullptr) {
     Eigen::VectorXd value;
     Eigen::VectorXi best;
-    vertex_values(features->at_vertices(), policy->theta, value, best);
+    const Eigen::MatrixXd phi = features->at_vertices();  // once: every vertex's features
+    vertex_values(phi, policy->theta, value, best);
     Eigen::VectorXd psi(n), speed(n);
     for (Eigen::Index i = 0; i < n; ++i) {
       psi(i) = policy->grid.psi_deg(best(i));
@@ -61,7 +62,7 @@ mesh::VertexFieldTable vertex_fields(const surface_features::SurfaceData& data, 
     columns.emplace_back("value", value);
     // The time model (FQE of hop times under the policy), not t_max(1 − V): V discounts and
     // mixes in the hazard penalty, so t_max(1 − V) misreads time (issue 19: 5.7 h read, 3.15 h flown).
-    columns.emplace_back("time_to_goal_s", expected_time(features->at_vertices(), policy->time_theta, best, policy->horizon_s));
+    columns.emplace_back("time_to_goal_s", expected_time(phi, policy->time_theta, best, policy->horizon_s));
     columns.emplace_back("best_action", best.cast<double>());
     columns.emplace_back("best_psi_deg", psi);
     columns.emplace_back("best_speed_m_s", speed);

@@ -129,7 +129,7 @@ FqiResult least_squares_policy_iteration(FqiData data, const FqiOptions& options
 /// (`data`: FQI's rows; the rewards are replaced by t/t_max, every terminal row ends the sum),
 /// Q_T(s, a) = t + Q_T(s′, π(s′)), clamped to [0, horizon_s], fitted with `options` (cross_fit
 /// off, start from 0). Returns F × A parameters in seconds: T(s) = φ(s)ᵀ result.col(π(s)).
-/// This is what the exported time maps show (calibrated against rollouts by the demo).
+/// One candidate of the time model (time_model_from_rollouts); the model alone with time_model = "fqe".
 Eigen::MatrixXd fit_time_to_end(FqiData data, const Eigen::VectorXd& hop_time_s, const Eigen::MatrixXd& theta, double t_max_s,
                                 double horizon_s, FqiOptions options);
 
