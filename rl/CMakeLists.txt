@@ -1,6 +1,7 @@
 hopnav_add_module(rl
   SOURCES
     src/calibration.cpp
+    src/time_correction.cpp
     src/evaluate.cpp
     src/figures.cpp
     src/fqi.cpp

@@ -10,6 +10,7 @@
 
 #include "hopnav/core/error.hpp"
 #include "hopnav/core/random.hpp"
+#include "hopnav/mesh/mass_properties.hpp"
 #include "hopnav/mesh/tri_mesh.hpp"
 #include "hopnav/rl/evaluate.hpp"
 #include "hopnav/rl/fqi.hpp"
@@ -78,7 +79,7 @@ TimeCalibration calibrate_time_map(const dynamics::HopSimulator& sim, const Scen
   greedy(phi, policy.theta, value, action);
   TimeCalibration out;
   out.facet = Eigen::Map<const Eigen::VectorXi>(facets.data(), n);
-  out.predicted_s = expected_time(phi, policy.time_theta, action, policy.horizon_s);
+  out.predicted_s = expected_time(phi, policy.time_theta, action, policy.horizon_s, points, policy.time_correction);
   out.measured_s.resize(n);
   out.measured_se_s.resize(n);
   const LearnedPolicy learned(features, policy.theta, policy.grid);
@@ -152,6 +153,12 @@ TimeModel time_model_from_rollouts(const dynamics::HopSimulator& sim, const Scen
   for (const double r : options.ridges) {
     if (!(r >= 0.0)) throw InputError("time model", "ridges must not be negative");
   }
+  for (const double b : options.correction_bandwidths) {
+    if (!(b > 0.0) || !std::isfinite(b)) throw InputError("time model", "correction bandwidths must be positive");
+  }
+  for (const double k : options.correction_shrinkages) {
+    if (!(k >= 0.0) || !std::isfinite(k)) throw InputError("time model", "correction shrinkages must not be negative");
+  }
   std::vector<int> facets;
   std::vector<dynamics::RestPoint> starts;
   draw_starts(sim, scenario, mesh, options.runs, options.seed ^ kTimeModelFacets, facets, starts);
@@ -208,10 +215,38 @@ TimeModel time_model_from_rollouts(const dynamics::HopSimulator& sim, const Scen
       chosen = static_cast<int>(options.ridges.size() + k);
     }
   }
+  const bool is_ridge = chosen < static_cast<int>(options.ridges.size());
+  const Eigen::MatrixXd model_fit = is_ridge ? as_model(ridge_fit(X_fit, y_fit, options.ridges[static_cast<std::size_t>(chosen)]))
+                                             : alternatives[static_cast<std::size_t>(chosen) - options.ridges.size()].second;
   out.name = out.tried[static_cast<std::size_t>(chosen)];
-  out.time_theta = chosen < static_cast<int>(options.ridges.size())
-                       ? as_model(ridge_fit(X, y, options.ridges[static_cast<std::size_t>(chosen)]))  // refitted on every episode
-                       : alternatives[static_cast<std::size_t>(chosen) - options.ridges.size()].second;
+  out.time_theta = is_ridge ? as_model(ridge_fit(X, y, options.ridges[static_cast<std::size_t>(chosen)]))  // refitted on every episode
+                            : model_fit;
+  // The correction: residuals of the even episodes' model smoothed over the surface, judged on the odd ones.
+  const Points3 P_fit = ep.states(fit, Eigen::all), P_judge = ep.states(judge, Eigen::all);
+  const Eigen::VectorXd base_judge = expected_time(X_judge, model_fit, a_judge, scenario.horizon_s);
+  const Eigen::VectorXd r_fit = y_fit - expected_time(X_fit, model_fit, action(fit), scenario.horizon_s);
+  const double radius = mesh::mass_properties(mesh, 1.0).volume_equivalent_radius_m;
+  double best_correction = best;  // none
+  double bandwidth = 0.0, shrinkage = 0.0;
+  const std::string base_name = out.name;
+  for (const double b : options.correction_bandwidths) {
+    for (const double k : options.correction_shrinkages) {
+      const TimeCorrection c = fit_time_correction(P_fit, r_fit, b * radius, k);
+      const Eigen::VectorXd t = (base_judge + time_correction_at(c, P_judge)).cwiseMax(0.0).cwiseMin(scenario.horizon_s);
+      out.tried.push_back(fmt::format("{} + correction {:g} R x {:g}", base_name, b, k));
+      out.holdout_rmse_s.push_back(std::sqrt((t - y_judge).squaredNorm() / static_cast<double>(judge.size())));
+      if (out.holdout_rmse_s.back() < best_correction) {
+        best_correction = out.holdout_rmse_s.back();
+        bandwidth = b * radius;
+        shrinkage = k;
+        out.name = out.tried.back();
+      }
+    }
+  }
+  if (bandwidth > 0.0) {
+    const Eigen::VectorXd r = y - expected_time(X, out.time_theta, action, scenario.horizon_s);
+    out.correction = fit_time_correction(ep.states, r, bandwidth, shrinkage);
+  }
   return out;
 }
 

@@ -131,8 +131,17 @@ Eigen::VectorXd expected_time(const Eigen::MatrixXd& phi, const Eigen::MatrixXd&
   return t;
 }
 
+Eigen::VectorXd expected_time(const Eigen::MatrixXd& phi, const Eigen::MatrixXd& time_theta, const Eigen::VectorXi& action, double horizon_s,
+                              const Points3& points, const TimeCorrection& correction) {
+  if (points.rows() != phi.rows()) throw InputError("policy", "the time model's points do not match the features");
+  // The correction was fitted to the residuals of the clamped model, so it is added after that clamp.
+  Eigen::VectorXd t = expected_time(phi, time_theta, action, horizon_s);
+  if (!correction.empty()) t += time_correction_at(correction, points);
+  return t.cwiseMax(0.0).cwiseMin(horizon_s);
+}
+
 FacetTable facet_table(const surface_features::FeatureMap& features, const Eigen::MatrixXd& theta, const Eigen::MatrixXd& time_theta,
-                       double horizon_s, const mesh::TriMesh& mesh) {
+                       const TimeCorrection& correction, double horizon_s, const mesh::TriMesh& mesh) {
   Points3 centroids(mesh.faces.rows(), 3);
   for (Eigen::Index f = 0; f < mesh.faces.rows(); ++f) {
     centroids.row(f) = (mesh.vertices.row(mesh.faces(f, 0)) + mesh.vertices.row(mesh.faces(f, 1)) + mesh.vertices.row(mesh.faces(f, 2))) / 3.0;
@@ -140,7 +149,7 @@ FacetTable facet_table(const surface_features::FeatureMap& features, const Eigen
   FacetTable t;
   const Eigen::MatrixXd phi = features.evaluate(centroids);
   greedy(phi, theta, t.value, t.best_action);
-  t.time_s = expected_time(phi, time_theta, t.best_action, horizon_s);
+  t.time_s = expected_time(phi, time_theta, t.best_action, horizon_s, centroids, correction);
   return t;
 }
 

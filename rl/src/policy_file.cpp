@@ -14,7 +14,9 @@ namespace {
 // Version 2 (hopnav 0.3): records hop_physics, the hop options its samples were flown with.
 // Version 3 (hopnav 0.4): the learner's options (fqi_standardize, fqi_pooled_shrinkage,
 // fqi_pooled_ridge, fqi_cross_fit, fqi_average_last), /training/value_delta and the candidates' validation figures.
-const core::FileFormat kFormat{"hopnav-policy", 4, "policy file", " (re-run hopnav train)"};
+// Version 4 (hopnav 0.5): the time model (/time_theta, time_model, start_time_s, /table/time_s).
+// Version 5 (hopnav 0.6): its surface-local correction (/time_correction).
+const core::FileFormat kFormat{"hopnav-policy", 5, "policy file", " (re-run hopnav train)"};
 
 std::string join(const std::vector<std::string>& items) {
   std::string out;
@@ -80,6 +82,14 @@ void save_policy_file(const std::filesystem::path& path, const PolicyFile& p) {
     }
     const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> time_theta = p.time_theta;
     f.write("/time_theta", time_theta.data(), {static_cast<std::uint64_t>(theta.rows()), static_cast<std::uint64_t>(theta.cols())});
+    const TimeCorrection& tc = p.time_correction;
+    if (tc.sum_s.size() != tc.points.rows() || tc.count.size() != tc.points.rows()) throw InternalError("policy file: the time correction's arrays differ in length");
+    f.create_group("/time_correction");
+    f.set_attribute("/time_correction", "bandwidth_m", tc.bandwidth_m);
+    f.set_attribute("/time_correction", "shrinkage", tc.shrinkage);
+    core::write_matrix(f, "/time_correction/points_m", tc.points);
+    core::write_matrix(f, "/time_correction/sum_s", tc.sum_s);
+    core::write_matrix(f, "/time_correction/count", tc.count);
     std::vector<double> delta, vdelta, train, hold, secs;
     for (const FqiIteration& it : p.history) {
       delta.push_back(it.max_delta);
@@ -208,6 +218,19 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
   p.time_theta = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
       time_theta.data(), static_cast<Eigen::Index>(shape[0]), static_cast<Eigen::Index>(shape[1]));
   if (!p.time_theta.allFinite()) throw InputError(name, "/time_theta holds non-finite values");
+  {
+    TimeCorrection& c = p.time_correction;
+    const auto bandwidth = f.double_attribute("/time_correction", "bandwidth_m"), shrinkage = f.double_attribute("/time_correction", "shrinkage");
+    if (!bandwidth || !shrinkage || !(*bandwidth >= 0.0) || !std::isfinite(*bandwidth) || !(*shrinkage >= 0.0) || !std::isfinite(*shrinkage)) {
+      throw InputError(name, "/time_correction lacks a bandwidth_m or shrinkage that is finite and not negative");
+    }
+    c.bandwidth_m = *bandwidth;
+    c.shrinkage = *shrinkage;
+    c.points = core::read_matrix(f, "/time_correction/points_m", -1, 3);
+    c.sum_s = core::read_matrix(f, "/time_correction/sum_s", c.points.rows(), 1);
+    c.count = core::read_matrix(f, "/time_correction/count", c.points.rows(), 1);
+    if (c.count.size() > 0 && !(c.count.minCoeff() > 0.0)) throw InputError(name, "/time_correction/count holds counts that are not positive");
+  }
   const auto delta = f.read_doubles("/training/max_delta"), train = f.read_doubles("/training/train_residual"),
              hold = f.read_doubles("/training/holdout_residual"), secs = f.read_doubles("/training/seconds"),
              vdelta = f.read_doubles("/training/value_delta");

@@ -184,6 +184,13 @@ class Reader {
         s.time_rollouts = integer(v, key, 1, 10000000);
       } else if (key == "time_ridges") {
         s.time_ridges = ridges(v, key);
+      } else if (key == "time_correction_bandwidths") {
+        s.time_correction_bandwidths = ridges(v, key);
+        for (const double b : s.time_correction_bandwidths) {
+          if (!(b > 0.0)) fail(key, "widths must be positive (fractions of the volume-equivalent radius)");
+        }
+      } else if (key == "time_correction_shrinkages") {
+        s.time_correction_shrinkages = ridges(v, key);
       } else if (key == "ridge_candidates") {
         s.ridge_candidates = ridges(v, key);
       } else if (key == "features") {

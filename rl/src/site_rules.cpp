@@ -162,6 +162,10 @@ std::string scenarios_toml(const std::vector<Scenario>& scenarios, const std::st
   o << fmt::format("plain_candidate = {}\nplain_ridge = {}\ntime_model = \"{}\"\ntime_rollouts = {}\ntime_ridge = {}\ntime_ridges = [", d.plain_candidate,
                    d.plain_ridge, d.time_model, d.time_rollouts, d.time_ridge);
   for (std::size_t k = 0; k < d.time_ridges.size(); ++k) o << (k ? ", " : "") << d.time_ridges[k];
+  o << "]\ntime_correction_bandwidths = [";
+  for (std::size_t k = 0; k < d.time_correction_bandwidths.size(); ++k) o << (k ? ", " : "") << d.time_correction_bandwidths[k];
+  o << "]\ntime_correction_shrinkages = [";
+  for (std::size_t k = 0; k < d.time_correction_shrinkages.size(); ++k) o << (k ? ", " : "") << d.time_correction_shrinkages[k];
   o << "]\n";
   o << fmt::format("lspi_candidate = {}\nlspi_ridge = {}\nlspi_iterations = {}\nlspi_tolerance = {}\n", d.lspi_candidate, d.lspi_ridge,
                    d.lspi_iterations, d.lspi_tolerance);

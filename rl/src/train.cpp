@@ -295,9 +295,12 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
       time_options.runs = scenario.time_rollouts;
       time_options.seed = options.validation_seed;
       time_options.ridges = scenario.time_ridges;
+      time_options.correction_bandwidths = scenario.time_correction_bandwidths;
+      time_options.correction_shrinkages = scenario.time_correction_shrinkages;
       const TimeModel m = time_model_from_rollouts(*sim, scenario, best_features->map, r.fqi.theta, grid, body->data().mesh, time_options,
                                                    {{fmt::format("fqe ridge {:g}", scenario.time_ridge), fqe_model}});
       p.time_theta = m.time_theta;
+      p.time_correction = m.correction;
       p.time_model = m.name;
       if (options.status) {
         std::string tried;
@@ -311,9 +314,9 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     Eigen::VectorXd v;
     Eigen::VectorXi a;
     greedy(best_features->phi_start, r.fqi.theta, v, a);
-    p.start_time_s = expected_time(best_features->phi_start, p.time_theta, a, scenario.horizon_s)(0);
+    p.start_time_s = expected_time(best_features->phi_start, p.time_theta, a, scenario.horizon_s, scenario.start.transpose(), p.time_correction)(0);
   }
-  p.table = facet_table(*best_features->map, r.fqi.theta, p.time_theta, scenario.horizon_s, body->data().mesh);
+  p.table = facet_table(*best_features->map, r.fqi.theta, p.time_theta, p.time_correction, scenario.horizon_s, body->data().mesh);
   p.features = r.candidate.spec;
   p.feature_names = r.names;
   p.theta = r.fqi.theta;

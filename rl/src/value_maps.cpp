@@ -62,7 +62,7 @@ mesh::VertexFieldTable vertex_fields(const surface_features::SurfaceData& data, 
     columns.emplace_back("value", value);
     // The time model (FQE of hop times under the policy), not t_max(1 − V): V discounts and
     // mixes in the hazard penalty, so t_max(1 − V) misreads time (issue 19: 5.7 h read, 3.15 h flown).
-    columns.emplace_back("time_to_goal_s", expected_time(phi, policy->time_theta, best, policy->horizon_s));
+    columns.emplace_back("time_to_goal_s", expected_time(phi, policy->time_theta, best, policy->horizon_s, data.mesh.vertices, policy->time_correction));
     columns.emplace_back("best_action", best.cast<double>());
     columns.emplace_back("best_psi_deg", psi);
     columns.emplace_back("best_speed_m_s", speed);

@@ -25,13 +25,12 @@ worse = [s for s, ok in r["learned_not_worse"].items() if not ok]
 assert set(r["learned_not_worse"]) == {"flat", "hazard", "uphill"}, r["learned_not_worse"]
 assert not worse, f"the learned policy is worse than the heuristic in: {', '.join(worse)}"
 print("learned at least as good as the heuristic in every scenario: ok")
-# The time maps agree with rollouts from sampled facets (pooled relative error). Issue 19 asks for
-# 20 %; measured on generated bodies 5-15 % on flat and hazard, 13-23 % on uphill
-# (docs/learning.md "Time maps"), so the test holds the maps to 25 %: it fails on a map that
-# reads time from the value (t_max (1 - V)) or on a broken model, not on the known uphill spread.
+# The time maps agree with rollouts from sampled facets (pooled relative error), as issue 19 asks:
+# within 20 %. Measured on generated bodies with 0.6's corrected maps 5-15 % (docs/learning.md
+# "Time maps"); a map that reads time from the value (t_max (1 - V)) or a broken model fails.
 cal = r["time_calibration"]
 assert set(cal) == {"flat", "hazard", "uphill"}, cal
-bad = {s: c["pooled_relative_error"] for s, c in cal.items() if not c["pooled_relative_error"] <= 0.25}
-assert not bad, f"time maps off by more than 25 % against rollouts: {bad}"
-print("time maps within 25 % of rollouts in every scenario: ok")
+bad = {s: c["pooled_relative_error"] for s, c in cal.items() if not c["pooled_relative_error"] <= 0.20}
+assert not bad, f"time maps off by more than 20 % against rollouts: {bad}"
+print("time maps within 20 % of rollouts in every scenario: ok")
 PY

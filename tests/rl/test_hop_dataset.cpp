@@ -188,7 +188,7 @@ TEST(HopDataset, FilesOfTheOldPhysicsAreRefusedNamingWhatToRerun) {
   EXPECT_EQ(problem([&] { (void)read_samples(dir / "old_samples.h5"); }),
             "unsupported sample-file version 1 (this hopnav reads 2) (re-run hopnav sample)");
   EXPECT_EQ(problem([&] { (void)load_policy_file(dir / "old_policy.h5"); }),
-            "unsupported policy-file version 1 (this hopnav reads 4) (re-run hopnav train)");
+            "unsupported policy-file version 1 (this hopnav reads 5) (re-run hopnav train)");
 }
 
 TEST(HopDataset, TheSampleFileRecordsTheHopPhysicsItWasFlownWith) {

@@ -123,3 +123,57 @@ TEST(Heuristic, CapsAtTheEscapeSpeedOfThePlannedDirectionOnAFastRotator) {
   }
   EXPECT_LE(escaped, 1) << cmd.speed_m_s << " " << isotropic << " timeouts " << timeout;
 }
+
+// The time maps' surface-local correction (rl/time_correction.hpp): a kernel average of
+// residuals, shrunk toward 0 where few lie.
+TEST(TimeCorrection, OneResidualIsShrunkByItsPseudoSamplesAndVanishesBeyondThreeWidths) {
+  Points3 p(1, 3);
+  p << 10.0, 0.0, 0.0;
+  const Eigen::VectorXd r = Eigen::VectorXd::Constant(1, 400.0);
+  Points3 q(3, 3);
+  q << 10.0, 0.0, 0.0,  // on the anchor: weight 1
+      12.0, 0.0, 0.0,   // one width away: weight e^{-1/2}
+      16.1, 0.0, 0.0;   // beyond 3 widths: none
+  for (const double k : {0.0, 3.0}) {
+    const Eigen::VectorXd c = time_correction_at(fit_time_correction(p, r, 2.0, k), q);
+    EXPECT_NEAR(c(0), 400.0 / (1.0 + k), 1e-9);
+    const double w = std::exp(-0.5);
+    EXPECT_NEAR(c(1), 400.0 * w / (w + k), 1e-9);
+    EXPECT_EQ(c(2), 0.0);
+  }
+  EXPECT_EQ(time_correction_at(TimeCorrection{}, q), Eigen::VectorXd::Zero(3));
+  EXPECT_THROW(fit_time_correction(p, r, 0.0, 1.0), Error);
+  EXPECT_THROW(fit_time_correction(p, r, 1.0, -1.0), Error);
+  EXPECT_THROW(fit_time_correction(p, Eigen::VectorXd::Zero(2), 1.0, 1.0), Error);
+}
+
+TEST(TimeCorrection, RecoversASmoothResidualFromNoisySamplesOnASphere) {
+  // 20,000 rest points on a sphere of 100 m, residual = 1 h · sin(x / 30 m) plus noise of 1 h
+  // (single rollouts are that noisy): the correction must find the smooth part.
+  core::Rng rng(7, 0);
+  const Eigen::Index n = 20000;
+  Points3 p(n, 3);
+  Eigen::VectorXd r(n);
+  auto truth = [](const Eigen::Vector3d& x) { return 3600.0 * std::sin(x(0) / 30.0); };
+  for (Eigen::Index i = 0; i < n; ++i) {
+    Eigen::Vector3d x(rng.normal(), rng.normal(), rng.normal());
+    x = 100.0 * x.normalized();
+    p.row(i) = x.transpose();
+    r(i) = truth(x) + 3600.0 * rng.normal();
+  }
+  const TimeCorrection c = fit_time_correction(p, r, 8.0, 1.0);
+  EXPECT_EQ(c.count.sum(), static_cast<double>(n));  // pooled, none lost
+  EXPECT_NEAR(c.sum_s.sum(), r.sum(), 1e-6 * r.cwiseAbs().sum());
+  EXPECT_LT(c.points.rows(), n / 2);  // pooled per cell of 4 m: ~7,900 cells on this sphere
+  Points3 q(300, 3);
+  Eigen::VectorXd want(300);
+  for (Eigen::Index i = 0; i < q.rows(); ++i) {
+    Eigen::Vector3d x(rng.normal(), rng.normal(), rng.normal());
+    x = 100.0 * x.normalized();
+    q.row(i) = x.transpose();
+    want(i) = truth(x);
+  }
+  const double rms = std::sqrt((time_correction_at(c, q) - want).squaredNorm() / 300.0);
+  const double spread = std::sqrt(want.squaredNorm() / 300.0);  // the error of no correction
+  EXPECT_LT(rms, 0.25 * spread) << "RMS error " << rms << " s against " << spread << " s uncorrected";
+}

@@ -112,6 +112,11 @@ TEST(PolicyFile, RoundTripAndCorruption) {
   p.horizon_s = 500.0;
   p.start_time_s = 42.0;
   p.time_model = "rollouts";
+  {
+    Points3 anchors(3, 3);
+    anchors << 0, 0, 0, 10, 0, 0, 0, 10, 0;
+    p.time_correction = fit_time_correction(anchors, Eigen::Vector3d(30.0, -20.0, 5.0), 8.0, 2.0);
+  }
   p.fqi.method = FqiOptions::Method::lspi;
   p.history = {{1, 0.5, 0.2, 0.25, 0.01}, {2, 0.01, 0.19, 0.24, 0.01}};
   p.start_value = {0.3, 0.31};
@@ -130,6 +135,23 @@ TEST(PolicyFile, RoundTripAndCorruption) {
   EXPECT_EQ(q.horizon_s, 500.0);
   EXPECT_EQ(q.start_time_s, 42.0);
   EXPECT_EQ(q.time_model, "rollouts");
+  EXPECT_EQ(q.time_correction.points, p.time_correction.points);
+  EXPECT_EQ(q.time_correction.sum_s, p.time_correction.sum_s);
+  EXPECT_EQ(q.time_correction.count, p.time_correction.count);
+  EXPECT_EQ(q.time_correction.bandwidth_m, 8.0);
+  EXPECT_EQ(q.time_correction.shrinkage, 2.0);
+  {
+    // The corrected time map: the model clamped, the correction added, clamped again.
+    Eigen::MatrixXd phi(2, 3);
+    phi << 1, 0, 0, 1, 0, 0;
+    Eigen::MatrixXd model = Eigen::MatrixXd::Zero(3, 4);
+    model.row(0).setConstant(497.0);
+    Points3 at(2, 3);
+    at << 0, 0, 0, 1000, 0, 0;
+    const Eigen::VectorXd t = expected_time(phi, model, Eigen::Vector2i(0, 1), 500.0, at, q.time_correction);
+    EXPECT_EQ(t(0), 500.0);  // 497 + 5.9 s, clamped at the horizon
+    EXPECT_EQ(t(1), 497.0);  // far from every anchor: no correction
+  }
   EXPECT_EQ(q.fqi.method, FqiOptions::Method::lspi);
   EXPECT_EQ(q.table.time_s, p.table.time_s);
   EXPECT_EQ(q.feature_names, p.feature_names);

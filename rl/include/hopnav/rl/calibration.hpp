@@ -42,14 +42,24 @@ struct TimeCalibration {
 /// intercept, Tikhonov weight ridge·n) at each of `ridges`, and the `alternatives` (named F × A
 /// models made otherwise, e.g. FQE, fit_time_to_end). Each is fitted on the even episodes and
 /// scored by its RMS error on the odd ones; the best wins (a ridge fit is then refitted on all).
+/// Then the surface-local correction (TimeCorrection) of the winner's residuals: each width in
+/// `correction_bandwidths` (fractions of the body's volume-equivalent radius) × each of
+/// `correction_shrinkages`, and none, fitted to the even episodes' residuals and scored on the odd
+/// ones the same way; the best is refitted to every episode's residuals.
 struct TimeModelOptions {
-  int runs = 1000;
+  int runs = 4000;
   std::uint64_t seed = 1;
   std::vector<double> ridges = {1e-4, 1e-3, 1e-2};
+  /// Assumption, not tuned on one body: from a few facets to an eighth of the body, the range over
+  /// which the linear features' error (±10–30 % per facet) varies; on a generated contact binary
+  /// and Itokawa the held-out choice fell on 0.03 (docs/learning.md, "Time maps").
+  std::vector<double> correction_bandwidths = {0.015, 0.03, 0.06, 0.12};
+  std::vector<double> correction_shrinkages = {0.25, 1.0, 4.0};
 };
 struct TimeModel {
   Eigen::MatrixXd time_theta;  ///< F × A [s], the shape of PolicyFile::time_theta
-  std::string name;            ///< the candidate chosen
+  TimeCorrection correction;   ///< empty when none scored best
+  std::string name;            ///< the candidate chosen, with its correction
   std::vector<std::string> tried;
   std::vector<double> holdout_rmse_s;  ///< per candidate tried [s] (includes the targets' own noise)
 };

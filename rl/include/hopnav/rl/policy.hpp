@@ -8,6 +8,7 @@
 #include "hopnav/dynamics/hop.hpp"
 #include "hopnav/core/random.hpp"
 #include "hopnav/rl/hop_dataset.hpp"
+#include "hopnav/rl/time_correction.hpp"
 #include "hopnav/surface_features/feature_map.hpp"
 
 namespace hopnav::rl {
@@ -101,12 +102,16 @@ struct FacetTable {
   Eigen::VectorXd value;
   Eigen::VectorXd time_s;
 };
-/// `time_theta` (F × A, s; see fit_time_to_end) and `horizon_s` [s] give time_s.
+/// `time_theta` (F × A, s; see fit_time_to_end), its `correction` and `horizon_s` [s] give time_s.
 FacetTable facet_table(const surface_features::FeatureMap& features, const Eigen::MatrixXd& theta, const Eigen::MatrixXd& time_theta,
-                       double horizon_s, const mesh::TriMesh& mesh);
+                       const TimeCorrection& correction, double horizon_s, const mesh::TriMesh& mesh);
 
 /// The time model at each row of `phi` (N × F) for the actions `action` (N):
 /// clamp(φᵢᵀ time_theta.col(aᵢ), 0, horizon_s) [s].
 Eigen::VectorXd expected_time(const Eigen::MatrixXd& phi, const Eigen::MatrixXd& time_theta, const Eigen::VectorXi& action, double horizon_s);
+/// The same with the surface-local correction: clamp(that + c(xᵢ), 0, horizon_s)
+/// [s], xᵢ the rows of `points` (the states φ was evaluated at; body frame, m).
+Eigen::VectorXd expected_time(const Eigen::MatrixXd& phi, const Eigen::MatrixXd& time_theta, const Eigen::VectorXi& action, double horizon_s,
+                              const Points3& points, const TimeCorrection& correction);
 
 }  // namespace hopnav::rl

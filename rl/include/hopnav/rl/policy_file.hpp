@@ -44,6 +44,8 @@ struct PolicyFile {
   /// F × A [s]: the time model (fit_time_to_end): the expected time until the episode ends from
   /// s is φ(s)ᵀ time_theta.col(π(s)), clamped to [0, horizon_s].
   Eigen::MatrixXd time_theta;
+  /// Added to the time model at a rest point (docs/learning.md "Time maps"); empty: none.
+  TimeCorrection time_correction;
   std::string time_model;                    ///< how time_theta was made: "rollouts" or "fqe"
   double horizon_s = 0.0;                    ///< the scenario's episode horizon [s]
   double start_time_s = 0.0;                 ///< the time model at the scenario start [s]

@@ -58,9 +58,13 @@ struct Scenario {
   /// area) and fitted Q evaluation at time_ridge (fit_time_to_end) by held-out rollouts; "fqe"
   /// takes FQE alone (no simulation, but its fit errors compound over the hops).
   std::string time_model = "rollouts";
-  int time_rollouts = 1000;
+  int time_rollouts = 4000;
   std::vector<double> time_ridges = {1e-4, 1e-3, 1e-2};
   double time_ridge = 1e-3;
+  /// The rollout model's surface-local correction (TimeModelOptions): kernel widths as fractions
+  /// of the volume-equivalent radius and shrinkages in pseudo-samples, chosen on held-out rollouts.
+  std::vector<double> time_correction_bandwidths = {0.015, 0.03, 0.06, 0.12};
+  std::vector<double> time_correction_shrinkages = {0.25, 1.0, 4.0};
   std::string features = "geodesic-sites+laplacian:16+slope+geopotential";
   /// Candidate feature specs for selection by validation rollouts (empty: just `features`).
   std::vector<std::string> feature_candidates;
