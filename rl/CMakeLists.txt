@@ -1,11 +1,13 @@
 hopnav_add_module(rl
   SOURCES
     src/calibration.cpp
+    src/risk.cpp
     src/time_correction.cpp
     src/evaluate.cpp
     src/figures.cpp
     src/fqi.cpp
     src/hop_dataset.cpp
+    src/localization.cpp
     src/onboard_table.cpp
     src/policy.cpp
     src/policy_file.cpp

@@ -15,6 +15,8 @@
 #include "hopnav/core/file_io.hpp"
 #include "hopnav/rl/calibration.hpp"
 #include "hopnav/rl/evaluate.hpp"
+#include "hopnav/rl/localization.hpp"
+#include "hopnav/rl/risk.hpp"
 #include "hopnav/rl/policy_file.hpp"
 #include "hopnav/rl/value_maps.hpp"
 
@@ -28,6 +30,10 @@ struct EvaluateArgs {
   int runs = 1000;
   std::uint64_t seed = 1;
   int calibration_facets = 0, calibration_runs = 25;
+  double cvar_alpha = 0.1;
+  double localization_sigma_m = 0.0;
+  int belief_particles = 32;
+  std::string belief = "none";
 };
 
 std::vector<double> hours_of(const Eigen::VectorXd& seconds) {
@@ -68,10 +74,28 @@ Command add_evaluate(CLI::App& root) {
                   "Also check the policy's time map against rollouts from this many facets drawn by area (a trained policy only)")
       ->check(CLI::Range(1, 100000));
   app->add_option("--calibration-runs", a->calibration_runs, "Rollouts per facet of --time-calibration")->default_val(25)->check(CLI::Range(2, 100000));
+  app->add_option("--cvar-alpha", a->cvar_alpha,
+                  "Level of the CVaR of the time to goal reported (the mean of the worst alpha fraction of episodes, failures at the horizon)")
+      ->default_val(0.1)
+      ->check(CLI::Range(1e-6, 1.0));
+  app->add_option("--localization-sigma-m", a->localization_sigma_m,
+                  "The rover acts on a fix of where it rests, off by this [m] (isotropic on the surface, snapped to the nearest facet); "
+                  "each hop is flown from the true rest point (0: the state is known)")
+      ->default_val(0.0)
+      ->check(CLI::Range(0.0, 1e9));
+  app->add_option("--belief", a->belief,
+                  "With --localization-sigma-m, a trained policy's use of the fixes: none (act on the latest fix) or qmdp (a particle "
+                  "belief updated hop by hop, the action maximizing the belief's expected Q)")
+      ->default_val("none")
+      ->check(CLI::IsMember({"none", "qmdp"}));
+  app->add_option("--belief-particles", a->belief_particles, "Particles of the --belief qmdp belief")->default_val(32)->check(CLI::Range(1, 100000));
   a->physics.add_to(*app);
   app->add_option("--samples", a->samples, "Fly the hop physics recorded in this sample file (for the heuristic and random policies; a trained policy carries its own)");
   a->threads.add_to(*app);
   return {app, [a] {
+            if (a->belief != "none" && (a->policy == "heuristic" || a->policy == "random" || a->localization_sigma_m == 0.0)) {
+              throw InputError("--belief", "needs a trained policy and --localization-sigma-m > 0");
+            }
             if (!a->json.empty()) require_output_folder(a->json);
             if (!a->episodes.empty()) require_output_folder(a->episodes);
             if (a->calibration_facets > 0 && (a->policy == "heuristic" || a->policy == "random")) {
@@ -134,13 +158,24 @@ Command add_evaluate(CLI::App& root) {
             if (trained) {
               const rl::PolicyFile& p = *trained;
               features = rl::policy_feature_map(p, a->policy, body);
-              policy = std::make_unique<rl::LearnedPolicy>(features, p.theta, p.grid);
+              if (a->belief == "qmdp") {
+                policy = std::make_unique<rl::QmdpPolicy>(features, p.theta, p.grid);
+              } else {
+                policy = std::make_unique<rl::LearnedPolicy>(features, p.theta, p.grid);
+              }
             }
             status(fmt::format("{}: scenario {} ({} goal, {} hazard regions), {} runs, seed {}, horizon {:.1f} h", a->policy, scenario.name,
                                scenario.goals.size(), scenario.hazards.size(), a->runs, a->seed, scenario.horizon_s / 3600.0));
+            if (a->localization_sigma_m > 0.0) {
+              status(fmt::format("localization: fixes off by sigma = {:g} m (the goal radius is {:g} m); the policy acts on {}", a->localization_sigma_m,
+                                 scenario.goals.front().radius_m,
+                                 a->belief == "qmdp" ? fmt::format("a belief of {} particles (QMDP)", a->belief_particles) : "the latest fix"));
+            }
             rl::EvaluationOptions options;
             options.runs = a->runs;
             options.seed = a->seed;
+            options.localization_sigma_m = a->localization_sigma_m;
+            options.belief_particles = a->belief_particles;
             const rl::Episodes episodes = rl::run_episodes(*sim, scenario, *policy, options);
             const rl::EvaluationSummary s = rl::summarize(episodes);
             std::cout << "| scenario | policy | runs | success | mean time (h) | median time (h) | hazard | escape | timeout | mean hops |\n"
@@ -148,6 +183,11 @@ Command add_evaluate(CLI::App& root) {
                       << fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1f} [{:.1f}, {:.1f}] |\n", scenario.name, a->policy, s.runs,
                                      pct(s.success), hours(s.mean_time_h), hours(s.median_time_h), pct(s.hazard), pct(s.escape), pct(s.timeout),
                                      s.mean_hops.value, s.mean_hops.lo, s.mean_hops.hi);
+            const rl::RiskSummary risk = rl::summarize_risk(episodes, scenario.horizon_s, a->cvar_alpha);
+            std::cout << fmt::format("\nhazard {:.2f} % (upper 95 % bound {:.2f} %); time to goal with failures at the horizon ({:.1f} h): mean {:.2f} h, "
+                                     "CVaR {:g} {:.2f} h\n",
+                                     100.0 * risk.hazard, 100.0 * risk.hazard_hi, scenario.horizon_s / 3600.0, risk.mean_time_h, risk.alpha,
+                                     risk.cvar_time_h);
             if (!a->episodes.empty()) {
               std::string csv = "run,event,time_s,hops\n";
               for (Eigen::Index r = 0; r < episodes.rows(); ++r) {
@@ -176,7 +216,8 @@ Command add_evaluate(CLI::App& root) {
             }
             if (!a->json.empty()) {
               nlohmann::json j = {{"scenario", scenario.name}, {"policy", a->policy}, {"seed", a->seed}, {"runs", s.runs},
-                                  {"horizon_h", scenario.horizon_s / 3600.0}};
+                                  {"horizon_h", scenario.horizon_s / 3600.0}, {"localization_sigma_m", a->localization_sigma_m},
+                                  {"belief", a->belief}, {"belief_particles", a->belief_particles}};
               // Each estimate as "<key>" and its interval as "<ci key>".
               const std::tuple<const char*, const char*, const rl::Estimate*> estimates[] = {
                   {"success", "success_ci", &s.success},           {"mean_time_h", "mean_time_ci", &s.mean_time_h},
@@ -187,6 +228,10 @@ Command add_evaluate(CLI::App& root) {
                 j[key] = number(e->value);
                 j[ci_key] = interval(*e);
               }
+              j["hazard_upper_95"] = number(risk.hazard_hi);
+              j["time_to_goal_mean_h"] = number(risk.mean_time_h);  // failures at the horizon
+              j["cvar_alpha"] = risk.alpha;
+              j["time_to_goal_cvar_h"] = number(risk.cvar_time_h);
               if (!calibration.is_null()) j["time_calibration"] = calibration;
               core::write_file_atomically(a->json, j.dump(2) + "\n");
             }

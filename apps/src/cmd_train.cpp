@@ -28,6 +28,7 @@ struct TrainArgs {
   std::uint64_t validation_seed = 1;
   bool quiet = false, plain = false;
   std::vector<std::string> learners;
+  double max_hazard = -1.0;
 };
 
 std::vector<std::string> split_specs(const std::string& text) {
@@ -68,6 +69,11 @@ Command add_train(CLI::App& root) {
                   "Learners to select among, comma-separated: robust, plain, lspi, kernel (the averager on kernel_features; default: the scenario's)")
       ->delimiter(',')
       ->check(CLI::IsMember({"robust", "plain", "lspi", "kernel"}));
+  app->add_option("--max-hazard", a->max_hazard,
+                  "Bound on P(hazard) from the start, a fraction (e.g. 0.01): the selected candidate is retrained at each of the scenario's "
+                  "hazard_penalties and the fastest whose upper 95 % bound on validation rollouts meets it is kept (default: the "
+                  "scenario's max_hazard; 0: no bound)")
+      ->check(CLI::Range(0.0, 0.999));
   app->add_option("--out", a->out, "Policy file to write (HDF5, layout in docs/formats.md)")->required();
   app->add_flag("--quiet", a->quiet, "No per-iteration lines");
   a->threads.add_to(*app);
@@ -95,6 +101,7 @@ Command add_train(CLI::App& root) {
             options.validation_runs = a->validation_runs;
             options.validation_seed = a->validation_seed;
             options.learners = a->learners;
+            options.max_hazard = a->max_hazard;
             const rl::PolicyFile p = rl::train_policy(body, std::filesystem::path(a->samples), scenario, options, progress);
             rl::save_policy_file(a->out, p);
             std::cout << "| features | learner | ridge | count | iterations | held-out residual | V(start) | validation runs | success | lower bound | "
@@ -104,6 +111,21 @@ Command add_train(CLI::App& root) {
               std::cout << fmt::format("| {}{} | {} | {:g} | {} | {} | {:.4f} | {:.3f} | {} | {:.1f} % | {:.1f} % | {:.2f} |\n", c.spec,
                                        chosen ? " (chosen)" : "", c.learner, c.ridge, c.features, c.iterations, c.holdout_residual, c.start_value,
                                        c.validation_runs, 100.0 * c.validation_success, 100.0 * c.validation_success_lo, c.validation_mean_time_h);
+            }
+            if (!p.risk_candidates.empty()) {
+              std::cout << "\n| hazard penalty | method | validation runs | hazard | upper 95 % bound | success | mean time to goal (h, failures at the horizon) |\n"
+                           "|---|---|---|---|---|---|---|\n";
+              for (const rl::RiskCandidate& c : p.risk_candidates) {
+                const bool chosen = c.hazard_penalty == p.hazard_penalty && c.method == p.risk_method;
+                std::cout << fmt::format("| {:g}{} | {} | {} | {:.2f} % | {:.2f} % | {:.1f} % | {:.2f} |\n", c.hazard_penalty, chosen ? " (chosen)" : "",
+                                         c.method, c.runs, 100.0 * c.hazard, 100.0 * c.hazard_hi,
+                                         100.0 * c.success, c.mean_time_h);
+              }
+              if (!p.risk_bound_met) {
+                status(fmt::format("warning: no hazard penalty tried meets --max-hazard {:g} on validation; {} holds the safest ({:g}); try larger "
+                                 "hazard_penalties in the scenario or more samples",
+                                 p.max_hazard, a->out, p.hazard_penalty));
+              }
             }
             const double v = p.start_value.empty() ? 0.0 : p.start_value.back();
             status(fmt::format("wrote {}: scenario {}, {} transitions, {} features, {} iterations ({}), V(start) {:.4f} "

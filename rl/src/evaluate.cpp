@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "hopnav/core/error.hpp"
+#include "hopnav/rl/localization.hpp"
 
 namespace hopnav::rl {
 namespace {
@@ -87,6 +88,14 @@ Episodes run_episodes(const dynamics::HopSimulator& sim, const Scenario& scenari
     return start;
   };
   const auto max_hops = static_cast<std::uint64_t>(options.max_hops);
+  const double sigma = options.localization_sigma_m;
+  if (!(sigma >= 0.0) || !std::isfinite(sigma)) throw InputError("--localization-sigma-m", "must be finite and not negative");
+  if (options.belief_particles < 1) throw InputError("--belief-particles", "must be positive");
+  const bool tracks_belief = sigma > 0.0 && policy.uses_belief();
+  const std::uint64_t fix_seed = options.seed ^ (options.validation ? core::stream_tag::kValidationFix : core::stream_tag::kEvaluationFix);
+  const std::uint64_t belief_seed =
+      core::mix64(options.seed ^ (options.validation ? core::stream_tag::kValidationBelief : core::stream_tag::kEvaluationBelief));
+  const auto particles = static_cast<std::uint64_t>(options.belief_particles);
   Episodes e;
   e.event.resize(options.runs);
   e.time_s.resize(options.runs);
@@ -95,16 +104,56 @@ Episodes run_episodes(const dynamics::HopSimulator& sim, const Scenario& scenari
   std::vector<std::vector<double>> at(visited.size());
   tbb::parallel_for(0, options.runs, [&](int r) {
     core::Rng rng(policy_seed, static_cast<std::uint64_t>(r));
+    core::Rng fix_rng(fix_seed, static_cast<std::uint64_t>(r));
     dynamics::RestPoint rest = start_of(r);
     double t = 0.0;
     HopEvent end = HopEvent::timeout;
     int hops = 0;
+    Belief belief;
+    HopCommand last;
+    // The belief's prior given one fix and no history: the fix model around it.
+    auto draw_belief = [&](const dynamics::RestPoint& fix) {
+      belief.particles.clear();
+      for (std::uint64_t k = 0; k < particles; ++k) belief.particles.push_back(noisy_fix(sim, fix, sigma, fix_rng));
+      belief.weights = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(particles), 1.0 / static_cast<double>(particles));
+    };
     while (static_cast<std::uint64_t>(hops) < max_hops) {
       if (options.record_states) {
         visited[static_cast<std::size_t>(r)].push_back(rest.surface);
         at[static_cast<std::size_t>(r)].push_back(t);
       }
-      const HopCommand cmd = policy.act(rest, rng);
+      HopCommand cmd;
+      if (sigma == 0.0) {
+        cmd = policy.act(rest, rng);
+      } else {
+        const dynamics::RestPoint fix = noisy_fix(sim, rest, sigma, fix_rng);
+        if (!tracks_belief) {
+          cmd = policy.act(fix, rng);
+        } else {
+          if (hops == 0) {
+            draw_belief(fix);
+          } else {
+            // Predict: every particle flies the last command; one the hop would have ended is ruled out (the episode goes on).
+            for (std::uint64_t k = 0; k < particles; ++k) {
+              dynamics::RestPoint& x = belief.particles[k];
+              const dynamics::HopResult p = sim.hop(x, last.psi_deg, last.speed_m_s, belief_seed,
+                                                    (static_cast<std::uint64_t>(r) * max_hops + static_cast<std::uint64_t>(hops)) * particles + k);
+              if (classify_hop(scenario, static_cast<std::uint8_t>(p.outcome), p.rest.surface, p.contacts) != HopEvent::none) {
+                belief.weights(static_cast<Eigen::Index>(k)) = 0.0;
+              } else {
+                x = p.rest;
+              }
+            }
+            if (!update_belief(belief, fix.surface, sigma)) {
+              draw_belief(fix);
+            } else {
+              resample_belief(belief, fix_rng);
+            }
+          }
+          cmd = policy.act_on_belief(belief, fix, rng);
+        }
+      }
+      last = cmd;
       const dynamics::HopResult h = sim.hop(rest, cmd.psi_deg, cmd.speed_m_s, hop_seed, static_cast<std::uint64_t>(r) * max_hops + static_cast<std::uint64_t>(hops));
       ++hops;
       t += h.time_s;

@@ -325,6 +325,21 @@ Eigen::MatrixXd fit_time_to_end(FqiData d, const Eigen::VectorXd& hop_time_s, co
   return fitted_q_iteration(std::move(d), o).theta * t_max_s;
 }
 
+Eigen::MatrixXd fit_hazard_to_end(FqiData d, const Eigen::VectorXd& hazard, const Eigen::MatrixXd& theta, FqiOptions o) {
+  if (hazard.size() != d.phi.rows()) throw InputError("fqi", "hazard labels differ in length from the transitions");
+  if (!hazard.allFinite() || hazard.minCoeff() < 0.0 || hazard.maxCoeff() > 1.0) throw InputError("fqi", "hazard labels must lie in [0, 1]");
+  Eigen::VectorXd unused;
+  greedy(d.phi_next, theta, unused, d.next_action);
+  d.reward = hazard;
+  d.gamma = 1.0;
+  d.value_min = 0.0;
+  d.value_max = 1.0;
+  d.initial_value.resize(0);
+  o.cross_fit = false;
+  o.goal_radial_init = false;
+  return fitted_q_iteration(std::move(d), o).theta;
+}
+
 void greedy(const Eigen::MatrixXd& phi, const Eigen::MatrixXd& theta, Eigen::VectorXd& value, Eigen::VectorXi& best_action) {
   if (phi.cols() != theta.rows()) throw InputError("policy", "feature count differs from the policy's");
   const Eigen::Index n = phi.rows();

@@ -96,11 +96,7 @@ HopCommand HeuristicPolicy::act(const dynamics::RestPoint& rest, core::Rng& /*rn
 }
 
 HopCommand RandomPolicy::act(const dynamics::RestPoint& /*rest*/, core::Rng& rng) const {
-  HopCommand cmd;
-  cmd.action = static_cast<int>(rng.below(static_cast<std::uint64_t>(grid_.size())));
-  cmd.psi_deg = grid_.psi_deg(cmd.action);
-  cmd.speed_m_s = grid_.speed_m_s(cmd.action);
-  return cmd;
+  return grid_command(grid_, static_cast<int>(rng.below(static_cast<std::uint64_t>(grid_.size()))));
 }
 
 LearnedPolicy::LearnedPolicy(std::shared_ptr<const surface_features::FeatureMap> features, Eigen::MatrixXd theta, const ActionGrid& grid)
@@ -117,10 +113,14 @@ HopCommand LearnedPolicy::act(const dynamics::RestPoint& rest, core::Rng& /*rng*
   const Eigen::RowVectorXd q = features_->evaluate(s) * theta_;
   Eigen::Index a = 0;
   q.maxCoeff(&a);
+  return grid_command(grid_, static_cast<int>(a));
+}
+
+HopCommand grid_command(const ActionGrid& grid, int action) {
   HopCommand cmd;
-  cmd.action = static_cast<int>(a);
-  cmd.psi_deg = grid_.psi_deg(cmd.action);
-  cmd.speed_m_s = grid_.speed_m_s(cmd.action);
+  cmd.action = action;
+  cmd.psi_deg = grid.psi_deg(action);
+  cmd.speed_m_s = grid.speed_m_s(action);
   return cmd;
 }
 

@@ -15,7 +15,8 @@ namespace {
 // Version 3 (hopnav 0.4): the learner's options (fqi_standardize, fqi_pooled_shrinkage,
 // fqi_pooled_ridge, fqi_cross_fit, fqi_average_last), /training/value_delta and the candidates' validation figures.
 // Version 4 (hopnav 0.5): the time model (/time_theta, time_model, start_time_s, /table/time_s).
-// Version 5 (hopnav 0.6): its surface-local correction (/time_correction).
+// Version 5 (hopnav 0.6): its surface-local correction (/time_correction); the risk bound
+// (max_hazard, hazard_penalty, risk_bound_met, /risk/candidates).
 const core::FileFormat kFormat{"hopnav-policy", 5, "policy file", " (re-run hopnav train)"};
 
 std::string join(const std::vector<std::string>& items) {
@@ -71,6 +72,22 @@ void save_policy_file(const std::filesystem::path& path, const PolicyFile& p) {
     f.set_attribute("/", "fqi_init", std::string(p.fqi.goal_radial_init ? "goal-radial" : "zero"));
     f.set_attribute("/", "learner", std::string(learner_name(p.fqi)));
     f.set_attribute("/", "converged", static_cast<std::int64_t>(p.converged));
+    f.set_attribute("/", "max_hazard", p.max_hazard);
+    f.set_attribute("/", "hazard_penalty", p.hazard_penalty);
+    f.set_attribute("/", "risk_bound_met", static_cast<std::int64_t>(p.risk_bound_met));
+    f.set_attribute("/", "risk_method", p.risk_method);
+    {
+      Eigen::MatrixXd risk(static_cast<Eigen::Index>(p.risk_candidates.size()), 6);
+      for (std::size_t k = 0; k < p.risk_candidates.size(); ++k) {
+        const RiskCandidate& c = p.risk_candidates[k];
+        risk.row(static_cast<Eigen::Index>(k)) << c.hazard_penalty, static_cast<double>(c.runs), c.hazard, c.hazard_hi, c.success, c.mean_time_h;
+      }
+      f.create_group("/risk");
+      std::vector<std::string> methods;
+      for (const RiskCandidate& c : p.risk_candidates) methods.push_back(c.method);
+      f.set_attribute("/risk", "methods", join(methods));
+      core::write_matrix(f, "/risk/penalty_runs_hazard_hi_success_time_h", risk);
+    }
     std::vector<double> sites;
     for (const auto& s : p.sites) sites.insert(sites.end(), {s.centre(0), s.centre(1), s.centre(2), s.radius_m});
     f.set_attribute("/", "sites_xyz_radius", sites);
@@ -191,6 +208,27 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
   p.fqi.pooled_ridge = number("fqi_pooled_ridge");
   p.fqi.average_last = static_cast<int>(integer("fqi_average_last"));
   p.converged = integer("converged") != 0;
+  p.max_hazard = number("max_hazard");
+  p.hazard_penalty = number("hazard_penalty");
+  p.risk_bound_met = integer("risk_bound_met") != 0;
+  p.risk_method = text("risk_method");
+  if (p.risk_method != "retrain" && p.risk_method != "critic") throw InputError(name, "unknown risk_method '" + p.risk_method + "'");
+  if (!(p.max_hazard >= 0.0 && p.max_hazard < 1.0) || !(p.hazard_penalty > 0.0) || !std::isfinite(p.hazard_penalty)) {
+    throw InputError(name, "bad max_hazard or hazard_penalty");
+  }
+  {
+    const Eigen::MatrixXd risk = core::read_matrix(f, "/risk/penalty_runs_hazard_hi_success_time_h", -1, 6);
+    const std::vector<std::string> methods = split(f.string_attribute("/risk", "methods").value_or(""));
+    if (methods.size() != static_cast<std::size_t>(risk.rows())) throw InputError(name, "/risk methods do not match its candidates");
+    for (Eigen::Index k = 0; k < risk.rows(); ++k) {
+      const std::string& m = methods[static_cast<std::size_t>(k)];
+      if (m != "retrain" && m != "critic") throw InputError(name, "/risk names an unknown method '" + m + "'");
+      if (!(risk(k, 0) > 0.0 && risk(k, 1) >= 0.0 && risk(k, 1) <= 1e9 && risk(k, 2) >= 0.0 && risk(k, 2) <= 1.0 && risk(k, 4) >= 0.0 && risk(k, 4) <= 1.0)) {
+        throw InputError(name, "/risk holds a bad penalty, run count or rate");
+      }
+      p.risk_candidates.push_back({risk(k, 0), m, static_cast<int>(risk(k, 1)), risk(k, 2), risk(k, 3), risk(k, 4), risk(k, 5)});
+    }
+  }
   if (!(p.gamma > 0.0 && p.gamma < 1.0) || !(p.t_max_s > 0.0) || !(p.horizon_s > 0.0)) {
     throw InputError(name, "bad gamma, t_max_s or horizon_s");
   }

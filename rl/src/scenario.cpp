@@ -174,6 +174,19 @@ class Reader {
       } else if (key == "lspi_tolerance") {
         s.lspi_tolerance = number(v, key);
         if (!(s.lspi_tolerance > 0.0 && s.lspi_tolerance < 1.0)) fail(key, "must lie in (0, 1)");
+      } else if (key == "hazard_penalty") {
+        s.hazard_penalty = number(v, key);
+        if (!(s.hazard_penalty > 0.0)) fail(key, "must be positive");
+      } else if (key == "max_hazard") {
+        s.max_hazard = number(v, key);
+        if (!(s.max_hazard >= 0.0 && s.max_hazard < 1.0)) fail(key, "must lie in [0, 1) (0: no bound)");
+      } else if (key == "hazard_penalties") {
+        s.hazard_penalties = ridges(v, key);
+        for (const double l : s.hazard_penalties) {
+          if (!(l > 0.0)) fail(key, "penalties must be positive");
+        }
+      } else if (key == "risk_validation_runs") {
+        s.risk_validation_runs = integer(v, key, 10, 10000000);
       } else if (key == "time_ridge") {
         s.time_ridge = non_negative(v, key);
       } else if (key == "time_model") {

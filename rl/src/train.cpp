@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "hopnav/core/error.hpp"
+#include "hopnav/core/random.hpp"
 #include "hopnav/mesh/tri_mesh.hpp"
 #include <fmt/format.h>
 
@@ -13,6 +14,7 @@
 #include "hopnav/rl/calibration.hpp"
 #include "hopnav/rl/evaluate.hpp"
 #include "hopnav/rl/reachability.hpp"
+#include "hopnav/rl/risk.hpp"
 #include "hopnav/rl/transitions.hpp"
 
 namespace hopnav::rl {
@@ -59,7 +61,7 @@ Featured featurize(const std::string& spec, const std::shared_ptr<const surface_
   d.actions = actions;
   d.gamma = scenario.gamma;
   // The lowest return an episode can earn: a hazard or escape after the whole horizon of hops.
-  d.value_min = -(1.0 + scenario.horizon_s / scenario.t_max_s);
+  d.value_min = -(std::max(1.0, scenario.hazard_penalty) + scenario.horizon_s / scenario.t_max_s);
   if (scenario.fqi.goal_radial_init) d.initial_value = goal_radial_value(t.start, scenario, 0.25 * mean_radius(data.mesh));
   Points3 start(1, 3);
   start.row(0) = scenario.start.transpose();
@@ -134,6 +136,29 @@ void validate(FeatureCandidate& c, const Featured& f, const Eigen::MatrixXd& the
   c.validation_success = s.success.value;
   c.validation_success_lo = s.success.lo;
   c.validation_mean_time_h = s.mean_time_h.value;
+}
+
+/// The risk search's validation stream (its own: not the selection's, never evaluate's).
+constexpr std::uint64_t kRiskValidation = 0x5a4f'e7c1'0000'0001ULL;
+
+/// The candidate's hazard figures from the scenario start (Scenario::risk_validation_runs runs;
+/// every λ on the same streams, so their differences are not noise of the draws).
+RiskCandidate validate_risk(const Featured& f, const Eigen::MatrixXd& theta, const ActionGrid& grid, const dynamics::HopSimulator& sim,
+                            const Scenario& scenario, const TrainOptions& options, double penalty) {
+  EvaluationOptions e;
+  e.validation = true;
+  e.seed = core::mix64(options.validation_seed ^ kRiskValidation);
+  e.runs = scenario.risk_validation_runs;
+  const Episodes ep = run_episodes(sim, scenario, LearnedPolicy(f.map, theta, grid), e);
+  const RiskSummary r = summarize_risk(ep, scenario.horizon_s, 0.1);
+  RiskCandidate c;
+  c.hazard_penalty = penalty;
+  c.runs = static_cast<int>(ep.rows());
+  c.hazard = r.hazard;
+  c.hazard_hi = r.hazard_hi;
+  c.success = summarize(ep).success.value;
+  c.mean_time_h = r.mean_time_h;
+  return c;
 }
 
 /// Whether candidate a is preferred to b (see train_policy).
@@ -277,6 +302,76 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
       if (!best || better(r.candidate, best->candidate)) {
         best = std::move(r);
         best_features = featured;
+      }
+    }
+  }
+  // A risk bound: a constrained MDP by its Lagrangian. The selected candidate (features, learner,
+  // ridge) is retrained with a hazard earning −λ for each λ, and the fastest whose hazard bound
+  // holds on validation rollouts is kept (docs/learning.md, "Risk").
+  const double max_hazard = options.max_hazard >= 0.0 ? options.max_hazard : scenario.max_hazard;
+  p.max_hazard = max_hazard;
+  p.hazard_penalty = scenario.hazard_penalty;
+  if (max_hazard > 0.0) {
+    if (!sim) throw InputError("--max-hazard", "needs validation rollouts (--validation-runs > 0)");
+    if (scenario.hazards.empty()) throw InputError(scenario.file, "scenario '" + scenario.name + "' has no hazard to bound");
+    std::vector<double> penalties = scenario.hazard_penalties;
+    std::sort(penalties.begin(), penalties.end());
+    penalties.erase(std::unique(penalties.begin(), penalties.end()), penalties.end());
+    Featured f = *best_features;  // one copy: only the rewards change with λ
+    const Trained neutral = *best;
+    // The penalized critic's P_H: FQE of "ends in a hazard" under the risk-neutral policy.
+    Eigen::VectorXd in_hazard(t.rows());
+    for (Eigen::Index i = 0; i < t.rows(); ++i) in_hazard(i) = t.event(i) == static_cast<std::uint8_t>(HopEvent::hazard) ? 1.0 : 0.0;
+    const Eigen::MatrixXd hazard_theta = fit_hazard_to_end(best_features->data, in_hazard, neutral.fqi.theta, neutral.fqi_options);
+    std::vector<Trained> trained;
+    auto tried = [&](Trained x, double penalty, const char* method) {
+      trained.push_back(std::move(x));
+      p.risk_candidates.push_back(validate_risk(f, trained.back().fqi.theta, grid, *sim, scenario, options, penalty));
+      RiskCandidate& c = p.risk_candidates.back();
+      c.method = method;
+      if (options.status) {
+        options.status(fmt::format("risk: hazard penalty {:g} ({}): hazard {:.2f} % (upper 95 % bound {:.2f} %), success {:.1f} %, mean time to "
+                                   "goal {:.2f} h (failures at the horizon), {} validation runs from the start",
+                                   penalty, method, 100.0 * c.hazard, 100.0 * c.hazard_hi, 100.0 * c.success, c.mean_time_h, c.runs));
+      }
+    };
+    for (const double penalty : penalties) {
+      if (penalty == scenario.hazard_penalty) {
+        tried(neutral, penalty, "retrain");
+        continue;
+      }
+      Scenario at = scenario;
+      at.hazard_penalty = penalty;
+      for (Eigen::Index i = 0; i < t.rows(); ++i) f.data.reward(i) = hop_reward(at, static_cast<HopEvent>(t.event(i)), t.time_s(i));
+      f.data.value_min = -(std::max(1.0, penalty) + scenario.horizon_s / scenario.t_max_s);
+      tried(train_one(f, neutral.fqi_options, progress), penalty, "retrain");
+      Trained critic = neutral;
+      critic.fqi.theta = neutral.fqi.theta - (penalty - scenario.hazard_penalty) * hazard_theta;
+      tried(std::move(critic), penalty, "critic");
+    }
+    std::optional<std::size_t> k = choose_hazard_penalty(p.risk_candidates, max_hazard);
+    p.risk_bound_met = k.has_value();
+    if (!k) {
+      // None meets the bound: the safest, and the policy file and train's output say so.
+      k = 0;
+      for (std::size_t j = 1; j < p.risk_candidates.size(); ++j) {
+        if (p.risk_candidates[j].hazard_hi < p.risk_candidates[*k].hazard_hi) k = j;
+      }
+    }
+    p.hazard_penalty = p.risk_candidates[*k].hazard_penalty;
+    p.risk_method = p.risk_candidates[*k].method;
+    *best = std::move(trained[*k]);
+    if (options.status) {
+      options.status(p.risk_bound_met ? fmt::format("risk: hazard penalty {:g} ({}) chosen (the fastest whose bound is ≤ {:.2f} %)", p.hazard_penalty,
+                                                    p.risk_method, 100.0 * max_hazard)
+                                      : fmt::format("risk: no hazard penalty tried meets the bound {:.2f} %; kept the safest ({:g}); "
+                                                    "try larger hazard_penalties or more samples",
+                                                    100.0 * max_hazard, p.hazard_penalty));
+      const RiskCandidate& c = p.risk_candidates[*k];
+      if (c.success < 0.9) {
+        options.status(fmt::format("warning: the policy kept reaches the goal in only {:.1f} % of its validation runs (λ = {:g}: {:.1f} %); "
+                                   "the bound costs more than these candidates can pay",
+                                   100.0 * c.success, p.risk_candidates.front().hazard_penalty, 100.0 * p.risk_candidates.front().success));
       }
     }
   }

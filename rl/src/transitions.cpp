@@ -43,6 +43,7 @@ double hop_reward(const Scenario& scenario, HopEvent event, double time_s) {
   switch (event) {
     case HopEvent::goal: return cost + 1.0;
     case HopEvent::none: return cost;
+    case HopEvent::hazard: return cost - scenario.hazard_penalty;
     default: return cost - 1.0;
   }
 }

@@ -18,6 +18,7 @@ shape = "itokawa_gaskell_q16_3072f.obj"
 [defaults]
 features = "geodesic-sites"
 min_speed_m_s = 0.03
+risk_validation_runs = 200
 [scenarios.flat]
 start_m = [-125.7, 32.5, 94.8]
 goals = [{ centre_m = [0.6, 2.9, 123.1], radius_m = 25.0 }]
@@ -53,6 +54,27 @@ grep -q "(chosen)" "$dir/lspi.md"
   --time-calibration 3 --calibration-runs 4 > /dev/null 2> "$dir/lspi.log"
 [[ $(wc -l < "$dir/lspi.csv") == 21 ]] && head -1 "$dir/lspi.csv" | grep -q "^run,event,time_s,hops$"
 grep -q "time map against rollouts from 3 facets" "$dir/lspi.log"
+# Risk and localization (issue 20): a bound on P(hazard) tries every penalty by both methods and
+# records them; evaluate reports the hazard bound and CVaR, acts on noisy fixes, and QMDP on a belief.
+"$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:hazard" --quiet --validation-runs 40 --max-hazard 0.05 \
+  --out "$dir/risk.h5" > "$dir/risk.md" 2> "$dir/risk.log"
+[[ $(grep -c "^| [0-9.]* .*| retrain |" "$dir/risk.md") == 6 && $(grep -c "| critic |" "$dir/risk.md") == 5 ]]
+[[ $(grep -c "^| [0-9.]* (chosen)" "$dir/risk.md") == 1 ]]
+"$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:hazard" --policy "$dir/risk.h5" --runs 40 --seed 5 --cvar-alpha 0.2 \
+  --json "$dir/risk.json" > "$dir/risk_eval.md" 2>/dev/null
+grep -q "^hazard .* (upper 95 % bound .*CVaR 0.2" "$dir/risk_eval.md"
+for belief in none qmdp; do
+  "$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:flat" --policy "$dir/flat.h5" --runs 20 --seed 5 --localization-sigma-m 25 \
+    --belief $belief --belief-particles 8 --json "$dir/loc_$belief.json" > /dev/null 2> "$dir/loc.log"
+  grep -q "^localization: fixes off by sigma = 25 m" "$dir/loc.log"
+done
+"$python" - "$dir/risk.json" "$dir/loc_qmdp.json" "$dir/flat.json" <<'PY'
+import json, sys
+r, q, flat = (json.load(open(p)) for p in sys.argv[1:])
+assert r["cvar_alpha"] == 0.2 and r["hazard_upper_95"] >= r["hazard"], r
+assert r["time_to_goal_cvar_h"] >= r["time_to_goal_mean_h"] - 1e-12, r
+assert q["belief"] == "qmdp" and q["localization_sigma_m"] == 25 and flat["localization_sigma_m"] == 0, q
+PY
 # Errors: a policy of another scenario, an unknown scenario, a corrupt policy file, a sample file
 # of another body; each one line, exit code 1, nothing written.
 expect_error() {
@@ -68,6 +90,8 @@ expect_error() {
 expect_error "trained for scenario 'flat'" "$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:hazard" --policy "$dir/flat.h5" \
   --runs 5 --json "$dir/none.json"
 expect_error "learners: lsq" "$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:flat" --learners lsq --out "$dir/none.h5"
+expect_error "belief: needs a trained policy and --localization-sigma-m" "$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:flat" \
+  --policy "$dir/flat.h5" --belief qmdp --runs 5
 expect_error "time-calibration: needs a trained policy" "$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:flat" --policy heuristic --time-calibration 3
 expect_error "no scenario 'steep'" "$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:steep" --out "$dir/none.h5"
 head -c 5000 "$dir/flat.h5" > "$dir/cut.h5"

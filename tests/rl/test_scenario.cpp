@@ -50,10 +50,10 @@ average_last = 7
 
 }  // namespace
 
-TEST(Scenario, ShippedItokawaFileHasItsThreeScenarios) {
+TEST(Scenario, ShippedItokawaFileHasItsFourScenarios) {
   const std::string file = std::string(HOPNAV_SOURCE_DIR) + "/scenarios/itokawa.toml";
-  EXPECT_EQ(scenario_names(file), (std::vector<std::string>{"flat", "hazard", "uphill"}));
-  for (const char* name : {"flat", "hazard", "uphill"}) {
+  EXPECT_EQ(scenario_names(file), (std::vector<std::string>{"flat", "hazard", "risk", "uphill"}));  // sorted by name
+  for (const char* name : {"flat", "hazard", "uphill", "risk"}) {
     const Scenario s = load_scenario(file + ":" + std::string(name));
     EXPECT_EQ(s.shape, "itokawa_gaskell64q_49152f.ply");
     EXPECT_EQ(s.goals.size(), 1u);
@@ -62,7 +62,20 @@ TEST(Scenario, ShippedItokawaFileHasItsThreeScenarios) {
     EXPECT_DOUBLE_EQ(s.gamma, 0.99);
     EXPECT_EQ(s.headings * s.speeds, 80);
     EXPECT_FALSE(s.feature_candidates.empty());
-    EXPECT_EQ(s.hazards.size(), name == std::string("hazard") ? 1u : 0u);
+    EXPECT_EQ(s.hazards.size(), name == std::string("hazard") ? 1u : name == std::string("risk") ? 5u : 0u);
+    EXPECT_EQ(s.max_hazard, 0.0);  // risk-neutral unless train is given --max-hazard
+  }
+  // The risk scenario's rule: hazards of the goal's radius whose rims lie about one goal radius
+  // from the goal's (centres 3 goal radii from it in the tangent plane, snapped to the surface),
+  // all on the side facing the start.
+  const Scenario r = load_scenario(file + ":risk");
+  const double rg = r.goals[0].radius_m;
+  for (const auto& h : r.hazards) {
+    EXPECT_EQ(h.radius_m, rg);
+    const double d = (h.centre - r.goals[0].centre).norm();
+    EXPECT_GE(d, 2.9 * rg);
+    EXPECT_LE(d, 3.4 * rg);
+    EXPECT_GE((h.centre - r.goals[0].centre).dot(r.start - r.goals[0].centre), -0.1 * rg * (r.start - r.goals[0].centre).norm());
   }
 }
 

@@ -29,6 +29,13 @@ inline constexpr std::uint64_t kValidationPolicy = 0x7a11'da7e'9011'0004ULL;
 inline constexpr std::uint64_t kValidationStart = 0x7a11'da7e'57a7'0005ULL;
 /// Evaluation with random starts near the scenario start (EvaluationOptions::start_radius_m).
 inline constexpr std::uint64_t kEvaluationStart = 0xe7a1'0a7e'57a7'0006ULL;
+/// Localization (EvaluationOptions::localization_sigma_m): the fixes' noise and the belief's
+/// particle draws and resampling (run r keeps stream r), and the particles' predicted hops
+/// (mix64(seed ^ tag)), in evaluation's and validation's domains.
+inline constexpr std::uint64_t kEvaluationFix = 0xe7a1'0a7e'f1c5'0007ULL;
+inline constexpr std::uint64_t kEvaluationBelief = 0xe7a1'0a7e'be11'0008ULL;
+inline constexpr std::uint64_t kValidationFix = 0x7a11'da7e'f1c5'0009ULL;
+inline constexpr std::uint64_t kValidationBelief = 0x7a11'da7e'be11'000aULL;
 }  // namespace stream_tag
 
 /// SplitMix64 finalizer: a bijective 64-bit mix.

@@ -31,6 +31,14 @@ struct EvaluationOptions {
   /// Record every rest state an episode acts from, and the time left until it ends
   /// (Episodes::states, remaining_s): the data of Monte Carlo policy evaluation.
   bool record_states = false;
+  /// > 0 [m]: the policy acts on a fix of each rest point (localization.hpp noisy_fix, from a
+  /// stream of its own) while the hop is flown from the true one; a policy that uses_belief() also
+  /// gets a particle belief of belief_particles particles, drawn around the first fix and then
+  /// predicted through each hop (the simulator from every particle, on streams of its own;
+  /// particles whose predicted hop would have ended the episode get weight 0), weighted by each
+  /// new fix, resampled when its effective size falls below half.
+  double localization_sigma_m = 0.0;
+  int belief_particles = 32;
 };
 
 /// One row per episode.

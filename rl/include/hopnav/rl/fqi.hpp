@@ -133,6 +133,12 @@ FqiResult least_squares_policy_iteration(FqiData data, const FqiOptions& options
 Eigen::MatrixXd fit_time_to_end(FqiData data, const Eigen::VectorXd& hop_time_s, const Eigen::MatrixXd& theta, double t_max_s,
                                 double horizon_s, FqiOptions options);
 
+/// The probability that the episode ends in a hazard when the greedy policy of `theta` is flown:
+/// FQE as fit_time_to_end with the reward 1 on the rows in `hazard` (1: the hop ended in a
+/// hazard, else 0), γ = 1, clamped to [0, 1]. Returns F × A: P_H(s, a) = φ(s)ᵀ result.col(a). The
+/// critic of the risk search's penalized-critic candidates (docs/learning.md, "Risk").
+Eigen::MatrixXd fit_hazard_to_end(FqiData data, const Eigen::VectorXd& hazard, const Eigen::MatrixXd& theta, FqiOptions options);
+
 /// The greedy value max(0, max_a φᵀθ_a) of each row of `phi` (N × F) and its best action.
 void greedy(const Eigen::MatrixXd& phi, const Eigen::MatrixXd& theta, Eigen::VectorXd& value, Eigen::VectorXi& best_action);
 

@@ -21,12 +21,24 @@ struct HopCommand {
   int action = -1;
 };
 
+struct Belief;
+
+/// The command of grid action `action` (its heading and speed).
+HopCommand grid_command(const ActionGrid& grid, int action);
+
 /// A policy: a function of the rest state. act() must be thread-safe; `rng` is the episode's own
 /// stream for policies that draw.
 class Policy {
  public:
   virtual ~Policy() = default;
   [[nodiscard]] virtual HopCommand act(const dynamics::RestPoint& rest, core::Rng& rng) const = 0;
+  /// Under localization uncertainty (EvaluationOptions::localization_sigma_m): a policy that
+  /// uses_belief() is given the particle belief (localization.hpp) beside the fix; any other acts
+  /// on the fix as if it were the state.
+  [[nodiscard]] virtual bool uses_belief() const { return false; }
+  [[nodiscard]] virtual HopCommand act_on_belief(const Belief& /*belief*/, const dynamics::RestPoint& fix, core::Rng& rng) const {
+    return act(fix, rng);
+  }
   [[nodiscard]] virtual std::string name() const = 0;
 };
 

@@ -10,6 +10,7 @@
 #include "hopnav/rl/fqi.hpp"
 #include "hopnav/rl/hop_dataset.hpp"
 #include "hopnav/rl/policy.hpp"
+#include "hopnav/rl/risk.hpp"
 #include "hopnav/surface_features/feature_map.hpp"
 
 namespace hopnav::rl {
@@ -57,6 +58,14 @@ struct PolicyFile {
   std::vector<Eigen::MatrixXd> snapshots;
   bool converged = false;
   std::vector<FeatureCandidate> candidates;  ///< selection, in the order tried
+  /// The risk bound on P(hazard) from the start it was trained for (0: none), the hazard penalty λ
+  /// of its rewards (chosen by the Lagrangian search under a bound), whether a λ tried met the
+  /// bound on validation, and every λ tried with its validation figures (docs/learning.md "Risk").
+  double max_hazard = 0.0;
+  double hazard_penalty = 1.0;
+  std::string risk_method = "retrain";  ///< how the chosen λ's policy was made (RiskCandidate::method)
+  bool risk_bound_met = true;
+  std::vector<RiskCandidate> risk_candidates;
   FacetTable table;                          ///< per facet of the body mesh
 };
 

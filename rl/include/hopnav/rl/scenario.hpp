@@ -22,6 +22,15 @@ struct Scenario {
   Eigen::Vector3d start = Eigen::Vector3d::Zero();  ///< [m, body frame], snapped to the surface
   std::vector<surface_features::Site> goals, hazards;  ///< balls [m, body frame]
   double t_max_s = 8.0 * 3600.0;     ///< reward −t/t_max per hop
+  /// λ: a hop that ends in a hazard earns −λ (the MDP's −1 at λ = 1) — the Lagrange multiplier of
+  /// the hazard constraint below (docs/learning.md, "Risk").
+  double hazard_penalty = 1.0;
+  /// > 0: `hopnav train` bounds P(hazard) from the start: it retrains the selected candidate at each
+  /// of hazard_penalties and keeps the fastest (mean time to goal, failures at the horizon) whose
+  /// upper 95 % bound over risk_validation_runs validation rollouts from the start is ≤ this.
+  double max_hazard = 0.0;
+  std::vector<double> hazard_penalties = {1.0, 2.0, 4.0, 8.0, 16.0, 32.0};
+  int risk_validation_runs = 2000;
   double horizon_s = 24.0 * 3600.0;  ///< evaluation horizon
   double gamma = 0.99;
   int headings = 8, speeds = 10;     ///< the action grid (speeds from the body, see default_action_grid)

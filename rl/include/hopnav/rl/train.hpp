@@ -39,6 +39,8 @@ struct TrainOptions {
   /// Empty: the scenario's fqi settings at each ridge, plus plain when plain_candidate (and no
   /// ridges are given), plus lspi when lspi_candidate, plus kernel when kernel_candidate.
   std::vector<std::string> learners;
+  /// ≥ 0: overrides the scenario's max_hazard (the risk bound on P(hazard) from the start; 0: none).
+  double max_hazard = -1.0;
   /// Status lines (what was read); the caller prints them.
   std::function<void(const std::string&)> status;
 };

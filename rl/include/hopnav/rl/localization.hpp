@@ -1,0 +1,54 @@
+#pragma once
+/// Planning under localization uncertainty (issue 20): the rover acts on a noisy fix of where it
+/// rests; a particle belief over rest points, updated hop by hop, and QMDP on it (docs/learning.md,
+/// "Localization").
+#include <Eigen/Core>
+#include <memory>
+#include <vector>
+
+#include "hopnav/core/random.hpp"
+#include "hopnav/dynamics/hop.hpp"
+#include "hopnav/rl/policy.hpp"
+
+namespace hopnav::rl {
+
+/// Weighted particles over rest points (weights ≥ 0, summing to 1).
+struct Belief {
+  std::vector<dynamics::RestPoint> particles;
+  Eigen::VectorXd weights;
+};
+
+/// A fix of `rest`: the rest point nearest rest.surface + σ (g₁e₁ + g₂e₂), g standard normal, e₁,
+/// e₂ the launch frame's tangent axes — isotropic on the surface, projected to the nearest facet.
+/// σ [m]; 0 gives `rest` itself.
+dynamics::RestPoint noisy_fix(const dynamics::HopSimulator& sim, const dynamics::RestPoint& rest, double sigma_m, core::Rng& rng);
+
+/// Bayes' rule for one fix: w_k ∝ w_k exp(−‖z − x_k‖² / 2σ²) (the fix model of noisy_fix, the
+/// tangent plane taken as the surface at the scale of σ; body frame, m). Returns false, leaving
+/// the weights as they were, when every weight would vanish.
+bool update_belief(Belief& belief, const Eigen::Vector3d& fix, double sigma_m);
+
+/// Systematic resampling (equal weights after) when the effective sample size 1/Σw² falls below
+/// half the particles; returns whether it resampled.
+bool resample_belief(Belief& belief, core::Rng& rng);
+
+/// QMDP (Littman, Cassandra & Kaelbling 1995): the grid action maximizing Σ_k w_k φ(x_k)ᵀθ_a over
+/// the belief — the expected Q as if the state became known after this hop. It assumes the
+/// learned Q of the fully observed MDP and ignores the value of information.
+class QmdpPolicy final : public Policy {
+ public:
+  QmdpPolicy(std::shared_ptr<const surface_features::FeatureMap> features, Eigen::MatrixXd theta, const ActionGrid& grid);
+  /// On a single rest point: greedy, as LearnedPolicy.
+  [[nodiscard]] HopCommand act(const dynamics::RestPoint& rest, core::Rng& rng) const override;
+  [[nodiscard]] HopCommand act_on_belief(const Belief& belief, const dynamics::RestPoint& fix, core::Rng& rng) const override;
+  [[nodiscard]] bool uses_belief() const override { return true; }
+  [[nodiscard]] std::string name() const override { return "qmdp"; }
+
+ private:
+  LearnedPolicy on_state_;  // the same Q on a single rest point (and its checks)
+  std::shared_ptr<const surface_features::FeatureMap> features_;
+  Eigen::MatrixXd theta_;
+  ActionGrid grid_;
+};
+
+}  // namespace hopnav::rl

@@ -1,0 +1,64 @@
+#include "hopnav/rl/risk.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+
+#include "hopnav/core/error.hpp"
+#include "hopnav/rl/transitions.hpp"
+
+namespace hopnav::rl {
+
+RiskSummary summarize_risk(const Episodes& episodes, double horizon_s, double alpha) {
+  if (!(alpha > 0.0 && alpha <= 1.0)) throw InputError("risk", "the CVaR level alpha must lie in (0, 1]");
+  if (!(horizon_s > 0.0)) throw InputError("risk", "the horizon must be positive");
+  RiskSummary r;
+  r.alpha = alpha;
+  const Eigen::Index n = episodes.rows();
+  if (n == 0) {
+    r.hazard = r.hazard_hi = r.mean_time_h = r.cvar_time_h = std::numeric_limits<double>::quiet_NaN();
+    return r;
+  }
+  std::vector<double> t(static_cast<std::size_t>(n));
+  Eigen::Index hazards = 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const auto event = static_cast<HopEvent>(episodes.event(i));
+    hazards += event == HopEvent::hazard ? 1 : 0;
+    t[static_cast<std::size_t>(i)] = (event == HopEvent::goal ? std::min(episodes.time_s(i), horizon_s) : horizon_s) / 3600.0;
+  }
+  const EvaluationSummary s = summarize(episodes);
+  r.hazard = static_cast<double>(hazards) / static_cast<double>(n);
+  r.hazard_hi = s.hazard.hi;
+  double sum = 0.0;
+  for (const double x : t) sum += x;
+  r.mean_time_h = sum / static_cast<double>(n);
+  // The worst α·n episodes: whole ones, then the fraction of the next.
+  std::sort(t.begin(), t.end(), std::greater<>());
+  const double mass = alpha * static_cast<double>(n);
+  double taken = 0.0, tail = 0.0;
+  for (std::size_t i = 0; i < t.size() && taken < mass; ++i) {
+    const double w = std::min(1.0, mass - taken);
+    tail += w * t[i];
+    taken += w;
+  }
+  r.cvar_time_h = tail / mass;
+  return r;
+}
+
+std::optional<std::size_t> choose_hazard_penalty(const std::vector<RiskCandidate>& candidates, double max_hazard) {
+  std::optional<std::size_t> best;
+  for (std::size_t k = 0; k < candidates.size(); ++k) {
+    const RiskCandidate& c = candidates[k];
+    if (!(c.runs > 0 && c.hazard_hi <= max_hazard)) continue;
+    if (!best) {
+      best = k;
+      continue;
+    }
+    const RiskCandidate& b = candidates[*best];
+    if (c.mean_time_h < b.mean_time_h || (c.mean_time_h == b.mean_time_h && c.hazard_penalty < b.hazard_penalty)) best = k;
+  }
+  return best;
+}
+
+}  // namespace hopnav::rl

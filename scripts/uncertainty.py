@@ -1,0 +1,212 @@
+#!/usr/bin/env python3
+"""Risk bounds and localization uncertainty on Itokawa (issue 20) -> docs/results_uncertainty.md.
+
+  /usr/bin/python3 scripts/uncertainty.py --hopnav build/bin/hopnav --body BODY.h5 --samples SAMPLES.h5 \\
+      [--scenarios scenarios/itokawa.toml] [--work DIR] [--runs 1000] [--risk-runs 2000] [--test-seed 4242]
+
+BODY.h5 from `hopnav preprocess itokawa_gaskell64q_49152f.ply --units km --density 1900
+--period-hours 12.1324`, SAMPLES.h5 from `hopnav sample BODY.h5 --n 200000 --seed 1`. Every
+setting is the shipped one (scenario file, train defaults); the test seed is used by no choice.
+
+Risk: on the `risk` scenario, the risk-neutral policy and policies trained with --max-hazard at
+several bounds, and the heuristic, each evaluated on --risk-runs episodes: P(hazard) against the
+mean time to goal (a Pareto figure). Localization: on flat, hazard and uphill, the learned policy
+acting on the latest fix, the QMDP policy on a particle belief, and the heuristic on the fix, at
+sigma = 0, 1/4, 1/2, 1, 2 goal radii, --runs episodes each, the same runs and seed for every policy.
+Work files are cached in --work (stages write atomically), so a rerun resumes.
+"""
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+
+BOUNDS = [0.01, 0.05]
+SIGMAS = [0.0, 0.25, 0.5, 1.0, 2.0]  # goal radii
+LOCALIZATION_SCENARIOS = ["flat", "hazard", "uphill"]
+Z = 1.959963984540054
+
+
+def run(cmd):
+    print("+", " ".join(cmd), file=sys.stderr, flush=True)
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def once(path, cmd):
+    if not os.path.exists(path):
+        run(cmd)
+    return path
+
+
+def load(path):
+    with open(path) as f:
+        return json.load(f)
+
+
+def goal_radius(scenarios, name):
+    import tomllib
+    with open(scenarios, "rb") as f:
+        return float(tomllib.load(f)["scenarios"][name]["goals"][0]["radius_m"])
+
+
+def svg_write(path, parts):
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
+        f.write("\n".join(parts) + "\n")
+    os.replace(tmp, path)
+
+
+def pareto_svg(points, path):
+    """P(hazard) against mean time of successful runs; points: (label, time_h, hazard, colour)."""
+    w, h, pad = 420, 300, 50
+    tmax = max(p[1] for p in points) * 1.15
+    hmax = max(max(p[2] for p in points) * 1.15, 0.02)
+    sx = lambda t: pad + (w - pad - 20) * t / tmax
+    sy = lambda p: 20 + (h - pad - 20) * (1 - p / hmax)
+    parts = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="11">',
+             '<rect width="100%" height="100%" fill="white"/>',
+             f'<rect x="{pad}" y="20" width="{w - pad - 20}" height="{h - pad - 20}" fill="none" stroke="#888"/>',
+             f'<line x1="{pad}" y1="{sy(0.01):.1f}" x2="{w - 20}" y2="{sy(0.01):.1f}" stroke="#bbb" stroke-dasharray="3,3"/>',
+             f'<text x="{w - 80}" y="{sy(0.01) - 4:.1f}">1 % bound</text>',
+             f'<text x="{pad}" y="{h - 12}">mean time to goal of successful runs [h] (0 to {tmax:.1f})</text>',
+             f'<text x="4" y="14">P(hazard) (0 to {100 * hmax:.1f} %)</text>']
+    for label, t, p, colour in points:
+        parts.append(f'<circle cx="{sx(t):.1f}" cy="{sy(p):.1f}" r="4" fill="{colour}"/>')
+        parts.append(f'<text x="{sx(t) + 6:.1f}" y="{sy(p) - 4:.1f}">{label}</text>')
+    parts.append("</svg>")
+    svg_write(path, parts)
+
+
+def sigma_svg(curves, sigmas, path):
+    """Success against sigma (goal radii), one panel per scenario; curves[scenario][policy] = [success]."""
+    w, h, pad = 280, 220, 40
+    colours = {"learned": "#1b9e77", "qmdp": "#7570b3", "heuristic": "#d95f02"}
+    parts = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{w * len(curves)}" height="{h + 30}" font-family="sans-serif" font-size="11">',
+             '<rect width="100%" height="100%" fill="white"/>']
+    for k, (scenario, per) in enumerate(curves.items()):
+        x0 = k * w + pad
+        sx = lambda s: x0 + (w - pad - 10) * s / max(sigmas)
+        sy = lambda p: 10 + (h - pad) * (1 - p)
+        parts.append(f'<rect x="{x0}" y="10" width="{w - pad - 10}" height="{h - pad}" fill="none" stroke="#888"/>')
+        parts.append(f'<text x="{x0 + 5}" y="24">{scenario}</text>')
+        for s in sigmas:
+            parts.append(f'<text x="{sx(s) - 6:.1f}" y="{h - pad + 24}">{s:g}</text>')
+        for p in (0.0, 0.5, 1.0):
+            parts.append(f'<text x="{x0 - 24}" y="{sy(p) + 4:.1f}">{p:.1f}</text>')
+        for name, ys in per.items():
+            pts = " ".join(f"{sx(s):.1f},{sy(y):.1f}" for s, y in zip(sigmas, ys))
+            parts.append(f'<polyline fill="none" stroke="{colours[name]}" stroke-width="1.5" points="{pts}"/>')
+    x = 10
+    for name, c in colours.items():
+        parts.append(f'<rect x="{x}" y="{h + 12}" width="12" height="4" fill="{c}"/><text x="{x + 16}" y="{h + 18}">{name}</text>')
+        x += 90
+    parts.append(f'<text x="{x + 10}" y="{h + 18}">sigma [goal radii]; y: success</text></svg>')
+    svg_write(path, parts)
+
+
+def diff_ci(p1, p2, n):
+    """Difference p1 - p2 of two success rates over n runs each, with a normal 95 % interval
+    (variances added as if independent: the shared seed makes the true interval narrower)."""
+    d = p1 - p2
+    half = Z * math.sqrt(p1 * (1 - p1) / n + p2 * (1 - p2) / n)
+    return d, d - half, d + half
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--hopnav", default="build/bin/hopnav")
+    ap.add_argument("--body", required=True)
+    ap.add_argument("--samples", required=True)
+    ap.add_argument("--scenarios", default="scenarios/itokawa.toml")
+    ap.add_argument("--work", default="/tmp/hopnav_uncertainty")
+    ap.add_argument("--runs", type=int, default=1000)
+    ap.add_argument("--risk-runs", type=int, default=2000)
+    ap.add_argument("--test-seed", type=int, default=4242)
+    ap.add_argument("--out", default="docs/results_uncertainty.md")
+    ap.add_argument("--figures", default="docs/images")
+    ap.add_argument("--skip-localization", action="store_true")
+    a = ap.parse_args()
+    os.makedirs(a.work, exist_ok=True)
+    W = lambda name: os.path.join(a.work, name)
+    hop = a.hopnav
+    base_eval = lambda sc, pol, runs, out, extra=(): once(out, [hop, "evaluate", a.body, "--scenario", f"{a.scenarios}:{sc}", "--policy", pol,
+                                                              "--samples", a.samples, "--runs", str(runs), "--seed", str(a.test_seed),
+                                                              "--json", out, *extra])
+    lines = ["# Risk bounds and localization uncertainty on Itokawa (issue 20)", "",
+             f"Made by `scripts/uncertainty.py` (body {os.path.basename(a.body)}, samples {os.path.basename(a.samples)}, "
+             f"test seed {a.test_seed}, never used by any choice; shipped settings, nothing tuned on these runs).", ""]
+    # Risk.
+    policies = {"risk-neutral": once(W("risk_neutral.h5"), [hop, "train", a.body, a.samples, "--scenario", f"{a.scenarios}:risk", "--quiet",
+                                                            "--out", W("risk_neutral.h5")])}
+    for b in BOUNDS:
+        out = W(f"risk_{b:g}.h5")
+        policies[f"max-hazard {b:g}"] = once(out, [hop, "train", a.body, a.samples, "--scenario", f"{a.scenarios}:risk", "--quiet",
+                                                   "--max-hazard", str(b), "--out", out])
+    rows, points = [], []
+    colours = {"risk-neutral": "#1b9e77", "heuristic": "#d95f02"}
+    for label, pol in list(policies.items()) + [("heuristic", "heuristic")]:
+        r = load(base_eval("risk", pol, a.risk_runs, W(f"risk_eval_{label.replace(' ', '_')}.json")))
+        chosen = ""
+        if pol != "heuristic":
+            import h5py
+            with h5py.File(pol, "r") as f:
+                lam = float(f.attrs["hazard_penalty"])
+                method = f.attrs["risk_method"]
+                method = method.decode() if isinstance(method, bytes) else str(method)
+                met = int(f.attrs["risk_bound_met"])
+            chosen = f"λ = {lam:g} ({method}){'' if met else ', bound not met on validation'}"
+        rows.append(f"| {label} | {chosen} | {r['runs']} | {100 * r['success']:.1f} % | {100 * r['hazard']:.2f} % | "
+                    f"{100 * r['hazard_upper_95']:.2f} % | {r['mean_time_h']:.2f} | {r['time_to_goal_mean_h']:.2f} | {r['time_to_goal_cvar_h']:.2f} |")
+        if r["mean_time_h"] is not None:
+            points.append((label, r["mean_time_h"], r["hazard"], colours.get(label, "#7570b3")))
+    lines += ["## Risk: the `risk` scenario", "",
+              "Start D, goal B (20 m) behind a half ring of five 20 m hazards on the side facing D (scenarios/itokawa.toml). "
+              "`hopnav train --max-hazard P`: the selected candidate is remade at each hazard penalty λ of [1, 2, 4, 8, 16, 32] by "
+              "two methods (retrained with −λ per hazard; a penalized critic Q − (λ − 1) P_H one policy-improvement step from the "
+              "risk-neutral policy), each flown 2000 times from the start on validation streams, and the fastest whose upper 95 % "
+              "bound meets P is kept (docs/learning.md \"Risk\"). Evaluation: "
+              f"{a.risk_runs} runs on the test seed.", "",
+              "| policy | chosen | runs | success | hazard | upper 95 % bound | mean time of successes (h) | mean time to goal, failures at 24 h (h) | CVaR 0.1 of it (h) |",
+              "|---|---|---|---|---|---|---|---|---|", *rows, "",
+              "![P(hazard) against time](images/itokawa_risk_pareto.svg)", ""]
+    pareto_svg(points, os.path.join(a.figures, "itokawa_risk_pareto.svg"))
+    # Localization.
+    if not a.skip_localization:
+        curves, table = {}, []
+        for sc in LOCALIZATION_SCENARIOS:
+            pol = once(W(f"policy_{sc}.h5"), [hop, "train", a.body, a.samples, "--scenario", f"{a.scenarios}:{sc}", "--quiet", "--out", W(f"policy_{sc}.h5")])
+            rg = goal_radius(a.scenarios, sc)
+            per = {"learned": [], "qmdp": [], "heuristic": []}
+            for s in SIGMAS:
+                sigma = s * rg
+                res = {}
+                for name, who, extra in (("learned", pol, []), ("qmdp", pol, ["--belief", "qmdp"] if sigma > 0 else []), ("heuristic", "heuristic", [])):
+                    out = W(f"loc_{sc}_{name}_{s:g}.json")
+                    res[name] = load(base_eval(sc, who, a.runs, out, ["--localization-sigma-m", f"{sigma:g}", *extra]))
+                    per[name].append(res[name]["success"])
+                d, lo, hi = diff_ci(res["qmdp"]["success"], res["learned"]["success"], a.runs)
+                fmt_t = lambda r: "—" if r["mean_time_h"] is None else f"{r['mean_time_h']:.2f}"
+                table.append(f"| {sc} | {s:g} ({sigma:g} m) | {100 * res['learned']['success']:.1f} % / {fmt_t(res['learned'])} | "
+                             f"{100 * res['qmdp']['success']:.1f} % / {fmt_t(res['qmdp'])} | {100 * res['heuristic']['success']:.1f} % / "
+                             f"{fmt_t(res['heuristic'])} | {100 * d:+.1f} [{100 * lo:+.1f}, {100 * hi:+.1f}] |")
+            curves[sc] = per
+        sigma_svg(curves, SIGMAS, os.path.join(a.figures, "itokawa_localization.svg"))
+        lines += ["## Localization: success against the fix's σ", "",
+                  "Each policy acts on a fix off by σ (isotropic on the surface, snapped to the nearest facet) and every hop flies "
+                  "from the true rest point: the learned policy on the latest fix, QMDP on a 32-particle belief (predicted through "
+                  "each hop by the simulator, weighted by each fix), the heuristic on the latest fix. "
+                  f"{a.runs} runs per cell, the same seed for every policy. Difference: QMDP − learned success with a normal 95 % "
+                  "interval (variances added as if independent).", "",
+                  "| scenario | σ (goal radii) | learned: success / mean time (h) | QMDP | heuristic | QMDP − learned (points) |",
+                  "|---|---|---|---|---|---|", *table, "",
+                  "![success against sigma](images/itokawa_localization.svg)", ""]
+    tmp = a.out + ".tmp"
+    with open(tmp, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    os.replace(tmp, a.out)
+    print(f"wrote {a.out}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,89 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "hopnav/core/error.hpp"
+#include "hopnav/dynamics/gravity_field.hpp"
+#include "hopnav/rl/localization.hpp"
+#include "hop_options.hpp"
+#include "mesh_builders.hpp"
+
+using namespace hopnav;
+using namespace hopnav::rl;
+
+namespace {
+
+dynamics::RestPoint at(double x, double y) {
+  dynamics::RestPoint p;
+  p.surface = Eigen::Vector3d(x, y, 0.0);
+  p.position = p.surface;
+  return p;
+}
+
+}  // namespace
+
+// The analytic case: a Gaussian prior N(μ₀, s₀²) (here as 40,000 equally weighted particles)
+// and a Gaussian fix z with σ give the Gaussian posterior of mean (μ₀σ² + z s₀²)/(s₀² + σ²)
+// and variance s₀²σ²/(s₀² + σ²) along each axis.
+TEST(Localization, BeliefUpdateMatchesTheGaussianPosterior) {
+  core::Rng rng(3, 0);
+  const double s0 = 10.0, sigma = 5.0;
+  Belief b;
+  const int n = 40000;
+  for (int k = 0; k < n; ++k) b.particles.push_back(at(s0 * rng.normal(), 4.0 + s0 * rng.normal()));
+  b.weights = Eigen::VectorXd::Constant(n, 1.0 / n);
+  const Eigen::Vector3d z(12.0, -6.0, 0.0);
+  ASSERT_TRUE(update_belief(b, z, sigma));
+  EXPECT_NEAR(b.weights.sum(), 1.0, 1e-12);
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (int k = 0; k < n; ++k) mean += b.weights(k) * b.particles[static_cast<std::size_t>(k)].surface;
+  Eigen::Vector3d var = Eigen::Vector3d::Zero();
+  for (int k = 0; k < n; ++k) var += b.weights(k) * (b.particles[static_cast<std::size_t>(k)].surface - mean).cwiseAbs2();
+  const double shrink = s0 * s0 / (s0 * s0 + sigma * sigma);  // 0.8
+  EXPECT_NEAR(mean(0), 0.0 + shrink * (12.0 - 0.0), 0.25);
+  EXPECT_NEAR(mean(1), 4.0 + shrink * (-6.0 - 4.0), 0.25);
+  const double posterior_var = s0 * s0 * sigma * sigma / (s0 * s0 + sigma * sigma);  // 20 m²
+  EXPECT_NEAR(var(0), posterior_var, 0.1 * posterior_var);
+  EXPECT_NEAR(var(1), posterior_var, 0.1 * posterior_var);
+  // Resampling keeps the posterior and equalizes the weights.
+  ASSERT_TRUE(resample_belief(b, rng));  // the fix leaves an effective size well below n/2
+  EXPECT_EQ(b.weights, Eigen::VectorXd::Constant(n, 1.0 / n));
+  Eigen::Vector3d after = Eigen::Vector3d::Zero();
+  for (const auto& p : b.particles) after += p.surface / n;
+  EXPECT_NEAR(after(0), mean(0), 0.25);
+  EXPECT_NEAR(after(1), mean(1), 0.25);
+}
+
+TEST(Localization, FixFarFromEveryParticleAndRuledOutParticles) {
+  Belief b;
+  b.particles = {at(0, 0), at(1, 0), at(2, 0)};
+  b.weights = Eigen::Vector3d(0.0, 0.5, 0.5);
+  // 10 km away at σ = 1 m: the shifted logs keep it finite; the ruled-out particle stays at 0.
+  ASSERT_TRUE(update_belief(b, Eigen::Vector3d(10000.0, 0.0, 0.0), 1.0));
+  EXPECT_EQ(b.weights(0), 0.0);
+  EXPECT_NEAR(b.weights(2), 1.0, 1e-12);  // the nearer of the two by 2·10⁴ in the exponent
+  b.weights = Eigen::Vector3d::Zero();
+  EXPECT_FALSE(update_belief(b, Eigen::Vector3d::Zero(), 1.0));  // nothing left: the caller redraws
+  EXPECT_THROW(update_belief(b, Eigen::Vector3d::Zero(), 0.0), Error);
+}
+
+TEST(Localization, FixesAreIsotropicOnTheSurfaceWithTheirSigma) {
+  const mesh::TriMesh ground = hopnav::test::plate(2000.0);
+  const dynamics::UniformGravity field(Eigen::Vector3d(0, 0, -1e-4));
+  const dynamics::HopSimulator sim(ground, field, dynamics::Rotation{}, hopnav::test::noiseless());
+  const dynamics::RestPoint rest = sim.rest_point_near(Eigen::Vector3d(10.0, -20.0, 0.0));
+  core::Rng rng(5, 0);
+  const int n = 4000;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero(), sq = Eigen::Vector3d::Zero();
+  for (int k = 0; k < n; ++k) {
+    const Eigen::Vector3d d = noisy_fix(sim, rest, 7.0, rng).surface - rest.surface;
+    sum += d;
+    sq += d.cwiseAbs2();
+  }
+  EXPECT_NEAR(sum(0) / n, 0.0, 0.5);
+  EXPECT_NEAR(sum(1) / n, 0.0, 0.5);
+  EXPECT_NEAR(std::sqrt(sq(0) / n), 7.0, 0.4);
+  EXPECT_NEAR(std::sqrt(sq(1) / n), 7.0, 0.4);
+  EXPECT_NEAR(sq(2), 0.0, 1e-9);  // on the plate
+  EXPECT_EQ(noisy_fix(sim, rest, 0.0, rng).surface, rest.surface);
+}
