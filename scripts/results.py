@@ -333,6 +333,10 @@ def main():
     if os.path.exists(bodies):
         table = [line.rstrip("\n") for line in open(bodies) if line.startswith("|")]
         L += table[:14] + [""]
+    L += ["## Risk bounds and localization uncertainty", "",
+          "The `risk` scenario (P(hazard) against time, `train --max-hazard`) and success against the localization fix's σ "
+          "(learned, QMDP on a particle belief, heuristic): docs/results_uncertainty.md, made by scripts/uncertainty.py; "
+          "methods in docs/learning.md \"Risk\" and \"Localization\".", ""]
     tmp = a.out + ".tmp"
     with open(tmp, "w") as f:
         f.write("\n".join(L) + "\n")

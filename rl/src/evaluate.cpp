@@ -144,7 +144,9 @@ Episodes run_episodes(const dynamics::HopSimulator& sim, const Scenario& scenari
                 x = p.rest;
               }
             }
-            if (!update_belief(belief, fix.surface, sigma)) {
+            // A belief that contradicts the fix (every particle, in effect, beyond 3σ) is redrawn from it.
+            constexpr double kContradicted = 0.011108996538242306;  // exp(−4.5)
+            if (!(fix_likelihood(belief, fix.surface, sigma) >= kContradicted) || !update_belief(belief, fix.surface, sigma)) {
               draw_belief(fix);
             } else {
               resample_belief(belief, fix_rng);

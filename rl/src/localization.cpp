@@ -35,6 +35,15 @@ bool update_belief(Belief& belief, const Eigen::Vector3d& fix, double sigma_m) {
   return true;
 }
 
+double fix_likelihood(const Belief& belief, const Eigen::Vector3d& fix, double sigma_m) {
+  if (!(sigma_m > 0.0)) throw InputError("localization", "the fix's sigma must be positive");
+  double l = 0.0;
+  for (std::size_t k = 0; k < belief.particles.size(); ++k) {
+    l += belief.weights(static_cast<Eigen::Index>(k)) * std::exp(-(belief.particles[k].surface - fix).squaredNorm() / (2.0 * sigma_m * sigma_m));
+  }
+  return l;
+}
+
 bool resample_belief(Belief& belief, core::Rng& rng) {
   const auto n = static_cast<Eigen::Index>(belief.particles.size());
   if (n == 0) return false;

@@ -62,6 +62,12 @@ TEST(Localization, FixFarFromEveryParticleAndRuledOutParticles) {
   ASSERT_TRUE(update_belief(b, Eigen::Vector3d(10000.0, 0.0, 0.0), 1.0));
   EXPECT_EQ(b.weights(0), 0.0);
   EXPECT_NEAR(b.weights(2), 1.0, 1e-12);  // the nearer of the two by 2·10⁴ in the exponent
+  // Likelihood of a fix under the belief: one particle 3σ away gives exp(−4.5).
+  Belief one;
+  one.particles = {at(0, 0)};
+  one.weights = Eigen::VectorXd::Ones(1);
+  EXPECT_NEAR(fix_likelihood(one, Eigen::Vector3d(6.0, 0.0, 0.0), 2.0), std::exp(-4.5), 1e-15);
+  EXPECT_NEAR(fix_likelihood(one, Eigen::Vector3d::Zero(), 2.0), 1.0, 1e-15);
   b.weights = Eigen::Vector3d::Zero();
   EXPECT_FALSE(update_belief(b, Eigen::Vector3d::Zero(), 1.0));  // nothing left: the caller redraws
   EXPECT_THROW(update_belief(b, Eigen::Vector3d::Zero(), 0.0), Error);

@@ -28,6 +28,12 @@ dynamics::RestPoint noisy_fix(const dynamics::HopSimulator& sim, const dynamics:
 /// the weights as they were, when every weight would vanish.
 bool update_belief(Belief& belief, const Eigen::Vector3d& fix, double sigma_m);
 
+/// The fix's likelihood under the belief relative to its peak: Σ_k w_k exp(−‖z − x_k‖² / 2σ²)
+/// (1: every particle on the fix). Below exp(−4.5) — every particle, in effect, more than 3σ away —
+/// the belief contradicts the fix (a cloud predicted too coarsely for a sharp fix, or one that
+/// locked onto a wrong place) and run_episodes redraws it from the fix model.
+double fix_likelihood(const Belief& belief, const Eigen::Vector3d& fix, double sigma_m);
+
 /// Systematic resampling (equal weights after) when the effective sample size 1/Σw² falls below
 /// half the particles; returns whether it resampled.
 bool resample_belief(Belief& belief, core::Rng& rng);
