@@ -71,9 +71,13 @@ def pareto_svg(points, path):
              f'<text x="{w - 80}" y="{sy(0.01) - 4:.1f}">1 % bound</text>',
              f'<text x="{pad}" y="{h - 12}">mean time to goal of successful runs [h] (0 to {tmax:.1f})</text>',
              f'<text x="4" y="14">P(hazard) (0 to {100 * hmax:.1f} %)</text>']
+    seen = {}
     for label, t, p, colour in points:
+        key = (round(sx(t)), round(sy(p)))
+        shift = 12 * seen.get(key, 0)  # policies at the same point: labels stacked, not overprinted
+        seen[key] = seen.get(key, 0) + 1
         parts.append(f'<circle cx="{sx(t):.1f}" cy="{sy(p):.1f}" r="4" fill="{colour}"/>')
-        parts.append(f'<text x="{sx(t) + 6:.1f}" y="{sy(p) - 4:.1f}">{label}</text>')
+        parts.append(f'<text x="{sx(t) + 6:.1f}" y="{sy(p) - 4 + shift:.1f}">{label}</text>')
     parts.append("</svg>")
     svg_write(path, parts)
 
