@@ -183,7 +183,7 @@ Command add_evaluate(CLI::App& root) {
                       << fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1f} [{:.1f}, {:.1f}] |\n", scenario.name, a->policy, s.runs,
                                      pct(s.success), hours(s.mean_time_h), hours(s.median_time_h), pct(s.hazard), pct(s.escape), pct(s.timeout),
                                      s.mean_hops.value, s.mean_hops.lo, s.mean_hops.hi);
-            const rl::RiskSummary risk = rl::summarize_risk(episodes, scenario.horizon_s, a->cvar_alpha);
+            const rl::RiskSummary risk = rl::summarize_risk(episodes, s, scenario.horizon_s, a->cvar_alpha);
             std::cout << fmt::format("\nhazard {:.2f} % (upper 95 % bound {:.2f} %); time to goal with failures at the horizon ({:.1f} h): mean {:.2f} h, "
                                      "CVaR {:g} {:.2f} h\n",
                                      100.0 * risk.hazard, 100.0 * risk.hazard_hi, scenario.horizon_s / 3600.0, risk.mean_time_h, risk.alpha,

@@ -145,8 +145,8 @@ Episodes run_episodes(const dynamics::HopSimulator& sim, const Scenario& scenari
               }
             }
             // A belief that contradicts the fix (every particle, in effect, beyond 3σ) is redrawn from it.
-            constexpr double kContradicted = 0.011108996538242306;  // exp(−4.5)
-            if (!(fix_likelihood(belief, fix.surface, sigma) >= kContradicted) || !update_belief(belief, fix.surface, sigma)) {
+            constexpr double kContradicted = -4.5;  // log-likelihood of the fix under the belief
+            if (!(update_belief(belief, fix.surface, sigma) >= kContradicted)) {
               draw_belief(fix);
             } else {
               resample_belief(belief, fix_rng);

@@ -15,7 +15,7 @@ dynamics::RestPoint noisy_fix(const dynamics::HopSimulator& sim, const dynamics:
   return sim.rest_point_near(rest.surface + sigma_m * (g1 * f.e1 + g2 * f.e2));
 }
 
-bool update_belief(Belief& belief, const Eigen::Vector3d& fix, double sigma_m) {
+double update_belief(Belief& belief, const Eigen::Vector3d& fix, double sigma_m) {
   if (!(sigma_m > 0.0)) throw InputError("localization", "the fix's sigma must be positive");
   const auto n = static_cast<Eigen::Index>(belief.particles.size());
   if (belief.weights.size() != n) throw InternalError("belief: particles and weights differ in number");
@@ -28,20 +28,11 @@ bool update_belief(Belief& belief, const Eigen::Vector3d& fix, double sigma_m) {
                        : -std::numeric_limits<double>::infinity();
     top = std::max(top, log_w(k));
   }
-  if (!std::isfinite(top)) return false;
+  if (!std::isfinite(top)) return top;
   double total = 0.0;
   for (Eigen::Index k = 0; k < n; ++k) total += (belief.weights(k) = std::exp(log_w(k) - top));
   belief.weights /= total;
-  return true;
-}
-
-double fix_likelihood(const Belief& belief, const Eigen::Vector3d& fix, double sigma_m) {
-  if (!(sigma_m > 0.0)) throw InputError("localization", "the fix's sigma must be positive");
-  double l = 0.0;
-  for (std::size_t k = 0; k < belief.particles.size(); ++k) {
-    l += belief.weights(static_cast<Eigen::Index>(k)) * std::exp(-(belief.particles[k].surface - fix).squaredNorm() / (2.0 * sigma_m * sigma_m));
-  }
-  return l;
+  return top + std::log(total);  // log Σ w_k exp(−d_k²/2σ²), before normalizing
 }
 
 bool resample_belief(Belief& belief, core::Rng& rng) {
@@ -64,18 +55,18 @@ bool resample_belief(Belief& belief, core::Rng& rng) {
 }
 
 QmdpPolicy::QmdpPolicy(std::shared_ptr<const surface_features::FeatureMap> features, Eigen::MatrixXd theta, const ActionGrid& grid)
-    : on_state_(features, theta, grid), features_(std::move(features)), theta_(std::move(theta)), grid_(grid) {}
+    : q_(std::move(features), std::move(theta), grid) {}
 
-HopCommand QmdpPolicy::act(const dynamics::RestPoint& rest, core::Rng& rng) const { return on_state_.act(rest, rng); }
+HopCommand QmdpPolicy::act(const dynamics::RestPoint& rest, core::Rng& rng) const { return q_.act(rest, rng); }
 
 HopCommand QmdpPolicy::act_on_belief(const Belief& belief, const dynamics::RestPoint& fix, core::Rng& rng) const {
   if (belief.particles.empty()) return act(fix, rng);
   Points3 s(static_cast<Eigen::Index>(belief.particles.size()), 3);
   for (std::size_t k = 0; k < belief.particles.size(); ++k) s.row(static_cast<Eigen::Index>(k)) = belief.particles[k].surface.transpose();
-  const Eigen::RowVectorXd q = belief.weights.transpose() * (features_->evaluate(s) * theta_);
+  const Eigen::RowVectorXd q = belief.weights.transpose() * q_.q_values(s);
   Eigen::Index a = 0;
   q.maxCoeff(&a);
-  return grid_command(grid_, static_cast<int>(a));
+  return grid_command(q_.grid(), static_cast<int>(a));
 }
 
 }  // namespace hopnav::rl

@@ -110,9 +110,8 @@ LearnedPolicy::LearnedPolicy(std::shared_ptr<const surface_features::FeatureMap>
 HopCommand LearnedPolicy::act(const dynamics::RestPoint& rest, core::Rng& /*rng*/) const {
   Points3 s(1, 3);
   s.row(0) = rest.surface.transpose();
-  const Eigen::RowVectorXd q = features_->evaluate(s) * theta_;
   Eigen::Index a = 0;
-  q.maxCoeff(&a);
+  q_values(s).row(0).maxCoeff(&a);
   return grid_command(grid_, static_cast<int>(a));
 }
 

@@ -10,7 +10,7 @@
 
 namespace hopnav::rl {
 
-RiskSummary summarize_risk(const Episodes& episodes, double horizon_s, double alpha) {
+RiskSummary summarize_risk(const Episodes& episodes, const EvaluationSummary& summary, double horizon_s, double alpha) {
   if (!(alpha > 0.0 && alpha <= 1.0)) throw InputError("risk", "the CVaR level alpha must lie in (0, 1]");
   if (!(horizon_s > 0.0)) throw InputError("risk", "the horizon must be positive");
   RiskSummary r;
@@ -20,16 +20,14 @@ RiskSummary summarize_risk(const Episodes& episodes, double horizon_s, double al
     r.hazard = r.hazard_hi = r.mean_time_h = r.cvar_time_h = std::numeric_limits<double>::quiet_NaN();
     return r;
   }
+  if (summary.runs != n) throw InternalError("summarize_risk: the summary is not of these episodes");
   std::vector<double> t(static_cast<std::size_t>(n));
-  Eigen::Index hazards = 0;
   for (Eigen::Index i = 0; i < n; ++i) {
-    const auto event = static_cast<HopEvent>(episodes.event(i));
-    hazards += event == HopEvent::hazard ? 1 : 0;
-    t[static_cast<std::size_t>(i)] = (event == HopEvent::goal ? std::min(episodes.time_s(i), horizon_s) : horizon_s) / 3600.0;
+    const bool goal = static_cast<HopEvent>(episodes.event(i)) == HopEvent::goal;
+    t[static_cast<std::size_t>(i)] = (goal ? std::min(episodes.time_s(i), horizon_s) : horizon_s) / 3600.0;
   }
-  const EvaluationSummary s = summarize(episodes);
-  r.hazard = static_cast<double>(hazards) / static_cast<double>(n);
-  r.hazard_hi = s.hazard.hi;
+  r.hazard = summary.hazard.value;
+  r.hazard_hi = summary.hazard.hi;
   double sum = 0.0;
   for (const double x : t) sum += x;
   r.mean_time_h = sum / static_cast<double>(n);

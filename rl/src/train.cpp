@@ -150,13 +150,14 @@ RiskCandidate validate_risk(const Featured& f, const Eigen::MatrixXd& theta, con
   e.seed = core::mix64(options.validation_seed ^ kRiskValidation);
   e.runs = scenario.risk_validation_runs;
   const Episodes ep = run_episodes(sim, scenario, LearnedPolicy(f.map, theta, grid), e);
-  const RiskSummary r = summarize_risk(ep, scenario.horizon_s, 0.1);
+  const EvaluationSummary s = summarize(ep);
+  const RiskSummary r = summarize_risk(ep, s, scenario.horizon_s, 0.1);
   RiskCandidate c;
   c.hazard_penalty = penalty;
   c.runs = static_cast<int>(ep.rows());
   c.hazard = r.hazard;
   c.hazard_hi = r.hazard_hi;
-  c.success = summarize(ep).success.value;
+  c.success = s.success.value;
   c.mean_time_h = r.mean_time_h;
   return c;
 }

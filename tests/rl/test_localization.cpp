@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "hopnav/core/error.hpp"
 #include "hopnav/dynamics/gravity_field.hpp"
@@ -33,7 +34,7 @@ TEST(Localization, BeliefUpdateMatchesTheGaussianPosterior) {
   for (int k = 0; k < n; ++k) b.particles.push_back(at(s0 * rng.normal(), 4.0 + s0 * rng.normal()));
   b.weights = Eigen::VectorXd::Constant(n, 1.0 / n);
   const Eigen::Vector3d z(12.0, -6.0, 0.0);
-  ASSERT_TRUE(update_belief(b, z, sigma));
+  ASSERT_GT(update_belief(b, z, sigma), -std::numeric_limits<double>::infinity());
   EXPECT_NEAR(b.weights.sum(), 1.0, 1e-12);
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (int k = 0; k < n; ++k) mean += b.weights(k) * b.particles[static_cast<std::size_t>(k)].surface;
@@ -59,17 +60,17 @@ TEST(Localization, FixFarFromEveryParticleAndRuledOutParticles) {
   b.particles = {at(0, 0), at(1, 0), at(2, 0)};
   b.weights = Eigen::Vector3d(0.0, 0.5, 0.5);
   // 10 km away at σ = 1 m: the shifted logs keep it finite; the ruled-out particle stays at 0.
-  ASSERT_TRUE(update_belief(b, Eigen::Vector3d(10000.0, 0.0, 0.0), 1.0));
+  ASSERT_GT(update_belief(b, Eigen::Vector3d(10000.0, 0.0, 0.0), 1.0), -std::numeric_limits<double>::infinity());
   EXPECT_EQ(b.weights(0), 0.0);
   EXPECT_NEAR(b.weights(2), 1.0, 1e-12);  // the nearer of the two by 2·10⁴ in the exponent
   // Likelihood of a fix under the belief: one particle 3σ away gives exp(−4.5).
   Belief one;
   one.particles = {at(0, 0)};
   one.weights = Eigen::VectorXd::Ones(1);
-  EXPECT_NEAR(fix_likelihood(one, Eigen::Vector3d(6.0, 0.0, 0.0), 2.0), std::exp(-4.5), 1e-15);
-  EXPECT_NEAR(fix_likelihood(one, Eigen::Vector3d::Zero(), 2.0), 1.0, 1e-15);
+  EXPECT_NEAR(std::exp(update_belief(one, Eigen::Vector3d(6.0, 0.0, 0.0), 2.0)), std::exp(-4.5), 1e-15);
+  EXPECT_NEAR(std::exp(update_belief(one, Eigen::Vector3d::Zero(), 2.0)), 1.0, 1e-15);
   b.weights = Eigen::Vector3d::Zero();
-  EXPECT_FALSE(update_belief(b, Eigen::Vector3d::Zero(), 1.0));  // nothing left: the caller redraws
+  EXPECT_EQ(update_belief(b, Eigen::Vector3d::Zero(), 1.0), -std::numeric_limits<double>::infinity());  // nothing left: the caller redraws
   EXPECT_THROW(update_belief(b, Eigen::Vector3d::Zero(), 0.0), Error);
 }
 

@@ -35,17 +35,17 @@ TEST(Risk, CvarCountsFailuresAtTheHorizonAndWeighsTheBoundaryEpisode) {
   rows.emplace_back(HopEvent::hazard, 0.5);
   rows.emplace_back(HopEvent::timeout, 24.0);
   const Episodes e = episodes_of(rows);
-  const RiskSummary a = summarize_risk(e, 24 * 3600.0, 0.1);
+  const RiskSummary a = summarize_risk(e, summarize(e), 24 * 3600.0, 0.1);
   EXPECT_DOUBLE_EQ(a.hazard, 0.1);
   EXPECT_DOUBLE_EQ(a.mean_time_h, (36.0 + 48.0) / 10.0);
   EXPECT_DOUBLE_EQ(a.cvar_time_h, 24.0);  // the worst 1 of 10
   EXPECT_GT(a.hazard_hi, 0.1);
   EXPECT_LT(a.hazard_hi, 0.5);
   // α = 0.25: the worst 2.5 episodes: 24, 24 and half of 8 h.
-  EXPECT_NEAR(summarize_risk(e, 24 * 3600.0, 0.25).cvar_time_h, (24.0 + 24.0 + 0.5 * 8.0) / 2.5, 1e-12);
-  EXPECT_NEAR(summarize_risk(e, 24 * 3600.0, 1.0).cvar_time_h, a.mean_time_h, 1e-12);  // α = 1: the mean
-  EXPECT_THROW(summarize_risk(e, 24 * 3600.0, 0.0), Error);
-  EXPECT_THROW(summarize_risk(e, 24 * 3600.0, 1.5), Error);
+  EXPECT_NEAR(summarize_risk(e, summarize(e), 24 * 3600.0, 0.25).cvar_time_h, (24.0 + 24.0 + 0.5 * 8.0) / 2.5, 1e-12);
+  EXPECT_NEAR(summarize_risk(e, summarize(e), 24 * 3600.0, 1.0).cvar_time_h, a.mean_time_h, 1e-12);  // α = 1: the mean
+  EXPECT_THROW(summarize_risk(e, summarize(e), 24 * 3600.0, 0.0), Error);
+  EXPECT_THROW(summarize_risk(e, summarize(e), 24 * 3600.0, 1.5), Error);
 }
 
 TEST(Risk, TheFastestCandidateWithinTheBoundIsChosen) {

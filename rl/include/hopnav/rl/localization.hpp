@@ -24,15 +24,13 @@ struct Belief {
 dynamics::RestPoint noisy_fix(const dynamics::HopSimulator& sim, const dynamics::RestPoint& rest, double sigma_m, core::Rng& rng);
 
 /// Bayes' rule for one fix: w_k ∝ w_k exp(−‖z − x_k‖² / 2σ²) (the fix model of noisy_fix, the
-/// tangent plane taken as the surface at the scale of σ; body frame, m). Returns false, leaving
-/// the weights as they were, when every weight would vanish.
-bool update_belief(Belief& belief, const Eigen::Vector3d& fix, double sigma_m);
-
-/// The fix's likelihood under the belief relative to its peak: Σ_k w_k exp(−‖z − x_k‖² / 2σ²)
-/// (1: every particle on the fix). Below exp(−4.5) — every particle, in effect, more than 3σ away —
-/// the belief contradicts the fix (a cloud predicted too coarsely for a sharp fix, or one that
-/// locked onto a wrong place) and run_episodes redraws it from the fix model.
-double fix_likelihood(const Belief& belief, const Eigen::Vector3d& fix, double sigma_m);
+/// tangent plane taken as the surface at the scale of σ; body frame, m). Returns the log of the
+/// fix's likelihood under the belief before the update, relative to its peak, log Σ_k w_k
+/// exp(−‖z − x_k‖² / 2σ²) (0: every particle on the fix); −∞, leaving the weights as they were,
+/// when every weight would vanish. Below −4.5 — every particle, in effect, more than 3σ away — the
+/// belief contradicted the fix (a cloud predicted too coarsely for a sharp fix, or one locked onto a
+/// wrong place), and run_episodes redraws it from the fix model.
+double update_belief(Belief& belief, const Eigen::Vector3d& fix, double sigma_m);
 
 /// Systematic resampling (equal weights after) when the effective sample size 1/Σw² falls below
 /// half the particles; returns whether it resampled.
@@ -51,10 +49,7 @@ class QmdpPolicy final : public Policy {
   [[nodiscard]] std::string name() const override { return "qmdp"; }
 
  private:
-  LearnedPolicy on_state_;  // the same Q on a single rest point (and its checks)
-  std::shared_ptr<const surface_features::FeatureMap> features_;
-  Eigen::MatrixXd theta_;
-  ActionGrid grid_;
+  LearnedPolicy q_;  // the same Q: greedy on a single rest point, Q over the particles
 };
 
 }  // namespace hopnav::rl

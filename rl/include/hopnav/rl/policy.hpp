@@ -100,6 +100,9 @@ class LearnedPolicy final : public Policy {
   LearnedPolicy(std::shared_ptr<const surface_features::FeatureMap> features, Eigen::MatrixXd theta, const ActionGrid& grid);
   [[nodiscard]] HopCommand act(const dynamics::RestPoint& rest, core::Rng& rng) const override;
   [[nodiscard]] std::string name() const override { return "learned"; }
+  /// Q(s, a) = φ(s)ᵀθ_a for each row of `states` [m, body frame]: N × grid().size().
+  [[nodiscard]] Eigen::MatrixXd q_values(const Points3& states) const { return features_->evaluate(states) * theta_; }
+  [[nodiscard]] const ActionGrid& grid() const { return grid_; }
 
  private:
   std::shared_ptr<const surface_features::FeatureMap> features_;

@@ -23,8 +23,9 @@ struct RiskSummary {
   /// measure of the whole episode's time, not a nested (time-consistent) one.
   double cvar_time_h = 0.0;
 };
+/// `summary` is summarize(episodes) (its hazard rate and interval are taken, not recounted).
 /// Throws InputError unless 0 < alpha ≤ 1 and horizon_s > 0; NaNs for no episodes.
-RiskSummary summarize_risk(const Episodes& episodes, double horizon_s, double alpha);
+RiskSummary summarize_risk(const Episodes& episodes, const EvaluationSummary& summary, double horizon_s, double alpha);
 
 /// One hazard penalty λ tried for a risk bound (a hazard earns −λ instead of −1, everything else
 /// as the MDP), with its validation rollouts from the scenario start. Two methods make a policy of
