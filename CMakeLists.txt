@@ -1,6 +1,6 @@
 cmake_minimum_required(VERSION 3.22)  # gtest_discover_tests(TEST_FILTER)
 # C is enabled because VTK (pulled in by PCL) needs MPI::MPI_C.
-project(hopnav VERSION 0.6.0 LANGUAGES C CXX
+project(hopnav VERSION 0.7.0 LANGUAGES C CXX
   DESCRIPTION "Planning for hopping rovers on small bodies")
 
 set(CMAKE_CXX_STANDARD 20)
@@ -43,6 +43,9 @@ add_subdirectory(dynamics)
 add_subdirectory(surface_features)
 add_subdirectory(rl)
 add_subdirectory(apps)
+if(HOPNAV_PYTHON)
+  add_subdirectory(python)
+endif()
 include(HopnavInstall)
 
 if(HOPNAV_BUILD_TESTS)

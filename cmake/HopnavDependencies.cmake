@@ -40,3 +40,22 @@ add_library(hopnav_hdf5 INTERFACE)
 target_include_directories(hopnav_hdf5 SYSTEM INTERFACE ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
 target_link_libraries(hopnav_hdf5 INTERFACE ${HDF5_C_LIBRARIES} ${HDF5_LIBRARIES})
 target_compile_definitions(hopnav_hdf5 INTERFACE ${HDF5_DEFINITIONS})
+
+# The Python module (python/): pybind11 and the interpreter whose numpy it is for. Debian's
+# python3 first: a pyenv or venv interpreter on PATH may lack numpy (and Debian's pybind11 builds
+# for Debian's Python). Without pybind11 the module is skipped, with a message.
+option(HOPNAV_PYTHON "Build the Python module hopnav (pybind11)" ON)
+if(HOPNAV_PYTHON)
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python 3.9 COMPONENTS Interpreter Development.Module)
+  set(PYBIND11_FINDPYTHON ON)
+  if(Python_FOUND)
+    find_package(pybind11 2.10 CONFIG)
+  endif()
+  if(NOT Python_FOUND OR NOT pybind11_FOUND)
+    message(STATUS "no pybind11 or no Python development files: the Python module is not built")
+    set(HOPNAV_PYTHON OFF)
+  endif()
+endif()

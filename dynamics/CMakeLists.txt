@@ -3,6 +3,7 @@ hopnav_add_module(dynamics
     src/cached_field.cpp
     src/cached_field_io.cpp
     src/exterior_expansion.cpp
+    src/gravity_field.cpp
     src/gravity_kernel.cpp
     src/gravity_mesh.cpp
     src/hop.cpp

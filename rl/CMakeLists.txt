@@ -3,12 +3,14 @@ hopnav_add_module(rl
     src/calibration.cpp
     src/risk.cpp
     src/time_correction.cpp
+    src/episode.cpp
     src/evaluate.cpp
     src/figures.cpp
     src/fqi.cpp
     src/hop_dataset.cpp
     src/localization.cpp
     src/onboard_table.cpp
+    src/open_policy.cpp
     src/policy.cpp
     src/policy_file.cpp
     src/reachability.cpp

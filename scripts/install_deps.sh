@@ -11,8 +11,9 @@ packages=(
   libopenmpi-dev openmpi-bin
   libpcl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  python3 python3-h5py python3-numpy
+  python3 python3-h5py python3-numpy python3-dev python3-pytest pybind11-dev
   clang libclang-rt-14-dev nlohmann-json3-dev
+  libjs-three chromium
 )
 
 missing=()

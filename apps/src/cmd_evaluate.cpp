@@ -16,6 +16,7 @@
 #include "hopnav/rl/calibration.hpp"
 #include "hopnav/rl/evaluate.hpp"
 #include "hopnav/rl/localization.hpp"
+#include "hopnav/rl/open_policy.hpp"
 #include "hopnav/rl/risk.hpp"
 #include "hopnav/rl/policy_file.hpp"
 #include "hopnav/rl/value_maps.hpp"
@@ -48,14 +49,6 @@ nlohmann::json interval(const rl::Estimate& e) { return {number(e.lo), number(e.
 std::string pct(const rl::Estimate& e) { return fmt::format("{:.1f}% [{:.1f}, {:.1f}]", 100 * e.value, 100 * e.lo, 100 * e.hi); }
 std::string hours(const rl::Estimate& e) {
   return std::isfinite(e.value) ? fmt::format("{:.2f} [{:.2f}, {:.2f}]", e.value, e.lo, e.hi) : std::string("-");
-}
-
-bool same_sites(const std::vector<surface_features::Site>& a, const std::vector<surface_features::Site>& b) {
-  if (a.size() != b.size()) return false;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    if ((a[i].centre - b[i].centre).norm() > 1e-9 || std::abs(a[i].radius_m - b[i].radius_m) > 1e-12) return false;
-  }
-  return true;
 }
 
 }  // namespace
@@ -105,16 +98,13 @@ Command add_evaluate(CLI::App& root) {
             const rl::Scenario scenario = rl::load_scenario(a->scenario);
             const auto body = surface_features::Body::open(a->body);
             rl::check_scenario_body(scenario, body->parameters().source_file);
-            const surface_features::SurfaceData& data = body->data();
             // A policy file is checked against the body before the (slow) simulator is built.
             std::unique_ptr<rl::PolicyFile> trained;
             if (a->policy != "heuristic" && a->policy != "random") {
               trained = std::make_unique<rl::PolicyFile>(rl::load_policy_file(a->policy));
               const rl::PolicyFile& p = *trained;
               rl::check_policy_body(p, a->policy, body->file(), a->body);
-              if (!same_sites(p.sites, scenario.sites())) {
-                throw InputError(a->policy, "was trained for scenario '" + p.scenario + "', whose goals and hazards differ from '" + scenario.name + "'");
-              }
+              rl::check_policy_scenario(p, a->policy, scenario);
             }
             // The physics the policy's samples were flown with (or the sample file's, or the defaults),
             // with the options given applied; a trained policy refuses any other.
@@ -141,29 +131,8 @@ Command add_evaluate(CLI::App& root) {
               throw InputError(a->samples, "was flown with other hop physics than " + a->policy + " was trained on");
             }
             const auto sim = simulator_of(*body, hop_options);
-            std::unique_ptr<rl::Policy> policy;
-            if (!trained) {
-              const rl::ActionGrid grid = rl::default_action_grid(data, scenario.headings, scenario.speeds);
-              if (a->policy == "random") {
-                policy = std::make_unique<rl::RandomPolicy>(grid);
-              } else {
-                std::vector<Eigen::Vector3d> goals;
-                for (const auto& g : scenario.goals) goals.push_back(sim->rest_point_near(g.centre).surface);
-                rl::HeuristicOptions h;
-                h.v_max_m_s = grid.v_max_m_s;
-                policy = std::make_unique<rl::HeuristicPolicy>(sim, goals, h);
-              }
-            }
-            std::shared_ptr<const surface_features::FeatureMap> features;
-            if (trained) {
-              const rl::PolicyFile& p = *trained;
-              features = rl::policy_feature_map(p, a->policy, body);
-              if (a->belief == "qmdp") {
-                policy = std::make_unique<rl::QmdpPolicy>(features, p.theta, p.grid);
-              } else {
-                policy = std::make_unique<rl::LearnedPolicy>(features, p.theta, p.grid);
-              }
-            }
+            std::unique_ptr<rl::Policy> policy = trained ? rl::make_trained_policy(*trained, a->policy, body, a->belief == "qmdp")
+                                                         : rl::make_baseline_policy(a->policy, sim, *body, scenario);
             status(fmt::format("{}: scenario {} ({} goal, {} hazard regions), {} runs, seed {}, horizon {:.1f} h", a->policy, scenario.name,
                                scenario.goals.size(), scenario.hazards.size(), a->runs, a->seed, scenario.horizon_s / 3600.0));
             if (a->localization_sigma_m > 0.0) {
@@ -202,7 +171,7 @@ Command add_evaluate(CLI::App& root) {
               c.facets = a->calibration_facets;
               c.runs = a->calibration_runs;
               c.seed = a->seed;
-              const rl::TimeCalibration t = rl::calibrate_time_map(*sim, scenario, *trained, features, body->mesh(), c);
+              const rl::TimeCalibration t = rl::calibrate_time_map(*sim, scenario, *trained, rl::policy_feature_map(*trained, a->policy, body), body->mesh(), c);
               status(fmt::format("time map against rollouts from {} facets ({} runs each): median relative error {:.1f} %, pooled {:.1f} %",
                                  t.facet.size(), c.runs, 100.0 * t.median_relative_error, 100.0 * t.pooled_relative_error));
               calibration = {{"facets", t.facet.size()},

@@ -2,6 +2,7 @@
 // policy table (CSV, HDF5, C header).
 #include <fmt/format.h>
 
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <tuple>
@@ -12,6 +13,7 @@
 #include "hopnav/core/file_io.hpp"
 #include "hopnav/mesh/textured_export.hpp"
 #include "hopnav/raycast/scene.hpp"
+#include "hopnav/rl/figures.hpp"
 #include "hopnav/rl/onboard_table.hpp"
 #include "hopnav/rl/value_maps.hpp"
 #include "hopnav/surface_features/texture_bake.hpp"
@@ -20,8 +22,9 @@ namespace hopnav::app {
 namespace {
 
 struct ExportArgs {
-  std::string body, policy, out, field, colormap = "viridis", range, prefix = "hopnav";
+  std::string body, policy, out, field, colormap = "viridis", range, prefix = "hopnav", sites, paths, title;
   int texture_size = 2048;
+  std::int64_t page_faces = 200000;
   ThreadsOption threads;
 };
 
@@ -29,12 +32,13 @@ struct ExportArgs {
 
 Command add_export(CLI::App& root) {
   auto a = std::make_shared<ExportArgs>();
-  CLI::App* app = root.add_subcommand("export", "Write value maps and surface fields (.glb, .obj, .ply) or the onboard policy table (.csv, .h5, .h)");
+  CLI::App* app = root.add_subcommand("export",
+                                      "Write value maps and surface fields (.glb, .obj, .ply, an interactive .html page) or the onboard policy table (.csv, .h5, .h)");
   app->add_option("body", a->body, "Body file from hopnav preprocess")->required();
   app->add_option("--policy", a->policy, "Policy file from hopnav train (needed for value, time and action fields and for tables)");
   app->add_option("--out", a->out,
                   "Output: .glb (texture embedded) or .obj (+ .mtl + .png) textured with --field; .ply with every field per vertex; "
-                  ".csv, .h5 or .h: the per-facet onboard table")
+                  ".html: a self-contained interactive page (three.js) with every field; .csv, .h5 or .h: the per-facet onboard table")
       ->required();
   app->add_option("--field", a->field, std::string("Field baked into the texture: ") + rl::display_field_keys() +
                                            " (default: value with a policy, else geopotential)");
@@ -42,11 +46,18 @@ Command add_export(CLI::App& root) {
   app->add_option("--range", a->range, "Colour range lo,hi in the field's display unit (default: see docs/formats.md)");
   app->add_option("--texture-size", a->texture_size, "Texture width and height [px]")->default_val(2048)->check(CLI::Range(16, 16384));
   app->add_option("--prefix", a->prefix, "Identifier prefix in the C header")->default_val("hopnav");
+  app->add_option("--sites", a->sites, ".html: draw this scenario's goal, hazard and start rings (FILE.toml:NAME)");
+  app->add_option("--paths", a->paths, ".html: hop paths to draw, CSV run,t,x,y,z from hopnav simulate --out");
+  app->add_option("--page-faces", a->page_faces, ".html: bodies with more faces are simplified to about this many for the page (0: never)")
+      ->default_val(200000)
+      ->check(CLI::Range(std::int64_t{0}, std::int64_t{100000000}));
+  app->add_option("--title", a->title, ".html: the page's title (default: the body file and scenario)");
   a->threads.add_to(*app);
   return {app, [a] {
             const std::string ext = core::lower_extension(a->out);
-            const bool mesh_out = ext == "glb" || ext == "obj" || ext == "ply", table_out = ext == "csv" || ext == "h5" || ext == "h";
-            if (!mesh_out && !table_out) throw InputError(a->out, "unknown output type (.glb, .obj, .ply, .csv, .h5 or .h)");
+            const bool mesh_out = ext == "glb" || ext == "obj" || ext == "ply" || ext == "html", table_out = ext == "csv" || ext == "h5" || ext == "h";
+            if (!mesh_out && !table_out) throw InputError(a->out, "unknown output type (.glb, .obj, .ply, .html, .csv, .h5 or .h)");
+            if (ext != "html" && (!a->sites.empty() || !a->paths.empty())) throw InputError("--sites", "--sites and --paths are for .html pages");
             if (table_out && a->policy.empty()) throw InputError("--policy", "the onboard table needs a policy file");
             require_output_folder(a->out);
             ThreadLimit limit(a->threads.threads);
@@ -73,6 +84,32 @@ Command add_export(CLI::App& root) {
             std::shared_ptr<const surface_features::FeatureMap> features;
             if (policy) features = rl::policy_feature_map(*policy, a->policy, body);
             const mesh::VertexFieldTable fields = rl::vertex_fields(data, features.get(), policy.get());
+            if (ext == "html") {
+              std::vector<viz::SurfaceRing> rings;
+              std::string scenario_name;
+              if (!a->sites.empty()) {
+                const rl::Scenario scenario = rl::load_scenario(a->sites);
+                Eigen::Vector3d centre;
+                double radius = 0.0;
+                rl::bounding_sphere(data.mesh, centre, radius);
+                rings = rl::scenario_rings(scenario, radius);
+                scenario_name = scenario.name;
+              }
+              const std::vector<Points3> paths = a->paths.empty() ? std::vector<Points3>{} : rl::load_paths_csv(a->paths);
+              viz::PageOptions o;
+              o.max_faces = a->page_faces;
+              o.colormap = *viz::parse_colormap(a->colormap);
+              o.title = !a->title.empty() ? a->title
+                                          : "hopnav: " + std::filesystem::path(a->body).filename().string() +
+                                                (policy ? ", policy " + std::filesystem::path(a->policy).filename().string() + " (" + policy->scenario + ")" : "") +
+                                                (scenario_name.empty() || (policy && scenario_name == policy->scenario) ? "" : ", sites of " + scenario_name);
+              const std::vector<viz::PageField> shown = rl::page_fields(fields, policy.get());
+              const viz::PageStats st = viz::write_value_map_page(a->out, data.mesh, shown, rings, paths, o);
+              status(fmt::format("{}: {} faces{}, {} fields, {} rings, {} paths; {:.1f} MB (three.js inlined, opens from file:// with no network)", a->out,
+                                 st.faces, st.simplified ? fmt::format(" (simplified from {})", st.source_faces) : "", shown.size(),
+                                 rings.size(), paths.size(), static_cast<double>(st.bytes) / 1e6));
+              return;
+            }
             if (ext == "ply") {
               mesh::save_ply_with_fields(data.mesh, fields, a->out);
               std::string names;

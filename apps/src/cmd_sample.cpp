@@ -96,7 +96,6 @@ Command add_sample(CLI::App& root) {
             if (mpi.size() > 1) status("rank " + std::to_string(mpi.rank()) + " of " + std::to_string(mpi.size()));
             const auto opened = surface_features::Body::open(a->body);
             const surface_features::BodyFile& body = opened->file();
-            const auto& p = body.parameters;
             const auto simulator = simulator_of(*opened, a->physics.apply({}));
             const dynamics::HopSimulator& sim = *simulator;
             const rl::ActionGrid grid = rl::default_action_grid(body.data, a->headings, a->speeds);
@@ -125,21 +124,7 @@ Command add_sample(CLI::App& root) {
                            static_cast<long long>(total), rate, rate > 0.0 ? static_cast<double>(total - done) / rate : 0.0);
               if (done == total) std::fputc('\n', stderr);
             };
-            const dynamics::HopOptions& h = sim.options();
-            auto num = [](double x) { return fmt::format("{:.17g}", x); };
-            // Every physical and simulator parameter, so a dataset documents how it was made.
-            const std::vector<std::pair<std::string, std::string>> attributes = {
-                {"body_file", a->body}, {"body_source", p.source_file}, {"body_physics", surface_features::body_physics(p)}, {"density_kg_m3", num(p.density_kg_m3)}, {"G", num(p.G)},
-                {"period_s", num(p.period_s)}, {"gravity", opened->cached_field() ? "cached field" : "exact polyhedron"},
-                {"elevation_deg", num(h.elevation_deg)}, {"sigma_psi_deg", num(h.sigma_psi_deg)},
-                {"sigma_elevation_deg", num(h.sigma_elevation_deg)}, {"sigma_speed_rel", num(h.sigma_speed_rel)},
-                {"restitution_normal", num(h.restitution_normal_min) + " " + num(h.restitution_normal_max)},
-                {"restitution_tangent", num(h.restitution_tangent_min) + " " + num(h.restitution_tangent_max)},
-                {"normal_tilt_sigma_deg", num(h.normal_tilt_sigma_deg)}, {"rest_speed_m_s", num(h.rest_speed_m_s)},
-                {"max_bounces", std::to_string(h.max_bounces)}, {"max_time_s", num(h.max_time_s)},
-                {"escape_radius_m", num(sim.escape_radius())}, {"launch_height_m", num(h.launch_height_m)},
-                {"normal_smoothing_m", num(h.normal_smoothing_m)}, {"friction_coefficient", num(h.friction_coefficient)},
-                {"gm_sigma_rel", num(h.gm_sigma_rel)}};
+            const auto attributes = rl::sample_attributes(*opened, a->body, sim);
             if (mpi.size() == 1) {
               rl::run_sampling(sim, body.data, grid, options, a->out, a->resume, attributes, progress);
             } else {

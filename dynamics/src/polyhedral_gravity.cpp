@@ -288,7 +288,7 @@ double PolyhedralGravity::solid_angle(const Eigen::Vector3d& x) const {
   return omega;
 }
 
-void PolyhedralGravity::evaluate_batch(const Points3& points, Eigen::VectorXd& potential,
+void PolyhedralGravity::evaluate_batch(const Eigen::Ref<const Points3>& points, Eigen::VectorXd& potential,
                                        Points3& acceleration, Eigen::VectorXd* laplacian) const {
   const Eigen::Index n = points.rows();
   potential.resize(n);

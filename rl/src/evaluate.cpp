@@ -3,11 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numbers>
 #include <tbb/parallel_for.h>
 #include <vector>
 
 #include "hopnav/core/error.hpp"
+#include "hopnav/rl/episode.hpp"
 #include "hopnav/rl/localization.hpp"
 
 namespace hopnav::rl {
@@ -57,42 +57,12 @@ Estimate median_interval(std::vector<double> x) {
 
 Episodes run_episodes(const dynamics::HopSimulator& sim, const Scenario& scenario, const Policy& policy, const EvaluationOptions& options) {
   if (options.runs < 1 || options.max_hops < 1) throw InputError("--runs", "must be positive");
-  const dynamics::RestPoint start = sim.rest_point_near(scenario.start);
-  if (inside_any(scenario.goals, start.surface) || inside_any(scenario.hazards, start.surface)) {
-    throw InputError(scenario.file, "scenario '" + scenario.name + "': the start point lies in a goal or hazard region");
-  }
-  if (!(options.start_radius_m >= 0.0) || !std::isfinite(options.start_radius_m)) throw InputError("evaluate", "the start radius must be finite and not negative");
-  const std::uint64_t hop_seed = core::mix64(options.seed ^ (options.validation ? core::stream_tag::kValidationHops : core::stream_tag::kEvaluationHops));
-  const std::uint64_t policy_seed = options.seed ^ (options.validation ? core::stream_tag::kValidationPolicy : core::stream_tag::kEvaluationPolicy);
-  const std::uint64_t start_seed = options.seed ^ (options.validation ? core::stream_tag::kValidationStart : core::stream_tag::kEvaluationStart);
-  const dynamics::LaunchFrame frame = sim.launch_frame(start);
-  std::vector<dynamics::RestPoint> listed;
-  if (options.starts.rows() > 0) {
-    if (options.start_radius_m != 0.0) throw InputError("evaluate", "listed starts and a start radius exclude each other");
-    for (Eigen::Index k = 0; k < options.starts.rows(); ++k) {
-      listed.push_back(sim.rest_point_near(options.starts.row(k).transpose()));
-      if (inside_any(scenario.goals, listed.back().surface) || inside_any(scenario.hazards, listed.back().surface)) {
-        throw InputError("evaluate", "listed start " + std::to_string(k) + " lies in a goal or hazard region");
-      }
-    }
-  }
-  auto start_of = [&](int r) {
-    if (!listed.empty()) return listed[static_cast<std::size_t>(r) % listed.size()];
-    if (options.start_radius_m == 0.0) return start;
-    core::Rng rng(start_seed, static_cast<std::uint64_t>(r));
-    for (int k = 0; k < 100; ++k) {
-      const double rho = options.start_radius_m * std::sqrt(rng.uniform()), phi = 2.0 * std::numbers::pi * rng.uniform();
-      const dynamics::RestPoint p = sim.rest_point_near(start.surface + rho * (std::cos(phi) * frame.e1 + std::sin(phi) * frame.e2));
-      if (!inside_any(scenario.goals, p.surface) && !inside_any(scenario.hazards, p.surface)) return p;
-    }
-    return start;
-  };
+  const EpisodeStarts starts(sim, scenario, options);
   const auto max_hops = static_cast<std::uint64_t>(options.max_hops);
   const double sigma = options.localization_sigma_m;
   if (!(sigma >= 0.0) || !std::isfinite(sigma)) throw InputError("--localization-sigma-m", "must be finite and not negative");
   if (options.belief_particles < 1) throw InputError("--belief-particles", "must be positive");
   const bool tracks_belief = sigma > 0.0 && policy.uses_belief();
-  const std::uint64_t fix_seed = options.seed ^ (options.validation ? core::stream_tag::kValidationFix : core::stream_tag::kEvaluationFix);
   const std::uint64_t belief_seed =
       core::mix64(options.seed ^ (options.validation ? core::stream_tag::kValidationBelief : core::stream_tag::kEvaluationBelief));
   const auto particles = static_cast<std::uint64_t>(options.belief_particles);
@@ -103,12 +73,10 @@ Episodes run_episodes(const dynamics::HopSimulator& sim, const Scenario& scenari
   std::vector<std::vector<Eigen::Vector3d>> visited(options.record_states ? static_cast<std::size_t>(options.runs) : 0);
   std::vector<std::vector<double>> at(visited.size());
   tbb::parallel_for(0, options.runs, [&](int r) {
-    core::Rng rng(policy_seed, static_cast<std::uint64_t>(r));
-    core::Rng fix_rng(fix_seed, static_cast<std::uint64_t>(r));
-    dynamics::RestPoint rest = start_of(r);
-    double t = 0.0;
-    HopEvent end = HopEvent::timeout;
-    int hops = 0;
+    const auto run = static_cast<std::uint64_t>(r);
+    Episode episode(sim, scenario, options, starts.start(run), run);
+    core::Rng& rng = episode.policy_rng();
+    core::Rng& fix_rng = episode.fix_rng();
     Belief belief;
     HopCommand last;
     // The belief's prior given one fix and no history: the fix model around it.
@@ -117,10 +85,12 @@ Episodes run_episodes(const dynamics::HopSimulator& sim, const Scenario& scenari
       for (std::uint64_t k = 0; k < particles; ++k) belief.particles.push_back(noisy_fix(sim, fix, sigma, fix_rng));
       belief.weights = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(particles), 1.0 / static_cast<double>(particles));
     };
-    while (static_cast<std::uint64_t>(hops) < max_hops) {
+    while (!episode.over()) {
+      const dynamics::RestPoint& rest = episode.rest();
+      const int hops = episode.hops();
       if (options.record_states) {
         visited[static_cast<std::size_t>(r)].push_back(rest.surface);
-        at[static_cast<std::size_t>(r)].push_back(t);
+        at[static_cast<std::size_t>(r)].push_back(episode.time_s());
       }
       HopCommand cmd;
       if (sigma == 0.0) {
@@ -136,8 +106,8 @@ Episodes run_episodes(const dynamics::HopSimulator& sim, const Scenario& scenari
             // Predict: every particle flies the last command; one the hop would have ended is ruled out (the episode goes on).
             for (std::uint64_t k = 0; k < particles; ++k) {
               dynamics::RestPoint& x = belief.particles[k];
-              const dynamics::HopResult p = sim.hop(x, last.psi_deg, last.speed_m_s, belief_seed,
-                                                    (static_cast<std::uint64_t>(r) * max_hops + static_cast<std::uint64_t>(hops)) * particles + k);
+              const dynamics::HopResult p =
+                  sim.hop(x, last.psi_deg, last.speed_m_s, belief_seed, (run * max_hops + static_cast<std::uint64_t>(hops)) * particles + k);
               if (classify_hop(scenario, static_cast<std::uint8_t>(p.outcome), p.rest.surface, p.contacts) != HopEvent::none) {
                 belief.weights(static_cast<Eigen::Index>(k)) = 0.0;
               } else {
@@ -156,24 +126,11 @@ Episodes run_episodes(const dynamics::HopSimulator& sim, const Scenario& scenari
         }
       }
       last = cmd;
-      const dynamics::HopResult h = sim.hop(rest, cmd.psi_deg, cmd.speed_m_s, hop_seed, static_cast<std::uint64_t>(r) * max_hops + static_cast<std::uint64_t>(hops));
-      ++hops;
-      t += h.time_s;
-      if (t > scenario.horizon_s) {
-        t = scenario.horizon_s;
-        end = HopEvent::timeout;
-        break;
-      }
-      const HopEvent ev = classify_hop(scenario, static_cast<std::uint8_t>(h.outcome), h.rest.surface, h.contacts);
-      if (ev != HopEvent::none) {
-        end = ev;
-        break;
-      }
-      rest = h.rest;
+      (void)episode.step(cmd);
     }
-    e.event(r) = static_cast<std::uint8_t>(end);
-    e.time_s(r) = t;
-    e.hops(r) = hops;
+    e.event(r) = static_cast<std::uint8_t>(episode.event());
+    e.time_s(r) = episode.time_s();
+    e.hops(r) = episode.hops();
   });
   if (options.record_states) {
     std::size_t total = 0;

@@ -7,11 +7,15 @@
 #include <cstdio>
 #include <sstream>
 
+#include <fmt/format.h>
+
 #include "hopnav/core/error.hpp"
 #include "hopnav/core/file_io.hpp"
 #include "hopnav/core/hdf5_file.hpp"
 #include "hopnav/core/random.hpp"
 #include "hopnav/core/version.hpp"
+#include "hopnav/dynamics/cached_field.hpp"
+#include "hopnav/surface_features/body.hpp"
 
 namespace hopnav::rl {
 
@@ -350,6 +354,23 @@ void validate_samples(const HopSamples& s, const ActionGrid& grid, const std::st
       (s.slide_m.array() < 0.0).any()) {
     throw InputError(file, "non-finite positions or negative times");
   }
+}
+
+std::vector<std::pair<std::string, std::string>> sample_attributes(const surface_features::Body& body, const std::string& body_file,
+                                                                   const dynamics::HopSimulator& sim) {
+  const surface_features::BodyParameters& p = body.parameters();
+  const dynamics::HopOptions& h = sim.options();
+  auto num = [](double x) { return fmt::format("{:.17g}", x); };
+  return {{"body_file", body_file}, {"body_source", p.source_file}, {"body_physics", surface_features::body_physics(p)},
+          {"density_kg_m3", num(p.density_kg_m3)}, {"G", num(p.G)}, {"period_s", num(p.period_s)},
+          {"gravity", body.cached_field() ? "cached field" : "exact polyhedron"}, {"elevation_deg", num(h.elevation_deg)},
+          {"sigma_psi_deg", num(h.sigma_psi_deg)}, {"sigma_elevation_deg", num(h.sigma_elevation_deg)}, {"sigma_speed_rel", num(h.sigma_speed_rel)},
+          {"restitution_normal", num(h.restitution_normal_min) + " " + num(h.restitution_normal_max)},
+          {"restitution_tangent", num(h.restitution_tangent_min) + " " + num(h.restitution_tangent_max)},
+          {"normal_tilt_sigma_deg", num(h.normal_tilt_sigma_deg)}, {"rest_speed_m_s", num(h.rest_speed_m_s)},
+          {"max_bounces", std::to_string(h.max_bounces)}, {"max_time_s", num(h.max_time_s)}, {"escape_radius_m", num(sim.escape_radius())},
+          {"launch_height_m", num(h.launch_height_m)}, {"normal_smoothing_m", num(h.normal_smoothing_m)},
+          {"friction_coefficient", num(h.friction_coefficient)}, {"gm_sigma_rel", num(h.gm_sigma_rel)}};
 }
 
 }  // namespace hopnav::rl

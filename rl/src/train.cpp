@@ -286,6 +286,12 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
       featured = std::make_shared<const Featured>(featurize(spec, body, t, scenario, grid.size()));
     } catch (const InputError& e) {
       if (e.source() != "features") throw;
+      // The averager only because the scenario's defaults add it (kernel_candidate): a body its
+      // kernel features do not suit (fewer vertices than centres) keeps the other candidates.
+      if (to_try == &kernel_learners && options.learners.empty() && !learners.empty()) {
+        if (options.status) options.status("kernel averager not tried: features '" + spec + "': " + e.problem());
+        continue;
+      }
       throw InputError(scenario.file, "scenario '" + scenario.name + "': features '" + spec + "': " + e.problem());
     }
     const Featured& f = *featured;

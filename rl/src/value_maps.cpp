@@ -136,4 +136,21 @@ DisplayField display_field(const mesh::VertexFieldTable& fields, const std::stri
   return d;
 }
 
+std::vector<viz::PageField> page_fields(const mesh::VertexFieldTable& fields, const PolicyFile* policy) {
+  struct Key {
+    const char* key;
+    int decimals;
+    bool needs_policy;
+  };
+  static const Key keys[] = {{"value", 3, true}, {"time", 2, true},  {"action", 0, true},       {"psi", 0, true},
+                             {"speed", 2, true}, {"slope", 1, false}, {"geopotential", 6, false}, {"roughness", 1, false}};
+  std::vector<viz::PageField> out;
+  for (const Key& k : keys) {
+    if (k.needs_policy && policy == nullptr) continue;
+    const DisplayField d = display_field(fields, k.key, policy);
+    out.push_back({d.key, d.label, d.values, d.range, k.decimals});
+  }
+  return out;
+}
+
 }  // namespace hopnav::rl

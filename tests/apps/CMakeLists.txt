@@ -52,3 +52,10 @@ if(hopnav_python)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/learned_vs_heuristic.sh $<TARGET_FILE:hopnav> ${PROJECT_SOURCE_DIR} ${hopnav_python})
   set_tests_properties(learned_vs_heuristic PROPERTIES LABELS apps TIMEOUT 600)
 endif()
+
+# The interactive value-map page in headless Chromium (skipped, exit 77, where chromium is absent).
+if(hopnav_python)
+  find_program(HOPNAV_CHROMIUM chromium)
+  add_test(NAME web_page COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/web_page.sh $<TARGET_FILE:hopnav> ${hopnav_python} ${HOPNAV_CHROMIUM})
+  set_tests_properties(web_page PROPERTIES LABELS apps TIMEOUT 600 SKIP_RETURN_CODE 77)
+endif()

@@ -31,7 +31,8 @@ TOML
 "$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:flat" --quiet --validation-runs 100 \
   --features "geodesic-sites;geodesic-sites+geodesic-bearing+slope" --ridges "0.01;0.1" --out "$dir/selected.h5" > "$dir/train.md" 2> "$dir/train.log"
 [[ $(grep -c "(chosen)" "$dir/train.md") == 1 ]]
-[[ $(grep -c "^| geodesic" "$dir/train.md") == 4 ]]
+[[ $(grep -c "^| geodesic-sites" "$dir/train.md") == 4 ]]
+[[ $(grep -c "^| geodesic-kernel:256 .*| kernel |" "$dir/train.md") == 1 ]]  # the averager at its own ridge (kernel_candidate, since 0.7)
 grep -q "^feasibility: the fastest chain of observed hops reaches the goal" "$dir/train.log"
 # The scenario's own features for the evaluation (a dataset this small suits the smallest set).
 "$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:flat" --quiet --out "$dir/flat.h5" > /dev/null 2>&1
@@ -135,11 +136,13 @@ with h5py.File(f"{d}/flat.h5", "r") as f:
     its = list(f["training/snapshot_iterations"][:])
     assert its[0] == 0 and its == sorted(its) and f["training/theta_snapshots"].shape == (len(its),) + f["theta"].shape
 with h5py.File(f"{d}/selected.h5", "r") as f:
-    assert f["selection/features_iterations_train_holdout"].shape == (4, 4)
+    # Two feature sets x two ridges, and the kernel averager at its ridge (kernel_candidate).
+    assert f["selection/features_iterations_train_holdout"].shape == (5, 4)
     val = f["selection/ridge_runs_success_lo_time_h_start_value"][:]
-    assert val.shape == (4, 6) and (val[:, 1] == 100).all(), val
+    assert val.shape == (5, 6) and (val[:, 1] == 100).all(), val
     specs = text(f["selection"].attrs["specs"]).split("\n")
-    chosen = [i for i in range(4) if specs[i] == text(f.attrs["features"]) and val[i, 0] == f.attrs["fqi_ridge"]]
+    assert specs[4] == "geodesic-kernel:256", specs
+    chosen = [i for i in range(5) if specs[i] == text(f.attrs["features"]) and val[i, 0] == f.attrs["fqi_ridge"]]
     assert len(chosen) == 1, (specs, val)
     # The highest Wilson lower bound of validation success wins (ties within 0.01 go to the faster).
     assert val[chosen[0], 3] >= val[:, 3].max() - 0.01, val

@@ -39,7 +39,7 @@ plain_candidate = false
 min_speed_fraction = 0.3
 time_ridge = 0.002
 lspi_candidate = true
-kernel_candidate = true
+kernel_candidate = false
 kernel_features = "geodesic-kernel:8"
 lspi_ridge = 0.05
 [scenarios.b.fqi]
@@ -97,7 +97,7 @@ TEST(Scenario, DefaultsAndOverrides) {
   EXPECT_DOUBLE_EQ(b.min_speed_fraction, 0.3);
   EXPECT_DOUBLE_EQ(b.time_ridge, 0.002);
   EXPECT_TRUE(b.lspi_candidate);
-  EXPECT_TRUE(b.kernel_candidate);
+  EXPECT_FALSE(b.kernel_candidate);  // the default is true (since 0.7)
   EXPECT_EQ(b.kernel_features, "geodesic-kernel:8");
   EXPECT_DOUBLE_EQ(b.lspi_ridge, 0.05);
   EXPECT_FALSE(b.fqi.cross_fit);

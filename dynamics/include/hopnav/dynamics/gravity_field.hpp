@@ -2,6 +2,8 @@
 /// The interface every gravity model offers the integrator and the hop simulator.
 #include <Eigen/Core>
 
+#include "hopnav/core/matrix_types.hpp"
+
 namespace hopnav::dynamics {
 
 /// Newton's gravitational constant [m³ kg⁻¹ s⁻²] (CODATA 2018), the default everywhere.
@@ -43,5 +45,10 @@ class UniformGravity final : public GravityField {
  private:
   Eigen::Vector3d g_;
 };
+
+/// potential_acceleration() at every row of `points` [m, body frame] into `potential` [m²/s²] and
+/// `acceleration` [m/s²] (resized), in parallel (TBB): the same values as one call per point,
+/// whatever the thread count.
+void field_batch(const GravityField& field, const Eigen::Ref<const Points3>& points, Eigen::VectorXd& potential, Points3& acceleration);
 
 }  // namespace hopnav::dynamics

@@ -51,7 +51,7 @@ class PolyhedralGravity final : public GravityField {
 
   /// Batch evaluation over rows of `points` (parallel, TBB). Outputs are resized; `laplacian`
   /// may be null.
-  void evaluate_batch(const Points3& points, Eigen::VectorXd& potential, Points3& acceleration,
+  void evaluate_batch(const Eigen::Ref<const Points3>& points, Eigen::VectorXd& potential, Points3& acceleration,
                       Eigen::VectorXd* laplacian = nullptr) const;
 
   /// The part of U contributed by the listed faces, U_f = ½Gρ h_f Φ_f (divergence theorem: h_f the

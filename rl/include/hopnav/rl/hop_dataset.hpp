@@ -10,6 +10,10 @@
 #include "hopnav/dynamics/hop.hpp"
 #include "hopnav/surface_features/surface_data.hpp"
 
+namespace hopnav::surface_features {
+class Body;
+}
+
 namespace hopnav::rl {
 
 /// The discrete actions: `headings` directions ψ = 360° k / headings from the launch frame's
@@ -90,6 +94,12 @@ using SampleProgress = std::function<void(std::int64_t, std::int64_t)>;
 bool run_sampling(const dynamics::HopSimulator& sim, const surface_features::SurfaceData& data, const ActionGrid& grid,
                   const SampleOptions& options, const std::filesystem::path& out, bool resume,
                   const std::vector<std::pair<std::string, std::string>>& attributes, const SampleProgress& progress = {});
+
+/// The root attributes a sample file records (run_sampling's `attributes`): the body file
+/// `body_file` and the body's physics, the gravity model in use, and every hop parameter of `sim`
+/// (%.17g), so that a dataset documents how it was made.
+std::vector<std::pair<std::string, std::string>> sample_attributes(const surface_features::Body& body, const std::string& body_file,
+                                                                   const dynamics::HopSimulator& sim);
 
 /// Reads a sample file written by run_sampling (InputError naming the file when it is not one).
 HopSamples read_samples(const std::filesystem::path& path);

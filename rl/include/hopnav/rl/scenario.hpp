@@ -54,8 +54,11 @@ struct Scenario {
   /// per feature set, at lspi_ridge, for at most lspi_iterations policy iterations, stopping when
   /// fewer than lspi_tolerance of the sampled next states change their greedy action.
   /// Also try the kernel averager (FqiOptions::Method::averager) on kernel_features, at
-  /// kernel_ridge (its pseudo-sample weight toward the mean over actions).
-  bool kernel_candidate = false;
+  /// kernel_ridge (its pseudo-sample weight toward the mean over actions). On by default since
+  /// 0.6.1: on a generated body's hazard scenario with a hazard between a close start and the goal
+  /// every linear candidate validated at 2–33 % (the chosen one 0 % on test, heuristic 51 %), the
+  /// averager at 98 % (99.5 % on test); validation rejects it where it fails (Eros uphill).
+  bool kernel_candidate = true;
   std::string kernel_features = "geodesic-kernel:256";
   double kernel_ridge = 0.1;
   bool lspi_candidate = false;

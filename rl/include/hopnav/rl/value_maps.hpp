@@ -8,6 +8,7 @@
 
 #include "hopnav/mesh/textured_export.hpp"
 #include "hopnav/viz/colormap.hpp"
+#include "hopnav/viz/web_page.hpp"
 #include "hopnav/rl/policy_file.hpp"
 #include "hopnav/surface_features/body.hpp"
 #include "hopnav/surface_features/body_file.hpp"
@@ -50,5 +51,10 @@ struct DisplayField {
 DisplayField display_field(const mesh::VertexFieldTable& fields, const std::string& key, const PolicyFile* policy);
 /// The keys display_field accepts, comma-separated (for help texts).
 const char* display_field_keys();
+
+/// Every display field that applies (value, time, action, psi, speed with a policy; slope,
+/// geopotential, roughness always), in display units, for the interactive page
+/// (viz::value_map_page): the policy's fields first, value leading.
+std::vector<viz::PageField> page_fields(const mesh::VertexFieldTable& fields, const PolicyFile* policy);
 
 }  // namespace hopnav::rl

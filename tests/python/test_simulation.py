@@ -1,0 +1,92 @@
+"""Hops, scenarios, policies and the pipeline stages from Python against the CLI."""
+import json
+
+import numpy as np
+import pytest
+
+import hopnav
+from conftest import run
+
+
+def test_hops_are_pure_functions_of_seed_and_index(generated):
+    body = generated["body"]
+    sim = hopnav.Simulator(body)
+    start = body.vertices[10]
+    a = sim.hop(start, psi_deg=30.0, speed_m_s=0.05, seed=4, index=2)
+    b = sim.hop(start, psi_deg=30.0, speed_m_s=0.05, seed=4, index=2)
+    c = sim.hop(start, psi_deg=30.0, speed_m_s=0.05, seed=4, index=3)
+    assert a["time_s"] == b["time_s"] and np.array_equal(a["rest"]["surface"], b["rest"]["surface"])
+    assert a["time_s"] != c["time_s"]
+    assert a["outcome"] in ("settled", "escaped", "timeout", "max_bounces")
+    n = 16
+    starts = np.repeat(start[None, :], n, axis=0)
+    batch = sim.hop_batch(starts, np.full(n, 30.0), np.full(n, 0.05), seed=4, first_index=0)
+    for i in (2, 3):
+        h = sim.hop(start, 30.0, 0.05, seed=4, index=i)
+        assert batch["time_s"][i] == h["time_s"] and np.array_equal(batch["rest"][i], h["rest"]["surface"])
+    assert batch["rest"].shape == (n, 3) and batch["outcome"].dtype == np.uint8
+    with pytest.raises(hopnav.InputError):
+        sim.hop_batch(starts, np.zeros(3), np.zeros(n))
+    paths = hopnav.Simulator(body, record_paths=True).hop(start, 30.0, 0.05, seed=4, index=2)["path"]
+    assert paths.shape[1] == 4 and paths.shape[0] > 2
+    stiff = hopnav.Simulator(body, physics={"sigma_psi_deg": 0.0, "sigma_speed_rel": 0.0})
+    assert "sigma_psi_deg=0;" in stiff.physics
+    with pytest.raises(hopnav.InputError, match="physics"):
+        hopnav.Simulator(body, physics="no_such_key=1")
+
+
+def test_scenarios(generated):
+    path = generated["demo"] / "scenarios.toml"
+    assert hopnav.Scenario.names(str(path)) == ["flat", "hazard", "uphill"]
+    s = hopnav.Scenario(f"{path}:hazard")
+    assert len(s.goals) == 1 and len(s.hazards) == 1 and s.horizon_s == 24 * 3600.0
+    assert s.reward("goal", 3600.0) == pytest.approx(1.0 - 3600.0 / s.t_max_s)
+    with pytest.raises(hopnav.InputError, match="scenarios.toml"):
+        hopnav.Scenario(f"{path}:nope")
+
+
+def cli_episodes(generated, scenario, policy, runs, seed, tmp_path, *extra):
+    rc, _, err = run("evaluate", generated["demo"] / "body.h5", "--scenario", scenario, "--policy", policy, "--runs", runs, "--seed", seed,
+                     "--episodes", tmp_path / "e.csv", "--json", tmp_path / "e.json", *extra)
+    assert rc == 0, err
+    rows = np.genfromtxt(tmp_path / "e.csv", delimiter=",", names=True, dtype=None, encoding="utf-8")
+    return rows, json.loads((tmp_path / "e.json").read_text())
+
+
+def test_evaluate_equals_the_cli(generated, trained, tmp_path):
+    body = generated["body"]
+    ref = f"{generated['demo'] / 'scenarios.toml'}:flat"
+    scenario = hopnav.Scenario(ref)
+    for name in ("heuristic", str(trained["policy"])):
+        policy, sim = hopnav.open_policy(body, scenario, name)
+        py = hopnav.evaluate(sim, scenario, policy, runs=40, seed=11)
+        rows, js = cli_episodes(generated, ref, name, 40, 11, tmp_path)
+        assert [hopnav.EVENTS[e] for e in py["event"]] == list(rows["event"])
+        assert np.array_equal(py["time_s"], rows["time_s"]) and np.array_equal(py["hops"], rows["hops"])
+        assert py["summary"]["success"][0] == js["success"]
+
+
+def test_trained_policy_file(generated, trained, tmp_path):
+    p = hopnav.PolicyFile(str(trained["policy"]))
+    assert p.scenario == "flat" and p.theta.shape[1] == p.grid["headings"] * p.grid["speeds"]
+    assert len(p.candidates) == 1 and p.candidates[0]["validation_runs"] == 40
+    assert len(p.table["best_action"]) == len(generated["body"].faces)
+    other = hopnav.Scenario(f"{generated['demo'] / 'scenarios.toml'}:uphill")
+    with pytest.raises(hopnav.InputError, match="differ"):
+        hopnav.open_policy(generated["body"], other, str(trained["policy"]))
+    with pytest.raises(hopnav.InputError):
+        hopnav.open_policy(generated["body"], other, "nonsense")
+
+
+def test_sampling_is_chunking_free(generated, trained, tmp_path):
+    # Sample i is a pure function of (seed, i): 300 hops of seed 3 in chunks of 100, resumed once,
+    # are the first 300 of the fixture's 20,000 (chunks of 4096).
+    h5py = pytest.importorskip("h5py")
+    out = tmp_path / "s.h5"
+    hopnav.sample(generated["body"], str(out), 300, seed=3, chunk=100)
+    hopnav.sample(generated["body"], str(out), 300, seed=3, chunk=100, resume=True)
+    with h5py.File(out, "r") as a, h5py.File(trained["samples"], "r") as b:
+        for key in ("start", "end", "time_s", "action"):
+            assert np.array_equal(a["samples/" + key][:], b["samples/" + key][:300]), key
+    with pytest.raises(hopnav.InputError):
+        hopnav.sample(generated["body"], str(tmp_path / "x.h5"), 0)
