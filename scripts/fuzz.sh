@@ -48,7 +48,7 @@ fi
 # The extension of each target's inputs (for the hostile files it replays).
 declare -A extension=([pds_tab]=tab [plate]=txt [icq]=icq [tetgen]=none [mesh_obj]=obj [mesh_ply]=ply [mesh_stl]=stl
   [mesh_off]=off [mesh_gltf]=gltf [mesh_glb]=glb [field_ply]=ply [point_cloud_pcd]=pcd [point_cloud_ply]=ply [scenario]=toml
-  [points_csv]=csv [paths_csv]=csv [body_h5]=none [samples_h5]=none [policy_h5]=none)
+  [points_csv]=csv [paths_csv]=csv [localization_csv]=csv [body_h5]=none [samples_h5]=none [policy_h5]=none)
 targets=${HOPNAV_FUZZ_TARGETS:-"${!extension[*]}"}
 mkdir -p "$out/logs"
 for t in $targets; do

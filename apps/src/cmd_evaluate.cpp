@@ -25,7 +25,7 @@ namespace hopnav::app {
 namespace {
 
 struct EvaluateArgs {
-  std::string body, scenario, policy, json, samples, episodes;
+  std::string body, scenario, policy, json, samples, episodes, localization_map;
   ThreadsOption threads;
   PhysicsOptions physics;
   int runs = 1000;
@@ -76,6 +76,9 @@ Command add_evaluate(CLI::App& root) {
                   "each hop is flown from the true rest point (0: the state is known)")
       ->default_val(0.0)
       ->check(CLI::Range(0.0, 1e9));
+  app->add_option("--localization-map", a->localization_map,
+                  "Per-facet localization sigma: CSV facet,sigma_m [m] (facets not listed: --localization-sigma-m, then > 0 required); "
+                  "a fix is off by the sigma of the facet the rover rests on");
   app->add_option("--belief", a->belief,
                   "With --localization-sigma-m, a trained policy's use of the fixes: none (act on the latest fix) or qmdp (a particle "
                   "belief updated hop by hop, the action maximizing the belief's expected Q)")
@@ -86,8 +89,8 @@ Command add_evaluate(CLI::App& root) {
   app->add_option("--samples", a->samples, "Fly the hop physics recorded in this sample file (for the heuristic and random policies; a trained policy carries its own)");
   a->threads.add_to(*app);
   return {app, [a] {
-            if (a->belief != "none" && (a->policy == "heuristic" || a->policy == "random" || a->localization_sigma_m == 0.0)) {
-              throw InputError("--belief", "needs a trained policy and --localization-sigma-m > 0");
+            if (a->belief != "none" && (a->policy == "heuristic" || a->policy == "random" || (a->localization_sigma_m == 0.0 && a->localization_map.empty()))) {
+              throw InputError("--belief", "needs a trained policy and --localization-sigma-m > 0 (or --localization-map)");
             }
             if (!a->json.empty()) require_output_folder(a->json);
             if (!a->episodes.empty()) require_output_folder(a->episodes);
@@ -105,6 +108,11 @@ Command add_evaluate(CLI::App& root) {
               const rl::PolicyFile& p = *trained;
               rl::check_policy_body(p, a->policy, body->file(), a->body);
               rl::check_policy_scenario(p, a->policy, scenario);
+            }
+            Eigen::VectorXd sigma_map;
+            if (!a->localization_map.empty()) {
+              sigma_map = rl::read_localization_map(a->localization_map, body->mesh().num_faces(), a->localization_sigma_m);
+              status(fmt::format("{}: localization sigma per facet, {:g} to {:g} m", a->localization_map, sigma_map.minCoeff(), sigma_map.maxCoeff()));
             }
             // The physics the policy's samples were flown with (or the sample file's, or the defaults),
             // with the options given applied; a trained policy refuses any other.
@@ -135,8 +143,9 @@ Command add_evaluate(CLI::App& root) {
                                                          : rl::make_baseline_policy(a->policy, sim, *body, scenario);
             status(fmt::format("{}: scenario {} ({} goal, {} hazard regions), {} runs, seed {}, horizon {:.1f} h", a->policy, scenario.name,
                                scenario.goals.size(), scenario.hazards.size(), a->runs, a->seed, scenario.horizon_s / 3600.0));
-            if (a->localization_sigma_m > 0.0) {
-              status(fmt::format("localization: fixes off by sigma = {:g} m (the goal radius is {:g} m); the policy acts on {}", a->localization_sigma_m,
+            if (a->localization_sigma_m > 0.0 || sigma_map.size() > 0) {
+              status(fmt::format("localization: fixes off by sigma = {} (the goal radius is {:g} m); the policy acts on {}",
+                                 sigma_map.size() > 0 ? std::string("the map's, per facet") : fmt::format("{:g} m", a->localization_sigma_m),
                                  scenario.goals.front().radius_m,
                                  a->belief == "qmdp" ? fmt::format("a belief of {} particles (QMDP)", a->belief_particles) : "the latest fix"));
             }
@@ -144,6 +153,7 @@ Command add_evaluate(CLI::App& root) {
             options.runs = a->runs;
             options.seed = a->seed;
             options.localization_sigma_m = a->localization_sigma_m;
+            options.localization_sigma_facet_m = sigma_map;
             options.belief_particles = a->belief_particles;
             const rl::Episodes episodes = rl::run_episodes(*sim, scenario, *policy, options);
             const rl::EvaluationSummary s = rl::summarize(episodes);
@@ -185,7 +195,7 @@ Command add_evaluate(CLI::App& root) {
             }
             if (!a->json.empty()) {
               nlohmann::json j = {{"scenario", scenario.name}, {"policy", a->policy}, {"seed", a->seed}, {"runs", s.runs},
-                                  {"horizon_h", scenario.horizon_s / 3600.0}, {"localization_sigma_m", a->localization_sigma_m},
+                                  {"horizon_h", scenario.horizon_s / 3600.0}, {"localization_sigma_m", a->localization_sigma_m}, {"localization_map", a->localization_map},
                                   {"belief", a->belief}, {"belief_particles", a->belief_particles}};
               // Each estimate as "<key>" and its interval as "<ci key>".
               const std::tuple<const char*, const char*, const rl::Estimate*> estimates[] = {

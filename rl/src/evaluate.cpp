@@ -8,6 +8,7 @@
 
 #include "hopnav/core/error.hpp"
 #include "hopnav/rl/episode.hpp"
+#include "hopnav/raycast/scene.hpp"
 #include "hopnav/rl/localization.hpp"
 
 namespace hopnav::rl {
@@ -62,7 +63,14 @@ Episodes run_episodes(const dynamics::HopSimulator& sim, const Scenario& scenari
   const double sigma = options.localization_sigma_m;
   if (!(sigma >= 0.0) || !std::isfinite(sigma)) throw InputError("--localization-sigma-m", "must be finite and not negative");
   if (options.belief_particles < 1) throw InputError("--belief-particles", "must be positive");
-  const bool tracks_belief = sigma > 0.0 && policy.uses_belief();
+  const Eigen::VectorXd& sigma_map = options.localization_sigma_facet_m;
+  if (sigma_map.size() > 0) {
+    if (sigma_map.size() != sim.scene().mesh().num_faces()) throw InputError("--localization-map", "needs one sigma per facet of the body");
+    if (!(sigma_map.minCoeff() > 0.0) || !sigma_map.allFinite()) throw InputError("--localization-map", "every sigma must be positive and finite");
+  }
+  const bool localized = sigma > 0.0 || sigma_map.size() > 0;
+  auto sigma_at = [&](const dynamics::RestPoint& p) { return sigma_map.size() > 0 ? sigma_map(p.facet) : sigma; };
+  const bool tracks_belief = localized && policy.uses_belief();
   const std::uint64_t belief_seed =
       core::mix64(options.seed ^ (options.validation ? core::stream_tag::kValidationBelief : core::stream_tag::kEvaluationBelief));
   const auto particles = static_cast<std::uint64_t>(options.belief_particles);
@@ -82,7 +90,7 @@ Episodes run_episodes(const dynamics::HopSimulator& sim, const Scenario& scenari
     // The belief's prior given one fix and no history: the fix model around it.
     auto draw_belief = [&](const dynamics::RestPoint& fix) {
       belief.particles.clear();
-      for (std::uint64_t k = 0; k < particles; ++k) belief.particles.push_back(noisy_fix(sim, fix, sigma, fix_rng));
+      for (std::uint64_t k = 0; k < particles; ++k) belief.particles.push_back(noisy_fix(sim, fix, sigma_at(fix), fix_rng));
       belief.weights = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(particles), 1.0 / static_cast<double>(particles));
     };
     while (!episode.over()) {
@@ -93,10 +101,10 @@ Episodes run_episodes(const dynamics::HopSimulator& sim, const Scenario& scenari
         at[static_cast<std::size_t>(r)].push_back(episode.time_s());
       }
       HopCommand cmd;
-      if (sigma == 0.0) {
+      if (!localized) {
         cmd = policy.act(rest, rng);
       } else {
-        const dynamics::RestPoint fix = noisy_fix(sim, rest, sigma, fix_rng);
+        const dynamics::RestPoint fix = noisy_fix(sim, rest, sigma_at(rest), fix_rng);
         if (!tracks_belief) {
           cmd = policy.act(fix, rng);
         } else {
@@ -116,7 +124,15 @@ Episodes run_episodes(const dynamics::HopSimulator& sim, const Scenario& scenari
             }
             // A belief that contradicts the fix (every particle, in effect, beyond 3σ) is redrawn from it.
             constexpr double kContradicted = -4.5;  // log-likelihood of the fix under the belief
-            if (!(update_belief(belief, fix.surface, sigma) >= kContradicted)) {
+            double log_likelihood = 0.0;
+            if (sigma_map.size() == 0) {
+              log_likelihood = update_belief(belief, fix.surface, sigma);
+            } else {
+              Eigen::VectorXd each(static_cast<Eigen::Index>(particles));
+              for (std::uint64_t k = 0; k < particles; ++k) each(static_cast<Eigen::Index>(k)) = sigma_at(belief.particles[k]);
+              log_likelihood = update_belief(belief, fix.surface, each, sigma_at(fix));
+            }
+            if (!(log_likelihood >= kContradicted)) {
               draw_belief(fix);
             } else {
               resample_belief(belief, fix_rng);

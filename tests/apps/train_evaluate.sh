@@ -69,9 +69,16 @@ for belief in none qmdp; do
     --belief $belief --belief-particles 8 --json "$dir/loc_$belief.json" > /dev/null 2> "$dir/loc.log"
   grep -q "^localization: fixes off by sigma = 25 m" "$dir/loc.log"
 done
-"$python" - "$dir/risk.json" "$dir/loc_qmdp.json" "$dir/flat.json" <<'PY'
+# A per-facet sigma map: facets 0-1535 at 5 m, the rest at the default 40 m.
+{ echo "facet,sigma_m"; for f in $(seq 0 1535); do echo "$f,5"; done; } > "$dir/sigma.csv"
+"$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:flat" --policy "$dir/flat.h5" --runs 20 --seed 5 --localization-sigma-m 40 \
+  --localization-map "$dir/sigma.csv" --belief qmdp --belief-particles 8 --json "$dir/loc_map.json" > /dev/null 2> "$dir/loc.log"
+grep -q "sigma.csv: localization sigma per facet, 5 to 40 m" "$dir/loc.log"
+grep -q "^localization: fixes off by sigma = the map's, per facet" "$dir/loc.log"
+"$python" - "$dir/risk.json" "$dir/loc_qmdp.json" "$dir/flat.json" "$dir/loc_map.json" <<'PY'
 import json, sys
-r, q, flat = (json.load(open(p)) for p in sys.argv[1:])
+r, q, flat, m = (json.load(open(p)) for p in sys.argv[1:])
+assert m["localization_map"].endswith("sigma.csv") and m["runs"] == 20, m
 assert r["cvar_alpha"] == 0.2 and r["hazard_upper_95"] >= r["hazard"], r
 assert r["time_to_goal_cvar_h"] >= r["time_to_goal_mean_h"] - 1e-12, r
 assert q["belief"] == "qmdp" and q["localization_sigma_m"] == 25 and flat["localization_sigma_m"] == 0, q
@@ -93,6 +100,11 @@ expect_error "trained for scenario 'flat'" "$hopnav" evaluate "$dir/body.h5" --s
 expect_error "learners: lsq" "$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:flat" --learners lsq --out "$dir/none.h5"
 expect_error "belief: needs a trained policy and --localization-sigma-m" "$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:flat" \
   --policy "$dir/flat.h5" --belief qmdp --runs 5
+printf 'facet,sigma_m\n3072,1\n' > "$dir/bad_sigma.csv"
+expect_error "bad_sigma.csv: line 2: facet 3072 is not one of the body's 3072" "$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:flat" \
+  --policy "$dir/flat.h5" --localization-sigma-m 10 --localization-map "$dir/bad_sigma.csv" --runs 5
+expect_error "localization-sigma-m: must be positive with a localization map" "$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:flat" \
+  --policy "$dir/flat.h5" --localization-map "$dir/sigma.csv" --runs 5
 expect_error "time-calibration: needs a trained policy" "$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:flat" --policy heuristic --time-calibration 3
 expect_error "no scenario 'steep'" "$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:steep" --out "$dir/none.h5"
 head -c 5000 "$dir/flat.h5" > "$dir/cut.h5"

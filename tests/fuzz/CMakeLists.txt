@@ -33,6 +33,7 @@ add_library(hopnav_fuzz_readers OBJECT
   ${PROJECT_SOURCE_DIR}/surface_features/src/body_file.cpp
   ${PROJECT_SOURCE_DIR}/rl/src/figures.cpp
   ${PROJECT_SOURCE_DIR}/rl/src/hop_dataset.cpp
+  ${PROJECT_SOURCE_DIR}/rl/src/localization.cpp
   ${PROJECT_SOURCE_DIR}/rl/src/policy_file.cpp
   ${PROJECT_SOURCE_DIR}/rl/src/scenario.cpp)
 option(HOPNAV_FUZZ_COVERAGE "Also instrument for source-based coverage (scripts/fuzz_coverage.sh)" OFF)
@@ -72,7 +73,7 @@ endforeach()
 
 # The other file readers: NAME:READER:EXTENSION.
 foreach(spec field_ply:field_ply:ply point_cloud_pcd:point_cloud:pcd point_cloud_ply:point_cloud:ply scenario:scenario:toml
-             points_csv:points_csv:csv paths_csv:paths_csv:csv)
+             points_csv:points_csv:csv paths_csv:paths_csv:csv localization_csv:localization_map:csv)
   string(REPLACE ":" ";" parts ${spec})
   list(GET parts 0 name)
   list(GET parts 1 reader)

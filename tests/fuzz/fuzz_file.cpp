@@ -8,6 +8,7 @@
 //   scenario    scenario_names and load_scenario (every --scenario FILE.toml)
 //   points_csv  read_points_csv (`hopnav gravity --points`)
 //   paths_csv   load_paths_csv (`hopnav render --paths`)
+//   localization_map read_localization_map (`hopnav evaluate --localization-map`), for 1000 facets
 #include <string>
 
 #include "fuzz_support.hpp"
@@ -16,6 +17,7 @@
 #include "hopnav/mesh/point_cloud.hpp"
 #include "hopnav/mesh/textured_export.hpp"
 #include "hopnav/rl/figures.hpp"
+#include "hopnav/rl/localization.hpp"
 #include "hopnav/rl/scenario.hpp"
 
 namespace {
@@ -56,6 +58,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       (void)rl::load_scenario(path.string());
     } else if (reader == "points_csv") {
       if (!core::read_points_csv(path).allFinite()) __builtin_trap();
+    } else if (reader == "localization_map") {
+      const Eigen::VectorXd sigma = rl::read_localization_map(path, 1000, 1.0);
+      if (sigma.size() != 1000 || !sigma.allFinite() || !(sigma.minCoeff() > 0.0)) __builtin_trap();
     } else if (reader == "paths_csv") {
       for (const auto& p : rl::load_paths_csv(path)) {
         if (!p.allFinite()) __builtin_trap();

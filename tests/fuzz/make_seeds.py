@@ -107,6 +107,8 @@ write("point_cloud_pcd", "cube_binary.pcd", pcd.format("binary").encode() + b"".
 write("point_cloud_ply", "points.ply", "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\nproperty float z\nend_header\n"
       + "".join(f"{x} {y} {z}\n" for x, y, z in pts))
 
-# CSVs: gravity --points, render --paths (the output of hopnav simulate).
+# CSVs: gravity --points, render --paths (the output of hopnav simulate), evaluate --localization-map.
 write("points_csv", "points.csv", "x,y,z\n0,0,1000\n1.5e2,-20,3.25\n")
 write("paths_csv", "paths.csv", "run,t,x,y,z\n0,0,1,2,3\n0,10.5,1.5,2.5,3.5\n1,0,-1,-2,-3\n1,3,-1.5,-2,-3\n")
+# evaluate --localization-map (a per-facet sigma).
+write("localization_csv", "map.csv", "# sigma per facet [m]\nfacet,sigma_m\n0,2.5\n17,10\n999, 0.5\n")

@@ -8,9 +8,12 @@
 #include "hopnav/rl/localization.hpp"
 #include "hop_options.hpp"
 #include "mesh_builders.hpp"
+#include "test_support.hpp"
 
 using namespace hopnav;
 using namespace hopnav::rl;
+using hopnav::test::problem_of;
+using hopnav::test::TempDir;
 
 namespace {
 
@@ -93,4 +96,48 @@ TEST(Localization, FixesAreIsotropicOnTheSurfaceWithTheirSigma) {
   EXPECT_NEAR(std::sqrt(sq(1) / n), 7.0, 0.4);
   EXPECT_NEAR(sq(2), 0.0, 1e-9);  // on the plate
   EXPECT_EQ(noisy_fix(sim, rest, 0.0, rng).surface, rest.surface);
+}
+
+// Per-particle σ (a per-facet σ map): each particle's fix density is the 2-D Gaussian of its own σ,
+// normalization included. Two particles at the same distance d from the fix, with σ = 1 and 2:
+// w ∝ (1/σ²) exp(−d²/2σ²). Equal σ everywhere reproduces the uniform update bit for bit.
+TEST(Localization, BeliefUpdateWithAPerParticleSigma) {
+  Belief b;
+  b.particles = {at(3, 0), at(-3, 0)};
+  b.weights = Eigen::Vector2d(0.5, 0.5);
+  const double l = update_belief(b, Eigen::Vector3d::Zero(), Eigen::Vector2d(1.0, 2.0), 1.0);
+  const double w1 = std::exp(-4.5), w2 = 0.25 * std::exp(-9.0 / 8.0);
+  EXPECT_NEAR(b.weights(0), w1 / (w1 + w2), 1e-14);
+  EXPECT_NEAR(b.weights(1), w2 / (w1 + w2), 1e-14);
+  EXPECT_NEAR(l, std::log(0.5 * w1 + 0.5 * w2), 1e-14);  // relative to the peak at σ_ref = 1
+  Belief u, v;
+  u.particles = v.particles = {at(0, 0), at(1, 2), at(-4, 1)};
+  u.weights = v.weights = Eigen::Vector3d(0.2, 0.3, 0.5);
+  const Eigen::Vector3d z(0.5, 0.5, 0.0);
+  EXPECT_EQ(update_belief(u, z, 1.5), update_belief(v, z, Eigen::Vector3d::Constant(1.5), 1.5));
+  EXPECT_EQ(u.weights, v.weights);
+  EXPECT_THROW(update_belief(v, z, Eigen::Vector3d(1.0, 0.0, 1.0), 1.0), InputError);
+  EXPECT_THROW(update_belief(v, z, Eigen::Vector2d(1.0, 1.0), 1.0), Error);
+}
+
+TEST(Localization, MapFileIsReadAndCheckedLineByLine) {
+  TempDir dir;
+  const auto good = dir.write("map.csv", "# sigma from image texture\nfacet,sigma_m\n0,2.5\n\n3, 10\r\n");
+  const Eigen::VectorXd s = read_localization_map(good, 5, 4.0);
+  EXPECT_EQ(s, (Eigen::VectorXd(5) << 2.5, 4.0, 4.0, 10.0, 4.0).finished());
+  auto problem = [&](const std::string& text, double fallback = 4.0) {
+    return problem_of([&] { (void)read_localization_map(dir.write("bad.csv", text), 5, fallback); });
+  };
+  EXPECT_EQ(problem("facet,sigma\n0,1\n"), "line 1: expected the header facet,sigma_m");
+  EXPECT_EQ(problem("facet,sigma_m\n5,1\n"), "line 2: facet 5 is not one of the body's 5");
+  EXPECT_EQ(problem("facet,sigma_m\n-1,1\n"), "line 2: facet -1 is not one of the body's 5");
+  EXPECT_EQ(problem("facet,sigma_m\n1,0\n"), "line 2: sigma_m must be positive and finite [m]");
+  EXPECT_EQ(problem("facet,sigma_m\n1,nan\n"), "line 2: sigma_m must be positive and finite [m]");
+  EXPECT_EQ(problem("facet,sigma_m\n1,2\n1,3\n"), "line 3: facet 1 is listed twice");
+  EXPECT_EQ(problem("facet,sigma_m\n1.5,2\n"), "line 2: facet '1.5' is not an integer");
+  EXPECT_EQ(problem("facet,sigma_m\n1,2,3\n"), "line 2: expected facet,sigma_m");
+  EXPECT_EQ(problem("facet,sigma_m\n1,x\n"), "line 2: sigma_m 'x' is not a number");
+  EXPECT_EQ(problem(""), "empty: expected the header facet,sigma_m");
+  EXPECT_EQ(problem("facet,sigma_m\n", 0.0), "must be positive with a localization map (the sigma of facets the map does not list)");
+  EXPECT_THROW((void)read_localization_map(dir / "missing.csv", 5, 1.0), InputError);
 }

@@ -38,6 +38,10 @@ struct EvaluationOptions {
   /// particles whose predicted hop would have ended the episode get weight 0), weighted by each
   /// new fix, resampled when its effective size falls below half.
   double localization_sigma_m = 0.0;
+  /// Not empty: σ per facet of the contact mesh [m] (read_localization_map), instead of one
+  /// localization_sigma_m everywhere: a fix of a rover at rest on facet f is off by σ(f), and the
+  /// belief weighs each particle by the σ of its own facet.
+  Eigen::VectorXd localization_sigma_facet_m;
   int belief_particles = 32;
 };
 

@@ -3,6 +3,7 @@
 /// rests; a particle belief over rest points, updated hop by hop, and QMDP on it (docs/learning.md,
 /// "Localization").
 #include <Eigen/Core>
+#include <filesystem>
 #include <memory>
 #include <vector>
 
@@ -31,6 +32,19 @@ dynamics::RestPoint noisy_fix(const dynamics::HopSimulator& sim, const dynamics:
 /// belief contradicted the fix (a cloud predicted too coarsely for a sharp fix, or one locked onto a
 /// wrong place), and run_episodes redraws it from the fix model.
 double update_belief(Belief& belief, const Eigen::Vector3d& fix, double sigma_m);
+
+/// The same where σ depends on where the rover is (a per-facet σ map): particle k's fix density
+/// is that of σ_k = sigma_m(k), w_k ∝ w_k (σ_ref/σ_k)² exp(−‖z − x_k‖² / 2σ_k²) — the 2-D
+/// Gaussian's normalization kept, relative to σ_ref (the σ at the fix, > 0), so that the returned
+/// log-likelihood reads as the uniform case's (which it equals when every σ_k = σ_ref).
+double update_belief(Belief& belief, const Eigen::Vector3d& fix, const Eigen::VectorXd& sigma_m, double sigma_ref_m);
+
+/// A per-facet σ map [m] (`evaluate --localization-map`): CSV with the header facet,sigma_m and
+/// one row per listed facet (0-based, of the body's `faces`; blank lines and # comments allowed);
+/// facets not listed get `default_sigma_m` (> 0). Vision localization is worse on bland terrain:
+/// the map says where. Throws InputError naming the file and line for a bad header, row, facet
+/// (out of range, listed twice) or σ (not positive and finite).
+Eigen::VectorXd read_localization_map(const std::filesystem::path& path, Eigen::Index faces, double default_sigma_m);
 
 /// Systematic resampling (equal weights after) when the effective sample size 1/Σw² falls below
 /// half the particles; returns whether it resampled.
