@@ -80,12 +80,7 @@ Command add_train(CLI::App& root) {
   return {app, [a] {
             require_output_folder(a->out);
             ThreadLimit limit(a->threads.threads);
-            rl::Scenario scenario = rl::load_scenario(a->scenario);
-            if (a->max_iterations > 0) scenario.fqi.max_iterations = a->max_iterations;
-            if (a->plain) {
-              scenario.fqi.standardize = scenario.fqi.pooled_shrinkage = scenario.fqi.cross_fit = false;
-              scenario.fqi.average_last = 1;
-            }
+            const rl::Scenario scenario = rl::load_scenario(a->scenario);
             const auto body = surface_features::Body::open(a->body);
             auto progress = [&](const std::string& spec, const rl::FqiIteration& it) {
               if (a->quiet || (it.iteration % 10 != 0 && it.iteration != 1)) return;
@@ -102,6 +97,8 @@ Command add_train(CLI::App& root) {
             options.validation_seed = a->validation_seed;
             options.learners = a->learners;
             options.max_hazard = a->max_hazard;
+            options.max_iterations = a->max_iterations;
+            options.plain_fqi = a->plain;
             const rl::PolicyFile p = rl::train_policy(body, std::filesystem::path(a->samples), scenario, options, progress);
             rl::save_policy_file(a->out, p);
             std::cout << "| features | learner | ridge | count | iterations | held-out residual | V(start) | validation runs | success | lower bound | "

@@ -31,6 +31,7 @@ from ._hopnav import (  # noqa: F401
     scenarios_toml,
     grid_command,
     evaluate,
+    read_localization_map,
     sample,
     train,
 )

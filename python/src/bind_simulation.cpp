@@ -17,7 +17,9 @@
 #include "hopnav/rl/episode.hpp"
 #include "hopnav/rl/evaluate.hpp"
 #include "hopnav/rl/hop_dataset.hpp"
+#include "hopnav/rl/localization.hpp"
 #include "hopnav/rl/open_policy.hpp"
+#include "hopnav/rl/risk.hpp"
 #include "hopnav/rl/site_rules.hpp"
 #include "hopnav/rl/train.hpp"
 #include "hopnav/rl/value_maps.hpp"
@@ -352,29 +354,43 @@ void bind_simulation(py::module_& m) {
   m.def(
       "evaluate",
       [](const SimulatorHandle& s, const rl::Scenario& scenario, const PolicyHandle& p, int runs, std::uint64_t seed, double start_radius_m,
-         double localization_sigma_m, int belief_particles, bool validation) {
+         double localization_sigma_m, const std::optional<Eigen::VectorXd>& localization_map, int belief_particles, double cvar_alpha,
+         bool validation) {
         rl::EvaluationOptions o = evaluation_options(seed, start_radius_m, validation, 10000);
         o.runs = runs;
         o.localization_sigma_m = localization_sigma_m;
+        if (localization_map) o.localization_sigma_facet_m = *localization_map;
         o.belief_particles = belief_particles;
         rl::Episodes e;
         rl::EvaluationSummary sum;
+        rl::RiskSummary risk;
         {
           py::gil_scoped_release release;
           e = rl::run_episodes(*s.sim, scenario, *p.policy, o);
           sum = rl::summarize(e);
+          risk = rl::summarize_risk(e, sum, scenario.horizon_s, cvar_alpha);
         }
         py::dict d;
         d["event"] = e.event;
         d["time_s"] = e.time_s;
         d["hops"] = e.hops;
         d["summary"] = summary_dict(sum);
+        py::dict r;
+        r["hazard"] = risk.hazard;
+        r["hazard_upper_95"] = risk.hazard_hi;
+        r["time_to_goal_mean_h"] = risk.mean_time_h;
+        r["cvar_alpha"] = risk.alpha;
+        r["time_to_goal_cvar_h"] = risk.cvar_time_h;
+        d["risk"] = r;
         return d;
       },
       py::arg("simulator"), py::arg("scenario"), py::arg("policy"), py::arg("runs") = 1000, py::arg("seed") = 1, py::arg("start_radius_m") = 0.0,
-      py::arg("localization_sigma_m") = 0.0, py::arg("belief_particles") = 32, py::arg("validation") = false,
-      "`hopnav evaluate`'s episodes: arrays event (1 goal, 2 hazard, 3 escape, 4 timeout), time_s [s], hops, and the summary\n"
-      "(each rate and time as (value, lo, hi), 95 % intervals; times in hours). Episode r is Episode(seed=seed, episode=r).");
+      py::arg("localization_sigma_m") = 0.0, py::arg("localization_map") = py::none(), py::arg("belief_particles") = 32,
+      py::arg("cvar_alpha") = 0.1, py::arg("validation") = false,
+      "`hopnav evaluate`'s episodes: arrays event (1 goal, 2 hazard, 3 escape, 4 timeout), time_s [s], hops, the summary\n"
+      "(each rate and time as (value, lo, hi), 95 % intervals; times in hours) and the risk figures (hazard and its upper 95 %\n"
+      "bound, mean and CVaR_alpha of the time to goal with failures at the horizon [h]). localization_map: sigma per facet [m]\n"
+      "(read_localization_map's array) instead of one localization_sigma_m. Episode r is Episode(seed=seed, episode=r).");
 
   m.def(
       "sample",
@@ -401,8 +417,10 @@ void bind_simulation(py::module_& m) {
       "train",
       [](const BodyHandle& b, const std::string& samples, const rl::Scenario& scenario, const std::string& out, const std::vector<std::string>& features,
          const std::vector<double>& ridges, const std::vector<std::string>& learners, int validation_runs, std::uint64_t validation_seed,
-         double max_hazard) {
+         double max_hazard, int max_iterations, bool plain_fqi) {
         rl::TrainOptions o;
+        o.max_iterations = max_iterations;
+        o.plain_fqi = plain_fqi;
         o.feature_specs = features;
         o.ridges = ridges;
         o.learners = learners;
@@ -415,7 +433,7 @@ void bind_simulation(py::module_& m) {
       },
       py::arg("body"), py::arg("samples"), py::arg("scenario"), py::arg("out"), py::arg("features") = std::vector<std::string>{},
       py::arg("ridges") = std::vector<double>{}, py::arg("learners") = std::vector<std::string>{}, py::arg("validation_runs") = 200,
-      py::arg("validation_seed") = 1, py::arg("max_hazard") = -1.0,
+      py::arg("validation_seed") = 1, py::arg("max_hazard") = -1.0, py::arg("max_iterations") = 0, py::arg("plain_fqi") = false,
       "`hopnav train`: fitted Q-iteration with selection by validation rollouts; writes the policy file `out` atomically\n"
       "(open it with PolicyFile). Empty lists take the scenario's candidates; max_hazard < 0 the scenario's bound.");
 
@@ -491,6 +509,13 @@ void bind_simulation(py::module_& m) {
         return py::make_tuple(seconds, hops);
       },
       py::arg("simulator"), py::arg("scenario"), py::arg("seed"), py::arg("episodes"), py::arg("psi_deg"), py::arg("speed_m_s"));
+  m.def(
+      "read_localization_map",
+      [](const std::string& path, const BodyHandle& b, double default_sigma_m) {
+        return rl::read_localization_map(path, b.body->mesh().num_faces(), default_sigma_m);
+      },
+      py::arg("path"), py::arg("body"), py::arg("default_sigma_m"),
+      "A per-facet sigma map [m] from a CSV facet,sigma_m (`evaluate --localization-map`; unlisted facets: default_sigma_m).");
 }
 
 }  // namespace hopnav::python

@@ -445,8 +445,14 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
 }  // namespace
 
 PolicyFile train_policy(const std::shared_ptr<const surface_features::Body>& body, const std::filesystem::path& samples_file,
-                        const Scenario& scenario, const TrainOptions& options, const TrainProgress& progress) {
+                        const Scenario& given, const TrainOptions& options, const TrainProgress& progress) {
   if (!body) throw Error("train_policy: no body");
+  Scenario scenario = given;
+  if (options.max_iterations > 0) scenario.fqi.max_iterations = options.max_iterations;
+  if (options.plain_fqi) {
+    scenario.fqi.standardize = scenario.fqi.pooled_shrinkage = scenario.fqi.cross_fit = false;
+    scenario.fqi.average_last = 1;
+  }
   const std::string name = samples_file.string();
   check_scenario_body(scenario, body->parameters().source_file);  // before the sample file is opened
   const SampleFileInfo info = read_sample_info(samples_file);

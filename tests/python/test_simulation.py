@@ -90,3 +90,28 @@ def test_sampling_is_chunking_free(generated, trained, tmp_path):
             assert np.array_equal(a["samples/" + key][:], b["samples/" + key][:300]), key
     with pytest.raises(hopnav.InputError):
         hopnav.sample(generated["body"], str(tmp_path / "x.h5"), 0)
+
+
+def test_localization_map_and_risk_figures_equal_the_cli(generated, trained, tmp_path):
+    body = generated["body"]
+    ref = f"{generated['demo'] / 'scenarios.toml'}:flat"
+    scenario = hopnav.Scenario(ref)
+    rows = "\n".join(f"{f},{2.0 + (f % 7)}" for f in range(0, len(body.faces), 3))
+    (tmp_path / "sigma.csv").write_text("facet,sigma_m\n" + rows + "\n")
+    sigma = hopnav.read_localization_map(str(tmp_path / "sigma.csv"), body, 15.0)
+    assert sigma.shape == (len(body.faces),) and sigma[0] == 2.0 and sigma[1] == 15.0
+    policy, sim = hopnav.open_policy(body, scenario, str(trained["policy"]), qmdp=True)
+    py = hopnav.evaluate(sim, scenario, policy, runs=12, seed=3, localization_sigma_m=15.0, localization_map=sigma, belief_particles=8,
+                         cvar_alpha=0.2)
+    rows, js = cli_episodes(generated, ref, trained["policy"], 12, 3, tmp_path, "--localization-sigma-m", "15", "--localization-map",
+                            tmp_path / "sigma.csv", "--belief", "qmdp", "--belief-particles", "8", "--cvar-alpha", "0.2")
+    assert np.array_equal(py["time_s"], rows["time_s"]) and np.array_equal(py["hops"], rows["hops"])
+    assert py["risk"]["hazard_upper_95"] == js["hazard_upper_95"] and py["risk"]["time_to_goal_cvar_h"] == js["time_to_goal_cvar_h"]
+
+
+def test_train_options_of_the_cli(generated, trained, tmp_path):
+    out = tmp_path / "p.h5"
+    hopnav.train(generated["body"], str(trained["samples"]), trained["scenario"], str(out), features=["geodesic-sites"], ridges=[0.01],
+                 learners=["robust"], validation_runs=0, max_iterations=3, plain_fqi=True)
+    c = hopnav.PolicyFile(str(out)).candidates
+    assert len(c) == 1 and c[0]["iterations"] <= 3

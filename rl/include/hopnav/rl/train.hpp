@@ -41,6 +41,11 @@ struct TrainOptions {
   std::vector<std::string> learners;
   /// ≥ 0: overrides the scenario's max_hazard (the risk bound on P(hazard) from the start; 0: none).
   double max_hazard = -1.0;
+  /// > 0: overrides the scenario's FQI iteration cap (fqi.max_iterations).
+  int max_iterations = 0;
+  /// The reference work's least-squares FQI as the scenario's learner (no standardization, pooled
+  /// shrinkage, cross-fitting or averaging): an ablation (`train --plain-fqi`).
+  bool plain_fqi = false;
   /// Status lines (what was read); the caller prints them.
   std::function<void(const std::string&)> status;
 };
