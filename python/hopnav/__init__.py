@@ -31,6 +31,8 @@ from ._hopnav import (  # noqa: F401
     scenarios_toml,
     grid_command,
     evaluate,
+    calibrate_time_map,
+    sample_info,
     read_localization_map,
     sample,
     train,

@@ -14,6 +14,7 @@
 
 #include "bindings.hpp"
 #include "hopnav/core/error.hpp"
+#include "hopnav/rl/calibration.hpp"
 #include "hopnav/rl/episode.hpp"
 #include "hopnav/rl/evaluate.hpp"
 #include "hopnav/rl/hop_dataset.hpp"
@@ -516,6 +517,51 @@ void bind_simulation(py::module_& m) {
       },
       py::arg("path"), py::arg("body"), py::arg("default_sigma_m"),
       "A per-facet sigma map [m] from a CSV facet,sigma_m (`evaluate --localization-map`; unlisted facets: default_sigma_m).");
+  m.def(
+      "sample_info",
+      [](const std::string& path) {
+        const rl::SampleFileInfo info = rl::read_sample_info(path);
+        py::dict d;
+        d["grid"] = grid_dict(info.grid);
+        d["seed"] = info.seed;
+        d["count"] = info.count;
+        d["body_digest"] = info.body_digest;
+        d["body_physics"] = info.body_physics;
+        d["hop_physics"] = info.hop_physics;
+        return d;
+      },
+      py::arg("path"),
+      "How a sample file was made: grid, seed, count, body digest and physics, and hop_physics — the record\n"
+      "`evaluate --samples` flies (pass it to Simulator(body, physics=...)).");
+  m.def(
+      "calibrate_time_map",
+      [](const BodyHandle& b, const SimulatorHandle& s, const rl::Scenario& scenario, const std::string& policy, int facets, int runs,
+         std::uint64_t seed) {
+        const rl::PolicyFile trained = rl::load_policy_file(policy);
+        rl::check_policy_body(trained, policy, b.body->file(), b.body->path().string());
+        rl::check_policy_scenario(trained, policy, scenario);
+        rl::TimeCalibrationOptions o;
+        o.facets = facets;
+        o.runs = runs;
+        o.seed = seed;
+        rl::TimeCalibration t;
+        {
+          py::gil_scoped_release release;
+          t = rl::calibrate_time_map(*s.sim, scenario, trained, rl::policy_feature_map(trained, policy, b.body), b.body->mesh(), o);
+        }
+        py::dict d;
+        d["facet"] = t.facet;
+        d["predicted_s"] = t.predicted_s;
+        d["measured_s"] = t.measured_s;
+        d["measured_se_s"] = t.measured_se_s;
+        d["median_relative_error"] = t.median_relative_error;
+        d["pooled_relative_error"] = t.pooled_relative_error;
+        return d;
+      },
+      py::arg("body"), py::arg("simulator"), py::arg("scenario"), py::arg("policy"), py::arg("facets") = 20, py::arg("runs") = 25,
+      py::arg("seed") = 1,
+      "`evaluate --time-calibration`: a trained policy's time map [s] against rollouts from facets drawn by area (per facet\n"
+      "predicted and measured, and the median and pooled relative errors).");
 }
 
 }  // namespace hopnav::python

@@ -115,3 +115,17 @@ def test_train_options_of_the_cli(generated, trained, tmp_path):
                  learners=["robust"], validation_runs=0, max_iterations=3, plain_fqi=True)
     c = hopnav.PolicyFile(str(out)).candidates
     assert len(c) == 1 and c[0]["iterations"] <= 3
+
+
+def test_sample_info_and_time_calibration_equal_the_cli(generated, trained, tmp_path):
+    info = hopnav.sample_info(str(trained["samples"]))
+    assert info["count"] == 20000 and info["seed"] == 3 and info["grid"]["headings"] == 8
+    body = generated["body"]
+    assert hopnav.Simulator(body, physics=info["hop_physics"]).physics == hopnav.Simulator(body).physics  # sampled with the defaults
+    ref = f"{generated['demo'] / 'scenarios.toml'}:flat"
+    scenario = hopnav.Scenario(ref)
+    _, sim = hopnav.open_policy(body, scenario, str(trained["policy"]))
+    cal = hopnav.calibrate_time_map(body, sim, scenario, str(trained["policy"]), facets=4, runs=5, seed=2)
+    rows, js = cli_episodes(generated, ref, trained["policy"], 5, 2, tmp_path, "--time-calibration", "4", "--calibration-runs", "5")
+    assert cal["pooled_relative_error"] == js["time_calibration"]["pooled_relative_error"]
+    assert list(cal["facet"]) == js["time_calibration"]["facet"]
