@@ -52,8 +52,10 @@ class Reader {
     return out;
   }
   int integer(const toml::node& n, const std::string& key, int lo, int hi) const {
-    const std::optional<std::int64_t> v = n.value<std::int64_t>();
-    if (!n.is_integer() || !v || *v < lo || *v > hi) {
+    // Only an integer node is read as one: toml++ converts a float node (4e40) to int64 with
+    // undefined behaviour (found by the scenario fuzzer, tests/fuzz/regressions/scenario).
+    const std::optional<std::int64_t> v = n.is_integer() ? n.value<std::int64_t>() : std::nullopt;
+    if (!v || *v < lo || *v > hi) {
       std::ostringstream s;
       s << "expected an integer in [" << lo << ", " << hi << "]";
       fail(key, s.str());
