@@ -319,7 +319,7 @@ void bind_simulation(py::module_& m) {
              return EpisodeHandle{s, sc, std::make_unique<rl::Episode>(*s.sim, *sc, o, r, episode)};
            }),
            py::arg("simulator"), py::arg("scenario"), py::arg("seed") = 1, py::arg("episode") = 0, py::arg("start_radius_m") = 0.0,
-           py::arg("validation") = false, py::arg("max_hops") = 10000, py::arg("start") = py::none())
+           py::arg("validation") = false, py::arg("max_hops") = rl::EvaluationOptions{}.max_hops, py::arg("start") = py::none())
       .def(
           "step",
           [](EpisodeHandle& e, double psi_deg, double speed_m_s, int action) {
@@ -357,7 +357,7 @@ void bind_simulation(py::module_& m) {
       [](const SimulatorHandle& s, const rl::Scenario& scenario, const PolicyHandle& p, int runs, std::uint64_t seed, double start_radius_m,
          double localization_sigma_m, const std::optional<Eigen::VectorXd>& localization_map, int belief_particles, double cvar_alpha,
          bool validation) {
-        rl::EvaluationOptions o = evaluation_options(seed, start_radius_m, validation, 10000);
+        rl::EvaluationOptions o = evaluation_options(seed, start_radius_m, validation, rl::EvaluationOptions{}.max_hops);
         o.runs = runs;
         o.localization_sigma_m = localization_sigma_m;
         if (localization_map) o.localization_sigma_facet_m = *localization_map;
@@ -497,7 +497,7 @@ void bind_simulation(py::module_& m) {
         double seconds = 0.0;
         {
           py::gil_scoped_release release;
-          const rl::EvaluationOptions o = evaluation_options(seed, 0.0, false, 10000);
+          const rl::EvaluationOptions o = evaluation_options(seed, 0.0, false, rl::EvaluationOptions{}.max_hops);
           const rl::EpisodeStarts starts(*s.sim, scenario, o);
           const auto t0 = std::chrono::steady_clock::now();
           for (int r = 0; r < episodes; ++r) {

@@ -53,7 +53,7 @@ Episode::Episode(const dynamics::HopSimulator& sim, const Scenario& scenario, co
       policy_rng_(options.seed ^ (options.validation ? core::stream_tag::kValidationPolicy : core::stream_tag::kEvaluationPolicy), r),
       fix_rng_(options.seed ^ (options.validation ? core::stream_tag::kValidationFix : core::stream_tag::kEvaluationFix), r),
       rest_(start) {
-  if (options.max_hops < 1) throw InputError("--runs", "must be positive");
+  if (options.max_hops < 1) throw InputError("max_hops", "must be positive");
 }
 
 EpisodeStep Episode::step(const HopCommand& command) {

@@ -1,4 +1,6 @@
 """Meshes, gravity, body files and feature maps from Python against the CLI and the C++ contracts."""
+import gc
+
 import numpy as np
 import pytest
 
@@ -64,13 +66,17 @@ def test_body_fields_and_cached_gravity(generated):
     assert body.density == 1900.0 and body.period_s == pytest.approx(12 * 3600.0) and body.has_cached_field
     normals = f["normal"]
     points = body.vertices + 5.0 * normals  # 5 m above the surface, inside the cached field's region
-    Uc, gc = body.gravity(points)
+    Uc, g_cached = body.gravity(points)
     Ue, ge = body.gravity(points, cached=False)
-    assert np.max(np.linalg.norm(gc - ge, axis=1) / np.linalg.norm(ge, axis=1)) < 1e-2
+    assert np.max(np.linalg.norm(g_cached - ge, axis=1) / np.linalg.norm(ge, axis=1)) < 1e-2
     U2, g2, _ = body.exact_gravity().evaluate(points)
-    assert np.array_equal(Ue, U2)  # the exact model, batched or point by point, gives the same bits
-    del body  # the views keep the body alive
-    assert np.isfinite(f["geopotential"]).all()
+    assert np.array_equal(Ue, U2)  # field_batch over the exact model and its own evaluate_batch: the same bits
+    # The views keep their body alive: a body opened here, dropped, its fields still read.
+    other = hopnav.Body(str(generated["demo"] / "body.h5"))
+    kept = other.fields()["geopotential"]
+    del other
+    gc.collect()
+    assert np.array_equal(kept, f["geopotential"])
 
 
 def test_feature_map(generated, outcomes):

@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <limits>
 
 #include "hopnav/core/error.hpp"
@@ -140,7 +139,7 @@ html,body{margin:0;height:100%;overflow:hidden;background:#181818;color:#eee;fon
   var controls = new THREE.OrbitControls(camera, renderer.domElement);
   controls.target.copy(c);
   controls.update();
-  function lines(data, colour) {
+  function lines(data) {
     var g = new THREE.BufferGeometry();
     g.setAttribute("position", new THREE.BufferAttribute(decode(data, Float32Array), 3));
     return g;
