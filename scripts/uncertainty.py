@@ -57,11 +57,12 @@ def svg_write(path, parts):
     os.replace(tmp, path)
 
 
-def pareto_svg(points, path):
-    """P(hazard) against mean time of successful runs; points: (label, time_h, hazard, colour)."""
+def pareto_svg(points, path, grey=()):
+    """P(hazard) against the mean time to goal with failures at the horizon; points: (label, time_h,
+    hazard, colour) on the test seed; grey: (time_h, hazard) of the risk search's validation candidates."""
     w, h, pad = 420, 300, 50
-    tmax = max(p[1] for p in points) * 1.15
-    hmax = max(max(p[2] for p in points) * 1.15, 0.02)
+    tmax = max([p[1] for p in points] + [g[0] for g in grey]) * 1.15
+    hmax = max(max([p[2] for p in points] + [g[1] for g in grey]) * 1.15, 0.02)
     sx = lambda t: pad + (w - pad - 20) * t / tmax
     sy = lambda p: 20 + (h - pad - 20) * (1 - p / hmax)
     parts = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="11">',
@@ -69,8 +70,10 @@ def pareto_svg(points, path):
              f'<rect x="{pad}" y="20" width="{w - pad - 20}" height="{h - pad - 20}" fill="none" stroke="#888"/>',
              f'<line x1="{pad}" y1="{sy(0.01):.1f}" x2="{w - 20}" y2="{sy(0.01):.1f}" stroke="#bbb" stroke-dasharray="3,3"/>',
              f'<text x="{w - 80}" y="{sy(0.01) - 4:.1f}">1 % bound</text>',
-             f'<text x="{pad}" y="{h - 12}">mean time to goal of successful runs [h] (0 to {tmax:.1f})</text>',
+             f'<text x="{pad}" y="{h - 12}">mean time to goal, failures at the horizon [h] (0 to {tmax:.1f})</text>',
              f'<text x="4" y="14">P(hazard) (0 to {100 * hmax:.1f} %)</text>']
+    for t, p in grey:
+        parts.append(f'<circle cx="{sx(t):.1f}" cy="{sy(p):.1f}" r="2.5" fill="#bbb"/>')
     seen = {}
     for label, t, p, colour in points:
         key = (round(sx(t)), round(sy(p)))
@@ -130,6 +133,7 @@ def main():
     ap.add_argument("--out", default="docs/results_uncertainty.md")
     ap.add_argument("--figures", default="docs/images")
     ap.add_argument("--skip-localization", action="store_true")
+    ap.add_argument("--bounds", default=",".join(f"{b:g}" for b in BOUNDS), help="risk bounds to train for, comma-separated")
     a = ap.parse_args()
     os.makedirs(a.work, exist_ok=True)
     W = lambda name: os.path.join(a.work, name)
@@ -143,11 +147,12 @@ def main():
     # Risk.
     policies = {"risk-neutral": once(W("risk_neutral.h5"), [hop, "train", a.body, a.samples, "--scenario", f"{a.scenarios}:risk", "--quiet",
                                                             "--out", W("risk_neutral.h5")])}
-    for b in BOUNDS:
+    bounds = [float(b) for b in a.bounds.split(",") if b]
+    for b in bounds:
         out = W(f"risk_{b:g}.h5")
         policies[f"max-hazard {b:g}"] = once(out, [hop, "train", a.body, a.samples, "--scenario", f"{a.scenarios}:risk", "--quiet",
                                                    "--max-hazard", str(b), "--out", out])
-    rows, points = [], []
+    rows, points, sweep = [], [], []
     colours = {"risk-neutral": "#1b9e77", "heuristic": "#d95f02"}
     for label, pol in list(policies.items()) + [("heuristic", "heuristic")]:
         r = load(base_eval("risk", pol, a.risk_runs, W(f"risk_eval_{label.replace(' ', '_')}.json")))
@@ -159,22 +164,37 @@ def main():
                 method = f.attrs["risk_method"]
                 method = method.decode() if isinstance(method, bytes) else str(method)
                 met = int(f.attrs["risk_bound_met"])
-            chosen = f"λ = {lam:g} ({method}){'' if met else ', bound not met on validation'}"
+                margin = float(f.attrs.get("hazard_margin", 0.0))
+                if "/risk" in f and not sweep:
+                    methods = f["/risk"].attrs["methods"]
+                    methods = (methods.decode() if isinstance(methods, bytes) else str(methods)).split("\n")
+                    margins = list(f["/risk"].attrs.get("margins", [0.0] * len(methods)))
+                    for m, g, row in zip(methods, margins, f["/risk/penalty_runs_hazard_hi_success_time_h"][()]):
+                        sweep.append((m, float(g), *map(float, row)))
+            if label != "risk-neutral":
+                chosen = f"λ = {lam:g} ({method}{f', hazards grown by {margin:g}' if margin > 0 else ''}){'' if met else ', bound not met on validation'}"
+            else:
+                chosen = "selection only"
         rows.append(f"| {label} | {chosen} | {r['runs']} | {100 * r['success']:.1f} % | {100 * r['hazard']:.2f} % | "
                     f"{100 * r['hazard_upper_95']:.2f} % | {r['mean_time_h']:.2f} | {r['time_to_goal_mean_h']:.2f} | {r['time_to_goal_cvar_h']:.2f} |")
-        if r["mean_time_h"] is not None:
-            points.append((label, r["mean_time_h"], r["hazard"], colours.get(label, "#7570b3")))
+        points.append((label, r["time_to_goal_mean_h"], r["hazard"], colours.get(label, "#7570b3")))
+    sweep_rows = [f"| {lam:g} | {m} | {g:g} | {int(runs)} | {100 * hz:.2f} % | {100 * hi:.2f} % | {100 * su:.1f} % | {t:.2f} |"
+                  for m, g, lam, runs, hz, hi, su, t in sweep]
     lines += ["## Risk: the `risk` scenario", "",
               "Start D, goal B (20 m) behind a half ring of five 20 m hazards on the side facing D (scenarios/itokawa.toml). "
               "`hopnav train --max-hazard P`: the selected candidate is remade at each hazard penalty λ of [1, 2, 4, 8, 16, 32] by "
-              "two methods (retrained with −λ per hazard; a penalized critic Q − (λ − 1) P_H one policy-improvement step from the "
-              "risk-neutral policy), each flown 2000 times from the start on validation streams, and the fastest whose upper 95 % "
+              "two methods (retrained with −λ per hazard, also on labels with the hazards grown by half their radius; a penalized "
+              "critic Q − (λ − 1) P_H one policy-improvement step from the risk-neutral policy), each flown 2000 times from the start on validation streams, and the fastest whose upper 95 % "
               "bound meets P is kept (docs/learning.md \"Risk\"). Evaluation: "
               f"{a.risk_runs} runs on the test seed.", "",
               "| policy | chosen | runs | success | hazard | upper 95 % bound | mean time of successes (h) | mean time to goal, failures at 24 h (h) | CVaR 0.1 of it (h) |",
               "|---|---|---|---|---|---|---|---|---|", *rows, "",
-              "![P(hazard) against time](images/itokawa_risk_pareto.svg)", ""]
-    pareto_svg(points, os.path.join(a.figures, "itokawa_risk_pareto.svg"))
+              "![P(hazard) against time](images/itokawa_risk_pareto.svg)", "",
+              "Every candidate the risk search tried (validation runs from the start, never the test seed; grey in the figure):", "",
+              "| λ | method | hazard margin | runs | hazard | upper 95 % bound | success | mean time to goal, failures at 24 h (h) |",
+              "|---|---|---|---|---|---|---|---|", *sweep_rows, ""]
+    pareto_svg(points, os.path.join(a.figures, "itokawa_risk_pareto.svg"),
+               [(t, hz) for m, g, lam, runs, hz, hi, su, t in sweep])
     # Localization.
     if not a.skip_localization:
         curves, table = {}, []

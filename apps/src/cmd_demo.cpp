@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -18,6 +19,7 @@
 #include "hopnav/core/error.hpp"
 #include "hopnav/core/file_io.hpp"
 #include "hopnav/core/version.hpp"
+#include "hopnav/rl/policy_file.hpp"
 #include "hopnav/rl/reachability.hpp"
 #include "hopnav/rl/site_rules.hpp"
 #include "hopnav/surface_features/body_file.hpp"
@@ -54,6 +56,9 @@ std::string quoted(const std::vector<std::string>& args) {
   for (const auto& a : args) s += " " + (a.find_first_of(" \t'\"") == std::string::npos ? a : "'" + a + "'");
   return s;
 }
+
+/// Evaluation runs of a scenario with a risk bound (at least; --runs when larger).
+constexpr int kRiskRuns = 2000;
 
 struct Row {
   std::string scenario, policy;
@@ -208,8 +213,11 @@ Command add_demo(CLI::App& root) {
               for (const std::string& who : {policy, std::string("heuristic")}) {
                 const std::string name = who == "heuristic" ? "heuristic" : "learned";
                 const std::string json = path("evaluation_" + s.name + "_" + name + ".json");
+                // A bounded scenario gets the runs that can confirm its bound: with none of 2000 runs in a
+                // hazard the upper 95 % bound is 0.19 %, with 11 still ≤ 1 % (at 200 it cannot be below 1.9 %).
+                const int n = s.max_hazard > 0.0 ? std::max(runs, kRiskRuns) : runs;
                 std::vector<std::string> args = {"evaluate", path("body.h5"), "--scenario", ref, "--policy", who, "--samples", path("samples.h5"), "--runs",
-                                                 std::to_string(runs), "--seed", "20261213", "--threads", threads, "--json", json};
+                                                 std::to_string(n), "--seed", "20261213", "--threads", threads, "--json", json};
                 // The learned policy's time map, checked against rollouts from sampled facets.
                 if (name == "learned") args.insert(args.end(), {"--time-calibration", a->quick ? "24" : "40", "--calibration-runs", "40"});
                 stage(args, json);
@@ -264,6 +272,35 @@ Command add_demo(CLI::App& root) {
                     path("scenarios.toml")));
               }
             }
+            // A bounded scenario: does the learned policy keep its bound on the test runs (and did train
+            // find a hazard penalty that kept it on validation)?
+            nlohmann::json risk;
+            for (std::size_t k = 0; k + 1 < rows.size(); k += 2) {
+              const rl::Scenario& sc = *std::find_if(scenarios.begin(), scenarios.end(), [&](const rl::Scenario& x) { return x.name == rows[k].scenario; });
+              if (!(sc.max_hazard > 0.0)) continue;
+              const rl::PolicyFile pf = rl::load_policy_file(path("policy_" + sc.name + ".h5"));
+              const nlohmann::json& l = rows[k].r;
+              const double hi = l["hazard_upper_95"].is_null() ? 1.0 : l["hazard_upper_95"].get<double>();
+              const bool met = hi <= sc.max_hazard;
+              risk[sc.name] = {{"max_hazard", sc.max_hazard},
+                               {"hazard", l["hazard"]},
+                               {"hazard_upper_95", l["hazard_upper_95"]},
+                               {"runs", l["runs"]},
+                               {"bound_met", met},
+                               {"validation_bound_met", pf.risk_bound_met},
+                               {"hazard_penalty", pf.hazard_penalty},
+                               {"risk_method", pf.risk_method}};
+              md << fmt::format("- {}: P(hazard) of the learned policy {:.2f} % (upper 95 % bound {:.2f} %, {} runs) against the bound {:.2f} %: {}; "
+                                "train chose hazard penalty {:g} ({}), {} on its validation runs\n",
+                                sc.name, 100.0 * l["hazard"].get<double>(), 100.0 * hi, l["runs"].get<int>(), 100.0 * sc.max_hazard,
+                                met ? "met" : "NOT met", pf.hazard_penalty, pf.risk_method, pf.risk_bound_met ? "bound met" : "bound not met");
+              if (!met) {
+                warnings.push_back(fmt::format("warning: scenario {}: the learned policy's hazard rate (upper 95 % bound {:.2f} %) does not meet its "
+                                               "bound {:.2f} %. Next steps: more hops (--samples), larger hazard_penalties or more "
+                                               "risk_validation_runs in {}; do not rely on this policy to keep the bound.",
+                                               sc.name, 100.0 * hi, 100.0 * sc.max_hazard, path("scenarios.toml")));
+              }
+            }
             md << "\nTime maps against rollouts (expected time until the episode ends, at facets drawn by area; `hopnav evaluate "
                   "--time-calibration`):\n\n";
             nlohmann::json calibration;
@@ -279,7 +316,7 @@ Command add_demo(CLI::App& root) {
             for (const std::string& f : feasibility) md << "- " << f << "\n";
             for (const std::string& w : warnings) md << "\n" << w << "\n";
             core::write_file_atomically(path("results.md"), md.str());
-            core::write_file_atomically(path("results.json"), nlohmann::json{{"rows", out}, {"learned_not_worse", verdict}, {"time_calibration", calibration}}.dump(2) + "\n");
+            core::write_file_atomically(path("results.json"), nlohmann::json{{"rows", out}, {"learned_not_worse", verdict}, {"time_calibration", calibration}, {"risk", risk}}.dump(2) + "\n");
             std::cout << md.str();
             for (const std::string& w : warnings) status(w);
             const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

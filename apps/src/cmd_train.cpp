@@ -110,12 +110,13 @@ Command add_train(CLI::App& root) {
                                        c.validation_runs, 100.0 * c.validation_success, 100.0 * c.validation_success_lo, c.validation_mean_time_h);
             }
             if (!p.risk_candidates.empty()) {
-              std::cout << "\n| hazard penalty | method | validation runs | hazard | upper 95 % bound | success | mean time to goal (h, failures at the horizon) |\n"
-                           "|---|---|---|---|---|---|---|\n";
+              std::cout << "\n| hazard penalty | method | hazard margin | validation runs | hazard | upper 95 % bound | success | mean time to goal (h, "
+                           "failures at the horizon) |\n"
+                           "|---|---|---|---|---|---|---|---|\n";
               for (const rl::RiskCandidate& c : p.risk_candidates) {
-                const bool chosen = c.hazard_penalty == p.hazard_penalty && c.method == p.risk_method;
-                std::cout << fmt::format("| {:g}{} | {} | {} | {:.2f} % | {:.2f} % | {:.1f} % | {:.2f} |\n", c.hazard_penalty, chosen ? " (chosen)" : "",
-                                         c.method, c.runs, 100.0 * c.hazard, 100.0 * c.hazard_hi,
+                const bool chosen = c.hazard_penalty == p.hazard_penalty && c.method == p.risk_method && c.margin == p.hazard_margin;
+                std::cout << fmt::format("| {:g}{} | {} | {:g} | {} | {:.2f} % | {:.2f} % | {:.1f} % | {:.2f} |\n", c.hazard_penalty,
+                                         chosen ? " (chosen)" : "", c.method, c.margin, c.runs, 100.0 * c.hazard, 100.0 * c.hazard_hi,
                                          100.0 * c.success, c.mean_time_h);
               }
               if (!p.risk_bound_met) {

@@ -238,6 +238,25 @@ void bind_simulation(py::module_& m) {
       .def_readonly("t_max_s", &rl::PolicyFile::t_max_s)
       .def_readonly("max_hazard", &rl::PolicyFile::max_hazard)
       .def_readonly("hazard_penalty", &rl::PolicyFile::hazard_penalty)
+      .def_readonly("hazard_margin", &rl::PolicyFile::hazard_margin, "hazard growth of the chosen risk candidate's labels (fraction of the radius)")
+      .def_readonly("risk_method", &rl::PolicyFile::risk_method)
+      .def_readonly("risk_bound_met", &rl::PolicyFile::risk_bound_met)
+      .def_property_readonly("risk_candidates", [](const rl::PolicyFile& p) {
+        py::list out;
+        for (const rl::RiskCandidate& c : p.risk_candidates) {
+          py::dict d;
+          d["hazard_penalty"] = c.hazard_penalty;
+          d["method"] = c.method;
+          d["margin"] = c.margin;
+          d["runs"] = c.runs;
+          d["hazard"] = c.hazard;
+          d["hazard_upper_95"] = c.hazard_hi;
+          d["success"] = c.success;
+          d["mean_time_h"] = c.mean_time_h;
+          out.append(d);
+        }
+        return out;
+      })
       .def_property_readonly("grid", [](const rl::PolicyFile& p) { return grid_dict(p.grid); })
       .def_property_readonly("table", [](const rl::PolicyFile& p) {
         py::dict d;

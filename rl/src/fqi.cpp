@@ -368,11 +368,19 @@ FqiResult fitted_q_iteration(FqiData d, const FqiOptions& o, const FqiCallback& 
   const bool averager = o.method == FqiOptions::Method::averager;
   const Scaling sc = standardize(d, train_rows, o.standardize && !averager);
   const Eigen::VectorXd P = sc.penalty;
-  // The averager's weight columns (the non-constant ones) and each fit's weight mass per column.
+  // The averager's weight columns and each fit's weight mass per column: every column but a
+  // constant non-zero one (the intercept). A centre no training state reaches (a fine one inside a
+  // goal, whose starts are dropped) is still a weight of the states that do reach it — a held-out
+  // row or a next state — and keeps its share of their sum. The pseudo-count's share per centre
+  // counts only the reached ones (as before 0.8: a run without unreached centres is unchanged).
   Eigen::VectorXd is_weight = Eigen::VectorXd::Zero(f);
+  double reached = 0.0;
   if (averager) {
     const Eigen::VectorXd lo = d.phi.topRows(train_rows).colwise().minCoeff().transpose(), hi = d.phi.topRows(train_rows).colwise().maxCoeff().transpose();
-    for (Eigen::Index j = 0; j < f; ++j) is_weight(j) = hi(j) > lo(j) ? 1.0 : 0.0;
+    for (Eigen::Index j = 0; j < f; ++j) {
+      is_weight(j) = hi(j) > lo(j) || hi(j) == 0.0 ? 1.0 : 0.0;
+      reached += hi(j) > lo(j) ? 1.0 : 0.0;
+    }
     const Eigen::VectorXd sum = d.phi * is_weight, sum_next = d.phi_next * is_weight;
     // (The next states of terminal rows are never valued.)
     const Eigen::ArrayXd next_off = (sum_next.array() - 1.0).abs() * (1.0 - d.terminal.cast<double>().array());
@@ -380,7 +388,7 @@ FqiResult fitted_q_iteration(FqiData d, const FqiOptions& o, const FqiCallback& 
       throw InputError("fqi", "the kernel averager needs weights: non-negative features summing to 1 per row (geodesic-kernel:M alone)");
     }
   }
-  const double weights = std::max(is_weight.sum(), 1.0);
+  const double weights = std::max(averager ? reached : is_weight.sum(), 1.0);
 
   // Per fold and action the penalized Gram matrix, factored once (LDLT: robust to a semidefinite
   // Gram when ridge = 0); per fold the pooled one. The averager needs only the masses.

@@ -76,6 +76,7 @@ void save_policy_file(const std::filesystem::path& path, const PolicyFile& p) {
     f.set_attribute("/", "hazard_penalty", p.hazard_penalty);
     f.set_attribute("/", "risk_bound_met", static_cast<std::int64_t>(p.risk_bound_met));
     f.set_attribute("/", "risk_method", p.risk_method);
+    f.set_attribute("/", "hazard_margin", p.hazard_margin);
     {
       Eigen::MatrixXd risk(static_cast<Eigen::Index>(p.risk_candidates.size()), 6);
       for (std::size_t k = 0; k < p.risk_candidates.size(); ++k) {
@@ -86,6 +87,9 @@ void save_policy_file(const std::filesystem::path& path, const PolicyFile& p) {
       std::vector<std::string> methods;
       for (const RiskCandidate& c : p.risk_candidates) methods.push_back(c.method);
       f.set_attribute("/risk", "methods", join(methods));
+      std::vector<double> margins;
+      for (const RiskCandidate& c : p.risk_candidates) margins.push_back(c.margin);
+      if (!margins.empty()) f.set_attribute("/risk", "margins", margins);
       core::write_matrix(f, "/risk/penalty_runs_hazard_hi_success_time_h", risk);
     }
     std::vector<double> sites;
@@ -212,6 +216,8 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
   p.hazard_penalty = number("hazard_penalty");
   p.risk_bound_met = integer("risk_bound_met") != 0;
   p.risk_method = text("risk_method");
+  p.hazard_margin = f.double_attribute("/", "hazard_margin").value_or(0.0);
+  if (!(p.hazard_margin >= 0.0 && p.hazard_margin <= 10.0)) throw InputError(name, "bad hazard_margin");
   if (p.risk_method != "retrain" && p.risk_method != "critic") throw InputError(name, "unknown risk_method '" + p.risk_method + "'");
   if (!(p.max_hazard >= 0.0 && p.max_hazard < 1.0) || !(p.hazard_penalty > 0.0) || !std::isfinite(p.hazard_penalty)) {
     throw InputError(name, "bad max_hazard or hazard_penalty");
@@ -220,13 +226,18 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
     const Eigen::MatrixXd risk = core::read_matrix(f, "/risk/penalty_runs_hazard_hi_success_time_h", -1, 6);
     const std::vector<std::string> methods = split(f.string_attribute("/risk", "methods").value_or(""));
     if (methods.size() != static_cast<std::size_t>(risk.rows())) throw InputError(name, "/risk methods do not match its candidates");
+    // Since 0.8 (constraint tightening); a 0.7 file's candidates all flew the hazards as they are.
+    const std::vector<double> margins = f.doubles_attribute("/risk", "margins").value_or(std::vector<double>(methods.size(), 0.0));
+    if (margins.size() != methods.size()) throw InputError(name, "/risk margins do not match its candidates");
     for (Eigen::Index k = 0; k < risk.rows(); ++k) {
       const std::string& m = methods[static_cast<std::size_t>(k)];
       if (m != "retrain" && m != "critic") throw InputError(name, "/risk names an unknown method '" + m + "'");
       if (!(risk(k, 0) > 0.0 && risk(k, 1) >= 0.0 && risk(k, 1) <= 1e9 && risk(k, 2) >= 0.0 && risk(k, 2) <= 1.0 && risk(k, 4) >= 0.0 && risk(k, 4) <= 1.0)) {
         throw InputError(name, "/risk holds a bad penalty, run count or rate");
       }
-      p.risk_candidates.push_back({risk(k, 0), m, static_cast<int>(risk(k, 1)), risk(k, 2), risk(k, 3), risk(k, 4), risk(k, 5)});
+      const double margin = margins[static_cast<std::size_t>(k)];
+      if (!(margin >= 0.0 && margin <= 10.0)) throw InputError(name, "/risk holds a bad hazard margin");
+      p.risk_candidates.push_back({risk(k, 0), m, static_cast<int>(risk(k, 1)), risk(k, 2), risk(k, 3), risk(k, 4), risk(k, 5), margin});
     }
   }
   if (!(p.gamma > 0.0 && p.gamma < 1.0) || !(p.t_max_s > 0.0) || !(p.horizon_s > 0.0)) {

@@ -187,6 +187,11 @@ class Reader {
         for (const double l : s.hazard_penalties) {
           if (!(l > 0.0)) fail(key, "penalties must be positive");
         }
+      } else if (key == "hazard_margins") {
+        s.hazard_margins = ridges(v, key);
+        for (const double m : s.hazard_margins) {
+          if (!(m >= 0.0 && m <= 10.0)) fail(key, "margins must lie in [0, 10] (fractions of each hazard's radius)");
+        }
       } else if (key == "risk_validation_runs") {
         s.risk_validation_runs = integer(v, key, 10, 10000000);
       } else if (key == "time_ridge") {

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <array>
 #include <map>
+#include <numbers>
 
 #include <fmt/format.h>
 
@@ -58,6 +59,38 @@ Scenario base_scenario(const std::string& name, const std::string& description) 
   s.description = description;
   s.features = "geodesic-sites+geodesic-bearing+laplacian:32+slope+geopotential";
   s.feature_candidates = {s.features, "geodesic-sites+geodesic-bearing+laplacian:63+slope+geopotential"};
+  return s;
+}
+
+/// The risk scenario's ring (see place_scenarios): B's normal is the area-weighted normal of the
+/// faces within the goal radius, so that one facet's tilt does not turn the ring.
+Scenario risk_scenario(const mesh::TriMesh& m, const raycast::Scene& scene, const Eigen::Vector3d& D, const Eigen::Vector3d& B, double r_goal,
+                       double R, const SiteRuleOptions& o) {
+  std::vector<std::int32_t> near;
+  scene.faces_within(B, r_goal, near);
+  Eigen::Vector3d n = Eigen::Vector3d::Zero();
+  for (const std::int32_t f : near) {
+    const Eigen::Vector3d a = m.vertices.row(m.faces(f, 0)).transpose(), b = m.vertices.row(m.faces(f, 1)).transpose(),
+                          c = m.vertices.row(m.faces(f, 2)).transpose();
+    n += (b - a).cross(c - a);  // twice the area times the unit normal
+  }
+  const Eigen::Vector3d to_d = (D - B) - (D - B).dot(n.normalized()) * n.normalized();
+  if (!(n.norm() > 0.0) || !(to_d.norm() > 0.0)) throw InputError("sites", "no tangent direction from the goal toward the start for the risk scenario");
+  const Eigen::Vector3d u = to_d.normalized(), w = n.normalized().cross(u);
+  Scenario s = base_scenario("risk", "the flat traverse with the goal behind a half ring of hazards facing the start: the fastest policy takes risk");
+  s.start = D;
+  s.goals = {{B, r_goal}};
+  s.max_hazard = o.risk_max_hazard;
+  const int k = o.risk_hazards;
+  for (int i = 0; i < k; ++i) {
+    const double angle = k == 1 ? 0.0 : std::numbers::pi * (-0.5 + static_cast<double>(i) / (k - 1));
+    const Eigen::Vector3d p = B + 3.0 * r_goal * (std::cos(angle) * u + std::sin(angle) * w);
+    Eigen::Index v = 0;
+    (m.vertices.rowwise() - p.transpose()).rowwise().squaredNorm().minCoeff(&v);
+    const Eigen::Vector3d c = m.vertices.row(v).transpose();
+    if ((c - D).norm() < r_goal + 0.05 * R) throw InputError("sites", "the risk scenario's hazard ring reaches the start");
+    s.hazards.push_back({c, r_goal});
+  }
   return s;
 }
 
@@ -137,6 +170,7 @@ std::vector<Scenario> place_scenarios(const surface_features::Body& body, const 
   up.start = E;
   up.goals = {{A, r_goal}};
   out.push_back(up);
+  if (o.risk_hazards > 0) out.push_back(risk_scenario(data.mesh, scene, D, B, r_goal, R, o));
   return out;
 }
 
@@ -195,6 +229,7 @@ std::string scenarios_toml(const std::vector<Scenario>& scenarios, const std::st
     balls("goals", s.goals);
     balls("hazards", s.hazards);
     if (s.fqi.ridge != d.fqi.ridge) o << "fqi = { ridge = " << s.fqi.ridge << " }\n";
+    if (s.max_hazard != d.max_hazard) o << "max_hazard = " << s.max_hazard << "\n";
     if (s.features != d.features) o << "features = \"" << s.features << "\"\n";
     if (s.feature_candidates != d.feature_candidates) {
       o << "feature_candidates = [";

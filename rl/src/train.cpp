@@ -326,20 +326,26 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     penalties.erase(std::unique(penalties.begin(), penalties.end()), penalties.end());
     Featured f = *best_features;  // one copy: only the rewards change with λ
     const Trained neutral = *best;
-    // The penalized critic's P_H: FQE of "ends in a hazard" under the risk-neutral policy.
+    // The penalized critic's P_H: FQE of "ends in a hazard or off the body" under the risk-neutral
+    // policy (both cost max(1, λ): hop_reward), so Q_R − (λ − 1) P_H is the Lagrangian's Q.
     Eigen::VectorXd in_hazard(t.rows());
-    for (Eigen::Index i = 0; i < t.rows(); ++i) in_hazard(i) = t.event(i) == static_cast<std::uint8_t>(HopEvent::hazard) ? 1.0 : 0.0;
+    for (Eigen::Index i = 0; i < t.rows(); ++i) {
+      const auto e = static_cast<HopEvent>(t.event(i));
+      in_hazard(i) = e == HopEvent::hazard || e == HopEvent::escape ? 1.0 : 0.0;
+    }
     const Eigen::MatrixXd hazard_theta = fit_hazard_to_end(best_features->data, in_hazard, neutral.fqi.theta, neutral.fqi_options);
     std::vector<Trained> trained;
-    auto tried = [&](Trained x, double penalty, const char* method) {
+    auto tried = [&](Trained x, double penalty, const char* method, double margin = 0.0) {
       trained.push_back(std::move(x));
       p.risk_candidates.push_back(validate_risk(f, trained.back().fqi.theta, grid, *sim, scenario, options, penalty));
       RiskCandidate& c = p.risk_candidates.back();
       c.method = method;
+      c.margin = margin;
       if (options.status) {
-        options.status(fmt::format("risk: hazard penalty {:g} ({}): hazard {:.2f} % (upper 95 % bound {:.2f} %), success {:.1f} %, mean time to "
+        options.status(fmt::format("risk: hazard penalty {:g} ({}{}): hazard {:.2f} % (upper 95 % bound {:.2f} %), success {:.1f} %, mean time to "
                                    "goal {:.2f} h (failures at the horizon), {} validation runs from the start",
-                                   penalty, method, 100.0 * c.hazard, 100.0 * c.hazard_hi, 100.0 * c.success, c.mean_time_h, c.runs));
+                                   penalty, method, margin > 0.0 ? fmt::format(", hazards grown by {:g} of their radius", margin) : "",
+                                   100.0 * c.hazard, 100.0 * c.hazard_hi, 100.0 * c.success, c.mean_time_h, c.runs));
       }
     };
     for (const double penalty : penalties) {
@@ -356,6 +362,32 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
       critic.fqi.theta = neutral.fqi.theta - (penalty - scenario.hazard_penalty) * hazard_theta;
       tried(std::move(critic), penalty, "critic");
     }
+    // Constraint tightening: the same retrains on labels with the hazards grown (the rows and
+    // their features stay; a hop touching a grown ball becomes a terminal hazard). The data see
+    // a 1 % risk per action near the start only through a handful of launches; a grown hazard is
+    // hit often enough to be seen, and a policy that keeps clear of it keeps clear of the real one.
+    for (const double margin : scenario.hazard_margins) {
+      if (!(margin > 0.0)) continue;
+      Scenario grown = scenario;
+      for (surface_features::Site& h : grown.hazards) h.radius_m *= 1.0 + margin;
+      std::vector<HopEvent> events(static_cast<std::size_t>(t.rows()));
+      for (Eigen::Index i = 0; i < t.rows(); ++i) {
+        const auto k = static_cast<Eigen::Index>(t.sample[static_cast<std::size_t>(i)]);
+        const std::int64_t c0 = samples.contact_offsets[static_cast<std::size_t>(k)], c1 = samples.contact_offsets[static_cast<std::size_t>(k) + 1];
+        const auto e0 = static_cast<HopEvent>(t.event(i));
+        const HopEvent e = classify_hop(grown, samples.outcome(k), samples.end.row(k).transpose(), samples.contacts.middleRows(c0, c1 - c0));
+        // Only hazards grow: a goal or an escape stays what it was unless the hop touched a grown hazard.
+        events[static_cast<std::size_t>(i)] = e == HopEvent::hazard ? e : e0;
+      }
+      for (Eigen::Index i = 0; i < t.rows(); ++i) f.data.terminal(i) = events[static_cast<std::size_t>(i)] != HopEvent::none ? 1 : 0;
+      for (const double penalty : penalties) {
+        Scenario at = scenario;
+        at.hazard_penalty = penalty;
+        for (Eigen::Index i = 0; i < t.rows(); ++i) f.data.reward(i) = hop_reward(at, events[static_cast<std::size_t>(i)], t.time_s(i));
+        f.data.value_min = -(std::max(1.0, penalty) + scenario.horizon_s / scenario.t_max_s);
+        tried(train_one(f, neutral.fqi_options, progress), penalty, "retrain", margin);
+      }
+    }
     std::optional<std::size_t> k = choose_hazard_penalty(p.risk_candidates, max_hazard);
     p.risk_bound_met = k.has_value();
     if (!k) {
@@ -367,10 +399,11 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     }
     p.hazard_penalty = p.risk_candidates[*k].hazard_penalty;
     p.risk_method = p.risk_candidates[*k].method;
+    p.hazard_margin = p.risk_candidates[*k].margin;
     *best = std::move(trained[*k]);
     if (options.status) {
-      options.status(p.risk_bound_met ? fmt::format("risk: hazard penalty {:g} ({}) chosen (the fastest whose bound is ≤ {:.2f} %)", p.hazard_penalty,
-                                                    p.risk_method, 100.0 * max_hazard)
+      options.status(p.risk_bound_met ? fmt::format("risk: hazard penalty {:g} ({}, hazard margin {:g}) chosen (the fastest whose bound is ≤ {:.2f} %)",
+                                                    p.hazard_penalty, p.risk_method, p.hazard_margin, 100.0 * max_hazard)
                                       : fmt::format("risk: no hazard penalty tried meets the bound {:.2f} %; kept the safest ({:g}); "
                                                     "try larger hazard_penalties or more samples",
                                                     100.0 * max_hazard, p.hazard_penalty));

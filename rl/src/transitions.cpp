@@ -44,7 +44,10 @@ double hop_reward(const Scenario& scenario, HopEvent event, double time_s) {
     case HopEvent::goal: return cost + 1.0;
     case HopEvent::none: return cost;
     case HopEvent::hazard: return cost - scenario.hazard_penalty;
-    default: return cost - 1.0;
+    // The rover is lost as surely off the body as in a hazard: under a raised hazard penalty an
+    // escape must not become the cheap way out (a risk search with −1 per escape kept, at λ = 32, a
+    // policy that left the body in 99.6 % of its runs).
+    default: return cost - std::max(1.0, scenario.hazard_penalty);
   }
 }
 

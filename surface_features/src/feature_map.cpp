@@ -324,20 +324,40 @@ struct FeatureMap::Builder {
     t.names = site_names("geodesic", snapped.size());
   }
 
-  /// geodesic-kernel:M — a partition of unity over M centres on the surface, for the kernel
+  /// geodesic-kernel:M[:R] — a partition of unity over M centres on the surface, for the kernel
   /// averager (docs/learning.md): the centres by farthest-point sampling in heat-method geodesic
   /// distance, seeded at the sites (their nearest vertices, so goals and hazards are resolved),
   /// then at vertex 0; per vertex w_c = exp(−(d_c/h)²) over the centres within 3h, normalized to
   /// sum 1, h the covering radius (the largest distance from a vertex to its nearest centre).
+  /// With R > 1 the sampling is R times finer near the sites: a vertex's distance to its nearest
+  /// centre counts (1 + (R − 1) g) times, g = max over sites of exp(−(max(0, d_s − r_s)/r_s)²) (1
+  /// inside a site, fading over one site radius beyond its rim), and h is local: the covering
+  /// radius of the vertex's nearest centre's cell, so that coarse centres far off do not blur the
+  /// fine ones (a balloon bandwidth). What a goal beside hazards needs: the risk scenario's 20 m
+  /// between the goal's rim and the hazards' is below the uniform spacing of 256 centres on Itokawa.
   /// Barycentric interpolation keeps the sum at 1 anywhere on the surface; the term is not
   /// rescaled to [0, 1] (FeatureMap's normalization would break the sum).
   void geodesic_kernel(Term& t, const std::string& text, const std::string& arg) {
     const mesh::TriMesh& m = data.mesh;
     const Eigen::Index nv = m.num_vertices();
-    const int count = parse_int(arg, text);
+    const std::size_t colon = arg.find(':');
+    const int count = parse_int(arg.substr(0, colon), text);
+    const int refine = colon == std::string::npos ? 1 : parse_int(arg.substr(colon + 1), text);
     if (count > nv) throw InputError("features", "'" + text + "': more centres than the mesh has vertices");
+    if (refine > 1 && snapped.empty()) throw InputError("features", "'" + text + "': refinement near the sites needs goal or hazard sites");
     if (!distances_from && !geodesics) geodesics = std::make_unique<GeodesicSolver>(m);
     auto from = [&](std::int32_t v) { return distances_from ? distances_from(v) : geodesics->distances_from(v); };
+    // How many times finer than elsewhere the sampling is at each vertex (1: uniform).
+    Eigen::VectorXd fine = Eigen::VectorXd::Ones(nv);
+    if (refine > 1) {
+      const std::vector<Eigen::VectorXd>& ds = site_distances();
+      Eigen::VectorXd g = Eigen::VectorXd::Zero(nv);
+      for (std::size_t k = 0; k < snapped.size(); ++k) {
+        const double r = std::max(snapped[k].radius_m, 1e-12);
+        g = g.cwiseMax(((ds[k].array() - r).max(0.0) / r).square().unaryExpr([](double x) { return std::exp(-x); }).matrix());
+      }
+      fine = (1.0 + (refine - 1.0) * g.array()).matrix();
+    }
     std::vector<std::int32_t> seeds;
     for (const Site& site : snapped) {
       Eigen::Index v = 0;
@@ -347,24 +367,36 @@ struct FeatureMap::Builder {
     if (seeds.empty()) seeds.push_back(0);
     Eigen::MatrixXd d(nv, count);
     Eigen::VectorXd nearest = Eigen::VectorXd::Constant(nv, std::numeric_limits<double>::infinity());
+    Eigen::VectorXi owner = Eigen::VectorXi::Zero(nv);  // each vertex's nearest centre
     for (int c = 0; c < count; ++c) {
       std::int32_t v = 0;
       if (c < static_cast<int>(seeds.size())) {
         v = seeds[static_cast<std::size_t>(c)];
       } else {
         Eigen::Index far = 0;
-        nearest.maxCoeff(&far);
+        nearest.cwiseProduct(fine).maxCoeff(&far);
         v = static_cast<std::int32_t>(far);
       }
       d.col(c) = from(v);
-      nearest = nearest.cwiseMin(d.col(c));
+      for (Eigen::Index i = 0; i < nv; ++i) {
+        if (d(i, c) < nearest(i)) {
+          nearest(i) = d(i, c);
+          owner(i) = c;
+        }
+      }
     }
-    const double h = std::max(nearest.maxCoeff(), 1e-12);
+    // The bandwidth at each vertex: global, or its nearest centre's covering radius.
+    Eigen::VectorXd h = Eigen::VectorXd::Constant(nv, std::max(nearest.maxCoeff(), 1e-12));
+    if (refine > 1) {
+      Eigen::VectorXd cell = Eigen::VectorXd::Zero(count);
+      for (Eigen::Index i = 0; i < nv; ++i) cell(owner(i)) = std::max(cell(owner(i)), nearest(i));
+      for (Eigen::Index i = 0; i < nv; ++i) h(i) = std::max(cell(owner(i)), 1e-12);
+    }
     t.vertex_values = Eigen::MatrixXd::Zero(nv, count);
     tbb::parallel_for(Eigen::Index{0}, nv, [&](Eigen::Index i) {
       double sum = 0.0;
       for (int c = 0; c < count; ++c) {
-        const double x = d(i, c) / h;
+        const double x = d(i, c) / h(i);
         if (x < 3.0) sum += (t.vertex_values(i, c) = std::exp(-x * x));
       }
       t.vertex_values.row(i) /= sum;  // > 0: the nearest centre lies within h

@@ -34,7 +34,7 @@ endif()
 # hopnav demo --quick: the whole pipeline on the built-in body, outputs checked (about a minute).
 if(hopnav_python)
   add_test(NAME demo_quick COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/demo_quick.sh $<TARGET_FILE:hopnav> ${hopnav_python})
-  set_tests_properties(demo_quick PROPERTIES LABELS apps TIMEOUT 300)
+  set_tests_properties(demo_quick PROPERTIES LABELS apps TIMEOUT 600)
 endif()
 
 # The hostile corpus (tests/hostile): every bad file refused by the CLI with one line, exit 1,

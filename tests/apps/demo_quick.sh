@@ -13,27 +13,34 @@ rm "$dir/demo/results.md" "$dir/demo/evaluation_hazard_learned.json"
 "$hopnav" demo --quick --out "$dir/demo" > "$dir/again.md" 2> "$dir/again.txt"
 cmp "$dir/stdout.md" "$dir/again.md"
 grep -q "continuing the demo" "$dir/again.txt"
-[[ $(grep -c "done before" "$dir/again.txt") == 25 ]]
+[[ $(grep -c "done before" "$dir/again.txt") == 32 ]]
 "$python" - "$dir/demo" <<'PY'
 import json, struct, sys, tomllib, h5py
 d = sys.argv[1]
 scen = tomllib.load(open(f"{d}/scenarios.toml", "rb"))
-assert set(scen["scenarios"]) == {"flat", "hazard", "uphill"}
+assert set(scen["scenarios"]) == {"flat", "hazard", "uphill", "risk"}
 assert "hazards" in scen["scenarios"]["hazard"] and "hazards" not in scen["scenarios"]["flat"]
+risk = scen["scenarios"]["risk"]
+assert len(risk["hazards"]) == 5 and risk["max_hazard"] == 0.01 and risk["goals"] == scen["scenarios"]["flat"]["goals"], risk
 r = json.load(open(f"{d}/results.json"))
-assert len(r["rows"]) == 6 and set(r["learned_not_worse"]) == {"flat", "hazard", "uphill"}
+assert len(r["rows"]) == 8 and set(r["learned_not_worse"]) == {"flat", "hazard", "uphill", "risk"}
 for row in r["rows"]:
-    assert row["runs"] == 100 and 0.0 <= row["success"] <= 1.0, row
-for name in ("body", "samples", "policy_flat", "policy_hazard", "policy_uphill"):
+    # the bounded scenario is evaluated on enough runs to confirm a 1 % bound
+    assert row["runs"] == (2000 if row["scenario"] == "risk" else 100) and 0.0 <= row["success"] <= 1.0, row
+assert set(r["risk"]) == {"risk"} and r["risk"]["risk"]["max_hazard"] == 0.01, r["risk"]
+assert r["risk"]["risk"]["bound_met"] == (r["risk"]["risk"]["hazard_upper_95"] <= 0.01)
+with h5py.File(f"{d}/policy_risk.h5", "r") as f:
+    assert f.attrs["max_hazard"] == 0.01
+for name in ("body", "samples", "policy_flat", "policy_hazard", "policy_uphill", "policy_risk"):
     with h5py.File(f"{d}/{name}.h5", "r") as f:
         assert "format" in f.attrs, name
-for s in ("flat", "hazard", "uphill"):
+for s in ("flat", "hazard", "uphill", "risk"):
     glb = open(f"{d}/value_{s}.glb", "rb").read()
     assert glb[:4] == b"glTF" and struct.unpack("<I", glb[8:12])[0] == len(glb)
     assert open(f"{d}/fields_{s}.ply", "rb").read().startswith(b"ply\nformat binary_little_endian")
     assert "_lookup(" in open(f"{d}/table_{s}.h").read()
     json.load(open(f"{d}/evaluation_{s}_learned.json"))
-for png in ("fig_sites_flat", "fig_sites_hazard", "fig_sites_uphill", "fig_convergence_uphill", "fig_hops_uphill"):
+for png in ("fig_sites_flat", "fig_sites_hazard", "fig_sites_uphill", "fig_sites_risk", "fig_convergence_uphill", "fig_hops_uphill"):
     assert open(f"{d}/{png}.png", "rb").read(8) == b"\x89PNG\r\n\x1a\n", png
 assert "| scenario | policy |" in open(f"{d}/results.md").read()
 print("demo outputs: ok")

@@ -21,16 +21,24 @@ cat "$dir/results.md"
 "$python" - "$dir/demo/results.json" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1]))
-worse = [s for s, ok in r["learned_not_worse"].items() if not ok]
-assert set(r["learned_not_worse"]) == {"flat", "hazard", "uphill"}, r["learned_not_worse"]
+# Asserted on issue 19's three scenarios; the risk scenario (issue 20: a policy under a 1 % hazard
+# bound, which may pay for it in success) is placed, trained and reported, not asserted here.
+three = {"flat", "hazard", "uphill"}
+assert set(r["learned_not_worse"]) == three | {"risk"}, r["learned_not_worse"]
+worse = [s for s, ok in r["learned_not_worse"].items() if not ok and s in three]
 assert not worse, f"the learned policy is worse than the heuristic in: {', '.join(worse)}"
-print("learned at least as good as the heuristic in every scenario: ok")
+print("learned at least as good as the heuristic in flat, hazard and uphill: ok")
+k = r["risk"]["risk"]
+print(f"risk (reported): learned not worse {r['learned_not_worse']['risk']}; P(hazard) {100 * k['hazard']:.2f} % "
+      f"(upper 95 % bound {100 * k['hazard_upper_95']:.2f} %, {k['runs']} runs) against {100 * k['max_hazard']:.0f} %: "
+      f"{'met' if k['bound_met'] else 'not met'}")
 # The time maps agree with rollouts from sampled facets (pooled relative error), as issue 19 asks:
 # within 20 %. Measured on generated bodies with 0.6's corrected maps 5-15 % (docs/learning.md
 # "Time maps"); a map that reads time from the value (t_max (1 - V)) or a broken model fails.
 cal = r["time_calibration"]
-assert set(cal) == {"flat", "hazard", "uphill"}, cal
-bad = {s: c["pooled_relative_error"] for s, c in cal.items() if not c["pooled_relative_error"] <= 0.20}
+assert set(cal) == three | {"risk"}, cal
+bad = {s: c["pooled_relative_error"] for s, c in cal.items() if s in three and not c["pooled_relative_error"] <= 0.20}
 assert not bad, f"time maps off by more than 20 % against rollouts: {bad}"
-print("time maps within 20 % of rollouts in every scenario: ok")
+print("time maps within 20 % of rollouts in flat, hazard and uphill: ok; risk "
+      f"{100 * cal['risk']['pooled_relative_error']:.1f} %")
 PY

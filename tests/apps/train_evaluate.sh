@@ -10,7 +10,7 @@ if [[ ! -f $q16 ]]; then
   exit 77
 fi
 dir=$(mktemp -d)
-trap 'rm -rf "$dir"' EXIT
+trap '[[ -n ${KEEP:-} ]] || rm -rf "$dir"' EXIT
 "$hopnav" preprocess "$q16" --density 1900 --period-hours 12.1324 --eigenfunctions 16 --out "$dir/body.h5" 2>/dev/null
 "$hopnav" sample "$dir/body.h5" --n 20000 --seed 1 --out "$dir/samples.h5" --quiet 2>/dev/null
 cat > "$dir/q16.toml" <<'TOML'
@@ -32,7 +32,7 @@ TOML
   --features "geodesic-sites;geodesic-sites+geodesic-bearing+slope" --ridges "0.01;0.1" --out "$dir/selected.h5" > "$dir/train.md" 2> "$dir/train.log"
 [[ $(grep -c "(chosen)" "$dir/train.md") == 1 ]]
 [[ $(grep -c "^| geodesic-sites" "$dir/train.md") == 4 ]]
-[[ $(grep -c "^| geodesic-kernel:256 .*| kernel |" "$dir/train.md") == 1 ]]  # the averager at its own ridge (kernel_candidate, since 0.7)
+[[ $(grep -c "^| geodesic-kernel:512:4 .*| kernel |" "$dir/train.md") == 1 ]]  # the averager at its own ridge (kernel_candidate, since 0.7)
 grep -q "^feasibility: the fastest chain of observed hops reaches the goal" "$dir/train.log"
 # The scenario's own features for the evaluation (a dataset this small suits the smallest set).
 "$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:flat" --quiet --out "$dir/flat.h5" > /dev/null 2>&1
@@ -50,7 +50,7 @@ cmp "$dir/flat.json" "$dir/flat1.json"
 "$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:flat" --quiet --validation-runs 40 --learners lspi,kernel \
   --out "$dir/lspi.h5" > "$dir/lspi.md" 2>/dev/null
 grep -q "(chosen)" "$dir/lspi.md"
-[[ $(grep -c "^| geodesic-kernel:256 .*| kernel |" "$dir/lspi.md") == 1 && $(grep -c "| lspi |" "$dir/lspi.md") == 1 ]]
+[[ $(grep -c "^| geodesic-kernel:512:4 .*| kernel |" "$dir/lspi.md") == 1 && $(grep -c "| lspi |" "$dir/lspi.md") == 1 ]]
 "$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:flat" --policy "$dir/lspi.h5" --runs 20 --seed 5 --episodes "$dir/lspi.csv" \
   --time-calibration 3 --calibration-runs 4 > /dev/null 2> "$dir/lspi.log"
 [[ $(wc -l < "$dir/lspi.csv") == 21 ]] && head -1 "$dir/lspi.csv" | grep -q "^run,event,time_s,hops$"
@@ -59,8 +59,18 @@ grep -q "time map against rollouts from 3 facets" "$dir/lspi.log"
 # records them; evaluate reports the hazard bound and CVaR, acts on noisy fixes, and QMDP on a belief.
 "$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:hazard" --quiet --validation-runs 40 --max-hazard 0.05 \
   --out "$dir/risk.h5" > "$dir/risk.md" 2> "$dir/risk.log"
-[[ $(grep -c "^| [0-9.]* .*| retrain |" "$dir/risk.md") == 6 && $(grep -c "| critic |" "$dir/risk.md") == 5 ]]
+# Six penalties retrained on the hazards as they are and on hazards grown by half their radius
+# (constraint tightening), five critics (λ = 1 is the selected policy itself); one chosen.
+[[ $(grep -c "^| [0-9.]* .*| retrain | 0 |" "$dir/risk.md") == 6 && $(grep -c "^| [0-9.]* .*| retrain | 0.5 |" "$dir/risk.md") == 6 ]]
+[[ $(grep -c "| critic | 0 |" "$dir/risk.md") == 5 ]]
 [[ $(grep -c "^| [0-9.]* (chosen)" "$dir/risk.md") == 1 ]]
+"$python" - "$dir/risk.h5" <<'PY'
+import sys, h5py
+with h5py.File(sys.argv[1], "r") as f:
+    margins = list(f["/risk"].attrs["margins"])
+    assert margins == [0.0] * 11 + [0.5] * 6, margins
+    assert f.attrs["hazard_margin"] in (0.0, 0.5)
+PY
 "$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:hazard" --policy "$dir/risk.h5" --runs 40 --seed 5 --cvar-alpha 0.2 \
   --json "$dir/risk.json" > "$dir/risk_eval.md" 2>/dev/null
 grep -q "^hazard .* (upper 95 % bound .*CVaR 0.2" "$dir/risk_eval.md"
@@ -153,7 +163,7 @@ with h5py.File(f"{d}/selected.h5", "r") as f:
     val = f["selection/ridge_runs_success_lo_time_h_start_value"][:]
     assert val.shape == (5, 6) and (val[:, 1] == 100).all(), val
     specs = text(f["selection"].attrs["specs"]).split("\n")
-    assert specs[4] == "geodesic-kernel:256", specs
+    assert specs[4] == "geodesic-kernel:512:4", specs
     chosen = [i for i in range(5) if specs[i] == text(f.attrs["features"]) and val[i, 0] == f.attrs["fqi_ridge"]]
     assert len(chosen) == 1, (specs, val)
     # The highest Wilson lower bound of validation success wins (ties within 0.01 go to the faster).

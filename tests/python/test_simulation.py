@@ -37,7 +37,7 @@ def test_hops_are_pure_functions_of_seed_and_index(generated):
 
 def test_scenarios(generated):
     path = generated["demo"] / "scenarios.toml"
-    assert hopnav.Scenario.names(str(path)) == ["flat", "hazard", "uphill"]
+    assert hopnav.Scenario.names(str(path)) == ["flat", "hazard", "risk", "uphill"]
     s = hopnav.Scenario(f"{path}:hazard")
     assert len(s.goals) == 1 and len(s.hazards) == 1 and s.horizon_s == 24 * 3600.0
     assert s.reward("goal", 3600.0) == pytest.approx(1.0 - 3600.0 / s.t_max_s)
@@ -71,6 +71,7 @@ def test_trained_policy_file(generated, trained, tmp_path):
     assert p.scenario == "flat" and p.theta.shape[1] == p.grid["headings"] * p.grid["speeds"]
     assert len(p.candidates) == 1 and p.candidates[0]["validation_runs"] == 40
     assert len(p.table["best_action"]) == len(generated["body"].faces)
+    assert p.max_hazard == 0 and p.risk_candidates == [] and p.hazard_margin == 0 and p.risk_bound_met
     other = hopnav.Scenario(f"{generated['demo'] / 'scenarios.toml'}:uphill")
     with pytest.raises(hopnav.InputError, match="differ"):
         hopnav.open_policy(generated["body"], other, str(trained["policy"]))

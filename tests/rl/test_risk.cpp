@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -46,6 +47,21 @@ TEST(Risk, CvarCountsFailuresAtTheHorizonAndWeighsTheBoundaryEpisode) {
   EXPECT_NEAR(summarize_risk(e, summarize(e), 24 * 3600.0, 1.0).cvar_time_h, a.mean_time_h, 1e-12);  // α = 1: the mean
   EXPECT_THROW(summarize_risk(e, summarize(e), 24 * 3600.0, 0.0), Error);
   EXPECT_THROW(summarize_risk(e, summarize(e), 24 * 3600.0, 1.5), Error);
+}
+
+// Under a raised hazard penalty an escape costs as much as a hazard (the rover is lost either
+// way); below λ = 1 it keeps the MDP's −1. The first risk search on a generated body without this
+// kept a policy that escaped in 99.6 % of its runs.
+TEST(Risk, AnEscapeIsNeverCheaperThanAHazardUnderAPenalty) {
+  Scenario s;
+  s.t_max_s = 8.0 * 3600.0;
+  for (const double lambda : {0.5, 1.0, 2.0, 32.0}) {
+    s.hazard_penalty = lambda;
+    EXPECT_DOUBLE_EQ(hop_reward(s, HopEvent::hazard, 3600.0), -0.125 - lambda);
+    EXPECT_DOUBLE_EQ(hop_reward(s, HopEvent::escape, 3600.0), -0.125 - std::max(1.0, lambda));
+    EXPECT_DOUBLE_EQ(hop_reward(s, HopEvent::goal, 3600.0), 0.875);
+    EXPECT_DOUBLE_EQ(hop_reward(s, HopEvent::none, 3600.0), -0.125);
+  }
 }
 
 TEST(Risk, TheFastestCandidateWithinTheBoundIsChosen) {

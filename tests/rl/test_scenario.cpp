@@ -149,6 +149,10 @@ TEST(Scenario, BadFilesNameTheFileAndTheProblem) {
   EXPECT_NE(message(ok + "plain_candidate = 3\n", "").find("true or false"), std::string::npos);
   EXPECT_NE(message(ok + "time_ridge = -1\n", "").find("time_ridge"), std::string::npos);
   EXPECT_NE(message(ok + "lspi_tolerance = 2\n", "").find("lspi_tolerance"), std::string::npos);
+  EXPECT_NE(message(ok + "hazard_margins = [0, 11]\n", "").find("hazard_margins"), std::string::npos);
+  EXPECT_NE(message(ok + "hazard_margins = [-0.5]\n", "").find("hazard_margins"), std::string::npos);
+  EXPECT_EQ(load_scenario(write(dir, "margins.toml", ok + "hazard_margins = [0, 0.25]\n").string()).hazard_margins, (std::vector<double>{0.0, 0.25}));
+  EXPECT_EQ(load_scenario(write(dir, "default.toml", ok).string()).hazard_margins, (std::vector<double>{0.0, 0.5}));
   EXPECT_NE(message(ok + "[scenarios.a.fqi]\ncross_fit = \"yes\"\n", "").find("fqi.cross_fit"), std::string::npos);
   EXPECT_THROW(load_scenario((dir.path() / "missing.toml").string() + ":a"), InputError);
 }

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <iostream>
 
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
 #include "hopnav/core/error.hpp"
@@ -193,4 +194,34 @@ TEST(FeatureMap, GeodesicKernelIsAPartitionOfUnity) {
   EXPECT_LT(f.rightCols(40).rowwise().maxCoeff().minCoeff(), 1.0);
   EXPECT_TRUE((f.rightCols(40).colwise().sum().array() > 0.0).all());
   EXPECT_THROW(FeatureMap("geodesic-kernel:100000", b->data, *b->scene), InputError);
+}
+
+// geodesic-kernel:M:R: the same count of centres, R times denser near the sites — more centres
+// carry real weight around the site, the partition of unity holds everywhere, and a refinement
+// without sites is refused.
+TEST(FeatureMap, RefinedGeodesicKernelResolvesTheSites) {
+  const ItokawaBody* b = itokawa_q32();
+  if (!b) GTEST_SKIP() << "shape data not found";
+  const std::vector<Site> sites = {{Eigen::Vector3d(-200, 0, 60), 15.0}};
+  const Points3 states = mesh::sample_surface(b->data.mesh, 20000, 9).points;
+  const Eigen::Vector3d site = b->scene->closest_point(sites[0].centre)->point;
+  // A centre lies where its weight peaks (over 20,000 states drawn by area).
+  auto centres_near = [&](const char* spec) {
+    const FeatureMap map(spec, b->data, *b->scene, sites);
+    const Eigen::MatrixXd f = map.evaluate(states).rightCols(80);
+    EXPECT_GE(f.minCoeff(), 0.0) << spec;
+    EXPECT_LT((f.rowwise().sum().array() - 1.0).abs().maxCoeff(), 1e-9) << spec;
+    int count = 0;
+    for (Eigen::Index c = 0; c < f.cols(); ++c) {
+      Eigen::Index peak = 0;
+      f.col(c).maxCoeff(&peak);
+      count += (states.row(peak).transpose() - site).norm() < 3.0 * sites[0].radius_m ? 1 : 0;
+    }
+    return count;
+  };
+  const int uniform = centres_near("geodesic-kernel:80"), refined = centres_near("geodesic-kernel:80:4");
+  std::cout << "centres within 3 site radii: uniform " << uniform << ", refined " << refined << "\n";
+  EXPECT_GE(refined, 3 * uniform) << "uniform " << uniform << ", refined " << refined;
+  EXPECT_THROW(FeatureMap("geodesic-kernel:80:4", b->data, *b->scene), InputError);
+  EXPECT_THROW(FeatureMap("geodesic-kernel:80:0", b->data, *b->scene, sites), InputError);
 }

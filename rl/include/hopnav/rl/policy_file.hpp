@@ -64,6 +64,7 @@ struct PolicyFile {
   double max_hazard = 0.0;
   double hazard_penalty = 1.0;
   std::string risk_method = "retrain";  ///< how the chosen λ's policy was made (RiskCandidate::method)
+  double hazard_margin = 0.0;  ///< the chosen candidate's hazard growth (RiskCandidate::margin)
   bool risk_bound_met = true;
   std::vector<RiskCandidate> risk_candidates;
   FacetTable table;                          ///< per facet of the body mesh

@@ -41,6 +41,9 @@ struct RiskCandidate {
   double hazard = 0.0, hazard_hi = 0.0;  ///< rate and upper 95 % bound
   double success = 0.0;
   double mean_time_h = 0.0;  ///< failures at the horizon (RiskSummary::mean_time_h)
+  /// The hazard radii of the labels it was trained on grew by this fraction (Scenario::hazard_margins;
+  /// 0: the hazards as they are). Validation always flies the scenario's own hazards.
+  double margin = 0.0;
 };
 
 /// The Lagrangian's choice: the fastest candidate (lowest mean_time_h; ties to the lower λ)

@@ -30,6 +30,11 @@ struct Scenario {
   /// upper 95 % bound over risk_validation_runs validation rollouts from the start is ≤ this.
   double max_hazard = 0.0;
   std::vector<double> hazard_penalties = {1.0, 2.0, 4.0, 8.0, 16.0, 32.0};
+  /// Constraint tightening in the risk search: besides the hazards as they are (0), the selected
+  /// candidate is retrained at each penalty on labels with every hazard's radius grown by this
+  /// fraction of itself (a hop touching the grown ball counts as a hazard), so that its risk
+  /// estimate errs on the safe side where the data are too thin to see a 1 % risk per action.
+  std::vector<double> hazard_margins = {0.0, 0.5};
   int risk_validation_runs = 2000;
   double horizon_s = 24.0 * 3600.0;  ///< evaluation horizon
   double gamma = 0.99;
@@ -59,7 +64,7 @@ struct Scenario {
   /// every linear candidate validated at 2–33 % (the chosen one 0 % on test, heuristic 51 %), the
   /// averager at 98 % (99.5 % on test); validation rejects it where it fails (Eros uphill).
   bool kernel_candidate = true;
-  std::string kernel_features = "geodesic-kernel:256";
+  std::string kernel_features = "geodesic-kernel:512:4";
   double kernel_ridge = 0.1;
   bool lspi_candidate = false;
   double lspi_ridge = 1e-2;

@@ -27,8 +27,8 @@ HopEvent classify_hop(const Scenario& scenario, std::uint8_t outcome, const Eige
                       const Eigen::Ref<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>& contacts);
 
 /// The reward of a hop that took `time_s` [s]: −t/t_max, plus 1 for a goal, minus λ
-/// (scenario.hazard_penalty, 1 by default) for a hazard, minus 1 for an escape or a timeout (a hop
-/// still flying after the simulator's time limit).
+/// (scenario.hazard_penalty, 1 by default) for a hazard, minus max(1, λ) for an escape (the rover
+/// is lost either way, so a raised hazard penalty does not make escaping the cheaper failure).
 double hop_reward(const Scenario& scenario, HopEvent event, double time_s);
 
 /// The transitions of a scenario, one row per usable sample.

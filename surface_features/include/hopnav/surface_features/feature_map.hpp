@@ -41,7 +41,8 @@ using StateRows [[deprecated("use hopnav::Points3")]] = Points3;
 ///   pca:n(SPEC)         the first n principal components of SPEC's features (over the vertices)
 ///   geodesic-kernel:M   a partition of unity over M centres (farthest-point sampling in geodesic
 ///                       distance from the sites): Gaussian weights of the geodesic distance,
-///                       summing to 1 at every state and not rescaled (the kernel averager's)
+///                       summing to 1 at every state and not rescaled (the kernel averager's);
+///   geodesic-kernel:M:R the same, sampled R times finer near the sites (local bandwidth)
 /// Every other feature is scaled to [0, 1] by its range over the body's vertices (and clamped), and a
 /// constant feature comes first. States are snapped to the closest surface point (Embree);
 /// per-vertex fields are interpolated barycentrically there.
