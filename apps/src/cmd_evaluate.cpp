@@ -104,10 +104,7 @@ Command add_evaluate(CLI::App& root) {
             // A policy file is checked against the body before the (slow) simulator is built.
             std::unique_ptr<rl::PolicyFile> trained;
             if (a->policy != "heuristic" && a->policy != "random") {
-              trained = std::make_unique<rl::PolicyFile>(rl::load_policy_file(a->policy));
-              const rl::PolicyFile& p = *trained;
-              rl::check_policy_body(p, a->policy, body->file(), a->body);
-              rl::check_policy_scenario(p, a->policy, scenario);
+              trained = std::make_unique<rl::PolicyFile>(rl::load_trained_policy(a->policy, *body, scenario));
             }
             Eigen::VectorXd sigma_map;
             if (!a->localization_map.empty()) {

@@ -313,9 +313,7 @@ void bind_simulation(py::module_& m) {
           const rl::ActionGrid grid = rl::default_action_grid(b.body->data(), scenario.headings, scenario.speeds);
           return py::make_tuple(PolicyHandle{p, policy, grid, s.sim}, s);
         }
-        const rl::PolicyFile trained = rl::load_policy_file(policy);
-        rl::check_policy_body(trained, policy, b.body->file(), b.body->path().string());
-        rl::check_policy_scenario(trained, policy, scenario);
+        const rl::PolicyFile trained = rl::load_trained_policy(policy, *b.body, scenario);
         const dynamics::HopOptions physics = dynamics::parse_hop_options(trained.hop_physics, policy);
         if (!simulator.is_none() && dynamics::describe(simulator.cast<SimulatorHandle>().sim->options()) != dynamics::describe(physics)) {
           throw InputError(policy, "was trained with other hop physics than the simulator given (" + trained.hop_physics + ")");
@@ -556,9 +554,7 @@ void bind_simulation(py::module_& m) {
       "calibrate_time_map",
       [](const BodyHandle& b, const SimulatorHandle& s, const rl::Scenario& scenario, const std::string& policy, int facets, int runs,
          std::uint64_t seed) {
-        const rl::PolicyFile trained = rl::load_policy_file(policy);
-        rl::check_policy_body(trained, policy, b.body->file(), b.body->path().string());
-        rl::check_policy_scenario(trained, policy, scenario);
+        const rl::PolicyFile trained = rl::load_trained_policy(policy, *b.body, scenario);
         rl::TimeCalibrationOptions o;
         o.facets = facets;
         o.runs = runs;

@@ -32,6 +32,13 @@ void check_policy_scenario(const PolicyFile& trained, const std::string& path, c
   if (!same) throw InputError(path, "was trained for scenario '" + trained.scenario + "', whose goals and hazards differ from '" + scenario.name + "'");
 }
 
+PolicyFile load_trained_policy(const std::string& path, const surface_features::Body& body, const Scenario& scenario) {
+  PolicyFile trained = load_policy_file(path);
+  check_policy_body(trained, path, body.file(), body.path().string());
+  check_policy_scenario(trained, path, scenario);
+  return trained;
+}
+
 std::unique_ptr<Policy> make_trained_policy(const PolicyFile& trained, const std::string& path, const std::shared_ptr<const surface_features::Body>& body,
                                             bool qmdp) {
   const auto features = policy_feature_map(trained, path, body);

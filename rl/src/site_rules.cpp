@@ -74,9 +74,11 @@ Scenario risk_scenario(const mesh::TriMesh& m, const raycast::Scene& scene, cons
                           c = m.vertices.row(m.faces(f, 2)).transpose();
     n += (b - a).cross(c - a);  // twice the area times the unit normal
   }
-  const Eigen::Vector3d to_d = (D - B) - (D - B).dot(n.normalized()) * n.normalized();
-  if (!(n.norm() > 0.0) || !(to_d.norm() > 0.0)) throw InputError("sites", "no tangent direction from the goal toward the start for the risk scenario");
-  const Eigen::Vector3d u = to_d.normalized(), w = n.normalized().cross(u);
+  if (!(n.norm() > 0.0)) throw InputError("sites", "no surface normal at the goal for the risk scenario");
+  n.normalize();
+  const Eigen::Vector3d to_d = (D - B) - (D - B).dot(n) * n;
+  if (!(to_d.norm() > 0.0)) throw InputError("sites", "no tangent direction from the goal toward the start for the risk scenario");
+  const Eigen::Vector3d u = to_d.normalized(), w = n.cross(u);
   Scenario s = base_scenario("risk", "the flat traverse with the goal behind a half ring of hazards facing the start: the fastest policy takes risk");
   s.start = D;
   s.goals = {{B, r_goal}};

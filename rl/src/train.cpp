@@ -370,14 +370,10 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
       if (!(margin > 0.0)) continue;
       Scenario grown = scenario;
       for (surface_features::Site& h : grown.hazards) h.radius_m *= 1.0 + margin;
+      // The grown balls contain the real ones, so an event only ever turns into a hazard.
       std::vector<HopEvent> events(static_cast<std::size_t>(t.rows()));
       for (Eigen::Index i = 0; i < t.rows(); ++i) {
-        const auto k = static_cast<Eigen::Index>(t.sample[static_cast<std::size_t>(i)]);
-        const std::int64_t c0 = samples.contact_offsets[static_cast<std::size_t>(k)], c1 = samples.contact_offsets[static_cast<std::size_t>(k) + 1];
-        const auto e0 = static_cast<HopEvent>(t.event(i));
-        const HopEvent e = classify_hop(grown, samples.outcome(k), samples.end.row(k).transpose(), samples.contacts.middleRows(c0, c1 - c0));
-        // Only hazards grow: a goal or an escape stays what it was unless the hop touched a grown hazard.
-        events[static_cast<std::size_t>(i)] = e == HopEvent::hazard ? e : e0;
+        events[static_cast<std::size_t>(i)] = classify_sample(grown, samples, static_cast<Eigen::Index>(t.sample[static_cast<std::size_t>(i)]));
       }
       for (Eigen::Index i = 0; i < t.rows(); ++i) f.data.terminal(i) = events[static_cast<std::size_t>(i)] != HopEvent::none ? 1 : 0;
       for (const double penalty : penalties) {

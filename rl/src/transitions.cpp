@@ -38,6 +38,11 @@ HopEvent classify_hop(const Scenario& scenario, std::uint8_t outcome, const Eige
   return HopEvent::none;
 }
 
+HopEvent classify_sample(const Scenario& scenario, const HopSamples& samples, Eigen::Index i) {
+  const std::int64_t c0 = samples.contact_offsets[static_cast<std::size_t>(i)], c1 = samples.contact_offsets[static_cast<std::size_t>(i) + 1];
+  return classify_hop(scenario, samples.outcome(i), samples.end.row(i).transpose(), samples.contacts.middleRows(c0, c1 - c0));
+}
+
 double hop_reward(const Scenario& scenario, HopEvent event, double time_s) {
   const double cost = -time_s / scenario.t_max_s;
   switch (event) {
@@ -64,8 +69,7 @@ Transitions label_transitions(const HopSamples& samples, const Scenario& scenari
   t.sample = keep;
   for (Eigen::Index j = 0; j < n; ++j) {
     const auto i = static_cast<Eigen::Index>(keep[static_cast<std::size_t>(j)]);
-    const std::int64_t c0 = samples.contact_offsets[static_cast<std::size_t>(i)], c1 = samples.contact_offsets[static_cast<std::size_t>(i) + 1];
-    const HopEvent e = classify_hop(scenario, samples.outcome(i), samples.end.row(i).transpose(), samples.contacts.middleRows(c0, c1 - c0));
+    const HopEvent e = classify_sample(scenario, samples, i);
     t.start.row(j) = samples.start.row(i);
     t.next.row(j) = e == HopEvent::none ? samples.end.row(i) : samples.start.row(i);
     t.action(j) = samples.action(i);

@@ -26,6 +26,11 @@ std::unique_ptr<Policy> make_baseline_policy(const std::string& name, const std:
 /// and hazards as `scenario` (its feature map's sites).
 void check_policy_scenario(const PolicyFile& trained, const std::string& path, const Scenario& scenario);
 
+/// The policy file at `path`, checked as `hopnav evaluate` checks it: trained on `body`
+/// (check_policy_body) for a scenario with `scenario`'s goals and hazards. Throws InputError naming
+/// the file otherwise.
+PolicyFile load_trained_policy(const std::string& path, const surface_features::Body& body, const Scenario& scenario);
+
 /// A trained policy (loaded from `path`, already checked against `body` with check_policy_body):
 /// greedy in its Q (LearnedPolicy), or, with `qmdp`, QMDP on a particle belief (QmdpPolicy).
 /// Throws InputError naming `path` when its features cannot be rebuilt on the body.

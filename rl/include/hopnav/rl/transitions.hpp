@@ -26,6 +26,9 @@ bool inside_any(const std::vector<surface_features::Site>& regions, const Eigen:
 HopEvent classify_hop(const Scenario& scenario, std::uint8_t outcome, const Eigen::Vector3d& rest,
                       const Eigen::Ref<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>& contacts);
 
+/// classify_hop of sample `i` of `samples` (its outcome, end point and bounce points).
+HopEvent classify_sample(const Scenario& scenario, const HopSamples& samples, Eigen::Index i);
+
 /// The reward of a hop that took `time_s` [s]: −t/t_max, plus 1 for a goal, minus λ
 /// (scenario.hazard_penalty, 1 by default) for a hazard, minus max(1, λ) for an escape (the rover
 /// is lost either way, so a raised hazard penalty does not make escaping the cheaper failure).
