@@ -55,6 +55,52 @@ void BM_FqiIteration(benchmark::State& state) {
 BENCHMARK(BM_FqiIteration)->Args({500000, 60})->Args({500000, 30})->Args({100000, 60})->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3)
     ->ReportAggregatesOnly(false);
 
+/// The kernel averager on weights like geodesic-kernel:512's: an intercept column and 512
+/// centres, each row's weight spread over `nonzero` consecutive centres from a random one (as
+/// a kernel's neighbours are mostly close in the farthest-point order) and summing to 1.
+void BM_KernelAveragerIteration(benchmark::State& state) {
+  const auto n = static_cast<Eigen::Index>(state.range(0));
+  const auto nonzero = static_cast<int>(state.range(1));
+  constexpr Eigen::Index kCentres = 512;
+  hopnav::rl::FqiData data = synthetic(n, 1, 80);
+  hopnav::core::Rng rng(11);
+  auto weights = [&](Eigen::MatrixXd& m) {
+    m = Eigen::MatrixXd::Zero(n, kCentres + 1);
+    m.col(0).setOnes();
+    for (Eigen::Index i = 0; i < n; ++i) {
+      double sum = 0.0;
+      const auto c0 = static_cast<Eigen::Index>(rng.below(static_cast<std::uint64_t>(kCentres)));
+      for (int k = 0; k < nonzero; ++k) {
+        const Eigen::Index c = 1 + (c0 + k) % kCentres;
+        const double w = rng.uniform() + 1e-3;
+        m(i, c) += w;
+        sum += w;
+      }
+      m.row(i).tail(kCentres) /= sum;
+    }
+  };
+  weights(data.phi);
+  weights(data.phi_next);
+  hopnav::rl::FqiOptions o;
+  o.method = hopnav::rl::FqiOptions::Method::averager;
+  o.standardize = o.pooled_shrinkage = o.cross_fit = false;
+  o.ridge = 0.1;
+  o.max_iterations = 10;
+  o.tolerance = 1e-300;
+  double setup = 0.0, per_iteration = 0.0;
+  for (auto _ : state) {
+    const hopnav::rl::FqiResult r = hopnav::rl::fitted_q_iteration(data, o);
+    setup = r.setup_seconds;
+    double sum = 0.0;
+    for (const auto& it : r.history) sum += it.seconds;
+    per_iteration = sum / static_cast<double>(r.history.size());
+    benchmark::DoNotOptimize(r.theta.data());
+  }
+  state.counters["s_per_iteration"] = per_iteration;
+  state.counters["setup_s"] = setup;
+}
+BENCHMARK(BM_KernelAveragerIteration)->Args({500000, 24})->Args({500000, 48})->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3);
+
 }  // namespace
 
 BENCHMARK_MAIN();

@@ -7,6 +7,7 @@ hopnav_add_module(rl
     src/evaluate.cpp
     src/figures.cpp
     src/fqi.cpp
+    src/kernel_averager.cpp
     src/hop_dataset.cpp
     src/localization.cpp
     src/onboard_table.cpp

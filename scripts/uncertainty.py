@@ -182,9 +182,11 @@ def main():
                   for m, g, lam, runs, hz, hi, su, t in sweep]
     lines += ["## Risk: the `risk` scenario", "",
               "Start D, goal B (20 m) behind a half ring of five 20 m hazards on the side facing D (scenarios/itokawa.toml). "
-              "`hopnav train --max-hazard P`: the selected candidate is remade at each hazard penalty λ of [1, 2, 4, 8, 16, 32] by "
+              "`hopnav train --max-hazard P`: the selected candidate is remade at hazard penalties λ of [1, 2, 4, 8, 16, 32] by "
               "two methods (retrained with −λ per hazard, also on labels with the hazards grown by half their radius; a penalized "
-              "critic Q − (λ − 1) P_H one policy-improvement step from the risk-neutral policy), each flown 2000 times from the start on validation streams, and the fastest whose upper 95 % "
+              "critic Q − (λ − 1) P_H one policy-improvement step from the risk-neutral policy), each method and margin ascending λ "
+              "until a candidate meets the bound while arriving (bisecting after a collapse), each flown up to 2000 times from the "
+              "start on validation streams (stopped once the bound cannot be met), and the fastest whose upper 95 % "
               "bound meets P is kept (docs/learning.md \"Risk\"). Evaluation: "
               f"{a.risk_runs} runs on the test seed.", "",
               "| policy | chosen | runs | success | hazard | upper 95 % bound | mean time of successes (h) | mean time to goal, failures at 24 h (h) | CVaR 0.1 of it (h) |",

@@ -70,9 +70,9 @@ Command add_train(CLI::App& root) {
       ->delimiter(',')
       ->check(CLI::IsMember({"robust", "plain", "lspi", "kernel"}));
   app->add_option("--max-hazard", a->max_hazard,
-                  "Bound on P(hazard) from the start, a fraction (e.g. 0.01): the selected candidate is retrained at each of the scenario's "
-                  "hazard_penalties and the fastest whose upper 95 % bound on validation rollouts meets it is kept (default: the "
-                  "scenario's max_hazard; 0: no bound)")
+                  "Bound on P(hazard) from the start, a fraction (e.g. 0.01): the selected candidate is retrained at the scenario's "
+                  "hazard_penalties (ascending until one meets the bound; docs/learning.md \"Risk\") and the fastest whose upper 95 % "
+                  "bound on validation rollouts meets it is kept (default: the scenario's max_hazard; 0: no bound)")
       ->check(CLI::Range(0.0, 0.999));
   app->add_option("--out", a->out, "Policy file to write (HDF5, layout in docs/formats.md)")->required();
   app->add_flag("--quiet", a->quiet, "No per-iteration lines");

@@ -56,8 +56,11 @@ Estimate median_interval(std::vector<double> x) {
 
 }  // namespace
 
+Estimate wilson_interval(Eigen::Index k, Eigen::Index n) { return wilson(k, n); }
+
 Episodes run_episodes(const dynamics::HopSimulator& sim, const Scenario& scenario, const Policy& policy, const EvaluationOptions& options) {
   if (options.runs < 1 || options.max_hops < 1) throw InputError("--runs", "must be positive");
+  if (options.first_run < 0) throw InputError("--runs", "the first run must not be negative");
   const EpisodeStarts starts(sim, scenario, options);
   const auto max_hops = static_cast<std::uint64_t>(options.max_hops);
   const double sigma = options.localization_sigma_m;
@@ -81,7 +84,7 @@ Episodes run_episodes(const dynamics::HopSimulator& sim, const Scenario& scenari
   std::vector<std::vector<Eigen::Vector3d>> visited(options.record_states ? static_cast<std::size_t>(options.runs) : 0);
   std::vector<std::vector<double>> at(visited.size());
   tbb::parallel_for(0, options.runs, [&](int r) {
-    const auto run = static_cast<std::uint64_t>(r);
+    const auto run = static_cast<std::uint64_t>(options.first_run) + static_cast<std::uint64_t>(r);
     Episode episode(sim, scenario, options, starts.start(run), run);
     core::Rng& rng = episode.policy_rng();
     core::Rng& fix_rng = episode.fix_rng();

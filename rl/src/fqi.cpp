@@ -13,40 +13,17 @@
 
 #include "hopnav/core/error.hpp"
 #include "hopnav/core/random.hpp"
+#include "fqi_rows.hpp"
 
 namespace hopnav::rl {
 namespace {
+
+using detail::Groups;
 
 constexpr Eigen::Index kBlock = 4096;  // rows per task of the target product
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-void validate(const FqiData& d, const FqiOptions& o) {
-  const Eigen::Index n = d.phi.rows();
-  if (n == 0) throw InputError("fqi", "no transitions to learn from");
-  if (d.phi_next.rows() != n || d.phi_next.cols() != d.phi.cols() || d.action.size() != n || d.reward.size() != n || d.terminal.size() != n ||
-      (d.initial_value.size() != 0 && d.initial_value.size() != n)) {
-    throw InputError("fqi", "features, actions, rewards and terminal flags differ in length");
-  }
-  if (d.actions < 1 || d.action.minCoeff() < 0 || d.action.maxCoeff() >= d.actions) throw InputError("fqi", "action index out of range");
-  const bool evaluation = d.next_action.size() > 0;
-  if (evaluation && (d.next_action.size() != n || d.next_action.minCoeff() < 0 || d.next_action.maxCoeff() >= d.actions)) {
-    throw InputError("fqi", "next actions differ in length or lie out of range");
-  }
-  if (!(d.gamma > 0.0 && (d.gamma < 1.0 || (evaluation && d.gamma == 1.0)))) {
-    throw InputError("fqi", evaluation ? "gamma must lie in (0, 1]" : "gamma must lie in (0, 1)");
-  }
-  if (!(d.value_max > 0.0) || !std::isfinite(d.value_max)) throw InputError("fqi", "value_max must be positive");
-  if (!(d.value_min <= 0.0) || !std::isfinite(d.value_min)) throw InputError("fqi", "value_min must be finite and not positive");
-  if (!d.phi.allFinite() || !d.phi_next.allFinite() || !d.reward.allFinite() || !d.initial_value.allFinite()) {
-    throw InputError("fqi", "non-finite features or rewards");
-  }
-  if (o.max_iterations < 1 || !(o.tolerance > 0.0) || !(o.ridge >= 0.0) || !(o.holdout_fraction >= 0.0 && o.holdout_fraction < 1.0) ||
-      o.average_last < 1 || !(o.pooled_ridge >= 0.0)) {
-    throw InputError("fqi", "bad options (iterations ≥ 1, tolerance > 0, ridges ≥ 0, holdout in [0, 1), average_last ≥ 1)");
-  }
 }
 
 template <class M>
@@ -57,43 +34,21 @@ M gather_rows(const M& m, const std::vector<Eigen::Index>& order) {
   return out;
 }
 
-/// Rows grouped by (fold, action), then the held-out rows by action: training rows of fold k and
-/// action a are group k·A + a, held-out rows of action a group folds·A + a.
-struct Groups {
-  int folds = 1, actions = 1;
-  std::vector<Eigen::Index> begin;
-  [[nodiscard]] Eigen::Index first(int g) const { return begin[static_cast<std::size_t>(g)]; }
-  [[nodiscard]] Eigen::Index count(int g) const { return begin[static_cast<std::size_t>(g) + 1] - begin[static_cast<std::size_t>(g)]; }
-  [[nodiscard]] int train(int fold, int a) const { return fold * actions + a; }
-  [[nodiscard]] int held(int a) const { return folds * actions + a; }
-  [[nodiscard]] Eigen::Index train_rows() const { return first(held(0)); }
-};
-
-Groups group_rows(FqiData& d, const FqiOptions& o) {
-  const Eigen::Index n = d.phi.rows();
-  Groups g;
-  g.actions = d.actions;
-  g.folds = o.cross_fit ? 2 : 1;
-  std::vector<int> key(static_cast<std::size_t>(n));
-  for (Eigen::Index i = 0; i < n; ++i) {
-    // The fold hash is independent of the hold-out hash (another mix of the seed).
-    const int fold = g.folds == 2 ? static_cast<int>(core::mix64(core::mix64(o.holdout_seed ^ 0xf01dULL) ^ static_cast<std::uint64_t>(i)) & 1U) : 0;
-    key[static_cast<std::size_t>(i)] = held_out(o, i) ? g.held(d.action(i)) : g.train(fold, d.action(i));
-  }
-  std::vector<Eigen::Index> order(static_cast<std::size_t>(n));
-  std::iota(order.begin(), order.end(), Eigen::Index{0});
-  std::stable_sort(order.begin(), order.end(), [&](Eigen::Index x, Eigen::Index y) { return key[static_cast<std::size_t>(x)] < key[static_cast<std::size_t>(y)]; });
-  g.begin.assign(static_cast<std::size_t>((g.folds + 1) * g.actions + 1), 0);
-  for (const int k : key) ++g.begin[static_cast<std::size_t>(k) + 1];
-  std::partial_sum(g.begin.begin(), g.begin.end(), g.begin.begin());
-  d.phi = gather_rows(d.phi, order);
-  d.phi_next = gather_rows(d.phi_next, order);
-  d.action = gather_rows(d.action, order);
-  d.reward = gather_rows(d.reward, order);
-  d.terminal = gather_rows(d.terminal, order);
-  if (d.initial_value.size() > 0) d.initial_value = gather_rows(d.initial_value, order);
-  if (d.next_action.size() > 0) d.next_action = gather_rows(d.next_action, order);
-  return g;
+/// The data's rows in the grouped order (detail::Groups), as a new FqiData.
+FqiData grouped(const FqiData& in, const Groups& g) {
+  FqiData d;
+  d.phi = gather_rows(in.phi, g.order);
+  d.phi_next = gather_rows(in.phi_next, g.order);
+  d.action = gather_rows(in.action, g.order);
+  d.reward = gather_rows(in.reward, g.order);
+  d.terminal = gather_rows(in.terminal, g.order);
+  if (in.initial_value.size() > 0) d.initial_value = gather_rows(in.initial_value, g.order);
+  if (in.next_action.size() > 0) d.next_action = gather_rows(in.next_action, g.order);
+  d.actions = in.actions;
+  d.gamma = in.gamma;
+  d.value_min = in.value_min;
+  d.value_max = in.value_max;
+  return d;
 }
 
 /// The affine change of feature coordinates the fit works in: φ̃_j = (φ_j − mean_j) / scale_j for
@@ -207,13 +162,14 @@ bool held_out(const FqiOptions& options, std::int64_t row) {
   return static_cast<double>(h >> 11) * 0x1.0p-53 < options.holdout_fraction;
 }
 
-FqiResult least_squares_policy_iteration(FqiData d, const FqiOptions& options, const FqiCallback& callback) {
+FqiResult least_squares_policy_iteration(const FqiData& data, const FqiOptions& options, const FqiCallback& callback) {
   FqiOptions o = options;
   o.cross_fit = false;  // one fit: the folds are FQI's
-  validate(d, o);
-  if (d.next_action.size() > 0) throw InputError("fqi", "LSPI learns a policy: next actions are not an input");
+  detail::validate_fqi(data, o);
+  if (data.next_action.size() > 0) throw InputError("fqi", "LSPI learns a policy: next actions are not an input");
   const auto t0 = std::chrono::steady_clock::now();
-  const Groups g = group_rows(d, o);
+  const Groups g = detail::group_order(data, o);
+  FqiData d = grouped(data, g);
   const Eigen::Index f = d.phi.cols(), train_rows = g.train_rows();
   const int a_count = d.actions;
   if (train_rows == 0) throw InputError("fqi", "every sample is held out");
@@ -357,52 +313,25 @@ void greedy(const Eigen::MatrixXd& phi, const Eigen::MatrixXd& theta, Eigen::Vec
   });
 }
 
-FqiResult fitted_q_iteration(FqiData d, const FqiOptions& o, const FqiCallback& callback) {
-  validate(d, o);
+FqiResult fitted_q_iteration(const FqiData& data, const FqiOptions& o, const FqiCallback& callback) {
+  detail::validate_fqi(data, o);
+  if (o.method == FqiOptions::Method::averager) return detail::kernel_averager_iteration(data, o, callback);
   const auto t0 = std::chrono::steady_clock::now();
-  const Groups g = group_rows(d, o);
+  const Groups g = detail::group_order(data, o);
+  FqiData d = grouped(data, g);
   const Eigen::Index n = d.phi.rows(), f = d.phi.cols();
   const int a_count = d.actions, folds = g.folds;
   const Eigen::Index train_rows = g.train_rows();
   if (train_rows == 0) throw InputError("fqi", "every sample is held out");
-  const bool averager = o.method == FqiOptions::Method::averager;
-  const Scaling sc = standardize(d, train_rows, o.standardize && !averager);
+  const Scaling sc = standardize(d, train_rows, o.standardize);
   const Eigen::VectorXd P = sc.penalty;
-  // The averager's weight columns and each fit's weight mass per column: every column but a
-  // constant non-zero one (the intercept). A centre no training state reaches (a fine one inside a
-  // goal, whose starts are dropped) is still a weight of the states that do reach it — a held-out
-  // row or a next state — and keeps its share of their sum. The pseudo-count's share per centre
-  // counts only the reached ones (as before 0.8: a run without unreached centres is unchanged).
-  Eigen::VectorXd is_weight = Eigen::VectorXd::Zero(f);
-  double reached = 0.0;
-  if (averager) {
-    const Eigen::VectorXd lo = d.phi.topRows(train_rows).colwise().minCoeff().transpose(), hi = d.phi.topRows(train_rows).colwise().maxCoeff().transpose();
-    for (Eigen::Index j = 0; j < f; ++j) {
-      is_weight(j) = hi(j) > lo(j) || hi(j) == 0.0 ? 1.0 : 0.0;
-      reached += hi(j) > lo(j) ? 1.0 : 0.0;
-    }
-    const Eigen::VectorXd sum = d.phi * is_weight, sum_next = d.phi_next * is_weight;
-    // (The next states of terminal rows are never valued.)
-    const Eigen::ArrayXd next_off = (sum_next.array() - 1.0).abs() * (1.0 - d.terminal.cast<double>().array());
-    if (d.phi.minCoeff() < 0.0 || d.phi_next.minCoeff() < 0.0 || (sum.array() - 1.0).abs().maxCoeff() > 1e-6 || next_off.maxCoeff() > 1e-6) {
-      throw InputError("fqi", "the kernel averager needs weights: non-negative features summing to 1 per row (geodesic-kernel:M alone)");
-    }
-  }
-  const double weights = std::max(averager ? reached : is_weight.sum(), 1.0);
 
   // Per fold and action the penalized Gram matrix, factored once (LDLT: robust to a semidefinite
-  // Gram when ridge = 0); per fold the pooled one. The averager needs only the masses.
+  // Gram when ridge = 0); per fold the pooled one.
   const int fits = folds * a_count;
   std::vector<Eigen::MatrixXd> gram(static_cast<std::size_t>(fits));
   std::vector<Eigen::LDLT<Eigen::MatrixXd>> factor(static_cast<std::size_t>(fits)), pooled(static_cast<std::size_t>(folds));
-  Eigen::MatrixXd mass = Eigen::MatrixXd::Zero(f, fits);
-  if (averager) {
-    tbb::parallel_for(0, fits, [&](int k) {
-      const int grp = g.train(k / a_count, k % a_count);
-      mass.col(k) = d.phi.middleRows(g.first(grp), g.count(grp)).colwise().sum().transpose().cwiseProduct(is_weight);
-    });
-  }
-  if (!averager) tbb::parallel_for(0, fits, [&](int k) {
+  tbb::parallel_for(0, fits, [&](int k) {
     const int grp = g.train(k / a_count, k % a_count);
     Eigen::MatrixXd& G = gram[static_cast<std::size_t>(k)];
     G = gram_of(d.phi.middleRows(g.first(grp), g.count(grp)));
@@ -411,7 +340,7 @@ FqiResult fitted_q_iteration(FqiData d, const FqiOptions& o, const FqiCallback& 
     factor[static_cast<std::size_t>(k)].compute(R);
   });
   Eigen::MatrixXd all = Eigen::MatrixXd::Zero(f, f);
-  for (int k = 0; k < folds && !averager; ++k) {
+  for (int k = 0; k < folds; ++k) {
     Eigen::MatrixXd G = Eigen::MatrixXd::Zero(f, f);
     Eigen::Index rows = 0;
     for (int a = 0; a < a_count; ++a) {
@@ -426,12 +355,7 @@ FqiResult fitted_q_iteration(FqiData d, const FqiOptions& o, const FqiCallback& 
 
   // w: the folds' fits side by side (F × folds·A), in the fit's coordinates.
   Eigen::MatrixXd w = Eigen::MatrixXd::Zero(f, fits);
-  if (averager && o.goal_radial_init && d.initial_value.size() == n) {
-    // The weighted mean of the initial value at every centre.
-    const Eigen::VectorXd total = d.phi.topRows(train_rows).colwise().sum().transpose().cwiseProduct(is_weight);
-    const Eigen::VectorXd rhs = (d.phi.topRows(train_rows).transpose() * d.initial_value.head(train_rows)).cwiseProduct(is_weight);
-    w.colwise() = (total.array() > 0.0).select(rhs.array() / total.array(), 0.0).matrix();
-  } else if (o.goal_radial_init && d.initial_value.size() == n) {
+  if (o.goal_radial_init && d.initial_value.size() == n) {
     // Least-squares fit of the initial value over every training row.
     all.diagonal() += o.ridge * static_cast<double>(train_rows) * P;
     const Eigen::VectorXd rhs = d.phi.topRows(train_rows).transpose() * d.initial_value.head(train_rows);
@@ -463,24 +387,7 @@ FqiResult fitted_q_iteration(FqiData d, const FqiOptions& o, const FqiCallback& 
       const Eigen::Index r0 = g.first(grp), len = g.count(grp);
       rhs.col(k) = d.phi.middleRows(r0, len).transpose() * y.segment(r0, len);
     });
-    for (int k = 0; k < folds && averager; ++k) {
-      // Weighted means per centre, shrunk toward the mean over all actions (an average too).
-      Eigen::VectorXd sum = Eigen::VectorXd::Zero(f), total = Eigen::VectorXd::Zero(f);
-      for (int a = 0; a < a_count; ++a) {
-        sum += rhs.col(k * a_count + a).cwiseProduct(is_weight);
-        total += mass.col(k * a_count + a);
-      }
-      const Eigen::VectorXd pool = (total.array() > 0.0).select(sum.array() / total.array(), 0.0).matrix();
-      tbb::parallel_for(0, a_count, [&](int a) {
-        const int j = k * a_count + a, grp = g.train(k, a);
-        const Eigen::Index r0 = g.first(grp), len = g.count(grp);
-        const double m = o.ridge * static_cast<double>(len) / weights;
-        const Eigen::ArrayXd num = rhs.col(j).cwiseProduct(is_weight).array() + m * pool.array(), den = mass.col(j).array() + m;
-        next_w.col(j) = (den > 0.0).select(num / den, pool.array()).matrix().cwiseProduct(is_weight);
-        train_sq[static_cast<std::size_t>(j)] = (d.phi.middleRows(r0, len) * next_w.col(j) - y.segment(r0, len)).squaredNorm();
-      });
-    }
-    for (int k = 0; k < folds && !averager; ++k) {
+    for (int k = 0; k < folds; ++k) {
       Eigen::VectorXd pool = Eigen::VectorXd::Zero(f);
       if (o.pooled_shrinkage && o.ridge > 0.0) {
         Eigen::VectorXd sum = Eigen::VectorXd::Zero(f);
@@ -538,5 +445,55 @@ FqiResult fitted_q_iteration(FqiData d, const FqiOptions& o, const FqiCallback& 
   }
   return result;
 }
+
+namespace detail {
+
+void validate_fqi(const FqiData& d, const FqiOptions& o) {
+  const Eigen::Index n = d.phi.rows();
+  if (n == 0) throw InputError("fqi", "no transitions to learn from");
+  if (d.phi_next.rows() != n || d.phi_next.cols() != d.phi.cols() || d.action.size() != n || d.reward.size() != n || d.terminal.size() != n ||
+      (d.initial_value.size() != 0 && d.initial_value.size() != n)) {
+    throw InputError("fqi", "features, actions, rewards and terminal flags differ in length");
+  }
+  if (d.actions < 1 || d.action.minCoeff() < 0 || d.action.maxCoeff() >= d.actions) throw InputError("fqi", "action index out of range");
+  const bool evaluation = d.next_action.size() > 0;
+  if (evaluation && (d.next_action.size() != n || d.next_action.minCoeff() < 0 || d.next_action.maxCoeff() >= d.actions)) {
+    throw InputError("fqi", "next actions differ in length or lie out of range");
+  }
+  if (!(d.gamma > 0.0 && (d.gamma < 1.0 || (evaluation && d.gamma == 1.0)))) {
+    throw InputError("fqi", evaluation ? "gamma must lie in (0, 1]" : "gamma must lie in (0, 1)");
+  }
+  if (!(d.value_max > 0.0) || !std::isfinite(d.value_max)) throw InputError("fqi", "value_max must be positive");
+  if (!(d.value_min <= 0.0) || !std::isfinite(d.value_min)) throw InputError("fqi", "value_min must be finite and not positive");
+  if (!d.phi.allFinite() || !d.phi_next.allFinite() || !d.reward.allFinite() || !d.initial_value.allFinite()) {
+    throw InputError("fqi", "non-finite features or rewards");
+  }
+  if (o.max_iterations < 1 || !(o.tolerance > 0.0) || !(o.ridge >= 0.0) || !(o.holdout_fraction >= 0.0 && o.holdout_fraction < 1.0) ||
+      o.average_last < 1 || !(o.pooled_ridge >= 0.0)) {
+    throw InputError("fqi", "bad options (iterations ≥ 1, tolerance > 0, ridges ≥ 0, holdout in [0, 1), average_last ≥ 1)");
+  }
+}
+
+Groups group_order(const FqiData& d, const FqiOptions& o) {
+  const Eigen::Index n = d.phi.rows();
+  Groups g;
+  g.actions = d.actions;
+  g.folds = o.cross_fit ? 2 : 1;
+  std::vector<int> key(static_cast<std::size_t>(n));
+  for (Eigen::Index i = 0; i < n; ++i) {
+    // The fold hash is independent of the hold-out hash (another mix of the seed).
+    const int fold = g.folds == 2 ? static_cast<int>(core::mix64(core::mix64(o.holdout_seed ^ 0xf01dULL) ^ static_cast<std::uint64_t>(i)) & 1U) : 0;
+    key[static_cast<std::size_t>(i)] = held_out(o, i) ? g.held(d.action(i)) : g.train(fold, d.action(i));
+  }
+  g.order.resize(static_cast<std::size_t>(n));
+  std::iota(g.order.begin(), g.order.end(), Eigen::Index{0});
+  std::stable_sort(g.order.begin(), g.order.end(), [&](Eigen::Index x, Eigen::Index y) { return key[static_cast<std::size_t>(x)] < key[static_cast<std::size_t>(y)]; });
+  g.begin.assign(static_cast<std::size_t>((g.folds + 1) * g.actions + 1), 0);
+  for (const int k : key) ++g.begin[static_cast<std::size_t>(k) + 1];
+  std::partial_sum(g.begin.begin(), g.begin.end(), g.begin.begin());
+  return g;
+}
+
+}  // namespace detail
 
 }  // namespace hopnav::rl

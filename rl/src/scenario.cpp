@@ -164,7 +164,13 @@ class Reader {
       } else if (key == "kernel_candidate") {
         s.kernel_candidate = boolean(v, key);
       } else if (key == "kernel_features") {
-        s.kernel_features = text(v, key);
+        s.kernel_features.clear();
+        if (const toml::array* a = v.as_array()) {
+          for (const toml::node& item : *a) s.kernel_features.push_back(text(item, key));
+          if (s.kernel_features.empty()) fail(key, "expected at least one feature spec");
+        } else {
+          s.kernel_features.push_back(text(v, key));
+        }
       } else if (key == "kernel_ridge") {
         s.kernel_ridge = non_negative(v, key);
       } else if (key == "lspi_candidate") {
@@ -194,6 +200,11 @@ class Reader {
         }
       } else if (key == "risk_validation_runs") {
         s.risk_validation_runs = integer(v, key, 10, 10000000);
+      } else if (key == "risk_healthy_success") {
+        s.risk_healthy_success = number(v, key);
+        if (!(s.risk_healthy_success >= 0.0 && s.risk_healthy_success <= 1.0)) fail(key, "must lie in [0, 1] (a fraction of the risk-neutral success)");
+      } else if (key == "risk_bisections") {
+        s.risk_bisections = integer(v, key, 0, 20);
       } else if (key == "time_ridge") {
         s.time_ridge = non_negative(v, key);
       } else if (key == "time_model") {

@@ -205,7 +205,9 @@ std::string scenarios_toml(const std::vector<Scenario>& scenarios, const std::st
   o << "]\n";
   o << fmt::format("lspi_candidate = {}\nlspi_ridge = {}\nlspi_iterations = {}\nlspi_tolerance = {}\n", d.lspi_candidate, d.lspi_ridge,
                    d.lspi_iterations, d.lspi_tolerance);
-  o << fmt::format("kernel_candidate = {}\nkernel_features = \"{}\"\nkernel_ridge = {}\n", d.kernel_candidate, d.kernel_features, d.kernel_ridge);
+  o << fmt::format("kernel_candidate = {}\nkernel_features = [", d.kernel_candidate);
+  for (std::size_t k = 0; k < d.kernel_features.size(); ++k) o << (k ? ", " : "") << '"' << d.kernel_features[k] << '"';
+  o << fmt::format("]\nkernel_ridge = {}\n", d.kernel_ridge);
   if (!d.feature_candidates.empty()) {
     o << "feature_candidates = [\n";
     for (const auto& c : d.feature_candidates) o << "  \"" << c << "\",\n";

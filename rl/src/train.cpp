@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <optional>
 
@@ -142,14 +143,33 @@ void validate(FeatureCandidate& c, const Featured& f, const Eigen::MatrixXd& the
 constexpr std::uint64_t kRiskValidation = 0x5a4f'e7c1'0000'0001ULL;
 
 /// The candidate's hazard figures from the scenario start (Scenario::risk_validation_runs runs;
-/// every λ on the same streams, so their differences are not noise of the draws).
+/// every λ on the same streams, so their differences are not noise of the draws). Flown in
+/// chunks, and stopped once the hazards already seen put the bound over max_hazard whatever the
+/// rest would do (the upper end of the interval at the full count): such a candidate is never
+/// kept while another meets the bound, and its figures are those of the runs flown.
 RiskCandidate validate_risk(const Featured& f, const Eigen::MatrixXd& theta, const ActionGrid& grid, const dynamics::HopSimulator& sim,
-                            const Scenario& scenario, const TrainOptions& options, double penalty) {
+                            const Scenario& scenario, const TrainOptions& options, double penalty, double max_hazard) {
   EvaluationOptions e;
   e.validation = true;
   e.seed = core::mix64(options.validation_seed ^ kRiskValidation);
-  e.runs = scenario.risk_validation_runs;
-  const Episodes ep = run_episodes(sim, scenario, LearnedPolicy(f.map, theta, grid), e);
+  const int total = scenario.risk_validation_runs, chunk = std::max(50, (total + 7) / 8);
+  const LearnedPolicy policy(f.map, theta, grid);
+  Episodes ep;
+  Eigen::Index hazards = 0;
+  while (ep.rows() < total) {
+    e.first_run = static_cast<int>(ep.rows());
+    e.runs = std::min(chunk, total - e.first_run);
+    const Episodes part = run_episodes(sim, scenario, policy, e);
+    const Eigen::Index n0 = ep.rows(), n1 = part.rows();
+    ep.event.conservativeResize(n0 + n1);
+    ep.time_s.conservativeResize(n0 + n1);
+    ep.hops.conservativeResize(n0 + n1);
+    ep.event.tail(n1) = part.event;
+    ep.time_s.tail(n1) = part.time_s;
+    ep.hops.tail(n1) = part.hops;
+    hazards += (part.event.array() == static_cast<std::uint8_t>(HopEvent::hazard)).count();
+    if (wilson_interval(hazards, total).hi > max_hazard) break;
+  }
   const EvaluationSummary s = summarize(ep);
   const RiskSummary r = summarize_risk(ep, s, scenario.horizon_s, 0.1);
   RiskCandidate c;
@@ -279,7 +299,9 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
   if (!learners.empty()) {
     for (const std::string& spec : candidates) plan.emplace_back(spec, &learners);
   }
-  if (!kernel_learners.empty()) plan.emplace_back(scenario.kernel_features, &kernel_learners);
+  if (!kernel_learners.empty()) {
+    for (const std::string& spec : scenario.kernel_features) plan.emplace_back(spec, &kernel_learners);
+  }
   for (const auto& [spec, to_try] : plan) {
     std::shared_ptr<const Featured> featured;
     try {
@@ -335,33 +357,75 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     }
     const Eigen::MatrixXd hazard_theta = fit_hazard_to_end(best_features->data, in_hazard, neutral.fqi.theta, neutral.fqi_options);
     std::vector<Trained> trained;
-    auto tried = [&](Trained x, double penalty, const char* method, double margin = 0.0) {
+    auto tried = [&](Trained x, double penalty, const char* method, double margin) {
       trained.push_back(std::move(x));
-      p.risk_candidates.push_back(validate_risk(f, trained.back().fqi.theta, grid, *sim, scenario, options, penalty));
+      p.risk_candidates.push_back(validate_risk(f, trained.back().fqi.theta, grid, *sim, scenario, options, penalty, max_hazard));
       RiskCandidate& c = p.risk_candidates.back();
       c.method = method;
       c.margin = margin;
       if (options.status) {
         options.status(fmt::format("risk: hazard penalty {:g} ({}{}): hazard {:.2f} % (upper 95 % bound {:.2f} %), success {:.1f} %, mean time to "
-                                   "goal {:.2f} h (failures at the horizon), {} validation runs from the start",
+                                   "goal {:.2f} h (failures at the horizon), {} validation runs from the start{}",
                                    penalty, method, margin > 0.0 ? fmt::format(", hazards grown by {:g} of their radius", margin) : "",
-                                   100.0 * c.hazard, 100.0 * c.hazard_hi, 100.0 * c.success, c.mean_time_h, c.runs));
+                                   100.0 * c.hazard, 100.0 * c.hazard_hi, 100.0 * c.success, c.mean_time_h, c.runs,
+                                   c.runs < scenario.risk_validation_runs ? " (stopped: the bound cannot be met)" : ""));
+      }
+      return c;  // a copy: the list grows
+    };
+    // Each method and margin ascends the penalties; a search stops at its first candidate that
+    // meets the bound and still arrives (a larger λ only buys safety with time), and after one
+    // that no longer arrives — a policy that stops approaching a goal beside a hazard — it
+    // bisects (geometrically, risk_bisections times) between that λ and the last that arrived.
+    // How well a candidate arrives: its success against the risk-neutral policy's on the same runs.
+    // The risk-neutral policy first: the reference every other candidate is measured against.
+    const RiskCandidate neutral_risk = tried(neutral, scenario.hazard_penalty, "retrain", 0.0);
+    const double neutral_success = neutral_risk.success;
+    auto arrives = [&](const RiskCandidate& c) { return c.success >= scenario.risk_healthy_success * neutral_success; };
+    auto meets = [&](const RiskCandidate& c) { return c.runs > 0 && c.hazard_hi <= max_hazard; };
+    auto search = [&](const std::function<RiskCandidate(double)>& make, bool skip_neutral) {
+      std::optional<double> last_arrived;
+      for (const double penalty : penalties) {
+        if (skip_neutral && penalty == scenario.hazard_penalty) {
+          if (meets(neutral_risk)) return;
+          last_arrived = penalty;
+          continue;
+        }
+        const RiskCandidate c = make(penalty);
+        if (arrives(c) && meets(c)) return;
+        if (!arrives(c)) {
+          double lo = last_arrived.value_or(0.0), hi = penalty;
+          for (int b = 0; b < scenario.risk_bisections && last_arrived; ++b) {
+            const double mid = std::sqrt(lo * hi);
+            const RiskCandidate m = make(mid);
+            if (arrives(m) && meets(m)) return;
+            (arrives(m) ? lo : hi) = mid;
+          }
+          return;
+        }
+        last_arrived = penalty;
       }
     };
-    for (const double penalty : penalties) {
-      if (penalty == scenario.hazard_penalty) {
-        tried(neutral, penalty, "retrain");
-        continue;
-      }
+    // The penalty's rewards and value floor on the given events.
+    auto relabel = [&](double penalty, const std::function<HopEvent(Eigen::Index)>& event) {
       Scenario at = scenario;
       at.hazard_penalty = penalty;
-      for (Eigen::Index i = 0; i < t.rows(); ++i) f.data.reward(i) = hop_reward(at, static_cast<HopEvent>(t.event(i)), t.time_s(i));
+      for (Eigen::Index i = 0; i < t.rows(); ++i) f.data.reward(i) = hop_reward(at, event(i), t.time_s(i));
       f.data.value_min = -(std::max(1.0, penalty) + scenario.horizon_s / scenario.t_max_s);
-      tried(train_one(f, neutral.fqi_options, progress), penalty, "retrain");
-      Trained critic = neutral;
-      critic.fqi.theta = neutral.fqi.theta - (penalty - scenario.hazard_penalty) * hazard_theta;
-      tried(std::move(critic), penalty, "critic");
-    }
+    };
+    auto as_labelled = [&](Eigen::Index i) { return static_cast<HopEvent>(t.event(i)); };
+    search(
+        [&](double penalty) {
+          relabel(penalty, as_labelled);
+          return tried(train_one(f, neutral.fqi_options, progress), penalty, "retrain", 0.0);
+        },
+        true);
+    search(
+        [&](double penalty) {
+          Trained critic = neutral;
+          critic.fqi.theta = neutral.fqi.theta - (penalty - scenario.hazard_penalty) * hazard_theta;
+          return tried(std::move(critic), penalty, "critic", 0.0);
+        },
+        true);
     // Constraint tightening: the same retrains on labels with the hazards grown (the rows and
     // their features stay; a hop touching a grown ball becomes a terminal hazard). The data see
     // a 1 % risk per action near the start only through a handful of launches; a grown hazard is
@@ -376,13 +440,12 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
         events[static_cast<std::size_t>(i)] = classify_sample(grown, samples, static_cast<Eigen::Index>(t.sample[static_cast<std::size_t>(i)]));
       }
       for (Eigen::Index i = 0; i < t.rows(); ++i) f.data.terminal(i) = events[static_cast<std::size_t>(i)] != HopEvent::none ? 1 : 0;
-      for (const double penalty : penalties) {
-        Scenario at = scenario;
-        at.hazard_penalty = penalty;
-        for (Eigen::Index i = 0; i < t.rows(); ++i) f.data.reward(i) = hop_reward(at, events[static_cast<std::size_t>(i)], t.time_s(i));
-        f.data.value_min = -(std::max(1.0, penalty) + scenario.horizon_s / scenario.t_max_s);
-        tried(train_one(f, neutral.fqi_options, progress), penalty, "retrain", margin);
-      }
+      search(
+          [&](double penalty) {
+            relabel(penalty, [&](Eigen::Index i) { return events[static_cast<std::size_t>(i)]; });
+            return tried(train_one(f, neutral.fqi_options, progress), penalty, "retrain", margin);
+          },
+          false);
     }
     std::optional<std::size_t> k = choose_hazard_penalty(p.risk_candidates, max_hazard);
     p.risk_bound_met = k.has_value();

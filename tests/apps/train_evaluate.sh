@@ -32,7 +32,8 @@ TOML
   --features "geodesic-sites;geodesic-sites+geodesic-bearing+slope" --ridges "0.01;0.1" --out "$dir/selected.h5" > "$dir/train.md" 2> "$dir/train.log"
 [[ $(grep -c "(chosen)" "$dir/train.md") == 1 ]]
 [[ $(grep -c "^| geodesic-sites" "$dir/train.md") == 4 ]]
-[[ $(grep -c "^| geodesic-kernel:512:4 .*| kernel |" "$dir/train.md") == 1 ]]  # the averager at its own ridge (kernel_candidate, since 0.7)
+# The averager at its own ridge on each kernel_features spec (kernel_candidate, since 0.7; two specs since 0.9).
+[[ $(grep -c "^| geodesic-kernel:256 .*| kernel |" "$dir/train.md") == 1 && $(grep -c "^| geodesic-kernel:512:4 .*| kernel |" "$dir/train.md") == 1 ]]
 grep -q "^feasibility: the fastest chain of observed hops reaches the goal" "$dir/train.log"
 # The scenario's own features for the evaluation (a dataset this small suits the smallest set).
 "$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:flat" --quiet --out "$dir/flat.h5" > /dev/null 2>&1
@@ -50,26 +51,51 @@ cmp "$dir/flat.json" "$dir/flat1.json"
 "$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:flat" --quiet --validation-runs 40 --learners lspi,kernel \
   --out "$dir/lspi.h5" > "$dir/lspi.md" 2>/dev/null
 grep -q "(chosen)" "$dir/lspi.md"
-[[ $(grep -c "^| geodesic-kernel:512:4 .*| kernel |" "$dir/lspi.md") == 1 && $(grep -c "| lspi |" "$dir/lspi.md") == 1 ]]
+[[ $(grep -c "^| geodesic-kernel:.*| kernel |" "$dir/lspi.md") == 2 && $(grep -c "| lspi |" "$dir/lspi.md") == 1 ]]
 "$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:flat" --policy "$dir/lspi.h5" --runs 20 --seed 5 --episodes "$dir/lspi.csv" \
   --time-calibration 3 --calibration-runs 4 > /dev/null 2> "$dir/lspi.log"
 [[ $(wc -l < "$dir/lspi.csv") == 21 ]] && head -1 "$dir/lspi.csv" | grep -q "^run,event,time_s,hops$"
 grep -q "time map against rollouts from 3 facets" "$dir/lspi.log"
-# Risk and localization (issue 20): a bound on P(hazard) tries every penalty by both methods and
+# Risk and localization (issue 20): a bound on P(hazard) searches the penalties by both methods and
 # records them; evaluate reports the hazard bound and CVaR, acts on noisy fixes, and QMDP on a belief.
 "$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:hazard" --quiet --validation-runs 40 --max-hazard 0.05 \
   --out "$dir/risk.h5" > "$dir/risk.md" 2> "$dir/risk.log"
-# Six penalties retrained on the hazards as they are and on hazards grown by half their radius
-# (constraint tightening), five critics (λ = 1 is the selected policy itself); one chosen.
-[[ $(grep -c "^| [0-9.]* .*| retrain | 0 |" "$dir/risk.md") == 6 && $(grep -c "^| [0-9.]* .*| retrain | 0.5 |" "$dir/risk.md") == 6 ]]
-[[ $(grep -c "| critic | 0 |" "$dir/risk.md") == 5 ]]
 [[ $(grep -c "^| [0-9.]* (chosen)" "$dir/risk.md") == 1 ]]
+# The search's rules, from the candidates the file records: the risk-neutral policy (λ = 1, retrain,
+# no margin) first, flown in full; then per method and margin the penalties ascend from the grid
+# [1 … 32] until one meets the bound while arriving (≥ 0.9 × the neutral success) — nothing after
+# it — or one fails to arrive, after which only (at most 2) bisection points between grid values
+# follow; a validation stopped early holds a hazard count whose bound at 200 runs exceeds 5 %.
 "$python" - "$dir/risk.h5" <<'PY'
-import sys, h5py
+import math, sys, h5py
 with h5py.File(sys.argv[1], "r") as f:
+    r = f["/risk/penalty_runs_hazard_hi_success_time_h"][()]
+    methods = f["/risk"].attrs["methods"]
+    methods = (methods.decode() if isinstance(methods, bytes) else methods).split("\n")
     margins = list(f["/risk"].attrs["margins"])
-    assert margins == [0.0] * 11 + [0.5] * 6, margins
-    assert f.attrs["hazard_margin"] in (0.0, 0.5)
+    assert f.attrs["hazard_margin"] in margins
+grid = [1, 2, 4, 8, 16, 32]
+assert len(methods) == len(r) == len(margins), (methods, margins)
+assert (r[0, 0], methods[0], margins[0], r[0, 1]) == (1, "retrain", 0.0, 200), r[0]
+neutral = r[0, 4]
+def wilson_hi(k, n, z=1.959963984540054):
+    p = k / n
+    return (p + z * z / (2 * n) + z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))) / (1 + z * z / n)
+seqs = {}
+for row, m, g in zip(r[1:], methods[1:], margins[1:]):
+    seqs.setdefault((m, g), []).append(row)
+assert set(seqs) <= {("retrain", 0.0), ("critic", 0.0), ("retrain", 0.5)} and ("retrain", 0.5) in seqs, seqs.keys()
+for key, rows in seqs.items():
+    on_grid = [x for x in rows if x[0] in grid]
+    assert [x[0] for x in on_grid] == sorted(x[0] for x in on_grid), (key, rows)
+    for i, x in enumerate(rows):
+        arrives, meets = x[4] >= 0.9 * neutral, x[3] <= 0.05
+        if arrives and meets:
+            assert i == len(rows) - 1, ("rows after a feasible candidate", key, rows)
+        if not arrives:
+            assert len(rows) - 1 - i <= 2 and all(y[0] not in grid for y in rows[i + 1:]), ("after a collapse", key, rows)
+        if x[1] < 200:
+            assert wilson_hi(round(x[2] * x[1]), 200) > 0.05, ("stopped early without cause", key, x)
 PY
 "$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:hazard" --policy "$dir/risk.h5" --runs 40 --seed 5 --cvar-alpha 0.2 \
   --json "$dir/risk.json" > "$dir/risk_eval.md" 2>/dev/null
@@ -158,13 +184,13 @@ with h5py.File(f"{d}/flat.h5", "r") as f:
     its = list(f["training/snapshot_iterations"][:])
     assert its[0] == 0 and its == sorted(its) and f["training/theta_snapshots"].shape == (len(its),) + f["theta"].shape
 with h5py.File(f"{d}/selected.h5", "r") as f:
-    # Two feature sets x two ridges, and the kernel averager at its ridge (kernel_candidate).
-    assert f["selection/features_iterations_train_holdout"].shape == (5, 4)
+    # Two feature sets x two ridges, and the kernel averager at its ridge on both kernel specs.
+    assert f["selection/features_iterations_train_holdout"].shape == (6, 4)
     val = f["selection/ridge_runs_success_lo_time_h_start_value"][:]
-    assert val.shape == (5, 6) and (val[:, 1] == 100).all(), val
+    assert val.shape == (6, 6) and (val[:, 1] == 100).all(), val
     specs = text(f["selection"].attrs["specs"]).split("\n")
-    assert specs[4] == "geodesic-kernel:512:4", specs
-    chosen = [i for i in range(5) if specs[i] == text(f.attrs["features"]) and val[i, 0] == f.attrs["fqi_ridge"]]
+    assert specs[4:] == ["geodesic-kernel:256", "geodesic-kernel:512:4"], specs
+    chosen = [i for i in range(6) if specs[i] == text(f.attrs["features"]) and val[i, 0] == f.attrs["fqi_ridge"]]
     assert len(chosen) == 1, (specs, val)
     # The highest Wilson lower bound of validation success wins (ties within 0.01 go to the faster).
     assert val[chosen[0], 3] >= val[:, 3].max() - 0.01, val

@@ -98,7 +98,7 @@ TEST(Scenario, DefaultsAndOverrides) {
   EXPECT_DOUBLE_EQ(b.time_ridge, 0.002);
   EXPECT_TRUE(b.lspi_candidate);
   EXPECT_FALSE(b.kernel_candidate);  // the default is true (since 0.7)
-  EXPECT_EQ(b.kernel_features, "geodesic-kernel:8");
+  EXPECT_EQ(b.kernel_features, (std::vector<std::string>{"geodesic-kernel:8"}));
   EXPECT_DOUBLE_EQ(b.lspi_ridge, 0.05);
   EXPECT_FALSE(b.fqi.cross_fit);
   EXPECT_TRUE(b.fqi.standardize);
@@ -152,6 +152,11 @@ TEST(Scenario, BadFilesNameTheFileAndTheProblem) {
   EXPECT_NE(message(ok + "hazard_margins = [0, 11]\n", "").find("hazard_margins"), std::string::npos);
   EXPECT_NE(message(ok + "hazard_margins = [-0.5]\n", "").find("hazard_margins"), std::string::npos);
   EXPECT_EQ(load_scenario(write(dir, "margins.toml", ok + "hazard_margins = [0, 0.25]\n").string()).hazard_margins, (std::vector<double>{0.0, 0.25}));
+  EXPECT_NE(message(ok + "risk_healthy_success = 1.5\n", "").find("risk_healthy_success"), std::string::npos);
+  EXPECT_NE(message(ok + "risk_bisections = -1\n", "").find("risk_bisections"), std::string::npos);
+  const Scenario search = load_scenario(write(dir, "search.toml", ok + "risk_healthy_success = 0.5\nrisk_bisections = 0\n").string());
+  EXPECT_EQ(search.risk_healthy_success, 0.5);
+  EXPECT_EQ(search.risk_bisections, 0);
   EXPECT_EQ(load_scenario(write(dir, "default.toml", ok).string()).hazard_margins, (std::vector<double>{0.0, 0.5}));
   EXPECT_NE(message(ok + "[scenarios.a.fqi]\ncross_fit = \"yes\"\n", "").find("fqi.cross_fit"), std::string::npos);
   EXPECT_THROW(load_scenario((dir.path() / "missing.toml").string() + ":a"), InputError);

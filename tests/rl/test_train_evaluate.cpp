@@ -63,6 +63,24 @@ TEST(Evaluation, EpisodesAreIdenticalForOneAndTwoThreads) {
   other.seed = 100;
   const Episodes x = run_episodes(*sim, s, random, o), y = run_episodes(*sim, s, random, other);
   EXPECT_NE(x.time_s, y.time_s);
+  // Flown in chunks (the risk search's early-stopped validation), episodes are those of one run,
+  // from the start and from random starts near it.
+  for (const double radius : {0.0, 30.0}) {
+    EvaluationOptions whole = o, part = o;
+    whole.start_radius_m = part.start_radius_m = radius;
+    const Episodes all = run_episodes(*sim, s, random, whole);
+    part.runs = 5;
+    const Episodes head = run_episodes(*sim, s, random, part);
+    part.first_run = 5;
+    part.runs = o.runs - 5;
+    const Episodes rest = run_episodes(*sim, s, random, part);
+    EXPECT_EQ(all.time_s.head(5), head.time_s) << radius;
+    EXPECT_EQ(all.time_s.tail(o.runs - 5), rest.time_s) << radius;
+    EXPECT_EQ(all.event.tail(o.runs - 5), rest.event) << radius;
+  }
+  EvaluationOptions negative = o;
+  negative.first_run = -1;
+  EXPECT_THROW(run_episodes(*sim, s, random, negative), InputError);
   // Recorded states (the time model's data): one per decision, episodes in order; the first of
   // each is its start and has the whole episode ahead, the rest less; listed starts are used.
   EvaluationOptions rec = o;

@@ -13,6 +13,9 @@ namespace hopnav::rl {
 
 struct EvaluationOptions {
   int runs = 1000;
+  /// The episodes flown are first_run … first_run + runs − 1 of the seed's streams: flying them
+  /// in chunks (0…k−1, then k…) gives the episodes of one run.
+  int first_run = 0;
   /// Episode r draws its hops from streams derived from (seed, r) in a domain of their own
   /// (mixed with a tag), so they never repeat the training dataset's streams (seed, i).
   std::uint64_t seed = 1;
@@ -75,5 +78,8 @@ struct EvaluationSummary {
   Estimate mean_time_h, median_time_h, mean_hops;
 };
 EvaluationSummary summarize(const Episodes& episodes);
+
+/// The rate k/n with its Wilson score 95 % interval (NaNs for n = 0).
+Estimate wilson_interval(Eigen::Index k, Eigen::Index n);
 
 }  // namespace hopnav::rl

@@ -113,7 +113,7 @@ using FqiCallback = std::function<bool(const FqiIteration&, const Eigen::MatrixX
 /// parallel over actions. The callback sees the policy's θ in the caller's units.
 /// Deterministic: the result does not depend on the thread count. Throws InputError ("fqi") for
 /// inconsistent sizes, actions out of range or non-finite data.
-FqiResult fitted_q_iteration(FqiData data, const FqiOptions& options, const FqiCallback& callback = {});
+FqiResult fitted_q_iteration(const FqiData& data, const FqiOptions& options, const FqiCallback& callback = {});
 
 /// LSPI: policy iteration where each policy π is evaluated by LSTDQ on the transitions, solving
 /// Σᵢ ψᵢ (ψᵢ − γ(1 − termᵢ) ψ(s′ᵢ, π(s′ᵢ)))ᵀ w + ridge·n_a·P w = Σᵢ ψᵢ rᵢ for all actions' parameters at
@@ -122,7 +122,7 @@ FqiResult fitted_q_iteration(FqiData data, const FqiOptions& options, const FqiC
 /// Stops when fewer than `options.tolerance` of the sampled next states change their greedy action
 /// (or at max_iterations). One dense solve of size F·A per iteration (F·A ≈ 5000: seconds).
 /// Result as FqiResult (history: value_delta = RMS change of V(s′), max_delta = fraction of changed actions).
-FqiResult least_squares_policy_iteration(FqiData data, const FqiOptions& options, const FqiCallback& callback = {});
+FqiResult least_squares_policy_iteration(const FqiData& data, const FqiOptions& options, const FqiCallback& callback = {});
 
 /// The expected time [s] until the episode ends (goal, hazard, escape, or the scenario's horizon)
 /// when the greedy policy of `theta` is flown: FQE of the hop times t on the same transitions

@@ -36,6 +36,12 @@ struct Scenario {
   /// estimate errs on the safe side where the data are too thin to see a 1 % risk per action.
   std::vector<double> hazard_margins = {0.0, 0.5};
   int risk_validation_runs = 2000;
+  /// The risk search's stops (docs/learning.md, "Risk"): a candidate "arrives" when its
+  /// validation success is ≥ risk_healthy_success × the risk-neutral policy's. Each method and
+  /// margin ascends hazard_penalties until a candidate meets the bound and arrives; after one that
+  /// does not arrive it bisects risk_bisections times (geometric means of λ) toward the last that did.
+  double risk_healthy_success = 0.9;
+  int risk_bisections = 2;
   double horizon_s = 24.0 * 3600.0;  ///< evaluation horizon
   double gamma = 0.99;
   int headings = 8, speeds = 10;     ///< the action grid (speeds from the body, see default_action_grid)
@@ -63,8 +69,11 @@ struct Scenario {
   /// 0.6.1: on a generated body's hazard scenario with a hazard between a close start and the goal
   /// every linear candidate validated at 2–33 % (the chosen one 0 % on test, heuristic 51 %), the
   /// averager at 98 % (99.5 % on test); validation rejects it where it fails (Eros uphill).
+  /// One averager candidate per kernel_features spec (a TOML string or array): since 0.9 both the
+  /// uniform 256 centres (0.7's) and 512 refined 4 × near the sites (0.8's), because neither wins
+  /// everywhere (docs/learning.md, "The kernel averager").
   bool kernel_candidate = true;
-  std::string kernel_features = "geodesic-kernel:512:4";
+  std::vector<std::string> kernel_features = {"geodesic-kernel:256", "geodesic-kernel:512:4"};
   double kernel_ridge = 0.1;
   bool lspi_candidate = false;
   double lspi_ridge = 1e-2;
