@@ -302,16 +302,18 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
   if (!kernel_learners.empty()) {
     for (const std::string& spec : scenario.kernel_features) plan.emplace_back(spec, &kernel_learners);
   }
+  std::string skipped;  // why the last kernel spec was not tried
   for (const auto& [spec, to_try] : plan) {
     std::shared_ptr<const Featured> featured;
     try {
       featured = std::make_shared<const Featured>(featurize(spec, body, t, scenario, grid.size()));
     } catch (const InputError& e) {
       if (e.source() != "features") throw;
-      // The averager only because the scenario's defaults add it (kernel_candidate): a body its
-      // kernel features do not suit (fewer vertices than centres) keeps the other candidates.
-      if (to_try == &kernel_learners && options.learners.empty() && !learners.empty()) {
-        if (options.status) options.status("kernel averager not tried: features '" + spec + "': " + e.problem());
+      // A body one kernel spec does not suit (fewer vertices than centres) keeps the other
+      // candidates: the other learners, or the averager on another kernel spec.
+      if (to_try == &kernel_learners && ((options.learners.empty() && !learners.empty()) || scenario.kernel_features.size() > 1)) {
+        skipped = "features '" + spec + "': " + e.problem();
+        if (options.status) options.status("kernel averager not tried: " + skipped);
         continue;
       }
       throw InputError(scenario.file, "scenario '" + scenario.name + "': features '" + spec + "': " + e.problem());
@@ -337,6 +339,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
   // A risk bound: a constrained MDP by its Lagrangian. The selected candidate (features, learner,
   // ridge) is retrained with a hazard earning −λ for each λ, and the fastest whose hazard bound
   // holds on validation rollouts is kept (docs/learning.md, "Risk").
+  if (!best) throw InputError(scenario.file, "scenario '" + scenario.name + "': no kernel_features spec suits this body (" + skipped + ")");
   const double max_hazard = options.max_hazard >= 0.0 ? options.max_hazard : scenario.max_hazard;
   p.max_hazard = max_hazard;
   p.hazard_penalty = scenario.hazard_penalty;
@@ -357,9 +360,12 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     }
     const Eigen::MatrixXd hazard_theta = fit_hazard_to_end(best_features->data, in_hazard, neutral.fqi.theta, neutral.fqi_options);
     std::vector<Trained> trained;
+    // (The risk-neutral policy is flown in full: every other candidate's success is measured
+    // against its own.)
     auto tried = [&](Trained x, double penalty, const char* method, double margin) {
       trained.push_back(std::move(x));
-      p.risk_candidates.push_back(validate_risk(f, trained.back().fqi.theta, grid, *sim, scenario, options, penalty, max_hazard));
+      const double stop_above = trained.size() == 1 ? std::numeric_limits<double>::infinity() : max_hazard;
+      p.risk_candidates.push_back(validate_risk(f, trained.back().fqi.theta, grid, *sim, scenario, options, penalty, stop_above));
       RiskCandidate& c = p.risk_candidates.back();
       c.method = method;
       c.margin = margin;
@@ -382,20 +388,25 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     const double neutral_success = neutral_risk.success;
     auto arrives = [&](const RiskCandidate& c) { return c.success >= scenario.risk_healthy_success * neutral_success; };
     auto meets = [&](const RiskCandidate& c) { return c.runs > 0 && c.hazard_hi <= max_hazard; };
+    // skip_neutral: the sequence's λ = hazard_penalty is the risk-neutral policy itself (flown
+    // already), the first λ that arrives.
     auto search = [&](const std::function<RiskCandidate(double)>& make, bool skip_neutral) {
+      if (skip_neutral && meets(neutral_risk)) return;
       std::optional<double> last_arrived;
+      if (skip_neutral) last_arrived = scenario.hazard_penalty;
+      std::vector<double> done;  // the λ of this sequence so far
+      if (skip_neutral) done.push_back(scenario.hazard_penalty);
       for (const double penalty : penalties) {
-        if (skip_neutral && penalty == scenario.hazard_penalty) {
-          if (meets(neutral_risk)) return;
-          last_arrived = penalty;
-          continue;
-        }
+        if (skip_neutral && penalty == scenario.hazard_penalty) continue;
+        done.push_back(penalty);
         const RiskCandidate c = make(penalty);
         if (arrives(c) && meets(c)) return;
         if (!arrives(c)) {
           double lo = last_arrived.value_or(0.0), hi = penalty;
           for (int b = 0; b < scenario.risk_bisections && last_arrived; ++b) {
             const double mid = std::sqrt(lo * hi);
+            if (std::find(done.begin(), done.end(), mid) != done.end()) break;
+            done.push_back(mid);
             const RiskCandidate m = make(mid);
             if (arrives(m) && meets(m)) return;
             (arrives(m) ? lo : hi) = mid;

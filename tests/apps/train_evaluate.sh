@@ -58,14 +58,15 @@ grep -q "(chosen)" "$dir/lspi.md"
 grep -q "time map against rollouts from 3 facets" "$dir/lspi.log"
 # Risk and localization (issue 20): a bound on P(hazard) searches the penalties by both methods and
 # records them; evaluate reports the hazard bound and CVaR, acts on noisy fixes, and QMDP on a belief.
-"$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:hazard" --quiet --validation-runs 40 --max-hazard 0.05 \
+"$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:hazard" --quiet --validation-runs 40 --max-hazard 0.02 \
   --out "$dir/risk.h5" > "$dir/risk.md" 2> "$dir/risk.log"
 [[ $(grep -c "^| [0-9.]* (chosen)" "$dir/risk.md") == 1 ]]
 # The search's rules, from the candidates the file records: the risk-neutral policy (λ = 1, retrain,
 # no margin) first, flown in full; then per method and margin the penalties ascend from the grid
 # [1 … 32] until one meets the bound while arriving (≥ 0.9 × the neutral success) — nothing after
 # it — or one fails to arrive, after which only (at most 2) bisection points between grid values
-# follow; a validation stopped early holds a hazard count whose bound at 200 runs exceeds 5 %.
+# follow; a validation stopped early holds a hazard count whose bound at 200 runs exceeds 2 %. (At
+# 2 % and 200 runs one hazard is too many: the neutral policy's one makes every sequence run.)
 "$python" - "$dir/risk.h5" <<'PY'
 import math, sys, h5py
 with h5py.File(sys.argv[1], "r") as f:
@@ -73,11 +74,13 @@ with h5py.File(sys.argv[1], "r") as f:
     methods = f["/risk"].attrs["methods"]
     methods = (methods.decode() if isinstance(methods, bytes) else methods).split("\n")
     margins = list(f["/risk"].attrs["margins"])
-    assert f.attrs["hazard_margin"] in margins
+    method = f.attrs["risk_method"]
+    chosen = (float(f.attrs["hazard_penalty"]), method.decode() if isinstance(method, bytes) else method, float(f.attrs["hazard_margin"]))
 grid = [1, 2, 4, 8, 16, 32]
 assert len(methods) == len(r) == len(margins), (methods, margins)
 assert (r[0, 0], methods[0], margins[0], r[0, 1]) == (1, "retrain", 0.0, 200), r[0]
 neutral = r[0, 4]
+assert chosen in [(x[0], m, g) for x, m, g in zip(r, methods, margins)], chosen
 def wilson_hi(k, n, z=1.959963984540054):
     p = k / n
     return (p + z * z / (2 * n) + z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))) / (1 + z * z / n)
@@ -85,17 +88,23 @@ seqs = {}
 for row, m, g in zip(r[1:], methods[1:], margins[1:]):
     seqs.setdefault((m, g), []).append(row)
 assert set(seqs) <= {("retrain", 0.0), ("critic", 0.0), ("retrain", 0.5)} and ("retrain", 0.5) in seqs, seqs.keys()
+if r[0, 3] > 0.02:  # the neutral policy misses the bound: both methods search
+    assert ("retrain", 0.0) in seqs and ("critic", 0.0) in seqs, seqs.keys()
 for key, rows in seqs.items():
     on_grid = [x for x in rows if x[0] in grid]
     assert [x[0] for x in on_grid] == sorted(x[0] for x in on_grid), (key, rows)
     for i, x in enumerate(rows):
-        arrives, meets = x[4] >= 0.9 * neutral, x[3] <= 0.05
+        arrives, meets = x[4] >= 0.9 * neutral, x[3] <= 0.02
         if arrives and meets:
             assert i == len(rows) - 1, ("rows after a feasible candidate", key, rows)
         if not arrives:
             assert len(rows) - 1 - i <= 2 and all(y[0] not in grid for y in rows[i + 1:]), ("after a collapse", key, rows)
+    # A sequence that ends on a candidate that arrives without meeting the bound went to the top.
+    last = rows[-1]
+    if last[4] >= 0.9 * neutral and last[3] > 0.02 and last[0] in grid:
+        assert last[0] == grid[-1], ("stopped early", key, rows)
         if x[1] < 200:
-            assert wilson_hi(round(x[2] * x[1]), 200) > 0.05, ("stopped early without cause", key, x)
+            assert wilson_hi(round(x[2] * x[1]), 200) > 0.02, ("stopped early without cause", key, x)
 PY
 "$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:hazard" --policy "$dir/risk.h5" --runs 40 --seed 5 --cvar-alpha 0.2 \
   --json "$dir/risk.json" > "$dir/risk_eval.md" 2>/dev/null

@@ -2,11 +2,13 @@
 #include <Eigen/LU>
 #include <oneapi/tbb/global_control.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <random>
 
 #include "hopnav/core/error.hpp"
+#include "hopnav/core/random.hpp"
 #include "hopnav/rl/fqi.hpp"
 
 using namespace hopnav;
@@ -413,4 +415,156 @@ TEST(Fqi, KernelAveragerWithOneHotWeightsIsValueIteration) {
   FqiData bad = grid_data();
   bad.phi *= 2.0;  // rows sum to 2
   EXPECT_THROW(fitted_q_iteration(std::move(bad), o), InputError);
+}
+
+namespace {
+
+/// Random kernel-like weights: an intercept column, then `centres` columns of which each row
+/// weighs three (exact zeros elsewhere), summing to 1.
+Eigen::MatrixXd sparse_weights(Eigen::Index n, int centres, std::mt19937& rng) {
+  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(n, centres + 1);
+  m.col(0).setOnes();
+  std::uniform_int_distribution<int> centre(1, centres);
+  std::uniform_real_distribution<double> u(0.05, 1.0);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (int k = 0; k < 3; ++k) m(i, centre(rng)) += u(rng);
+    m.row(i).tail(centres) /= m.row(i).tail(centres).sum();
+  }
+  return m;
+}
+
+/// The averager written densely, as fqi.cpp had it until 0.8: the reference the sparse rows must
+/// reproduce (fold hash and hold-out as FqiOptions documents them).
+Eigen::MatrixXd dense_averager(const FqiData& d, const FqiOptions& o) {
+  const Eigen::Index n = d.phi.rows(), f = d.phi.cols();
+  const int a_count = d.actions, folds = o.cross_fit ? 2 : 1;
+  std::vector<int> fold(static_cast<std::size_t>(n), -1);  // -1: held out
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (held_out(o, i)) continue;
+    fold[static_cast<std::size_t>(i)] = folds == 2 ? static_cast<int>(core::mix64(core::mix64(o.holdout_seed ^ 0xf01dULL) ^ static_cast<std::uint64_t>(i)) & 1U) : 0;
+  }
+  Eigen::VectorXd lo = Eigen::VectorXd::Constant(f, 1e300), hi = Eigen::VectorXd::Constant(f, -1e300);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (fold[static_cast<std::size_t>(i)] < 0) continue;
+    lo = lo.cwiseMin(d.phi.row(i).transpose());
+    hi = hi.cwiseMax(d.phi.row(i).transpose());
+  }
+  const Eigen::VectorXd w8 = ((hi.array() > lo.array()) || (hi.array() == 0.0)).cast<double>().matrix();
+  const double weights = std::max((hi.array() > lo.array()).cast<double>().sum(), 1.0);
+  std::vector<Eigen::MatrixXd> w(static_cast<std::size_t>(folds), Eigen::MatrixXd::Zero(f, a_count));
+  Eigen::MatrixXd mass = Eigen::MatrixXd::Zero(f, folds * a_count);
+  Eigen::VectorXd total = Eigen::VectorXd::Zero(f), init = Eigen::VectorXd::Zero(f);
+  Eigen::VectorXi len = Eigen::VectorXi::Zero(folds * a_count);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const int k = fold[static_cast<std::size_t>(i)];
+    if (k < 0) continue;
+    mass.col(k * a_count + d.action(i)) += d.phi.row(i).transpose().cwiseProduct(w8);
+    ++len(k * a_count + d.action(i));
+    total += d.phi.row(i).transpose().cwiseProduct(w8);
+    if (d.initial_value.size() > 0) init += d.phi.row(i).transpose().cwiseProduct(w8) * d.initial_value(i);
+  }
+  if (o.goal_radial_init && d.initial_value.size() > 0) {
+    for (auto& wk : w) wk.colwise() = (total.array() > 0.0).select(init.array() / total.array(), 0.0).matrix();
+  }
+  for (int it = 0; it < o.max_iterations; ++it) {
+    Eigen::VectorXd y(n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      double v = 0.0;
+      if (!d.terminal(i)) {
+        std::vector<Eigen::RowVectorXd> q;
+        for (const auto& wk : w) q.emplace_back(d.phi_next.row(i) * wk);
+        const int k = fold[static_cast<std::size_t>(i)];
+        if (d.next_action.size() > 0) {
+          for (const auto& qk : q) v += qk(d.next_action(i)) / folds;
+        } else if (k >= 0) {
+          Eigen::Index a = 0;
+          q[static_cast<std::size_t>(k)].maxCoeff(&a);
+          v = q[static_cast<std::size_t>(folds == 2 ? 1 - k : k)](a);
+        } else {
+          Eigen::RowVectorXd mean = Eigen::RowVectorXd::Zero(a_count);
+          for (const auto& qk : q) mean += qk / folds;
+          v = mean.maxCoeff();
+        }
+      }
+      y(i) = d.reward(i) + d.gamma * std::clamp(v, d.value_min, d.value_max);
+    }
+    Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(f, folds * a_count);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const int k = fold[static_cast<std::size_t>(i)];
+      if (k >= 0) rhs.col(k * a_count + d.action(i)) += d.phi.row(i).transpose().cwiseProduct(w8) * y(i);
+    }
+    for (int k = 0; k < folds; ++k) {
+      const Eigen::VectorXd pool = (mass.middleCols(k * a_count, a_count).rowwise().sum().array() > 0.0)
+                                       .select(rhs.middleCols(k * a_count, a_count).rowwise().sum().array() /
+                                                   mass.middleCols(k * a_count, a_count).rowwise().sum().array(),
+                                               0.0)
+                                       .matrix();
+      for (int a = 0; a < a_count; ++a) {
+        const int j = k * a_count + a;
+        const double m = o.ridge * len(j) / weights;
+        const Eigen::ArrayXd den = mass.col(j).array() + m;
+        w[static_cast<std::size_t>(k)].col(a) = (den > 0.0).select((rhs.col(j).array() + m * pool.array()) / den, pool.array()).matrix().cwiseProduct(w8);
+      }
+    }
+  }
+  Eigen::MatrixXd theta = Eigen::MatrixXd::Zero(f, a_count);
+  for (const auto& wk : w) theta += wk / folds;
+  return theta;
+}
+
+}  // namespace
+
+// The averager on compressed rows of the non-zero weights equals the dense weighted means, with
+// an intercept column, a hold-out, one or two folds, control or evaluation (FQE), from a smart
+// start — and does not depend on the thread count.
+TEST(Fqi, KernelAveragerOnSparseRowsMatchesTheDenseReference) {
+  std::mt19937 rng(5);
+  constexpr Eigen::Index n = 6000;  // more than one 4096-row block
+  FqiData d;
+  d.phi = sparse_weights(n, 40, rng);
+  d.phi_next = sparse_weights(n, 40, rng);
+  d.actions = 5;
+  d.action.resize(n);
+  d.reward.resize(n);
+  d.terminal.resize(n);
+  d.initial_value.resize(n);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    d.action(i) = static_cast<int>(i % 5);
+    const double x = u(rng);
+    d.terminal(i) = x < 0.05 ? 1 : 0;
+    d.reward(i) = -0.1 * u(rng) + (x < 0.03 ? 1.0 : x < 0.05 ? -1.0 : 0.0);
+    d.initial_value(i) = u(rng);
+  }
+  d.gamma = 0.95;
+  d.value_min = -3.0;
+  FqiOptions o;
+  o.method = FqiOptions::Method::averager;
+  o.standardize = o.pooled_shrinkage = false;
+  o.ridge = 0.3;
+  o.max_iterations = 12;
+  o.tolerance = 1e-300;
+  o.average_last = 1;
+  for (const bool cross : {false, true}) {
+    for (const bool evaluation : {false, true}) {
+      o.cross_fit = cross;
+      FqiData e = d;
+      if (evaluation) {
+        e.next_action = Eigen::VectorXi::NullaryExpr(n, [](Eigen::Index i) { return static_cast<int>((i * 7) % 5); });
+      }
+      const Eigen::MatrixXd reference = dense_averager(e, o);
+      FqiResult one, two;
+      {
+        const tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+        one = fitted_q_iteration(e, o);
+      }
+      {
+        const tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
+        two = fitted_q_iteration(e, o);
+      }
+      EXPECT_LT((one.theta - reference).cwiseAbs().maxCoeff(), 1e-10) << "cross " << cross << " evaluation " << evaluation;
+      EXPECT_TRUE(one.theta == two.theta) << "cross " << cross << " evaluation " << evaluation;
+      EXPECT_EQ(one.theta.row(0).cwiseAbs().maxCoeff(), 0.0);  // the intercept is no weight
+    }
+  }
 }

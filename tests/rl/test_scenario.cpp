@@ -157,6 +157,11 @@ TEST(Scenario, BadFilesNameTheFileAndTheProblem) {
   const Scenario search = load_scenario(write(dir, "search.toml", ok + "risk_healthy_success = 0.5\nrisk_bisections = 0\n").string());
   EXPECT_EQ(search.risk_healthy_success, 0.5);
   EXPECT_EQ(search.risk_bisections, 0);
+  EXPECT_EQ(load_scenario(write(dir, "kernels.toml", ok + "kernel_features = [\"geodesic-kernel:8\", \"geodesic-kernel:16:2\"]\n").string()).kernel_features,
+            (std::vector<std::string>{"geodesic-kernel:8", "geodesic-kernel:16:2"}));
+  EXPECT_NE(message(ok + "kernel_features = []\n", "").find("kernel_features"), std::string::npos);
+  EXPECT_EQ(load_scenario(write(dir, "default_kernels.toml", ok).string()).kernel_features,
+            (std::vector<std::string>{"geodesic-kernel:256", "geodesic-kernel:512:4"}));
   EXPECT_EQ(load_scenario(write(dir, "default.toml", ok).string()).hazard_margins, (std::vector<double>{0.0, 0.5}));
   EXPECT_NE(message(ok + "[scenarios.a.fqi]\ncross_fit = \"yes\"\n", "").find("fqi.cross_fit"), std::string::npos);
   EXPECT_THROW(load_scenario((dir.path() / "missing.toml").string() + ":a"), InputError);

@@ -75,6 +75,7 @@ TEST(Evaluation, EpisodesAreIdenticalForOneAndTwoThreads) {
     part.runs = o.runs - 5;
     const Episodes rest = run_episodes(*sim, s, random, part);
     EXPECT_EQ(all.time_s.head(5), head.time_s) << radius;
+    EXPECT_EQ(all.event.head(5), head.event) << radius;
     EXPECT_EQ(all.time_s.tail(o.runs - 5), rest.time_s) << radius;
     EXPECT_EQ(all.event.tail(o.runs - 5), rest.event) << radius;
   }

@@ -25,9 +25,10 @@ struct Scenario {
   /// λ: a hop that ends in a hazard earns −λ (the MDP's −1 at λ = 1) — the Lagrange multiplier of
   /// the hazard constraint below (docs/learning.md, "Risk").
   double hazard_penalty = 1.0;
-  /// > 0: `hopnav train` bounds P(hazard) from the start: it retrains the selected candidate at each
-  /// of hazard_penalties and keeps the fastest (mean time to goal, failures at the horizon) whose
-  /// upper 95 % bound over risk_validation_runs validation rollouts from the start is ≤ this.
+  /// > 0: `hopnav train` bounds P(hazard) from the start: it retrains the selected candidate at
+  /// hazard_penalties (ascending until a candidate meets the bound; risk_healthy_success below) and
+  /// keeps the fastest (mean time to goal, failures at the horizon) whose upper 95 % bound over
+  /// risk_validation_runs validation rollouts from the start is ≤ this.
   double max_hazard = 0.0;
   std::vector<double> hazard_penalties = {1.0, 2.0, 4.0, 8.0, 16.0, 32.0};
   /// Constraint tightening in the risk search: besides the hazards as they are (0), the selected
