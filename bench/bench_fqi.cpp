@@ -31,15 +31,9 @@ hopnav::rl::FqiData synthetic(Eigen::Index n, Eigen::Index f, int actions) {
   return d;
 }
 
-/// Seconds per FQI iteration (the factorizations once, outside the timing: they are reported as
-/// the "setup_s" counter).
-void BM_FqiIteration(benchmark::State& state) {
-  const auto n = static_cast<Eigen::Index>(state.range(0));
-  const auto f = static_cast<Eigen::Index>(state.range(1));
-  const hopnav::rl::FqiData data = synthetic(n, f, 80);
-  hopnav::rl::FqiOptions o;
-  o.max_iterations = 10;
-  o.tolerance = 1e-300;  // run all ten
+/// Runs the fit under the benchmark's timing and reports its seconds per iteration and its setup
+/// (counters s_per_iteration, setup_s).
+void time_iterations(benchmark::State& state, const hopnav::rl::FqiData& data, const hopnav::rl::FqiOptions& o) {
   double setup = 0.0, per_iteration = 0.0;
   for (auto _ : state) {
     const hopnav::rl::FqiResult r = hopnav::rl::fitted_q_iteration(data, o);
@@ -51,6 +45,18 @@ void BM_FqiIteration(benchmark::State& state) {
   }
   state.counters["s_per_iteration"] = per_iteration;
   state.counters["setup_s"] = setup;
+}
+
+/// Seconds per FQI iteration (the factorizations once, outside the timing: they are reported as
+/// the "setup_s" counter).
+void BM_FqiIteration(benchmark::State& state) {
+  const auto n = static_cast<Eigen::Index>(state.range(0));
+  const auto f = static_cast<Eigen::Index>(state.range(1));
+  const hopnav::rl::FqiData data = synthetic(n, f, 80);
+  hopnav::rl::FqiOptions o;
+  o.max_iterations = 10;
+  o.tolerance = 1e-300;  // run all ten
+  time_iterations(state, data, o);
 }
 BENCHMARK(BM_FqiIteration)->Args({500000, 60})->Args({500000, 30})->Args({100000, 60})->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3)
     ->ReportAggregatesOnly(false);
@@ -87,17 +93,7 @@ void BM_KernelAveragerIteration(benchmark::State& state) {
   o.ridge = 0.1;
   o.max_iterations = 10;
   o.tolerance = 1e-300;
-  double setup = 0.0, per_iteration = 0.0;
-  for (auto _ : state) {
-    const hopnav::rl::FqiResult r = hopnav::rl::fitted_q_iteration(data, o);
-    setup = r.setup_seconds;
-    double sum = 0.0;
-    for (const auto& it : r.history) sum += it.seconds;
-    per_iteration = sum / static_cast<double>(r.history.size());
-    benchmark::DoNotOptimize(r.theta.data());
-  }
-  state.counters["s_per_iteration"] = per_iteration;
-  state.counters["setup_s"] = setup;
+  time_iterations(state, data, o);
 }
 BENCHMARK(BM_KernelAveragerIteration)->Args({500000, 24})->Args({500000, 48})->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3);
 

@@ -19,12 +19,8 @@ namespace hopnav::rl {
 namespace {
 
 using detail::Groups;
-
-constexpr Eigen::Index kBlock = 4096;  // rows per task of the target product
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
+using detail::kBlock;
+using detail::seconds_since;
 
 template <class M>
 M gather_rows(const M& m, const std::vector<Eigen::Index>& order) {
@@ -112,39 +108,16 @@ Eigen::MatrixXd gram_of(const Eigen::Ref<const Eigen::MatrixXd>& rows) {
   return G;
 }
 
-/// The bootstrapped value of every non-terminal row, clamp(Q(s′, a*), value_min, value_max): a training
-/// row of fold k takes a* from fold k's fit and its value from the other fold's (the same fold's
-/// without cross-fitting); held-out rows act greedily on the mean fit. w holds the folds' fits
-/// side by side (F × folds·A).
+/// The bootstrapped value of every row (detail::bootstrapped_value; 0 for terminal rows). w holds
+/// the folds' fits side by side (F × folds·A).
 void bootstrap(const FqiData& d, const Groups& g, const Eigen::MatrixXd& w, Eigen::VectorXd& value) {
   const Eigen::Index n = d.phi_next.rows();
-  const int a_count = g.actions, folds = g.folds;
-  const Eigen::Index fold1 = folds == 2 ? g.first(g.train(1, 0)) : g.train_rows(), train_rows = g.train_rows();
   tbb::parallel_for(Eigen::Index{0}, (n + kBlock - 1) / kBlock, [&](Eigen::Index b) {
     const Eigen::Index r0 = b * kBlock, len = std::min(kBlock, n - r0);
     const Eigen::MatrixXd q = d.phi_next.middleRows(r0, len) * w;
     for (Eigen::Index i = 0; i < len; ++i) {
       const Eigen::Index r = r0 + i;
-      if (d.terminal(r)) {
-        value(r) = 0.0;
-        continue;
-      }
-      double v = 0.0;
-      if (d.next_action.size() > 0) {
-        // Policy evaluation: the fixed next action, valued by the mean of the folds' fits.
-        for (int k = 0; k < folds; ++k) v += q(i, k * a_count + d.next_action(r));
-        v /= folds;
-      } else if (r < train_rows) {
-        const int k = r < fold1 ? 0 : 1, other = folds == 2 ? 1 - k : k;
-        Eigen::Index a = 0;
-        q.row(i).segment(k * a_count, a_count).maxCoeff(&a);
-        v = q(i, other * a_count + a);
-      } else {
-        Eigen::RowVectorXd mean = q.row(i).segment(0, a_count);
-        for (int k = 1; k < folds; ++k) mean += q.row(i).segment(k * a_count, a_count);
-        v = mean.maxCoeff() / folds;
-      }
-      value(r) = std::clamp(v, d.value_min, d.value_max);
+      value(r) = d.terminal(r) ? 0.0 : detail::bootstrapped_value(q.row(i), r, g, d.next_action, d.value_min, d.value_max);
     }
   });
 }
@@ -415,38 +388,47 @@ FqiResult fitted_q_iteration(const FqiData& data, const FqiOptions& o, const Fqi
     // RMS, not max: with cross-fitting a row's bootstrapped value jumps where its fold's argmax
     // flips between actions the other fold values differently, so the max never settles.
     stats.value_delta = std::sqrt((next_boot - boot).squaredNorm() / static_cast<double>(std::max<Eigen::Index>(live_rows, 1)));
-    // Summed in a fixed order, so the figures do not depend on the scheduling.
-    double train_total = 0.0, hold_total = 0.0;
-    for (const double v : train_sq) train_total += v;
-    for (const double v : hold_sq) hold_total += v;
-    stats.train_residual = std::sqrt(train_total / static_cast<double>(train_rows));
-    stats.holdout_residual = hold_rows > 0 ? std::sqrt(hold_total / static_cast<double>(hold_rows)) : std::numeric_limits<double>::quiet_NaN();
     w.swap(next_w);
     boot.swap(next_boot);
     theta = next_theta;
     stats.seconds = seconds_since(ti);
-    result.history.push_back(stats);
-    if (!std::isfinite(stats.max_delta)) throw InternalError("fqi: the iteration diverged (non-finite parameters)");
-    tail.push_back(theta);
-    if (static_cast<int>(tail.size()) > o.average_last) tail.erase(tail.begin());
-    const bool go_on = !callback || callback(stats, theta);
-    if (stats.value_delta < o.tolerance) {
-      result.converged = true;
-      break;
-    }
-    if (!go_on) break;
+    if (detail::end_iteration(result, stats, train_sq, hold_sq, train_rows, hold_rows, theta, tail, o, callback)) break;
   }
-  result.theta = theta;
-  if (!result.converged && tail.size() > 1 && static_cast<int>(result.history.size()) == o.max_iterations) {
-    result.theta = Eigen::MatrixXd::Zero(f, a_count);
-    for (const Eigen::MatrixXd& t : tail) result.theta += t;
-    result.theta /= static_cast<double>(tail.size());
-    result.averaged = true;
-  }
+  detail::end_iterations(result, theta, tail, o);
   return result;
 }
 
 namespace detail {
+
+bool end_iteration(FqiResult& result, FqiIteration stats, const std::vector<double>& train_sq, const std::vector<double>& hold_sq,
+                   Eigen::Index train_rows, Eigen::Index hold_rows, const Eigen::MatrixXd& theta, std::vector<Eigen::MatrixXd>& tail,
+                   const FqiOptions& o, const FqiCallback& callback) {
+  double train_total = 0.0, hold_total = 0.0;
+  for (const double v : train_sq) train_total += v;
+  for (const double v : hold_sq) hold_total += v;
+  stats.train_residual = std::sqrt(train_total / static_cast<double>(train_rows));
+  stats.holdout_residual = hold_rows > 0 ? std::sqrt(hold_total / static_cast<double>(hold_rows)) : std::numeric_limits<double>::quiet_NaN();
+  result.history.push_back(stats);
+  if (!std::isfinite(stats.max_delta)) throw InternalError("fqi: the iteration diverged (non-finite parameters)");
+  tail.push_back(theta);
+  if (static_cast<int>(tail.size()) > o.average_last) tail.erase(tail.begin());
+  const bool go_on = !callback || callback(result.history.back(), theta);
+  if (stats.value_delta < o.tolerance) {
+    result.converged = true;
+    return true;
+  }
+  return !go_on;
+}
+
+void end_iterations(FqiResult& result, const Eigen::MatrixXd& theta, const std::vector<Eigen::MatrixXd>& tail, const FqiOptions& o) {
+  result.theta = theta;
+  if (!result.converged && tail.size() > 1 && static_cast<int>(result.history.size()) == o.max_iterations) {
+    result.theta = Eigen::MatrixXd::Zero(theta.rows(), theta.cols());
+    for (const Eigen::MatrixXd& t : tail) result.theta += t;
+    result.theta /= static_cast<double>(tail.size());
+    result.averaged = true;
+  }
+}
 
 void validate_fqi(const FqiData& d, const FqiOptions& o) {
   const Eigen::Index n = d.phi.rows();

@@ -15,12 +15,6 @@
 namespace hopnav::rl::detail {
 namespace {
 
-constexpr Eigen::Index kBlock = 4096;  // rows per task
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
 /// Rows of a dense feature matrix in a given order, weight columns only, as compressed rows.
 struct SparseRows {
   std::vector<Eigen::Index> start;  // row r's entries: [start[r], start[r + 1])
@@ -155,10 +149,9 @@ FqiResult kernel_averager_iteration(const FqiData& d, const FqiOptions& o, const
   Eigen::MatrixXd w = Eigen::MatrixXd::Zero(f, fits);
   if (o.goal_radial_init && d.initial_value.size() == n) {
     // The weighted mean of the initial value at every centre (over all training rows).
-    Eigen::MatrixXd total, rhs;
+    Eigen::MatrixXd rhs;
     weighted_sums(gather(d.initial_value, g.order), rhs);
-    total = mass;
-    const Eigen::VectorXd t = total.rowwise().sum(), s = rhs.rowwise().sum();
+    const Eigen::VectorXd t = mass.rowwise().sum(), s = rhs.rowwise().sum();
     w.colwise() = (t.array() > 0.0).select(s.array() / t.array(), 0.0).matrix();
   }
   auto mean_fit = [&](const Eigen::MatrixXd& fitted) {
@@ -166,8 +159,7 @@ FqiResult kernel_averager_iteration(const FqiData& d, const FqiOptions& o, const
     for (int k = 1; k < folds; ++k) m += fitted.middleCols(k * a_count, a_count);
     return Eigen::MatrixXd(m / folds);
   };
-  // The bootstrapped value of every non-terminal row, as fitted_q_iteration's bootstrap.
-  const Eigen::Index fold1 = folds == 2 ? g.first(g.train(1, 0)) : train_rows;
+  // The bootstrapped value of every row (bootstrapped_value; 0 for terminal rows).
   auto bootstrap = [&](const Eigen::MatrixXd& fit, Eigen::VectorXd& value) {
     const RowMajor wr = fit;
     value.resize(n);
@@ -180,21 +172,7 @@ FqiResult kernel_averager_iteration(const FqiData& d, const FqiOptions& o, const
           continue;
         }
         next.row_times(r, wr, q);
-        double v = 0.0;
-        if (next_action.size() > 0) {
-          for (int k = 0; k < folds; ++k) v += q(k * a_count + next_action(r));
-          v /= folds;
-        } else if (r < train_rows) {
-          const int k = r < fold1 ? 0 : 1, other = folds == 2 ? 1 - k : k;
-          Eigen::Index a = 0;
-          q.segment(k * a_count, a_count).maxCoeff(&a);
-          v = q(other * a_count + a);
-        } else {
-          Eigen::RowVectorXd mean = q.segment(0, a_count);
-          for (int k = 1; k < folds; ++k) mean += q.segment(k * a_count, a_count);
-          v = mean.maxCoeff() / folds;
-        }
-        value(r) = std::clamp(v, d.value_min, d.value_max);
+        value(r) = bootstrapped_value(q, r, g, next_action, d.value_min, d.value_max);
       }
     });
   };
@@ -251,33 +229,13 @@ FqiResult kernel_averager_iteration(const FqiData& d, const FqiOptions& o, const
     stats.iteration = it;
     stats.max_delta = (fitted_mean - theta).colwise().norm().maxCoeff();
     stats.value_delta = std::sqrt((next_boot - boot).squaredNorm() / static_cast<double>(std::max<Eigen::Index>(live_rows, 1)));
-    double train_total = 0.0, hold_total = 0.0;
-    for (const double v : train_sq) train_total += v;
-    for (const double v : hold_sq) hold_total += v;
-    stats.train_residual = std::sqrt(train_total / static_cast<double>(train_rows));
-    stats.holdout_residual = hold_rows > 0 ? std::sqrt(hold_total / static_cast<double>(hold_rows)) : std::numeric_limits<double>::quiet_NaN();
     w.swap(next_w);
     boot.swap(next_boot);
     theta = fitted_mean;
     stats.seconds = seconds_since(ti);
-    result.history.push_back(stats);
-    if (!std::isfinite(stats.max_delta)) throw InternalError("fqi: the iteration diverged (non-finite parameters)");
-    tail.push_back(theta);
-    if (static_cast<int>(tail.size()) > o.average_last) tail.erase(tail.begin());
-    const bool go_on = !callback || callback(stats, theta);
-    if (stats.value_delta < o.tolerance) {
-      result.converged = true;
-      break;
-    }
-    if (!go_on) break;
+    if (end_iteration(result, stats, train_sq, hold_sq, train_rows, hold_rows, theta, tail, o, callback)) break;
   }
-  result.theta = theta;
-  if (!result.converged && tail.size() > 1 && static_cast<int>(result.history.size()) == o.max_iterations) {
-    result.theta = Eigen::MatrixXd::Zero(f, a_count);
-    for (const Eigen::MatrixXd& t : tail) result.theta += t;
-    result.theta /= static_cast<double>(tail.size());
-    result.averaged = true;
-  }
+  end_iterations(result, theta, tail, o);
   return result;
 }
 

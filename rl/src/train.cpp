@@ -110,6 +110,17 @@ Trained train_one(const Featured& f, const FqiOptions& fqi, const TrainProgress&
   return out;
 }
 
+/// Appends the episodes of `more` (their ends; no recorded states) to `all`.
+void append(Episodes& all, const Episodes& more) {
+  const Eigen::Index n0 = all.rows(), n1 = more.rows();
+  all.event.conservativeResize(n0 + n1);
+  all.time_s.conservativeResize(n0 + n1);
+  all.hops.conservativeResize(n0 + n1);
+  all.event.tail(n1) = more.event;
+  all.time_s.tail(n1) = more.time_s;
+  all.hops.tail(n1) = more.hops;
+}
+
 /// Flies the candidate's greedy policy for validation (TrainOptions::validation_runs).
 void validate(FeatureCandidate& c, const Featured& f, const Eigen::MatrixXd& theta, const ActionGrid& grid, const dynamics::HopSimulator& sim,
               const Scenario& scenario, const TrainOptions& options) {
@@ -122,16 +133,7 @@ void validate(FeatureCandidate& c, const Featured& f, const Eigen::MatrixXd& the
   e.runs = options.validation_runs - e.runs;
   e.start_radius_m = 3.0 * scenario.goals.front().radius_m;
   Episodes all = at_start;
-  if (e.runs > 0) {
-    const Episodes near = run_episodes(sim, scenario, policy, e);
-    const Eigen::Index n0 = at_start.rows(), n1 = near.rows();
-    all.event.conservativeResize(n0 + n1);
-    all.time_s.conservativeResize(n0 + n1);
-    all.hops.conservativeResize(n0 + n1);
-    all.event.tail(n1) = near.event;
-    all.time_s.tail(n1) = near.time_s;
-    all.hops.tail(n1) = near.hops;
-  }
+  if (e.runs > 0) append(all, run_episodes(sim, scenario, policy, e));
   const EvaluationSummary s = summarize(all);
   c.validation_runs = s.runs;
   c.validation_success = s.success.value;
@@ -160,13 +162,7 @@ RiskCandidate validate_risk(const Featured& f, const Eigen::MatrixXd& theta, con
     e.first_run = static_cast<int>(ep.rows());
     e.runs = std::min(chunk, total - e.first_run);
     const Episodes part = run_episodes(sim, scenario, policy, e);
-    const Eigen::Index n0 = ep.rows(), n1 = part.rows();
-    ep.event.conservativeResize(n0 + n1);
-    ep.time_s.conservativeResize(n0 + n1);
-    ep.hops.conservativeResize(n0 + n1);
-    ep.event.tail(n1) = part.event;
-    ep.time_s.tail(n1) = part.time_s;
-    ep.hops.tail(n1) = part.hops;
+    append(ep, part);
     hazards += (part.event.array() == static_cast<std::uint8_t>(HopEvent::hazard)).count();
     if (wilson_interval(hazards, total).hi > max_hazard) break;
   }
@@ -385,8 +381,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     // How well a candidate arrives: its success against the risk-neutral policy's on the same runs.
     // The risk-neutral policy first: the reference every other candidate is measured against.
     const RiskCandidate neutral_risk = tried(neutral, scenario.hazard_penalty, "retrain", 0.0);
-    const double neutral_success = neutral_risk.success;
-    auto arrives = [&](const RiskCandidate& c) { return c.success >= scenario.risk_healthy_success * neutral_success; };
+    auto arrives = [&](const RiskCandidate& c) { return c.success >= scenario.risk_healthy_success * neutral_risk.success; };
     auto meets = [&](const RiskCandidate& c) { return c.runs > 0 && c.hazard_hi <= max_hazard; };
     // skip_neutral: the sequence's λ = hazard_penalty is the risk-neutral policy itself (flown
     // already), the first λ that arrives.
