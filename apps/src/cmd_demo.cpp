@@ -36,6 +36,7 @@ struct DemoArgs {
   int runs = 0, faces = 0;
   std::uint64_t seed = 1;
   bool quick = false;
+  double focus_share = 0.125;
 };
 
 /// Sends std::cout to a log file while the stages run (their tables would bury the demo's own).
@@ -98,6 +99,13 @@ Command add_demo(CLI::App& root) {
   app->add_option("--runs", a->runs, "Evaluation runs per policy and scenario (default 1000; --quick 100)")->check(CLI::Range(10, 1000000));
   app->add_option("--faces", a->faces, "Faces of the built-in body (default 12288; --quick 1280)")->check(CLI::Range(320, 2000000));
   app->add_option("--seed", a->seed, "Seed of the dataset")->default_val(1);
+  // Assumption, not a published figure: one eighth per start was the one value tried, on the
+  // generated body whose hazard policy a uniform dataset misled (docs/learning.md "Focused data").
+  app->add_option("--focus-share", a->focus_share,
+                  "Share of the hops started within 3 goal radii of each scenario start (rl::focus_regions; 0: area-uniform starts, "
+                  "as the reference work drew them)")
+      ->check(CLI::Range(0.0, 0.45))
+      ->default_val(0.125);
   app->add_flag("--quick", a->quick, "A smoke run in about a minute: small body, dataset and evaluation");
   a->units.add_to(*app);
   a->threads.add_to(*app);
@@ -122,9 +130,9 @@ Command add_demo(CLI::App& root) {
               shape_id = fmt::format("{} ({} bytes, modified {})", a->shape, fs::file_size(a->shape),
                                      fs::last_write_time(a->shape).time_since_epoch().count());
             }
-            const std::string stamp = fmt::format("hopnav {} demo: shape {} units {} density {} period {} h samples {} runs {} faces {} seed {} quick {}\n",
+            const std::string stamp = fmt::format("hopnav {} demo: shape {} units {} density {} period {} h samples {} runs {} faces {} seed {} quick {} focus {}\n",
                                                   hopnav::kVersion, shape_id, a->units.text, a->density, a->period_hours, samples, runs, faces,
-                                                  a->seed, a->quick);
+                                                  a->seed, a->quick, a->focus_share);
             const fs::path stamp_file = dir / "demo_options.txt";
             const bool resume = fs::exists(stamp_file) && core::read_file(stamp_file) == stamp;
             if (resume) {
@@ -182,9 +190,13 @@ Command add_demo(CLI::App& root) {
             core::write_file_atomically(path("scenarios.toml"), rl::scenarios_toml(scenarios, fs::path(shape).filename().string(), placed));
             status(fmt::format("[{}] scenarios placed by rule: {}", ++step, path("scenarios.toml")));
             // 3. Data, policies, evaluation.
-            stage({"sample", path("body.h5"), "--n", std::to_string(samples), "--seed", std::to_string(a->seed), "--threads", threads,
-                   "--quiet", "--out", path("samples.h5")},
-                  path("samples.h5"));
+            // Starts drawn more densely where the policies are judged: within the validation's
+            // 3 goal radii of each scenario start.
+            std::vector<std::string> sample = {"sample", path("body.h5"), "--n", std::to_string(samples), "--seed", std::to_string(a->seed),
+                                               "--threads", threads, "--quiet"};
+            if (a->focus_share > 0.0) sample.insert(sample.end(), {"--focus", path("scenarios.toml"), "--focus-share", fmt::format("{}", a->focus_share)});
+            sample.insert(sample.end(), {"--out", path("samples.h5")});
+            stage(sample, path("samples.h5"));
             // 3b. Is each scenario feasible at all? (the fastest chain of observed hops; train prints it too)
             std::vector<std::string> feasibility;
             {

@@ -17,6 +17,7 @@
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
 #include "hopnav/core/error.hpp"
 #include "hopnav/rl/hop_dataset.hpp"
+#include "hopnav/rl/scenario.hpp"
 #include "hopnav/surface_features/body_file.hpp"
 
 namespace hopnav::app {
@@ -32,6 +33,8 @@ struct SampleArgs {
   int headings = 8, speeds = 10;
   bool resume = false, quiet = false;
   std::vector<std::string> regions;
+  std::string focus;
+  double focus_share = 0.125;
 };
 
 /// MPI for the length of a command, only when a launcher (mpirun, srun) started this process: a
@@ -85,6 +88,12 @@ Command add_sample(CLI::App& root) {
   app->add_option("--speeds", a->speeds, "Hop speeds in the action grid (5-80 % of the surface escape speed)")->default_val(10)
       ->check(CLI::Range(1, 1000));
   app->add_option("--region", a->regions, "x,y,z,radius,weight [m]: multiply the start-state density in that ball (repeatable)");
+  app->add_option("--focus", a->focus,
+                  "Scenario file (FILE.toml, or FILE.toml:NAME for one): start --focus-share of the hops within 3 goal radii of each "
+                  "scenario start (rl::focus_regions)");
+  // Assumption, not a published figure: one eighth per start was the one value tried
+  // (docs/learning.md "Focused data").
+  app->add_option("--focus-share", a->focus_share, "Share of the starts in each --focus ball")->check(CLI::Range(0.0, 0.45))->default_val(0.125);
   app->add_flag("--resume", a->resume, "Keep the chunks an interrupted run finished and do the rest");
   app->add_flag("--quiet", a->quiet, "No progress line");
   a->physics.add_to(*app);
@@ -111,6 +120,20 @@ Command add_sample(CLI::App& root) {
             for (const std::string& text : a->regions) {
               const Eigen::VectorXd r = parse_numbers(text, 5, "--region");
               options.regions.push_back({Eigen::Vector3d(r(0), r(1), r(2)), r(3), r(4)});
+            }
+            if (!a->focus.empty()) {
+              std::vector<rl::Scenario> scenarios;
+              if (std::filesystem::is_regular_file(a->focus)) {
+                for (const std::string& name : rl::scenario_names(a->focus)) scenarios.push_back(rl::load_scenario(a->focus + ":" + name));
+              } else {
+                scenarios.push_back(rl::load_scenario(a->focus));
+              }
+              for (const rl::Scenario& s : scenarios) rl::check_scenario_body(s, opened->parameters().source_file);
+              for (const rl::RegionWeight& r : rl::focus_regions(body.data.mesh, scenarios, a->focus_share)) {
+                status(fmt::format("focus: {:g} % of the starts within {:.1f} m of ({:.1f}, {:.1f}, {:.1f}) m (density x {:.2f})", 100.0 * a->focus_share,
+                                   r.radius_m, r.centre(0), r.centre(1), r.centre(2), r.weight));
+                options.regions.push_back(r);
+              }
             }
             const bool show = !a->quiet && isatty(STDERR_FILENO) && mpi.rank() == 0;
             const auto start = std::chrono::steady_clock::now();

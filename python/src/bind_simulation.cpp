@@ -413,8 +413,10 @@ void bind_simulation(py::module_& m) {
   m.def(
       "sample",
       [](const BodyHandle& b, const std::string& out, std::int64_t n, std::uint64_t seed, std::int64_t chunk, double flat_bias_deg, int headings,
-         int speeds, const py::object& physics, bool resume) {
+         int speeds, const py::object& physics, bool resume, const std::vector<std::shared_ptr<rl::Scenario>>& focus, double focus_share) {
         const dynamics::HopOptions o = hop_options_of(physics, false);
+        std::vector<rl::Scenario> scenarios;
+        for (const auto& s : focus) scenarios.push_back(*s);
         if (n < 1 || chunk < 1) throw InputError("sample", "n and chunk must be positive");
         py::gil_scoped_release release;
         const auto sim = b.body->simulator(o);
@@ -424,12 +426,15 @@ void bind_simulation(py::module_& m) {
         so.seed = seed;
         so.chunk = chunk;
         so.flat_bias_deg = flat_bias_deg;
+        so.regions = rl::focus_regions(b.body->mesh(), scenarios, focus_share);
         rl::run_sampling(*sim, b.body->data(), grid, so, out, resume, rl::sample_attributes(*b.body, b.body->path().string(), *sim));
       },
       py::arg("body"), py::arg("out"), py::arg("n"), py::arg("seed") = 1, py::arg("chunk") = 4096, py::arg("flat_bias_deg") = 0.0,
       py::arg("headings") = 8, py::arg("speeds") = 10, py::arg("physics") = py::none(), py::arg("resume") = false,
+      py::arg("focus") = std::vector<std::shared_ptr<rl::Scenario>>(), py::arg("focus_share") = 0.125,
       "`hopnav sample`: n hops from area-uniform starts and uniform grid actions into a sample file (chunks saved as they\n"
-      "finish; resume=True keeps those of an interrupted run). Sample i is a pure function of (seed, i).");
+      "finish; resume=True keeps those of an interrupted run). Sample i is a pure function of (seed, i). focus: scenarios\n"
+      "within 3 goal radii of whose starts focus_share of the hops each start (`hopnav sample --focus`).");
 
   m.def(
       "train",

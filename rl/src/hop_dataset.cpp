@@ -15,6 +15,7 @@
 #include "hopnav/core/random.hpp"
 #include "hopnav/core/version.hpp"
 #include "hopnav/dynamics/cached_field.hpp"
+#include "hopnav/rl/scenario.hpp"
 #include "hopnav/surface_features/body.hpp"
 
 namespace hopnav::rl {
@@ -24,6 +25,10 @@ namespace {
 // Version 2 (hopnav 0.3): friction, sliding, GM uncertainty, the max_bounces outcome, slide_m and the
 // hop_physics record. Version 1 files were flown by other physics and are refused.
 const core::FileFormat kFormat{"hopnav-hop-samples", 2, "sample file", " (re-run hopnav sample)"};
+
+Eigen::Vector3d centroid(const mesh::TriMesh& m, Eigen::Index f) {
+  return (m.vertices.row(m.faces(f, 0)) + m.vertices.row(m.faces(f, 1)) + m.vertices.row(m.faces(f, 2))).transpose() / 3.0;
+}
 
 std::vector<double> cumulative_weights(const surface_features::SurfaceData& data, double flat_bias_deg,
                                        const std::vector<RegionWeight>& regions) {
@@ -40,9 +45,9 @@ std::vector<double> cumulative_weights(const surface_features::SurfaceData& data
       w *= std::exp(-slope / flat_bias_deg);
     }
     if (!regions.empty()) {
-      const Eigen::Vector3d centroid = (m.vertices.row(m.faces(f, 0)) + m.vertices.row(m.faces(f, 1)) + m.vertices.row(m.faces(f, 2))).transpose() / 3.0;
+      const Eigen::Vector3d at = centroid(m, f);
       for (const RegionWeight& r : regions) {
-        if ((centroid - r.centre).norm() <= r.radius_m) w *= r.weight;
+        if ((at - r.centre).norm() <= r.radius_m) w *= r.weight;
       }
     }
     c[static_cast<std::size_t>(f)] = total += w;
@@ -143,6 +148,52 @@ HopSamples concatenate(const std::vector<HopSamples>& parts) {
 }
 
 }  // namespace
+
+std::vector<RegionWeight> focus_regions(const mesh::TriMesh& mesh, const std::vector<Eigen::Vector3d>& centres, const std::vector<double>& radii_m,
+                                        double share) {
+  if (centres.size() != radii_m.size()) throw InputError("focus regions", "one radius per centre");
+  if (!(share >= 0.0) || !std::isfinite(share)) throw InputError("focus regions", "the share must be finite and non-negative");
+  std::vector<RegionWeight> balls;
+  if (share == 0.0) return balls;
+  Eigen::MatrixX3d n;
+  Eigen::VectorXd area;
+  mesh::face_normals_and_areas(mesh, n, area);
+  std::vector<double> inside;  // each ball's area
+  for (std::size_t k = 0; k < centres.size(); ++k) {
+    if (!centres[k].allFinite() || !(radii_m[k] > 0.0) || !std::isfinite(radii_m[k])) {
+      throw InputError("focus regions", "a ball needs a finite centre and a positive radius");
+    }
+    const bool covered = std::any_of(balls.begin(), balls.end(), [&](const RegionWeight& b) { return (b.centre - centres[k]).norm() < b.radius_m + radii_m[k]; });
+    if (covered) continue;
+    double a = 0.0;
+    for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
+      if ((centroid(mesh, f) - centres[k]).norm() <= radii_m[k]) a += area(f);
+    }
+    if (!(a > 0.0)) continue;
+    balls.push_back({centres[k], radii_m[k], 1.0});
+    inside.push_back(a);
+  }
+  const double k = static_cast<double>(balls.size());
+  if (!(share * k < 1.0)) throw InputError("focus regions", fmt::format("a share of {:g} for each of {} balls leaves nothing for the rest of the surface", share, balls.size()));
+  // Each ball's weighted area w a is `share` of the weighted total T = (A − Σa) + Σ w a, so
+  // T = (A − Σa) / (1 − k share) and w = share T / a.
+  double outside = area.sum();
+  for (const double a : inside) outside -= a;
+  const double total = outside / (1.0 - share * k);
+  for (std::size_t j = 0; j < balls.size(); ++j) balls[j].weight = std::max(1.0, share * total / inside[j]);
+  return balls;
+}
+
+std::vector<RegionWeight> focus_regions(const mesh::TriMesh& mesh, const std::vector<Scenario>& scenarios, double share) {
+  std::vector<Eigen::Vector3d> centres;
+  std::vector<double> radii;
+  for (const Scenario& s : scenarios) {
+    if (s.goals.empty()) continue;
+    centres.push_back(s.start);
+    radii.push_back(3.0 * s.goals.front().radius_m);
+  }
+  return focus_regions(mesh, centres, radii, share);
+}
 
 void HopSamples::resize(Eigen::Index samples, Eigen::Index contact_rows) {
   start.resize(samples, 3);

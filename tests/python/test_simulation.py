@@ -130,3 +130,23 @@ def test_sample_info_and_time_calibration_equal_the_cli(generated, trained, tmp_
     rows, js = cli_episodes(generated, ref, trained["policy"], 5, 2, tmp_path, "--time-calibration", "4", "--calibration-runs", "5")
     assert cal["pooled_relative_error"] == js["time_calibration"]["pooled_relative_error"]
     assert list(cal["facet"]) == js["time_calibration"]["facet"]
+
+
+def test_focused_sampling_equals_the_cli(generated, tmp_path):
+    # sample(focus=...) draws its starts as `hopnav sample --focus` does, bit for bit, and about
+    # one start in eight lies within 3 goal radii of each distinct scenario start.
+    h5py = pytest.importorskip("h5py")
+    toml = generated["demo"] / "scenarios.toml"
+    scenarios = [hopnav.Scenario(f"{toml}:{s.name}") for s in generated["scenarios"]]
+    hopnav.sample(generated["body"], str(tmp_path / "py.h5"), 400, seed=5, focus=scenarios)
+    rc, _, err = run("sample", generated["demo"] / "body.h5", "--n", 400, "--seed", 5, "--focus", toml, "--quiet", "--out", tmp_path / "cli.h5")
+    assert rc == 0, err
+    assert "focus: 12.5 % of the starts within" in err
+    with h5py.File(tmp_path / "py.h5", "r") as a, h5py.File(tmp_path / "cli.h5", "r") as b:
+        assert np.array_equal(a["samples/start"][:], b["samples/start"][:])
+        start = a["samples/start"][:]
+    s = scenarios[0]
+    near = np.linalg.norm(start - np.asarray(s.start), axis=1) <= 3.0 * s.goals[0][1]
+    assert 23 < near.sum() < 77, near.sum()  # Binomial(400, 1/8) within 4 standard deviations
+    rc, _, err = run("sample", generated["demo"] / "body.h5", "--n", 10, "--focus", tmp_path / "none.toml", "--out", tmp_path / "x.h5")
+    assert rc != 0 and "none.toml" in err

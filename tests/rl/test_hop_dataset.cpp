@@ -136,6 +136,63 @@ TEST(HopDataset, AnInterruptedRunResumesToTheSameFile) {
   EXPECT_THROW((void)read_samples(dir.write("junk.h5", "x")), InputError);
 }
 
+TEST(HopDataset, FocusRegionsGiveEachStartItsShareOfTheStarts) {
+  const Q8Body* s = q8();
+  if (!s) GTEST_SKIP() << "shape data not found";
+  const Eigen::Vector3d east(s->mesh.vertices.col(0).maxCoeff(), 0.0, 0.0), west(s->mesh.vertices.col(0).minCoeff(), 0.0, 0.0);
+  // The second ball overlaps the first and is left out; the third is far.
+  const std::vector<RegionWeight> balls = focus_regions(s->mesh, {east, east + Eigen::Vector3d(0.0, 50.0, 0.0), west}, {100.0, 100.0, 80.0}, 0.125);
+  ASSERT_EQ(balls.size(), 2u);
+  EXPECT_EQ(balls[0].centre, east);
+  EXPECT_EQ(balls[1].centre, west);
+  // Each ball's weighted area is 1/8 of the weighted total (faces by centroid).
+  Eigen::MatrixX3d n;
+  Eigen::VectorXd area;
+  mesh::face_normals_and_areas(s->mesh, n, area);
+  auto centroid = [&](Eigen::Index f) -> Eigen::Vector3d {
+    return (s->mesh.vertices.row(s->mesh.faces(f, 0)) + s->mesh.vertices.row(s->mesh.faces(f, 1)) + s->mesh.vertices.row(s->mesh.faces(f, 2))).transpose() / 3.0;
+  };
+  double total = 0.0;
+  std::vector<double> in(2, 0.0);
+  for (Eigen::Index f = 0; f < s->mesh.num_faces(); ++f) {
+    const Eigen::Vector3d c = centroid(f);
+    double w = area(f);
+    for (std::size_t k = 0; k < 2; ++k) {
+      if ((c - balls[k].centre).norm() <= balls[k].radius_m) {
+        w *= balls[k].weight;
+        in[k] += w;
+      }
+    }
+    total += w;
+  }
+  EXPECT_GT(balls[0].weight, 1.0);
+  EXPECT_NEAR(in[0] / total, 0.125, 1e-12);
+  EXPECT_NEAR(in[1] / total, 0.125, 1e-12);
+  EXPECT_TRUE(focus_regions(s->mesh, {east}, {100.0}, 0.0).empty());
+  // A ball that already holds more than its share (the whole body) is not weighted down.
+  const std::vector<RegionWeight> all = focus_regions(s->mesh, {east}, {1e5}, 0.125);
+  ASSERT_EQ(all.size(), 1u);
+  EXPECT_EQ(all[0].weight, 1.0);
+  EXPECT_THROW((void)focus_regions(s->mesh, {east, west}, {100.0, 80.0}, 0.5), InputError);
+  EXPECT_THROW((void)focus_regions(s->mesh, {east}, {-1.0}, 0.1), InputError);
+  EXPECT_THROW((void)focus_regions(s->mesh, {east}, {100.0, 1.0}, 0.1), InputError);
+  // Sampled with them, about one start in eight lies in each ball.
+  hopnav::test::TempDir dir;
+  SampleOptions o;
+  o.count = 400;
+  o.chunk = 400;
+  o.regions = balls;
+  run_sampling(*s->sim, s->data, s->grid, o, dir / "focus.h5", false, {});
+  const HopSamples r = read_samples(dir / "focus.h5");
+  for (std::size_t k = 0; k < 2; ++k) {
+    int count = 0;
+    for (Eigen::Index i = 0; i < r.rows(); ++i) count += (centroid(r.start_facet(i)) - balls[k].centre).norm() <= balls[k].radius_m ? 1 : 0;
+    // Binomial(400, 1/8): 50 ± 6.6; these bounds are 4 standard deviations.
+    EXPECT_GT(count, 23) << k;
+    EXPECT_LT(count, 77) << k;
+  }
+}
+
 TEST(HopDataset, RegionWeightsAndFlatBiasShapeTheStartStates) {
   const Q8Body* s = q8();
   if (!s) GTEST_SKIP() << "shape data not found";
