@@ -101,13 +101,16 @@ Command add_train(CLI::App& root) {
             options.plain_fqi = a->plain;
             const rl::PolicyFile p = rl::train_policy(body, std::filesystem::path(a->samples), scenario, options, progress);
             rl::save_policy_file(a->out, p);
-            std::cout << "| features | learner | ridge | count | iterations | held-out residual | V(start) | validation runs | success | lower bound | "
-                         "mean time (h) |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+            std::cout << "| features | learner | ridge | transitions | count | iterations | held-out residual | V(start) | validation runs | success | "
+                         "lower bound | mean time (h) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
             for (const rl::FeatureCandidate& c : p.candidates) {
-              const bool chosen = c.spec == p.features && c.ridge == p.fqi.ridge && c.learner == rl::learner_name(p.fqi);
-              std::cout << fmt::format("| {}{} | {} | {:g} | {} | {} | {:.4f} | {:.3f} | {} | {:.1f} % | {:.1f} % | {:.2f} |\n", c.spec,
-                                       chosen ? " (chosen)" : "", c.learner, c.ridge, c.features, c.iterations, c.holdout_residual, c.start_value,
-                                       c.validation_runs, 100.0 * c.validation_success, 100.0 * c.validation_success_lo, c.validation_mean_time_h);
+              // (A screening round's subsample is never the one kept.)
+              const bool all_rows = c.transitions == 0 || c.transitions == p.transitions;
+              const bool chosen = all_rows && c.spec == p.features && c.ridge == p.fqi.ridge && c.learner == rl::learner_name(p.fqi);
+              std::cout << fmt::format("| {}{} | {} | {:g} | {} | {} | {} | {:.4f} | {:.3f} | {} | {:.1f} % | {:.1f} % | {:.2f} |\n", c.spec,
+                                       chosen ? " (chosen)" : "", c.learner, c.ridge, c.transitions, c.features, c.iterations, c.holdout_residual,
+                                       c.start_value, c.validation_runs, 100.0 * c.validation_success, 100.0 * c.validation_success_lo,
+                                       c.validation_mean_time_h);
             }
             if (!p.risk_candidates.empty()) {
               std::cout << "\n| hazard penalty | method | hazard margin | validation runs | hazard | upper 95 % bound | success | mean time to goal (h, "

@@ -148,6 +148,9 @@ void save_policy_file(const std::filesystem::path& path, const PolicyFile& p) {
     }
     f.set_attribute("/selection", "specs", join(specs));
     f.set_attribute("/selection", "learners", join(learners));
+    std::vector<double> rows;
+    for (const FeatureCandidate& c : p.candidates) rows.push_back(static_cast<double>(c.transitions));
+    if (!rows.empty()) f.set_attribute("/selection", "transitions", rows);
     f.write("/selection/features_iterations_train_holdout", cand.data(), {p.candidates.size(), 4});
     f.write("/selection/ridge_runs_success_lo_time_h_start_value", val.data(), {p.candidates.size(), 6});
     f.write("/table/best_action", p.table.best_action.data(), {static_cast<std::uint64_t>(p.table.best_action.size())});
@@ -308,8 +311,12 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
   if (cand.size() != 4 * specs.size() || val.size() != 6 * specs.size() || learners.size() != specs.size()) {
     throw InputError(name, "/selection does not match its specs");
   }
+  // (Since 0.10; absent before: every candidate saw all the transitions.)
+  const std::vector<double> rows = f.doubles_attribute("/selection", "transitions").value_or(std::vector<double>(specs.size(), 0.0));
+  if (rows.size() != specs.size()) throw InputError(name, "/selection transitions does not match its specs");
   for (std::size_t i = 0; i < specs.size(); ++i) {
     const double count = cand[4 * i], iterations = cand[4 * i + 1], runs = val[6 * i + 1];
+    if (!(rows[i] >= 0.0 && rows[i] <= 1e12)) throw InputError(name, "/selection holds a bad transition count");
     if (!(count >= 0.0 && count <= 1e9 && iterations >= 0.0 && iterations <= 1e9 && runs >= 0.0 && runs <= 1e9)) {
       throw InputError(name, "/selection holds a bad feature, iteration or run count");
     }
@@ -322,6 +329,7 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
     c.validation_success_lo = val[6 * i + 3];
     c.validation_mean_time_h = val[6 * i + 4];
     c.start_value = val[6 * i + 5];
+    c.transitions = static_cast<std::int64_t>(rows[i]);
     p.candidates.push_back(c);
   }
   const std::vector<std::int32_t> best = f.read_int32("/table/best_action");

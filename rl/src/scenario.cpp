@@ -177,6 +177,8 @@ class Reader {
         s.lspi_candidate = boolean(v, key);
       } else if (key == "lspi_ridge") {
         s.lspi_ridge = non_negative(v, key);
+      } else if (key == "selection_transitions") {
+        s.selection_transitions = integer(v, key, 0, 2000000000);
       } else if (key == "lspi_iterations") {
         s.lspi_iterations = integer(v, key, 1, 1000);
       } else if (key == "lspi_tolerance") {

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <map>
+#include <numeric>
 #include <optional>
 
 #include "hopnav/core/error.hpp"
@@ -48,11 +50,11 @@ struct Featured {
   Eigen::MatrixXd phi_start;
 };
 
-Featured featurize(const std::string& spec, const std::shared_ptr<const surface_features::Body>& body, const Transitions& t,
+/// The transitions' features on `map` (its feature map is shared by every candidate on it).
+Featured featurize(const std::shared_ptr<const surface_features::FeatureMap>& map, const surface_features::SurfaceData& data, const Transitions& t,
                    const Scenario& scenario, int actions) {
-  const surface_features::SurfaceData& data = body->data();
   Featured f;
-  f.map = std::make_shared<const surface_features::FeatureMap>(spec, body, scenario.sites());
+  f.map = map;
   FqiData& d = f.data;
   d.phi = f.map->evaluate(t.start);
   d.phi_next = f.map->evaluate(t.next);
@@ -140,6 +142,9 @@ void validate(FeatureCandidate& c, const Featured& f, const Eigen::MatrixXd& the
   c.validation_success_lo = s.success.lo;
   c.validation_mean_time_h = s.mean_time_h.value;
 }
+
+/// The screening's row order (successive halving; Scenario::selection_transitions).
+constexpr std::uint64_t kScreeningRows = 0x5c2e'e41e'0000'0002ULL;
 
 /// The risk search's validation stream (its own: not the selection's, never evaluate's).
 constexpr std::uint64_t kRiskValidation = 0x5a4f'e7c1'0000'0001ULL;
@@ -290,42 +295,93 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
   PolicyFile p;
   std::optional<Trained> best;
   std::shared_ptr<const Featured> best_features;  // the winner's map and features (kept, not copied)
-  // What to train: every feature candidate with the linear learners, the kernel spec with the averager.
-  std::vector<std::pair<std::string, const std::vector<FqiOptions>*>> plan;
-  if (!learners.empty()) {
-    for (const std::string& spec : candidates) plan.emplace_back(spec, &learners);
-  }
-  if (!kernel_learners.empty()) {
-    for (const std::string& spec : scenario.kernel_features) plan.emplace_back(spec, &kernel_learners);
-  }
+  // Feature maps, built once per spec (the geodesics are their cost); a spec a body does not
+  // suit (fewer vertices than kernel centres) gives none and why.
+  std::map<std::string, std::shared_ptr<const surface_features::FeatureMap>> maps;
   std::string skipped;  // why the last kernel spec was not tried
-  for (const auto& [spec, to_try] : plan) {
-    std::shared_ptr<const Featured> featured;
+  auto map_of = [&](const std::string& spec, bool kernel) -> std::shared_ptr<const surface_features::FeatureMap> {
+    if (const auto it = maps.find(spec); it != maps.end()) return it->second;
     try {
-      featured = std::make_shared<const Featured>(featurize(spec, body, t, scenario, grid.size()));
+      return maps[spec] = std::make_shared<const surface_features::FeatureMap>(spec, body, scenario.sites());
     } catch (const InputError& e) {
       if (e.source() != "features") throw;
-      // A body one kernel spec does not suit (fewer vertices than centres) keeps the other
-      // candidates: the other learners, or the averager on another kernel spec.
-      if (to_try == &kernel_learners && ((options.learners.empty() && !learners.empty()) || scenario.kernel_features.size() > 1)) {
+      // A body one kernel spec does not suit keeps the other candidates: the other learners, or
+      // the averager on another kernel spec.
+      if (kernel && ((options.learners.empty() && !learners.empty()) || scenario.kernel_features.size() > 1)) {
         skipped = "features '" + spec + "': " + e.problem();
         if (options.status) options.status("kernel averager not tried: " + skipped);
-        continue;
+        return maps[spec] = nullptr;
       }
       throw InputError(scenario.file, "scenario '" + scenario.name + "': features '" + spec + "': " + e.problem());
     }
-    const Featured& f = *featured;
-    for (const FqiOptions& fqi : *to_try) {
-      Trained r = train_one(f, fqi, progress);
-      if (sim) validate(r.candidate, f, r.fqi.theta, grid, *sim, scenario, options);
-      if (options.status) {
-        options.status(fmt::format("candidate {} {} ridge {:g}: {} iterations{}, V(start) {:.3f}, validation success {:.1f} % (lower bound {:.1f} %), "
-                                   "mean time {:.2f} h",
-                                   spec, r.candidate.learner, fqi.ridge, r.candidate.iterations, r.fqi.converged ? "" : " (not converged)", r.candidate.start_value,
-                                   100.0 * r.candidate.validation_success, 100.0 * r.candidate.validation_success_lo,
-                                   r.candidate.validation_mean_time_h));
+  };
+  // Trains, validates and reports one candidate on `f`; it joins the list with the rows it saw.
+  auto try_candidate = [&](const Featured& f, const FqiOptions& fqi) {
+    Trained r = train_one(f, fqi, progress);
+    r.candidate.transitions = f.data.phi.rows();
+    if (sim) validate(r.candidate, f, r.fqi.theta, grid, *sim, scenario, options);
+    if (options.status) {
+      options.status(fmt::format("candidate {} {} ridge {:g}{}: {} iterations{}, V(start) {:.3f}, validation success {:.1f} % (lower bound {:.1f} %), "
+                                 "mean time {:.2f} h",
+                                 f.map->spec(), r.candidate.learner, fqi.ridge,
+                                 r.candidate.transitions < t.rows() ? fmt::format(" on {} of {} transitions", r.candidate.transitions, t.rows()) : "",
+                                 r.candidate.iterations, r.fqi.converged ? "" : " (not converged)", r.candidate.start_value,
+                                 100.0 * r.candidate.validation_success, 100.0 * r.candidate.validation_success_lo, r.candidate.validation_mean_time_h));
+    }
+    p.candidates.push_back(r.candidate);
+    return r;
+  };
+  // The linear candidates: every feature spec with every linear learner.
+  std::vector<std::pair<std::string, FqiOptions>> linear;
+  for (const std::string& spec : candidates) {
+    for (const FqiOptions& o : learners) linear.emplace_back(spec, o);
+  }
+  // Above selection_transitions they are screened by successive halving (Jamieson & Talwalkar
+  // 2016): all on a random 1/2^R of the rows, the better half by validation on twice as many, …,
+  // the last one on all of them (R = ⌈log2 candidates⌉): about R + 1 full fits instead of one per
+  // candidate. Each round's rows contain the previous round's.
+  if (scenario.selection_transitions > 0 && t.rows() > scenario.selection_transitions && linear.size() > 1) {
+    int rounds = 0;
+    while ((std::size_t{1} << rounds) < linear.size()) ++rounds;
+    std::vector<Eigen::Index> order(static_cast<std::size_t>(t.rows()));
+    std::iota(order.begin(), order.end(), Eigen::Index{0});
+    const std::uint64_t seed = core::mix64(options.validation_seed ^ kScreeningRows);
+    std::vector<std::uint64_t> key(order.size());
+    for (std::size_t i = 0; i < key.size(); ++i) key[i] = core::mix64(seed ^ static_cast<std::uint64_t>(i));
+    std::sort(order.begin(), order.end(), [&](Eigen::Index a, Eigen::Index b) { return key[static_cast<std::size_t>(a)] < key[static_cast<std::size_t>(b)]; });
+    for (int round = 0; round < rounds && linear.size() > 1; ++round) {
+      std::vector<Eigen::Index> rows(order.begin(), order.begin() + (t.rows() >> (rounds - round)));
+      std::sort(rows.begin(), rows.end());
+      const Transitions sub = select_rows(t, rows);
+      std::vector<std::pair<FeatureCandidate, std::size_t>> scored;
+      std::map<std::string, Featured> on_rows;
+      for (std::size_t k = 0; k < linear.size(); ++k) {
+        const auto& [spec, fqi] = linear[k];
+        if (!on_rows.count(spec)) on_rows.emplace(spec, featurize(map_of(spec, false), body->data(), sub, scenario, grid.size()));
+        scored.emplace_back(try_candidate(on_rows.at(spec), fqi).candidate, k);
       }
-      p.candidates.push_back(r.candidate);
+      std::stable_sort(scored.begin(), scored.end(), [](const auto& a, const auto& b) { return better(a.first, b.first); });
+      std::vector<std::pair<std::string, FqiOptions>> kept;
+      for (std::size_t k = 0; k < (scored.size() + 1) / 2; ++k) kept.push_back(linear[scored[k].second]);
+      linear = std::move(kept);
+    }
+  }
+  // What to train on all rows: the (remaining) linear candidates, the kernel specs with the averager.
+  std::vector<std::pair<std::string, std::vector<FqiOptions>>> plan;
+  for (const auto& [spec, fqi] : linear) {
+    if (plan.empty() || plan.back().first != spec) plan.emplace_back(spec, std::vector<FqiOptions>());
+    plan.back().second.push_back(fqi);
+  }
+  const std::size_t linear_specs = plan.size();
+  if (!kernel_learners.empty()) {
+    for (const std::string& spec : scenario.kernel_features) plan.emplace_back(spec, kernel_learners);
+  }
+  for (std::size_t k = 0; k < plan.size(); ++k) {
+    const auto map = map_of(plan[k].first, k >= linear_specs);
+    if (!map) continue;
+    const auto featured = std::make_shared<const Featured>(featurize(map, body->data(), t, scenario, grid.size()));
+    for (const FqiOptions& fqi : plan[k].second) {
+      Trained r = try_candidate(*featured, fqi);
       if (!best || better(r.candidate, best->candidate)) {
         best = std::move(r);
         best_features = featured;

@@ -35,6 +35,32 @@ TOML
 # The averager at its own ridge on each kernel_features spec (kernel_candidate, since 0.7; two specs since 0.9).
 [[ $(grep -c "^| geodesic-kernel:256 .*| kernel |" "$dir/train.md") == 1 && $(grep -c "^| geodesic-kernel:512:4 .*| kernel |" "$dir/train.md") == 1 ]]
 grep -q "^feasibility: the fastest chain of observed hops reaches the goal" "$dir/train.log"
+# Screening by successive halving (selection_transitions below the dataset's): 4 linear candidates
+# on 1/4 of the rows, the better 2 on 1/2, the last on all of them (nested subsamples); the kernel
+# candidates on all; the kept policy trained on all rows.
+sed 's/^features = "geodesic-sites"$/features = "geodesic-sites"\nselection_transitions = 1000/' "$dir/q16.toml" > "$dir/screen.toml"
+"$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/screen.toml:flat" --quiet --validation-runs 40 \
+  --features "geodesic-sites;geodesic-sites+geodesic-bearing+slope" --ridges "0.01;0.1" --out "$dir/screened.h5" > "$dir/screen.md" 2> "$dir/screen.log"
+[[ $(grep -c "(chosen)" "$dir/screen.md") == 1 ]]
+"$python" - "$dir/screened.h5" "$dir/selected.h5" <<'PY'
+import sys, h5py
+with h5py.File(sys.argv[1], "r") as f, h5py.File(sys.argv[2], "r") as g:
+    n = int(f.attrs["transitions"])
+    rows = [int(x) for x in f["selection"].attrs["transitions"]]
+    text = lambda x: x.decode() if isinstance(x, bytes) else str(x)
+    learners = text(f["selection"].attrs["learners"]).split("\n")
+    specs = text(f["selection"].attrs["specs"]).split("\n")
+    assert rows == [n >> 2] * 4 + [n >> 1] * 2 + [n] * 3, rows
+    assert learners[-2:] == ["kernel", "kernel"] and "kernel" not in learners[:-2], learners
+    # the round of 2 holds 2 of the 4 first, the last linear one of those 2
+    first = list(zip(specs[:4], f["selection/ridge_runs_success_lo_time_h_start_value"][:4, 0]))
+    second = list(zip(specs[4:6], f["selection/ridge_runs_success_lo_time_h_start_value"][4:6, 0]))
+    assert set(second) <= set(first) and len(set(second)) == 2 and tuple(list(zip(specs[6:7], f["selection/ridge_runs_success_lo_time_h_start_value"][6:7, 0]))[0]) in second
+    # without screening every candidate saw all the rows
+    assert all(int(x) == int(g.attrs["transitions"]) for x in g["selection"].attrs["transitions"])
+print("screening by successive halving: ok")
+PY
+grep -q " on [0-9]* of [0-9]* transitions" "$dir/screen.log"
 # The scenario's own features for the evaluation (a dataset this small suits the smallest set).
 "$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:flat" --quiet --out "$dir/flat.h5" > /dev/null 2>&1
 for policy in "$dir/flat.h5" heuristic random; do

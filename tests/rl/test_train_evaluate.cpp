@@ -143,6 +143,7 @@ TEST(PolicyFile, RoundTripAndCorruption) {
   p.snapshot_iterations = {0, 1};
   p.snapshots = {Eigen::MatrixXd::Zero(3, 4), Eigen::MatrixXd::Random(3, 4)};
   p.candidates = {{"geodesic-sites", 3, 2, 0.19, 0.24}, {"slope", 2, 5, 0.3, 0.35}};
+  p.candidates[1].transitions = 1234;
   p.table.best_action = Eigen::VectorXi::LinSpaced(5, 0, 3);
   p.table.value = Eigen::VectorXd::LinSpaced(5, 0.0, 1.0);
   p.table.time_s = Eigen::VectorXd::LinSpaced(5, 10.0, 50.0);
@@ -186,6 +187,8 @@ TEST(PolicyFile, RoundTripAndCorruption) {
   EXPECT_EQ(q.snapshots[1], p.snapshots[1]);
   ASSERT_EQ(q.candidates.size(), 2u);
   EXPECT_EQ(q.candidates[1].spec, "slope");
+  EXPECT_EQ(q.candidates[0].transitions, 0);
+  EXPECT_EQ(q.candidates[1].transitions, 1234);
   EXPECT_EQ(q.table.best_action, p.table.best_action);
   EXPECT_EQ(q.sites[0].centre, p.sites[0].centre);
   // Not a policy file, a truncated one, a missing one: InputErrors naming the file.

@@ -28,6 +28,9 @@ struct FeatureCandidate {
   double validation_success = 0.0, validation_success_lo = 0.0;  ///< fraction and its Wilson 95 % lower bound
   double validation_mean_time_h = 0.0;  ///< of the successful validation runs (NaN: none)
   double start_value = 0.0;             ///< max_a Q at the scenario start (not floored at 0)
+  /// The transitions it was trained on: all of them, or a screening round's subsample
+  /// (Scenario::selection_transitions); 0 in files written before 0.10 (all).
+  std::int64_t transitions = 0;
 };
 
 struct PolicyFile {

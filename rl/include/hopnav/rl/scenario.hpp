@@ -57,6 +57,12 @@ struct Scenario {
   /// Regularization values `hopnav train` selects among by validation rollouts (FqiOptions::ridge,
   /// relative to unit feature variance); empty: just fqi.ridge.
   std::vector<double> ridge_candidates = {1e-2, 3e-2, 1e-1};
+  /// Above this many transitions the linear candidates (every feature set × linear learner and
+  /// ridge) are screened by successive halving on nested random subsamples of the rows, and only
+  /// the last one left is trained on all of them (docs/learning.md "Selection"); 0: every
+  /// candidate on all rows. A cap on the selection's time (issue 19: ≤ 5 min at 500k hops);
+  /// the default leaves the demo's 300k hops (~240k transitions) unscreened.
+  int selection_transitions = 250000;
   /// Also try the plain learner (the reference work's FQI: min–max features, one ridge on every
   /// parameter, no pooling, no cross-fitting) at plain_ridge, once per feature set: selection by
   /// validation chooses the learner too. Not tried when train is given its ridges.
