@@ -93,7 +93,7 @@ Command add_sample(CLI::App& root) {
                   "scenario start (rl::focus_regions)");
   // Assumption, not a published figure: one eighth per start was the one value tried
   // (docs/learning.md "Focused data").
-  app->add_option("--focus-share", a->focus_share, "Share of the starts in each --focus ball")->check(CLI::Range(0.0, 0.45))->default_val(0.125);
+  app->add_option("--focus-share", a->focus_share, "Share of the starts in each --focus ball")->check(CLI::Range(0.0, 0.45))->default_val(0.125)->needs("--focus");
   app->add_flag("--resume", a->resume, "Keep the chunks an interrupted run finished and do the rest");
   app->add_flag("--quiet", a->quiet, "No progress line");
   a->physics.add_to(*app);

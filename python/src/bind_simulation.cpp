@@ -278,6 +278,7 @@ void bind_simulation(py::module_& m) {
           d["validation_success_lo"] = c.validation_success_lo;
           d["validation_mean_time_h"] = c.validation_mean_time_h;
           d["start_value"] = c.start_value;
+          d["transitions"] = c.transitions;  // a screening round's subsample, or all (0 in files before 0.10)
           l.append(d);
         }
         return l;
@@ -416,7 +417,10 @@ void bind_simulation(py::module_& m) {
          int speeds, const py::object& physics, bool resume, const std::vector<std::shared_ptr<rl::Scenario>>& focus, double focus_share) {
         const dynamics::HopOptions o = hop_options_of(physics, false);
         std::vector<rl::Scenario> scenarios;
-        for (const auto& s : focus) scenarios.push_back(*s);
+        for (const auto& s : focus) {
+          rl::check_scenario_body(*s, b.body->parameters().source_file);
+          scenarios.push_back(*s);
+        }
         if (n < 1 || chunk < 1) throw InputError("sample", "n and chunk must be positive");
         py::gil_scoped_release release;
         const auto sim = b.body->simulator(o);
@@ -433,8 +437,9 @@ void bind_simulation(py::module_& m) {
       py::arg("headings") = 8, py::arg("speeds") = 10, py::arg("physics") = py::none(), py::arg("resume") = false,
       py::arg("focus") = std::vector<std::shared_ptr<rl::Scenario>>(), py::arg("focus_share") = 0.125,
       "`hopnav sample`: n hops from area-uniform starts and uniform grid actions into a sample file (chunks saved as they\n"
-      "finish; resume=True keeps those of an interrupted run). Sample i is a pure function of (seed, i). focus: scenarios\n"
-      "within 3 goal radii of whose starts focus_share of the hops each start (`hopnav sample --focus`).");
+      "finish; resume=True keeps those of an interrupted run). Sample i is a pure function of (seed, i). focus: Scenarios\n"
+      "(checked against the body); focus_share of the hops start within 3 goal radii of each one's start, the rest\n"
+      "area-uniform (`hopnav sample --focus`, rl::focus_regions).");
 
   m.def(
       "train",

@@ -26,10 +26,6 @@ namespace {
 // hop_physics record. Version 1 files were flown by other physics and are refused.
 const core::FileFormat kFormat{"hopnav-hop-samples", 2, "sample file", " (re-run hopnav sample)"};
 
-Eigen::Vector3d centroid(const mesh::TriMesh& m, Eigen::Index f) {
-  return (m.vertices.row(m.faces(f, 0)) + m.vertices.row(m.faces(f, 1)) + m.vertices.row(m.faces(f, 2))).transpose() / 3.0;
-}
-
 std::vector<double> cumulative_weights(const surface_features::SurfaceData& data, double flat_bias_deg,
                                        const std::vector<RegionWeight>& regions) {
   const mesh::TriMesh& m = data.mesh;
@@ -45,7 +41,7 @@ std::vector<double> cumulative_weights(const surface_features::SurfaceData& data
       w *= std::exp(-slope / flat_bias_deg);
     }
     if (!regions.empty()) {
-      const Eigen::Vector3d at = centroid(m, f);
+      const Eigen::Vector3d at = mesh::face_centroid(m, f);
       for (const RegionWeight& r : regions) {
         if ((at - r.centre).norm() <= r.radius_m) w *= r.weight;
       }
@@ -163,24 +159,45 @@ std::vector<RegionWeight> focus_regions(const mesh::TriMesh& mesh, const std::ve
     if (!centres[k].allFinite() || !(radii_m[k] > 0.0) || !std::isfinite(radii_m[k])) {
       throw InputError("focus regions", "a ball needs a finite centre and a positive radius");
     }
-    const bool covered = std::any_of(balls.begin(), balls.end(), [&](const RegionWeight& b) { return (b.centre - centres[k]).norm() < b.radius_m + radii_m[k]; });
+    // A start inside an earlier ball is focused by it (the demo's scenarios share starts).
+    const bool covered = std::any_of(balls.begin(), balls.end(), [&](const RegionWeight& b) { return (b.centre - centres[k]).norm() <= b.radius_m; });
     if (covered) continue;
     double a = 0.0;
     for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
-      if ((centroid(mesh, f) - centres[k]).norm() <= radii_m[k]) a += area(f);
+      if ((mesh::face_centroid(mesh, f) - centres[k]).norm() <= radii_m[k]) a += area(f);
     }
     if (!(a > 0.0)) continue;
     balls.push_back({centres[k], radii_m[k], 1.0});
     inside.push_back(a);
   }
-  const double k = static_cast<double>(balls.size());
-  if (!(share * k < 1.0)) throw InputError("focus regions", fmt::format("a share of {:g} for each of {} balls leaves nothing for the rest of the surface", share, balls.size()));
-  // Each ball's weighted area w a is `share` of the weighted total T = (A − Σa) + Σ w a, so
-  // T = (A − Σa) / (1 − k share) and w = share T / a.
-  double outside = area.sum();
-  for (const double a : inside) outside -= a;
-  const double total = outside / (1.0 - share * k);
-  for (std::size_t j = 0; j < balls.size(); ++j) balls[j].weight = std::max(1.0, share * total / inside[j]);
+  if (!(share * static_cast<double>(balls.size()) < 1.0)) {
+    throw InputError("focus regions", fmt::format("a share of {:g} for each of {} balls leaves nothing for the rest of the surface", share, balls.size()));
+  }
+  // Each weighted ball's area w a is `share` of the weighted total T = U + Σ w a, where U is the
+  // area at weight 1 (outside every ball, and inside the balls that already hold `share`):
+  // T = U / (1 − k share) and w = share T / a over the k weighted balls. A ball whose w would be
+  // below 1 stays at 1 and joins U; repeated until none does.
+  std::vector<bool> weighted(balls.size(), true);
+  for (bool changed = true; changed;) {
+    changed = false;
+    double unit = area.sum(), k = 0.0;
+    for (std::size_t j = 0; j < balls.size(); ++j) {
+      if (weighted[j]) {
+        unit -= inside[j];
+        k += 1.0;
+      }
+    }
+    const double total = unit / (1.0 - share * k);
+    for (std::size_t j = 0; j < balls.size(); ++j) {
+      if (!weighted[j]) continue;
+      balls[j].weight = share * total / inside[j];
+      if (balls[j].weight < 1.0) {
+        balls[j].weight = 1.0;
+        weighted[j] = false;
+        changed = true;
+      }
+    }
+  }
   return balls;
 }
 

@@ -179,6 +179,7 @@ class Reader {
         s.lspi_ridge = non_negative(v, key);
       } else if (key == "selection_transitions") {
         s.selection_transitions = integer(v, key, 0, 2000000000);
+        if (s.selection_transitions > 0 && s.selection_transitions < 1000) fail(key, "must be 0 (never screen) or at least 1000");
       } else if (key == "lspi_iterations") {
         s.lspi_iterations = integer(v, key, 1, 1000);
       } else if (key == "lspi_tolerance") {

@@ -360,9 +360,20 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
         if (!on_rows.count(spec)) on_rows.emplace(spec, featurize(map_of(spec, false), body->data(), sub, scenario, grid.size()));
         scored.emplace_back(try_candidate(on_rows.at(spec), fqi).candidate, k);
       }
-      std::stable_sort(scored.begin(), scored.end(), [](const auto& a, const auto& b) { return better(a.first, b.first); });
+      // The better half, picked one at a time as the final choice is (better() ties within 0.01,
+      // which is not an ordering a sort may rely on), kept in their order.
+      std::vector<bool> keep(scored.size(), false);
+      for (std::size_t n = 0; n < (scored.size() + 1) / 2; ++n) {
+        std::optional<std::size_t> pick;
+        for (std::size_t k = 0; k < scored.size(); ++k) {
+          if (!keep[k] && (!pick || better(scored[k].first, scored[*pick].first))) pick = k;
+        }
+        keep[*pick] = true;
+      }
       std::vector<std::pair<std::string, FqiOptions>> kept;
-      for (std::size_t k = 0; k < (scored.size() + 1) / 2; ++k) kept.push_back(linear[scored[k].second]);
+      for (std::size_t k = 0; k < scored.size(); ++k) {
+        if (keep[k]) kept.push_back(linear[scored[k].second]);
+      }
       linear = std::move(kept);
     }
   }
@@ -388,6 +399,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
       }
     }
   }
+  maps.clear();  // (the winner's map lives on in best_features)
   // A risk bound: a constrained MDP by its Lagrangian. The selected candidate (features, learner,
   // ridge) is retrained with a hazard earning −λ for each λ, and the fastest whose hazard bound
   // holds on validation rollouts is kept (docs/learning.md, "Risk").

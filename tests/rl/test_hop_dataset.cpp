@@ -149,25 +149,37 @@ TEST(HopDataset, FocusRegionsGiveEachStartItsShareOfTheStarts) {
   Eigen::MatrixX3d n;
   Eigen::VectorXd area;
   mesh::face_normals_and_areas(s->mesh, n, area);
-  auto centroid = [&](Eigen::Index f) -> Eigen::Vector3d {
-    return (s->mesh.vertices.row(s->mesh.faces(f, 0)) + s->mesh.vertices.row(s->mesh.faces(f, 1)) + s->mesh.vertices.row(s->mesh.faces(f, 2))).transpose() / 3.0;
-  };
-  double total = 0.0;
-  std::vector<double> in(2, 0.0);
-  for (Eigen::Index f = 0; f < s->mesh.num_faces(); ++f) {
-    const Eigen::Vector3d c = centroid(f);
-    double w = area(f);
-    for (std::size_t k = 0; k < 2; ++k) {
-      if ((c - balls[k].centre).norm() <= balls[k].radius_m) {
-        w *= balls[k].weight;
-        in[k] += w;
+  auto centroid = [&](Eigen::Index f) { return mesh::face_centroid(s->mesh, f); };
+  // The share of the weighted area in each ball (disjoint balls).
+  auto shares = [&](const std::vector<RegionWeight>& b) {
+    double total = 0.0;
+    std::vector<double> in(b.size(), 0.0);
+    for (Eigen::Index f = 0; f < s->mesh.num_faces(); ++f) {
+      double w = area(f);
+      for (std::size_t k = 0; k < b.size(); ++k) {
+        if ((centroid(f) - b[k].centre).norm() <= b[k].radius_m) {
+          w *= b[k].weight;
+          in[k] += w;
+        }
       }
+      total += w;
     }
-    total += w;
-  }
+    for (double& x : in) x /= total;
+    return in;
+  };
   EXPECT_GT(balls[0].weight, 1.0);
-  EXPECT_NEAR(in[0] / total, 0.125, 1e-12);
-  EXPECT_NEAR(in[1] / total, 0.125, 1e-12);
+  EXPECT_NEAR(shares(balls)[0], 0.125, 1e-12);
+  EXPECT_NEAR(shares(balls)[1], 0.125, 1e-12);
+  {
+    // A ball that already holds more than its share stays at weight 1, and the other still gets its share.
+    const double length = s->mesh.vertices.col(0).maxCoeff() - s->mesh.vertices.col(0).minCoeff();
+    const std::vector<RegionWeight> b = focus_regions(s->mesh, {east, west}, {0.45 * length, 80.0}, 0.125);
+    ASSERT_EQ(b.size(), 2u);
+    EXPECT_EQ(b[0].weight, 1.0);
+    EXPECT_GT(shares(b)[0], 0.125);
+    EXPECT_GT(b[1].weight, 1.0);
+    EXPECT_NEAR(shares(b)[1], 0.125, 1e-12);
+  }
   EXPECT_TRUE(focus_regions(s->mesh, {east}, {100.0}, 0.0).empty());
   // A ball that already holds more than its share (the whole body) is not weighted down.
   const std::vector<RegionWeight> all = focus_regions(s->mesh, {east}, {1e5}, 0.125);

@@ -48,6 +48,10 @@ void flip_orientation(TriMesh& mesh);
 /// and datasets to the body they were made from. Not cryptographic.
 std::string mesh_digest(const TriMesh& mesh);
 
+/// The centroid of face f [mesh units, the mesh's frame].
+inline Eigen::Vector3d face_centroid(const TriMesh& mesh, Eigen::Index f) {
+  return (mesh.vertices.row(mesh.faces(f, 0)) + mesh.vertices.row(mesh.faces(f, 1)) + mesh.vertices.row(mesh.faces(f, 2))).transpose() / 3.0;
+}
 /// Area-weighted unit face normals (m×3, dimensionless) and face areas [m²].
 void face_normals_and_areas(const TriMesh& mesh, Eigen::MatrixX3d& normals, Eigen::VectorXd& areas);
 /// Area-weighted vertex normals (unit, outward for an outward mesh; a vertex with no area gets +z).

@@ -47,18 +47,20 @@ struct RegionWeight {
 };
 
 /// Balls of radius radii_m[k] around centres[k] [m, body frame] (a scenario's start) whose weights
-/// give each `share` of the area-uniform start-state density (balls by face centroid, as
-/// SampleOptions::regions are applied): the decisions a policy is judged on rest on data drawn
-/// there, not only on the neighbours a uniform dataset has. A ball that overlaps an earlier one
-/// is left out (that one covers it); one that already holds `share` is not weighted down; one
-/// that holds no face centroid is left out. share ≥ 0 with share × balls < 1 (InputError
-/// otherwise); 0 gives none.
+/// give each `share` of the start-state density (balls by face centroid, as SampleOptions::regions
+/// are applied), computed for area-uniform starts (with flat_bias_deg or other regions the shares
+/// are approximate): the decisions a policy is judged on rest on data drawn there, not only on
+/// the neighbours a uniform dataset has. A centre inside an earlier ball is left out (that one
+/// focuses it); balls that overlap otherwise weight their overlap twice (approximate shares);
+/// one that already holds `share` stays at weight 1; one that holds no face centroid is left
+/// out. share ≥ 0 with share × balls < 1 (InputError otherwise); 0 gives none.
 std::vector<RegionWeight> focus_regions(const mesh::TriMesh& mesh, const std::vector<Eigen::Vector3d>& centres,
                                         const std::vector<double>& radii_m, double share);
 
 struct Scenario;
-/// focus_regions at the scenarios' starts, each of 3 of its first goal's radii (the validation
-/// rollouts' "near the start", TrainOptions::validation_runs).
+/// focus_regions at the scenarios' starts, each ball of 3 times the scenario's first goal radius
+/// (the validation rollouts' "near the start", TrainOptions::validation_runs); scenarios without
+/// a goal are skipped.
 std::vector<RegionWeight> focus_regions(const mesh::TriMesh& mesh, const std::vector<Scenario>& scenarios, double share);
 
 struct SampleOptions {

@@ -61,7 +61,9 @@ struct TrainOptions {
 /// physics and the sample file. Every candidate is (feature spec, ridge); each is flown for
 /// validation_runs validation episodes and the one with the highest Wilson 95 % lower bound of
 /// success wins, ties (lower bounds within 0.01 of the best) going to the smallest mean time of
-/// the successful runs. The policy file records every candidate with its figures.
+/// the successful runs. Above Scenario::selection_transitions the linear candidates are first
+/// screened by successive halving on nested subsamples of the rows. The policy file records
+/// every candidate with its figures and the rows it saw.
 PolicyFile train_policy(const std::shared_ptr<const surface_features::Body>& body, const std::filesystem::path& samples_file,
                         const Scenario& scenario, const TrainOptions& options = {}, const TrainProgress& progress = {});
 
