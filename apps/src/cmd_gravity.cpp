@@ -89,8 +89,7 @@ Command add_gravity(CLI::App& root) {
             // Summary: mass and |g| over the face centroids (on the surface).
             Points3 centroids(body.num_faces(), 3);
             for (Eigen::Index f = 0; f < body.num_faces(); ++f) {
-              centroids.row(f) = (body.vertices.row(body.faces(f, 0)) + body.vertices.row(body.faces(f, 1)) +
-                                  body.vertices.row(body.faces(f, 2))) / 3.0;
+              centroids.row(f) = mesh::face_centroid(body, f).transpose();
             }
             Eigen::VectorXd u;
             Points3 acc;

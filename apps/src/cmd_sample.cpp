@@ -130,8 +130,10 @@ Command add_sample(CLI::App& root) {
               }
               for (const rl::Scenario& s : scenarios) rl::check_scenario_body(s, opened->parameters().source_file);
               for (const rl::RegionWeight& r : rl::focus_regions(body.data.mesh, scenarios, a->focus_share)) {
-                status(fmt::format("focus: {:g} % of the starts within {:.1f} m of ({:.1f}, {:.1f}, {:.1f}) m (density x {:.2f})", 100.0 * a->focus_share,
-                                   r.radius_m, r.centre(0), r.centre(1), r.centre(2), r.weight));
+                const std::string ball = fmt::format("{:.1f} m of ({:.1f}, {:.1f}, {:.1f}) m", r.radius_m, r.centre(0), r.centre(1), r.centre(2));
+                // (A ball that already holds more than its share is left at weight 1.)
+                status(r.weight > 1.0 ? fmt::format("focus: {:g} % of the starts within {} (density x {:.2f})", 100.0 * a->focus_share, ball, r.weight)
+                                      : fmt::format("focus: more than {:g} % of the starts lie within {} already (density x 1)", 100.0 * a->focus_share, ball));
                 options.regions.push_back(r);
               }
             }

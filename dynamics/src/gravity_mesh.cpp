@@ -23,8 +23,7 @@ GravityMeshError compare_gravity_models(const PolyhedralGravity& fine, const Pol
   Points3 points(count, 3);
   for (std::int64_t k = 0; k < count; ++k) {
     const Eigen::Index f = static_cast<Eigen::Index>(k * faces / count);
-    const Eigen::RowVector3d centroid =
-        (surface.vertices.row(surface.faces(f, 0)) + surface.vertices.row(surface.faces(f, 1)) + surface.vertices.row(surface.faces(f, 2))) / 3.0;
+    const Eigen::RowVector3d centroid = mesh::face_centroid(surface, f).transpose();
     points.row(k) = centroid + height_m * normals.row(f);
   }
   Eigen::VectorXd u_fine, u_coarse;

@@ -42,8 +42,7 @@ void draw_starts(const dynamics::HopSimulator& sim, const Scenario& scenario, co
   for (int draw = 0; static_cast<int>(facets.size()) < count && draw < 100 * count; ++draw) {
     const double u = rng.uniform() * total;
     const auto f = std::min<Eigen::Index>(std::lower_bound(cumulative.data(), cumulative.data() + faces, u) - cumulative.data(), faces - 1);
-    const Eigen::Vector3d centroid =
-        (mesh.vertices.row(mesh.faces(f, 0)) + mesh.vertices.row(mesh.faces(f, 1)) + mesh.vertices.row(mesh.faces(f, 2))).transpose() / 3.0;
+    const Eigen::Vector3d centroid = mesh::face_centroid(mesh, f);
     const dynamics::RestPoint rest = sim.rest_point_near(centroid);
     if (inside_any(scenario.goals, rest.surface) || inside_any(scenario.hazards, rest.surface)) continue;
     facets.push_back(static_cast<int>(f));

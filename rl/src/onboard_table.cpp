@@ -22,7 +22,7 @@ OnboardTable onboard_table(const PolicyFile& policy, const mesh::TriMesh& mesh) 
   t.scenario = policy.scenario;
   t.centroid_m.resize(mesh.num_faces(), 3);
   for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
-    t.centroid_m.row(f) = (mesh.vertices.row(mesh.faces(f, 0)) + mesh.vertices.row(mesh.faces(f, 1)) + mesh.vertices.row(mesh.faces(f, 2))) / 3.0;
+    t.centroid_m.row(f) = mesh::face_centroid(mesh, f).transpose();
   }
   t.action = policy.table.best_action;
   t.value = policy.table.value;

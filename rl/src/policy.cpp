@@ -143,7 +143,7 @@ FacetTable facet_table(const surface_features::FeatureMap& features, const Eigen
                        const TimeCorrection& correction, double horizon_s, const mesh::TriMesh& mesh) {
   Points3 centroids(mesh.faces.rows(), 3);
   for (Eigen::Index f = 0; f < mesh.faces.rows(); ++f) {
-    centroids.row(f) = (mesh.vertices.row(mesh.faces(f, 0)) + mesh.vertices.row(mesh.faces(f, 1)) + mesh.vertices.row(mesh.faces(f, 2))) / 3.0;
+    centroids.row(f) = mesh::face_centroid(mesh, f).transpose();
   }
   FacetTable t;
   const Eigen::MatrixXd phi = features.evaluate(centroids);
