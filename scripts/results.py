@@ -26,6 +26,9 @@ SCENARIOS = ["flat", "hazard", "uphill"]
 # The reference work's features (Hockman & Pavone 2017): Euclidean site distances and xyz
 # monomials up to degree 5, selected among the same ridges and learners as the surface set.
 REFERENCE = "euclid-sites+xyz-monomials:5"
+# The linear learners of the default selection: xyz cannot use the kernel averager, which learns
+# on its own (geodesic kernel) features.
+LINEAR = "robust,plain"
 SWEEP = [10 ** -0.5, 10 ** 0.5]  # a decade around the selected ridge
 
 
@@ -35,10 +38,21 @@ def run(cmd, quiet=False):
     return out.stdout
 
 
+STAGE_SECONDS = {}  # output name -> wall seconds of the stage that made it (kept in --work's timings.json)
+
+
 def once(path, cmd):
-    """Runs cmd unless its output `path` exists (stages write atomically)."""
+    """Runs cmd unless its output `path` exists (stages write atomically); records its wall time."""
     if not os.path.exists(path):
+        t = time.time()
         run(cmd, quiet=True)
+        STAGE_SECONDS[os.path.basename(path)] = time.time() - t
+        timings = os.path.join(os.path.dirname(path), "timings.json")
+        old = json.load(open(timings)) if os.path.exists(timings) else {}
+        old.update(STAGE_SECONDS)
+        with open(timings + ".tmp", "w") as f:
+            json.dump(old, f, indent=1, sort_keys=True)
+        os.replace(timings + ".tmp", timings)
     return path
 
 
@@ -70,10 +84,26 @@ def policy_attrs(path):
     import h5py
     with h5py.File(path, "r") as f:
         text = lambda k: f.attrs[k].decode() if isinstance(f.attrs[k], bytes) else str(f.attrs[k])
-        specs = f["/selection"].attrs["specs"]
-        specs = (specs.decode() if isinstance(specs, bytes) else str(specs)).split("\n")
-        return {"features": text("features"), "ridge": float(f.attrs["fqi_ridge"]), "plain": int(f.attrs["fqi_standardize"]) == 0,
-                "candidates": len(specs), "time_model": text("time_model")}
+        listed = lambda k: (lambda v: v.decode() if isinstance(v, bytes) else str(v))(f["/selection"].attrs[k]).split("\n")
+        specs, learners = listed("specs"), listed("learners")
+        ridges = [float(r) for r in f["/selection/ridge_runs_success_lo_time_h_start_value"][:, 0]]
+        # A configuration is (features, learner, ridge): a screening round (successive halving on
+        # a subsample) tries one again on more rows, it is no other configuration.
+        configurations = len(set(zip(specs, learners, ridges)))
+        return {"features": text("features"), "ridge": float(f.attrs["fqi_ridge"]), "learner": text("learner"),
+                "candidates": configurations, "time_model": text("time_model")}
+
+
+def short(sel):
+    """The selected candidate in a few words: learner, ridge, and the features' distinguishing part."""
+    parts = sel["features"].split("+")
+    return f"{sel['learner']} {sel['ridge']:g} {parts[2] if len(parts) > 2 else sel['features']}"
+
+
+def retrain_args(sel, ridge):
+    """train's options that fit the selected learner and features alone at `ridge`."""
+    features = ["--kernel-features", sel["features"]] if sel["learner"] == "kernel" else ["--features", sel["features"]]
+    return features + ["--learners", sel["learner"], "--ridge", f"{ridge:.6g}"]
 
 
 def goal_by_time_svg(curves, horizon_h, t_max_h, path):
@@ -144,6 +174,16 @@ def figures(a, body, work, policies):
     return lines
 
 
+def shared_bodies_section(report):
+    """The "## Every shared body" section of the existing report (up to the next section), or a pointer."""
+    lines = open(report).read().split("\n") if os.path.exists(report) else []
+    if "## Every shared body" in lines:
+        k = lines.index("## Every shared body")
+        end = next((j for j in range(k + 1, len(lines)) if lines[j].startswith("## ")), len(lines))
+        return lines[k:end]
+    return ["## Every shared body", "", "`hopnav demo --shape` on each shared body: docs/results_bodies.md (scripts/bodies_table.py).", ""]
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--hopnav", default="build/bin/hopnav")
@@ -157,6 +197,8 @@ def main():
     p.add_argument("--runs", type=int, default=500)
     p.add_argument("--test-seed", type=int, default=4242)
     p.add_argument("--calibration-facets", type=int, default=40)
+    p.add_argument("--focus-share", type=float, default=0.125)
+    p.add_argument("--skip-ablation", action="store_true", help="leave the learner ablation out (12 more trains)")
     p.add_argument("--work", default="results_work")
     p.add_argument("--out", default="docs/results.md")
     a = p.parse_args()
@@ -166,7 +208,7 @@ def main():
     h.update(version.encode())
     h.update(open(a.scenarios, "rb").read())
     st = os.stat(a.shape)
-    h.update(f"{os.path.abspath(a.shape)}:{st.st_size}:{a.units}:{a.density}:{a.period_hours}:{a.samples}:{a.runs}:{a.test_seed}".encode())
+    h.update(f"{os.path.abspath(a.shape)}:{st.st_size}:{a.units}:{a.density}:{a.period_hours}:{a.samples}:{a.runs}:{a.test_seed}:{a.focus_share}".encode())
     work = os.path.join(a.work, h.hexdigest()[:12])
     os.makedirs(work, exist_ok=True)
     W = lambda name: os.path.join(work, name)
@@ -180,18 +222,19 @@ def main():
 
     def evaluate(scenario, policy, name, samples):
         csv_path, json_path = W(f"episodes_{name}.csv"), W(f"evaluation_{name}.json")
-        if not os.path.exists(csv_path):
-            run([a.hopnav, "evaluate", body, "--scenario", ref(scenario), "--policy", policy, "--samples", samples, "--runs", str(a.runs),
-                 "--seed", str(a.test_seed), "--json", json_path, "--episodes", csv_path], quiet=True)
+        once(csv_path, [a.hopnav, "evaluate", body, "--scenario", ref(scenario), "--policy", policy, "--samples", samples, "--runs",
+                        str(a.runs), "--seed", str(a.test_seed), "--json", json_path, "--episodes", csv_path])
         return read_episodes(csv_path)
 
     results = {s: {"surface": {}, "xyz": {}} for s in SCENARIOS}
     attrs = {s: {"surface": {}, "xyz": {}} for s in SCENARIOS}
     for seed in seeds:
+        # Focused as the demo's (docs/learning.md "Focused data"): 1/8 of the hops start near each scenario start.
         samples = once(W(f"samples_{seed}.h5"), [a.hopnav, "sample", body, "--n", str(a.samples), "--seed", str(seed), "--quiet",
+                                                 "--focus", a.scenarios, "--focus-share", str(a.focus_share),
                                                  "--out", W(f"samples_{seed}.h5")])
         for s in SCENARIOS:
-            for kind, extra in (("surface", []), ("xyz", ["--features", REFERENCE])):
+            for kind, extra in (("surface", []), ("xyz", ["--features", REFERENCE, "--learners", LINEAR])):
                 pol = once(W(f"policy_{kind}_{s}_{seed}.h5"), [a.hopnav, "train", body, samples, "--scenario", ref(s), "--quiet", "--out",
                                                                W(f"policy_{kind}_{s}_{seed}.h5")] + extra)
                 attrs[s][kind][seed] = policy_attrs(pol)
@@ -208,8 +251,7 @@ def main():
         for f in SWEEP:
             r = sel["ridge"] * f
             name = f"sweep_{s}_{r:.3g}"
-            cmd = [a.hopnav, "train", body, first, "--scenario", ref(s), "--features", sel["features"], "--ridge", f"{r:.6g}", "--quiet",
-                   "--out", W(f"policy_{name}.h5")] + (["--plain-fqi"] if sel["plain"] else [])
+            cmd = [a.hopnav, "train", body, first, "--scenario", ref(s), "--quiet", "--out", W(f"policy_{name}.h5")] + retrain_args(sel, r)
             pol = once(W(f"policy_{name}.h5"), cmd)
             rows.append((r, stats(evaluate(s, pol, name, first), t_max_s)["success"]))
         sweep[s] = sorted(rows)
@@ -217,9 +259,9 @@ def main():
     # The learner ablation on the first dataset seed: each learner alone, selected by the same
     # validation procedure over the same feature candidates.
     ablation = {}
-    for s in SCENARIOS:
+    for s in SCENARIOS if not a.skip_ablation else []:
         ablation[s] = {}
-        for learner in ("plain", "lspi", "kernel"):
+        for learner in ("robust", "plain", "lspi", "kernel"):
             name = f"learner_{learner}_{s}"
             pol = once(W(f"policy_{name}.h5"), [a.hopnav, "train", body, first, "--scenario", ref(s), "--learners", learner, "--quiet",
                                                 "--out", W(f"policy_{name}.h5")])
@@ -229,10 +271,8 @@ def main():
     calibration = {}
     for s in SCENARIOS:
         out = W(f"calibration_{s}.json")
-        if not os.path.exists(out):
-            run([a.hopnav, "evaluate", body, "--scenario", ref(s), "--policy", W(f"policy_surface_{s}_{seeds[0]}.h5"), "--runs", "2",
-                 "--seed", str(a.test_seed), "--time-calibration", str(a.calibration_facets), "--calibration-runs", "40", "--json", out],
-                quiet=True)
+        once(out, [a.hopnav, "evaluate", body, "--scenario", ref(s), "--policy", W(f"policy_surface_{s}_{seeds[0]}.h5"), "--runs", "2",
+                   "--seed", str(a.test_seed), "--time-calibration", str(a.calibration_facets), "--calibration-runs", "40", "--json", out])
         calibration[s] = json.load(open(out))["time_calibration"]
 
     images = os.path.join(os.path.dirname(a.out), "images")
@@ -242,10 +282,13 @@ def main():
     goal_by_time_svg(curves, horizon_s / 3600.0, t_max_s / 3600.0, os.path.join(images, "itokawa_goal_by_time.svg"))
 
     # The report.
+    timings = json.load(open(W("timings.json"))) if os.path.exists(W("timings.json")) else {}
+    scratch_min = sum(timings.values()) / 60.0
+    ablation_min = sum(v for k, v in timings.items() if "learner_" in k) / 60.0
     L = ["# Results: Itokawa under the protocol (hopnav " + version.split()[-1] + ")", "",
          f"Generated by `scripts/results.py` (the command in its docstring). This invocation took {(time.time() - t0) / 60:.0f} min: "
-         "stages already in `--work` were reused, not rerun; the whole protocol from scratch takes about an hour on 2 cores "
-         "(measured 2026-12-21: 53 min, plus 9 for the learner ablation).", "",
+         f"stages already in `--work` were reused, not rerun; the whole protocol from scratch took {scratch_min:.0f} min on {os.cpu_count()} cores "
+         f"(the sum of its stages' recorded wall times; the learner ablation {ablation_min:.0f} of them).", "",
          "## Protocol", "",
          f"- Body: `{os.path.basename(a.shape)}` (`--units {a.units}`), {a.density:g} kg/m^3, period {a.period_hours:g} h; scenarios "
          f"`{a.scenarios}` (flat, hazard, uphill; t_max {t_max_s / 3600:g} h, horizon {horizon_s / 3600:g} h).",
@@ -255,12 +298,17 @@ def main():
          f"- Dataset seeds {', '.join(map(str, seeds))}: {a.samples} hops each (`hopnav sample --seed k`); every policy flown "
          f"{a.runs} episodes on test seed {a.test_seed} (`hopnav evaluate --seed {a.test_seed}`). Mean ± sd over the dataset seeds.",
          f"- surface = the shipped candidates; xyz = the reference work's features `{REFERENCE}` selected by the same procedure "
-         "(the same ridges and learners). The heuristic is the in-project \"hop toward the goal\" at its best (escape-speed cap), "
+         f"(the same ridges and linear learners, `--learners {LINEAR}`). The heuristic is the in-project \"hop toward the goal\" at its best (escape-speed cap), "
          "flown once per scenario (it needs no data).",
-         "- Configurations tried by selection, per train: " +
+         f"- Datasets focused as the demo's: `hopnav sample --focus {a.scenarios} --focus-share {a.focus_share:g}` "
+         "(that share of the hops starts within 3 goal radii of each distinct scenario start, the rest area-uniform).",
+         "- Configurations (features × learner × regularization) tried by selection, per train: " +
          ", ".join(f"{s} surface {attrs[s]['surface'][seeds[0]]['candidates']}, xyz {attrs[s]['xyz'][seeds[0]]['candidates']}" for s in SCENARIOS) +
-         " candidates. Design choices made before this run (0.4: the ridge grid, the plain candidate, the value floor) were made "
-         "on validation figures of Eros and Castalia, never on a test seed; this script has no setting of its own to tune.",
+         f" (xyz: the linear learners `--learners {LINEAR}`; the kernel averager learns on its own features). Design choices made "
+         "before this run were made on validation figures, never on a test seed: 0.4's ridge grid, plain candidate and value floor "
+         "on Eros and Castalia; the kernel averager as a candidate (0.7) and both kernels (0.9) on generated bodies and Castalia; the "
+         "512:4 kernel (0.8) on validation runs of Itokawa's `risk` scenario (not one of these three); the focus share (0.10) on a "
+         "generated body. This script has no setting of its own to tune.",
          "", "## Success and time (mean ± sd over dataset seeds)", "",
          "| scenario | policy | success (horizon) | success within t_max | mean time of successes (h) | hazard | success / heuristic | time / heuristic |",
          "|---|---|---|---|---|---|---|---|"]
@@ -288,9 +336,8 @@ def main():
         L.append(f"| {s} | " + " | ".join(f"{100 * stats(results[s]['surface'][k], t_max_s)['success']:.1f} / "
                                         f"{100 * stats(results[s]['xyz'][k], t_max_s)['success']:.1f} %" for k in seeds) + " |")
     L += ["", "Selected per seed (surface): " + "; ".join(
-        f"{s}: " + ", ".join(f"{'plain' if attrs[s]['surface'][k]['plain'] else 'robust'} {attrs[s]['surface'][k]['ridge']:g} "
-                            f"{attrs[s]['surface'][k]['features'].split('+')[2] if len(attrs[s]['surface'][k]['features'].split('+')) > 2 else attrs[s]['surface'][k]['features']}"
-                            for k in seeds) for s in SCENARIOS), "",
+        f"{s}: " + ", ".join(short(attrs[s]["surface"][k]) for k in seeds) for s in SCENARIOS) +
+          "; xyz: " + "; ".join(f"{s}: " + ", ".join(short(attrs[s]["xyz"][k]).rsplit(" ", 1)[0] for k in seeds) for s in SCENARIOS), "",
           "**Itokawa check** (surface-native ≥ 97 % in every scenario on every dataset seed, and surface ≥ xyz ≥ heuristic in mean success):", ""]
     for s, ok, order, worst in verdict:
         L.append(f"- {s}: ≥ 97 % on every seed: {'yes' if ok else 'no'} (lowest {100 * worst:.1f} %); surface ≥ xyz ≥ heuristic: {'yes' if order else 'no'}")
@@ -304,17 +351,19 @@ def main():
     for s in SCENARIOS:
         sel = attrs[s]["surface"][seeds[0]]
         spread = max(x for _, x in sweep[s]) - min(x for _, x in sweep[s])
-        L.append(f"| {s} | {'plain' if sel['plain'] else 'robust'}, `{sel['features']}` | " +
+        L.append(f"| {s} | {sel['learner']}, `{sel['features']}` | " +
                  ", ".join(f"{r:.3g}: {100 * x:.1f} %" for r, x in sweep[s]) + f" | {100 * spread:.1f} | {'yes' if spread <= 0.10 else 'no'} |")
     L += ["", "## Learner ablation", "",
           f"Dataset seed {seeds[0]}: each learner alone over the same feature candidates, selected by the same validation rollouts "
-          "(`hopnav train --learners L`), then the same test episodes. \"selection\" is the shipped default (robust at each ridge and "
-          "plain). LSPI and the kernel averager (`geodesic-kernel:256`): docs/learning.md.", "",
-          "| scenario | selection | plain only | LSPI only | kernel averager only |", "|---|---|---|---|---|"]
-    for s in SCENARIOS:
+          "(`hopnav train --learners L`), then the same test episodes. \"selection\" is the shipped default (robust at each ridge, "
+          "plain, and the kernel averager on each of `kernel_features`). LSPI and the kernel averager: docs/learning.md." +
+          (" **Not run in this invocation (`--skip-ablation`).**" if a.skip_ablation else ""), ""]
+    if ablation:
+        L += ["| scenario | selection | robust only | plain only | LSPI only | kernel averager only |", "|---|---|---|---|---|---|"]
+    for s in ablation:
         sel = stats(results[s]["surface"][seeds[0]], t_max_s)
         cell = lambda x: f"{100 * x['success']:.1f} % ({x['mean_time_h']:.2f} h)"
-        L.append(f"| {s} | {cell(sel)} | {cell(ablation[s]['plain'])} | {cell(ablation[s]['lspi'])} | {cell(ablation[s]['kernel'])} |")
+        L.append(f"| {s} | {cell(sel)} | {cell(ablation[s]['robust'])} | {cell(ablation[s]['plain'])} | {cell(ablation[s]['lspi'])} | {cell(ablation[s]['kernel'])} |")
     L += ["", "## Time maps against rollouts", "",
           f"`hopnav evaluate --time-calibration {a.calibration_facets} --calibration-runs 40` on dataset seed {seeds[0]}'s surface policies: "
           "the map's expected time until the episode ends against the mean of 40 rollouts from each of the facets drawn by area "
@@ -325,14 +374,9 @@ def main():
         L.append(f"| {s} | {attrs[s]['surface'][seeds[0]]['time_model']} | {100 * c['median_relative_error']:.1f} % | "
                  f"{100 * c['pooled_relative_error']:.1f} % |")
     L += [""] + figures(a, body, work, {s: W(f"policy_surface_{s}_{seeds[0]}.h5") for s in SCENARIOS})
-    L += ["", "## Every shared body", "",
-          "`hopnav demo --shape` on the four shared bodies with their published densities and periods, default options, one "
-          "dataset seed each (hopnav 0.4's learner, which 0.5 keeps; method, caveats and the 0.3 numbers: "
-          "docs/results_bodies.md, made by scripts/bodies_table.py):", ""]
-    bodies = os.path.join(os.path.dirname(a.out), "results_bodies.md")
-    if os.path.exists(bodies):
-        table = [line.rstrip("\n") for line in open(bodies) if line.startswith("|")]
-        L += table[:14] + [""]
+    # The shared bodies' section is docs/results_bodies.md's summary (scripts/bodies_table.py and the
+    # demo runs it describes, not this protocol): kept as the existing report has it.
+    L += [""] + shared_bodies_section(a.out)
     L += ["## Risk bounds and localization uncertainty", "",
           "The `risk` scenario (P(hazard) against time, `train --max-hazard`) and success against the localization fix's σ "
           "(learned, QMDP on a particle belief, heuristic): docs/results_uncertainty.md, made by scripts/uncertainty.py; "

@@ -164,6 +164,8 @@ def main():
                 method = f.attrs["risk_method"]
                 method = method.decode() if isinstance(method, bytes) else str(method)
                 met = int(f.attrs["risk_bound_met"])
+                outcome = f.attrs.get("risk_outcome", b"met" if met else b"not met")  # since 0.11
+                outcome = outcome.decode() if isinstance(outcome, bytes) else str(outcome)
                 margin = float(f.attrs.get("hazard_margin", 0.0))
                 if "/risk" in f and not sweep:
                     methods = f["/risk"].attrs["methods"]
@@ -172,7 +174,7 @@ def main():
                     for m, g, row in zip(methods, margins, f["/risk/penalty_runs_hazard_hi_success_time_h"][()]):
                         sweep.append((m, float(g), *map(float, row)))
             if label != "risk-neutral":
-                chosen = f"λ = {lam:g} ({method}{f', hazards grown by {margin:g}' if margin > 0 else ''}){'' if met else ', bound not met on validation'}"
+                chosen = f"λ = {lam:g} ({method}{f', hazards grown by {margin:g}' if margin > 0 else ''}){'' if outcome == 'met' else ', bound ' + outcome + ' on validation'}"
             else:
                 chosen = "selection only"
         rows.append(f"| {label} | {chosen} | {r['runs']} | {100 * r['success']:.1f} % | {100 * r['hazard']:.2f} % | "

@@ -300,12 +300,19 @@ Command add_demo(CLI::App& root) {
                                {"runs", l["runs"]},
                                {"bound_met", met},
                                {"validation_bound_met", pf.risk_bound_met},
+                               {"validation_outcome", pf.risk_outcome},
                                {"hazard_penalty", pf.hazard_penalty},
                                {"risk_method", pf.risk_method}};
               md << fmt::format("- {}: P(hazard) of the learned policy {:.2f} % (upper 95 % bound {:.2f} %, {} runs) against the bound {:.2f} %: {}; "
-                                "train chose hazard penalty {:g} ({}), {} on its validation runs\n",
+                                "train chose hazard penalty {:g} ({}); on train's own runs the bound was {}\n",
                                 sc.name, 100.0 * l["hazard"].get<double>(), 100.0 * hi, l["runs"].get<int>(), 100.0 * sc.max_hazard,
-                                met ? "met" : "NOT met", pf.hazard_penalty, pf.risk_method, pf.risk_bound_met ? "bound met" : "bound not met");
+                                met ? "met" : "NOT met", pf.hazard_penalty, pf.risk_method, pf.risk_outcome);
+              if (pf.risk_outcome == "met by no arriving candidate") {
+                warnings.push_back(fmt::format("warning: scenario {}: train kept the bound {:.2f} % only with a policy that no longer reaches "
+                                               "the goal (none that arrives kept it): the bound costs the goal here. Next steps: a looser "
+                                               "max_hazard, a longer horizon or more hops (--samples) in {}.",
+                                               sc.name, 100.0 * sc.max_hazard, path("scenarios.toml")));
+              }
               if (!met) {
                 warnings.push_back(fmt::format("warning: scenario {}: the learned policy's hazard rate (upper 95 % bound {:.2f} %) does not meet its "
                                                "bound {:.2f} %. Next steps: more hops (--samples), larger hazard_penalties or more "

@@ -19,7 +19,7 @@ namespace hopnav::app {
 namespace {
 
 struct TrainArgs {
-  std::string body, samples, scenario, features, out;
+  std::string body, samples, scenario, features, kernel_features, out;
   std::vector<double> ridges;
   ThreadsOption threads;
   int max_iterations = 0;
@@ -51,6 +51,8 @@ Command add_train(CLI::App& root) {
   app->add_option("--features", a->features,
                   "Feature spec, or several separated by ';' to select among by validation rollouts "
                   "(default: the scenario's feature_candidates)");
+  app->add_option("--kernel-features", a->kernel_features,
+                  "The kernel averager's feature spec, or several separated by ';' (default: the scenario's kernel_features)");
   app->add_option("--max-iterations", a->max_iterations, "Override the scenario's FQI iteration cap")->check(CLI::PositiveNumber);
   app->add_option("--ridge", a->ridge, "Train with this one ridge (Tikhonov weight per sample, unit feature variance) instead of the "
                                        "scenario's ridge_candidates")->check(finite_number())
@@ -71,8 +73,9 @@ Command add_train(CLI::App& root) {
       ->check(CLI::IsMember({"robust", "plain", "lspi", "kernel"}));
   app->add_option("--max-hazard", a->max_hazard,
                   "Bound on P(hazard) from the start, a fraction (e.g. 0.01): the selected candidate is retrained at the scenario's "
-                  "hazard_penalties (ascending until one meets the bound; docs/learning.md \"Risk\") and the fastest whose upper 95 % "
-                  "bound on validation rollouts meets it is kept (default: the scenario's max_hazard; 0: no bound)")
+                  "hazard_penalties (ascending until one meets the bound; docs/learning.md \"Risk\") and the fastest that still reaches "
+                  "the goal and whose upper 95 % bound meets it on validation rollouts and again on a confirmation stream is kept "
+                  "(default: the scenario's max_hazard; 0: no bound)")
       ->check(CLI::Range(0.0, 0.999));
   app->add_option("--out", a->out, "Policy file to write (HDF5, layout in docs/formats.md)")->required();
   app->add_flag("--quiet", a->quiet, "No per-iteration lines");
@@ -90,6 +93,7 @@ Command add_train(CLI::App& root) {
             };
             rl::TrainOptions options;
             options.feature_specs = split_specs(a->features);
+            options.kernel_specs = split_specs(a->kernel_features);
             options.status = status;
             if (a->ridge >= 0.0) options.ridges = {a->ridge};
             options.ridges.insert(options.ridges.end(), a->ridges.begin(), a->ridges.end());
@@ -114,18 +118,25 @@ Command add_train(CLI::App& root) {
             }
             if (!p.risk_candidates.empty()) {
               std::cout << "\n| hazard penalty | method | hazard margin | validation runs | hazard | upper 95 % bound | success | mean time to goal (h, "
-                           "failures at the horizon) |\n"
-                           "|---|---|---|---|---|---|---|---|\n";
+                           "failures at the horizon) | confirmation runs | hazard | upper 95 % bound | success |\n"
+                           "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
               for (const rl::RiskCandidate& c : p.risk_candidates) {
                 const bool chosen = c.hazard_penalty == p.hazard_penalty && c.method == p.risk_method && c.margin == p.hazard_margin;
-                std::cout << fmt::format("| {:g}{} | {} | {:g} | {} | {:.2f} % | {:.2f} % | {:.1f} % | {:.2f} |\n", c.hazard_penalty,
+                std::cout << fmt::format("| {:g}{} | {} | {:g} | {} | {:.2f} % | {:.2f} % | {:.1f} % | {:.2f} | {} |", c.hazard_penalty,
                                          chosen ? " (chosen)" : "", c.method, c.margin, c.runs, 100.0 * c.hazard, 100.0 * c.hazard_hi,
-                                         100.0 * c.success, c.mean_time_h);
+                                         100.0 * c.success, c.mean_time_h, c.confirm_runs);
+                std::cout << (c.confirm_runs == 0 ? std::string(" | | |\n")
+                                                  : fmt::format(" {:.2f} % | {:.2f} % | {:.1f} % |\n", 100.0 * c.confirm_hazard,
+                                                                100.0 * c.confirm_hazard_hi, 100.0 * c.confirm_success));
               }
               if (!p.risk_bound_met) {
-                status(fmt::format("warning: no hazard penalty tried meets --max-hazard {:g} on validation; {} holds the safest ({:g}); try larger "
-                                 "hazard_penalties in the scenario or more samples",
-                                 p.max_hazard, a->out, p.hazard_penalty));
+                status(fmt::format("warning: no hazard penalty tried meets --max-hazard {:g} on validation and confirmation; {} holds the safest "
+                                   "({:g}); try larger hazard_penalties in the scenario or more samples",
+                                   p.max_hazard, a->out, p.hazard_penalty));
+              } else if (p.risk_outcome != "met") {
+                status(fmt::format("warning: --max-hazard {:g} is met only by policies that no longer reach the goal; {} holds the fastest of "
+                                   "them ({:g}): the bound costs the goal in this scenario",
+                                   p.max_hazard, a->out, p.hazard_penalty));
               }
             }
             const double v = p.start_value.empty() ? 0.0 : p.start_value.back();

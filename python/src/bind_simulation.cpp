@@ -241,6 +241,7 @@ void bind_simulation(py::module_& m) {
       .def_readonly("hazard_margin", &rl::PolicyFile::hazard_margin, "hazard growth of the chosen risk candidate's labels (fraction of the radius)")
       .def_readonly("risk_method", &rl::PolicyFile::risk_method)
       .def_readonly("risk_bound_met", &rl::PolicyFile::risk_bound_met)
+      .def_readonly("risk_outcome", &rl::PolicyFile::risk_outcome, "'met', 'met by no arriving candidate' or 'not met'")
       .def_property_readonly("risk_candidates", [](const rl::PolicyFile& p) {
         py::list out;
         for (const rl::RiskCandidate& c : p.risk_candidates) {
@@ -253,6 +254,10 @@ void bind_simulation(py::module_& m) {
           d["hazard_upper_95"] = c.hazard_hi;
           d["success"] = c.success;
           d["mean_time_h"] = c.mean_time_h;
+          d["confirmation_runs"] = c.confirm_runs;
+          d["confirmation_hazard"] = c.confirm_hazard;
+          d["confirmation_hazard_upper_95"] = c.confirm_hazard_hi;
+          d["confirmation_success"] = c.confirm_success;
           out.append(d);
         }
         return out;
@@ -445,8 +450,9 @@ void bind_simulation(py::module_& m) {
       "train",
       [](const BodyHandle& b, const std::string& samples, const rl::Scenario& scenario, const std::string& out, const std::vector<std::string>& features,
          const std::vector<double>& ridges, const std::vector<std::string>& learners, int validation_runs, std::uint64_t validation_seed,
-         double max_hazard, int max_iterations, bool plain_fqi) {
+         double max_hazard, int max_iterations, bool plain_fqi, const std::vector<std::string>& kernel_features) {
         rl::TrainOptions o;
+        o.kernel_specs = kernel_features;
         o.max_iterations = max_iterations;
         o.plain_fqi = plain_fqi;
         o.feature_specs = features;
@@ -462,6 +468,7 @@ void bind_simulation(py::module_& m) {
       py::arg("body"), py::arg("samples"), py::arg("scenario"), py::arg("out"), py::arg("features") = std::vector<std::string>{},
       py::arg("ridges") = std::vector<double>{}, py::arg("learners") = std::vector<std::string>{}, py::arg("validation_runs") = 200,
       py::arg("validation_seed") = 1, py::arg("max_hazard") = -1.0, py::arg("max_iterations") = 0, py::arg("plain_fqi") = false,
+      py::arg("kernel_features") = std::vector<std::string>{},
       "`hopnav train`: fitted Q-iteration with selection by validation rollouts; writes the policy file `out` atomically\n"
       "(open it with PolicyFile). Empty lists take the scenario's candidates; max_hazard < 0 the scenario's bound.");
 

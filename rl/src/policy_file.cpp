@@ -16,7 +16,8 @@ namespace {
 // fqi_pooled_ridge, fqi_cross_fit, fqi_average_last), /training/value_delta and the candidates' validation figures.
 // Version 4 (hopnav 0.5): the time model (/time_theta, time_model, start_time_s, /table/time_s).
 // Version 5 (hopnav 0.6): its surface-local correction (/time_correction); the risk bound
-// (max_hazard, hazard_penalty, risk_bound_met, /risk/candidates).
+// (max_hazard, hazard_penalty, risk_bound_met, /risk/candidates). Optional since 0.11: risk_outcome,
+// /risk/confirmation_runs_hazard_hi_success.
 const core::FileFormat kFormat{"hopnav-policy", 5, "policy file", " (re-run hopnav train)"};
 
 std::string join(const std::vector<std::string>& items) {
@@ -76,6 +77,7 @@ void save_policy_file(const std::filesystem::path& path, const PolicyFile& p) {
     f.set_attribute("/", "hazard_penalty", p.hazard_penalty);
     f.set_attribute("/", "risk_bound_met", static_cast<std::int64_t>(p.risk_bound_met));
     f.set_attribute("/", "risk_method", p.risk_method);
+    f.set_attribute("/", "risk_outcome", p.risk_outcome);
     f.set_attribute("/", "hazard_margin", p.hazard_margin);
     {
       Eigen::MatrixXd risk(static_cast<Eigen::Index>(p.risk_candidates.size()), 6);
@@ -91,6 +93,12 @@ void save_policy_file(const std::filesystem::path& path, const PolicyFile& p) {
       for (const RiskCandidate& c : p.risk_candidates) margins.push_back(c.margin);
       if (!margins.empty()) f.set_attribute("/risk", "margins", margins);
       core::write_matrix(f, "/risk/penalty_runs_hazard_hi_success_time_h", risk);
+      Eigen::MatrixXd confirmation(static_cast<Eigen::Index>(p.risk_candidates.size()), 4);
+      for (std::size_t k = 0; k < p.risk_candidates.size(); ++k) {
+        const RiskCandidate& c = p.risk_candidates[k];
+        confirmation.row(static_cast<Eigen::Index>(k)) << static_cast<double>(c.confirm_runs), c.confirm_hazard, c.confirm_hazard_hi, c.confirm_success;
+      }
+      core::write_matrix(f, "/risk/confirmation_runs_hazard_hi_success", confirmation);
     }
     std::vector<double> sites;
     for (const auto& s : p.sites) sites.insert(sites.end(), {s.centre(0), s.centre(1), s.centre(2), s.radius_m});
@@ -219,6 +227,12 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
   p.hazard_penalty = number("hazard_penalty");
   p.risk_bound_met = integer("risk_bound_met") != 0;
   p.risk_method = text("risk_method");
+  // Since 0.11; before, a bound was met or not.
+  p.risk_outcome = f.string_attribute("/", "risk_outcome").value_or(p.risk_bound_met ? "met" : "not met");
+  if (p.risk_outcome != "met" && p.risk_outcome != "met by no arriving candidate" && p.risk_outcome != "not met") {
+    throw InputError(name, "unknown risk_outcome '" + p.risk_outcome + "'");
+  }
+  if ((p.risk_outcome != "not met") != p.risk_bound_met) throw InputError(name, "risk_outcome contradicts risk_bound_met");
   p.hazard_margin = f.double_attribute("/", "hazard_margin").value_or(0.0);
   if (!(p.hazard_margin >= 0.0 && p.hazard_margin <= 10.0)) throw InputError(name, "bad hazard_margin");
   if (p.risk_method != "retrain" && p.risk_method != "critic") throw InputError(name, "unknown risk_method '" + p.risk_method + "'");
@@ -232,6 +246,10 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
     // Since 0.8 (constraint tightening); a 0.7 file's candidates all flew the hazards as they are.
     const std::vector<double> margins = f.doubles_attribute("/risk", "margins").value_or(std::vector<double>(methods.size(), 0.0));
     if (margins.size() != methods.size()) throw InputError(name, "/risk margins do not match its candidates");
+    // Since 0.11 (the confirmation stream); absent: none was flown.
+    const Eigen::MatrixXd confirmation = f.exists("/risk/confirmation_runs_hazard_hi_success")
+                                             ? core::read_matrix(f, "/risk/confirmation_runs_hazard_hi_success", risk.rows(), 4)
+                                             : Eigen::MatrixXd::Zero(risk.rows(), 4);
     for (Eigen::Index k = 0; k < risk.rows(); ++k) {
       const std::string& m = methods[static_cast<std::size_t>(k)];
       if (m != "retrain" && m != "critic") throw InputError(name, "/risk names an unknown method '" + m + "'");
@@ -240,7 +258,16 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
       }
       const double margin = margins[static_cast<std::size_t>(k)];
       if (!(margin >= 0.0 && margin <= 10.0)) throw InputError(name, "/risk holds a bad hazard margin");
-      p.risk_candidates.push_back({risk(k, 0), m, static_cast<int>(risk(k, 1)), risk(k, 2), risk(k, 3), risk(k, 4), risk(k, 5), margin});
+      const auto rate = [](double x) { return x >= 0.0 && x <= 1.0; };
+      if (!(confirmation(k, 0) >= 0.0 && confirmation(k, 0) <= 1e9 && rate(confirmation(k, 1)) && rate(confirmation(k, 2)) && rate(confirmation(k, 3)))) {
+        throw InputError(name, "/risk holds a bad confirmation run count or rate");
+      }
+      RiskCandidate c{risk(k, 0), m, static_cast<int>(risk(k, 1)), risk(k, 2), risk(k, 3), risk(k, 4), risk(k, 5), margin};
+      c.confirm_runs = static_cast<int>(confirmation(k, 0));
+      c.confirm_hazard = confirmation(k, 1);
+      c.confirm_hazard_hi = confirmation(k, 2);
+      c.confirm_success = confirmation(k, 3);
+      p.risk_candidates.push_back(c);
     }
   }
   if (!(p.gamma > 0.0 && p.gamma < 1.0) || !(p.t_max_s > 0.0) || !(p.horizon_s > 0.0)) {

@@ -44,19 +44,47 @@ RiskSummary summarize_risk(const Episodes& episodes, const EvaluationSummary& su
   return r;
 }
 
-std::optional<std::size_t> choose_hazard_penalty(const std::vector<RiskCandidate>& candidates, double max_hazard) {
-  std::optional<std::size_t> best;
-  for (std::size_t k = 0; k < candidates.size(); ++k) {
-    const RiskCandidate& c = candidates[k];
-    if (!(c.runs > 0 && c.hazard_hi <= max_hazard)) continue;
-    if (!best) {
-      best = k;
-      continue;
-    }
-    const RiskCandidate& b = candidates[*best];
-    if (c.mean_time_h < b.mean_time_h || (c.mean_time_h == b.mean_time_h && c.hazard_penalty < b.hazard_penalty)) best = k;
+bool meets_hazard_bound(const RiskCandidate& c, double max_hazard) {
+  return c.runs > 0 && c.hazard_hi <= max_hazard && c.confirm_runs > 0 && c.confirm_hazard_hi <= max_hazard;
+}
+
+const char* risk_outcome_name(RiskOutcome o) {
+  switch (o) {
+    case RiskOutcome::met:
+      return "met";
+    case RiskOutcome::met_not_arriving:
+      return "met by no arriving candidate";
+    case RiskOutcome::not_met:
+      break;
   }
-  return best;
+  return "not met";
+}
+
+RiskChoice choose_hazard_penalty(const std::vector<RiskCandidate>& candidates, double max_hazard, double min_success) {
+  if (candidates.empty()) throw InternalError("choose_hazard_penalty: no candidate");
+  auto fastest = [&](const std::function<bool(const RiskCandidate&)>& eligible) {
+    std::optional<std::size_t> best;
+    for (std::size_t k = 0; k < candidates.size(); ++k) {
+      const RiskCandidate& c = candidates[k];
+      if (!eligible(c)) continue;
+      const RiskCandidate* b = best ? &candidates[*best] : nullptr;
+      if (!b || c.mean_time_h < b->mean_time_h || (c.mean_time_h == b->mean_time_h && c.hazard_penalty < b->hazard_penalty)) best = k;
+    }
+    return best;
+  };
+  // (A policy that never reaches the goal does not arrive, whatever min_success is.)
+  if (const auto k = fastest([&](const RiskCandidate& c) { return meets_hazard_bound(c, max_hazard) && c.success >= min_success && c.success > 0.0; })) {
+    return {*k, RiskOutcome::met};
+  }
+  if (const auto k = fastest([&](const RiskCandidate& c) { return meets_hazard_bound(c, max_hazard); })) return {*k, RiskOutcome::met_not_arriving};
+  // The worse of a candidate's two bounds: one that passed validation and failed confirmation
+  // owes its low validation bound partly to luck (a candidate never flown has no bound).
+  auto bound = [](const RiskCandidate& c) { return c.confirm_runs > 0 ? std::max(c.hazard_hi, c.confirm_hazard_hi) : c.hazard_hi; };
+  std::optional<std::size_t> safest;
+  for (std::size_t k = 0; k < candidates.size(); ++k) {
+    if (candidates[k].runs > 0 && (!safest || bound(candidates[k]) < bound(candidates[*safest]))) safest = k;
+  }
+  return {safest.value_or(0), RiskOutcome::not_met};
 }
 
 }  // namespace hopnav::rl

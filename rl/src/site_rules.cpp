@@ -176,6 +176,27 @@ std::vector<Scenario> place_scenarios(const surface_features::Body& body, const 
   return out;
 }
 
+namespace {
+
+/// The risk search's keys of s: all of them, or (with `than`) those that differ from it. (An
+/// empty list is no value the reader takes: left out, it reads as the default.)
+void write_risk_settings(std::ostream& o, const Scenario& s, const Scenario* than) {
+  auto list = [&](const char* key, const std::vector<double>& v, const std::vector<double>* other) {
+    if (v.empty() || (other && v == *other)) return;
+    o << key << " = [";
+    for (std::size_t k = 0; k < v.size(); ++k) o << (k ? ", " : "") << fmt::format("{}", v[k]);
+    o << "]\n";
+  };
+  if (!than || s.hazard_penalty != than->hazard_penalty) o << fmt::format("hazard_penalty = {}\n", s.hazard_penalty);
+  list("hazard_penalties", s.hazard_penalties, than ? &than->hazard_penalties : nullptr);
+  list("hazard_margins", s.hazard_margins, than ? &than->hazard_margins : nullptr);
+  if (!than || s.risk_validation_runs != than->risk_validation_runs) o << fmt::format("risk_validation_runs = {}\n", s.risk_validation_runs);
+  if (!than || s.risk_healthy_success != than->risk_healthy_success) o << fmt::format("risk_healthy_success = {}\n", s.risk_healthy_success);
+  if (!than || s.risk_bisections != than->risk_bisections) o << fmt::format("risk_bisections = {}\n", s.risk_bisections);
+}
+
+}  // namespace
+
 std::string scenarios_toml(const std::vector<Scenario>& scenarios, const std::string& shape, const std::string& comment) {
   if (scenarios.empty()) throw InputError("scenarios", "nothing to write");
   const Scenario& d = scenarios.front();
@@ -209,6 +230,10 @@ std::string scenarios_toml(const std::vector<Scenario>& scenarios, const std::st
   o << fmt::format("kernel_candidate = {}\nkernel_features = [", d.kernel_candidate);
   for (std::size_t k = 0; k < d.kernel_features.size(); ++k) o << (k ? ", " : "") << '"' << d.kernel_features[k] << '"';
   o << fmt::format("]\nkernel_ridge = {}\n", d.kernel_ridge);
+  // The risk search's settings (docs/learning.md "Risk"), so that train's advice — larger
+  // hazard_penalties, more risk_validation_runs — can be followed in this file.
+  o << fmt::format("max_hazard = {}\n", d.max_hazard);
+  write_risk_settings(o, d, nullptr);
   if (!d.feature_candidates.empty()) {
     o << "feature_candidates = [\n";
     for (const auto& c : d.feature_candidates) o << "  \"" << c << "\",\n";
@@ -235,6 +260,7 @@ std::string scenarios_toml(const std::vector<Scenario>& scenarios, const std::st
     balls("hazards", s.hazards);
     if (s.fqi.ridge != d.fqi.ridge) o << "fqi = { ridge = " << s.fqi.ridge << " }\n";
     if (s.max_hazard != d.max_hazard) o << "max_hazard = " << s.max_hazard << "\n";
+    write_risk_settings(o, s, &d);
     if (s.features != d.features) o << "features = \"" << s.features << "\"\n";
     if (s.feature_candidates != d.feature_candidates) {
       o << "feature_candidates = [";

@@ -146,8 +146,10 @@ void validate(FeatureCandidate& c, const Featured& f, const Eigen::MatrixXd& the
 /// The screening's row order (successive halving; Scenario::selection_transitions).
 constexpr std::uint64_t kScreeningRows = 0x5c2e'e41e'0000'0002ULL;
 
-/// The risk search's validation stream (its own: not the selection's, never evaluate's).
+/// The risk search's validation stream (its own: not the selection's, never evaluate's), and the
+/// confirmation's (RiskCandidate::confirm_runs), independent of both.
 constexpr std::uint64_t kRiskValidation = 0x5a4f'e7c1'0000'0001ULL;
+constexpr std::uint64_t kRiskConfirmation = 0x5a4f'e7c1'0000'0002ULL;
 
 /// The candidate's hazard figures from the scenario start (Scenario::risk_validation_runs runs;
 /// every λ on the same streams, so their differences are not noise of the draws). Flown in
@@ -155,10 +157,10 @@ constexpr std::uint64_t kRiskValidation = 0x5a4f'e7c1'0000'0001ULL;
 /// rest would do (the upper end of the interval at the full count): such a candidate is never
 /// kept while another meets the bound, and its figures are those of the runs flown.
 RiskCandidate validate_risk(const Featured& f, const Eigen::MatrixXd& theta, const ActionGrid& grid, const dynamics::HopSimulator& sim,
-                            const Scenario& scenario, const TrainOptions& options, double penalty, double max_hazard) {
+                            const Scenario& scenario, const TrainOptions& options, double penalty, double max_hazard, std::uint64_t stream) {
   EvaluationOptions e;
   e.validation = true;
-  e.seed = core::mix64(options.validation_seed ^ kRiskValidation);
+  e.seed = core::mix64(options.validation_seed ^ stream);
   const int total = scenario.risk_validation_runs, chunk = std::max(50, (total + 7) / 8);
   const LearnedPolicy policy(f.map, theta, grid);
   Episodes ep;
@@ -291,6 +293,10 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
   if (t.rows() == 0) throw InputError(source, "no sample starts outside the goals and hazards");
   std::vector<FqiOptions> learners, kernel_learners;
   learner_settings(scenario, options, learners, kernel_learners);
+  const std::vector<std::string>& kernel_specs = options.kernel_specs.empty() ? scenario.kernel_features : options.kernel_specs;
+  if (!options.kernel_specs.empty() && kernel_learners.empty()) {
+    throw InputError("--kernel-features", "the kernel averager is not among the learners tried (--learners kernel, or kernel_candidate)");
+  }
   const auto sim = options.validation_runs > 0 ? body->simulator(dynamics::parse_hop_options(info.hop_physics, source)) : nullptr;
   PolicyFile p;
   std::optional<Trained> best;
@@ -307,7 +313,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
       if (e.source() != "features") throw;
       // A body one kernel spec does not suit keeps the other candidates: the other learners, or
       // the averager on another kernel spec.
-      if (kernel && ((options.learners.empty() && !learners.empty()) || scenario.kernel_features.size() > 1)) {
+      if (kernel && ((options.learners.empty() && !learners.empty()) || kernel_specs.size() > 1)) {
         skipped = "features '" + spec + "': " + e.problem();
         if (options.status) options.status("kernel averager not tried: " + skipped);
         return maps[spec] = nullptr;
@@ -385,7 +391,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
   }
   const std::size_t linear_specs = plan.size();
   if (!kernel_learners.empty()) {
-    for (const std::string& spec : scenario.kernel_features) plan.emplace_back(spec, kernel_learners);
+    for (const std::string& spec : kernel_specs) plan.emplace_back(spec, kernel_learners);
   }
   for (std::size_t k = 0; k < plan.size(); ++k) {
     const auto map = map_of(plan[k].first, k >= linear_specs);
@@ -429,16 +435,29 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     auto tried = [&](Trained x, double penalty, const char* method, double margin) {
       trained.push_back(std::move(x));
       const double stop_above = trained.size() == 1 ? std::numeric_limits<double>::infinity() : max_hazard;
-      p.risk_candidates.push_back(validate_risk(f, trained.back().fqi.theta, grid, *sim, scenario, options, penalty, stop_above));
+      p.risk_candidates.push_back(validate_risk(f, trained.back().fqi.theta, grid, *sim, scenario, options, penalty, stop_above, kRiskValidation));
       RiskCandidate& c = p.risk_candidates.back();
       c.method = method;
       c.margin = margin;
+      if (c.hazard_hi <= max_hazard) {
+        const RiskCandidate again =
+            validate_risk(f, trained.back().fqi.theta, grid, *sim, scenario, options, penalty, max_hazard, kRiskConfirmation);
+        c.confirm_runs = again.runs;
+        c.confirm_hazard = again.hazard;
+        c.confirm_hazard_hi = again.hazard_hi;
+        c.confirm_success = again.success;
+      }
       if (options.status) {
         options.status(fmt::format("risk: hazard penalty {:g} ({}{}): hazard {:.2f} % (upper 95 % bound {:.2f} %), success {:.1f} %, mean time to "
-                                   "goal {:.2f} h (failures at the horizon), {} validation runs from the start{}",
+                                   "goal {:.2f} h (failures at the horizon), {} validation runs from the start{}{}",
                                    penalty, method, margin > 0.0 ? fmt::format(", hazards grown by {:g} of their radius", margin) : "",
                                    100.0 * c.hazard, 100.0 * c.hazard_hi, 100.0 * c.success, c.mean_time_h, c.runs,
-                                   c.runs < scenario.risk_validation_runs ? " (stopped: the bound cannot be met)" : ""));
+                                   c.runs < scenario.risk_validation_runs ? " (stopped: the bound cannot be met)" : "",
+                                   c.confirm_runs == 0 ? ""
+                                                       : fmt::format("; confirmation: hazard {:.2f} % (upper 95 % bound {:.2f} %{}), success {:.1f} %, {} runs",
+                                                                     100.0 * c.confirm_hazard, 100.0 * c.confirm_hazard_hi,
+                                                                     c.confirm_hazard_hi <= max_hazard ? "" : ": the bound is not confirmed",
+                                                                     100.0 * c.confirm_success, c.confirm_runs)));
       }
       return c;  // a copy: the list grows
     };
@@ -450,7 +469,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     // The risk-neutral policy first: the reference every other candidate is measured against.
     const RiskCandidate neutral_risk = tried(neutral, scenario.hazard_penalty, "retrain", 0.0);
     auto arrives = [&](const RiskCandidate& c) { return c.success >= scenario.risk_healthy_success * neutral_risk.success; };
-    auto meets = [&](const RiskCandidate& c) { return c.runs > 0 && c.hazard_hi <= max_hazard; };
+    auto meets = [&](const RiskCandidate& c) { return meets_hazard_bound(c, max_hazard); };
     // skip_neutral: the sequence's λ = hazard_penalty is the risk-neutral policy itself (flown
     // already), the first λ that arrives.
     auto search = [&](const std::function<RiskCandidate(double)>& make, bool skip_neutral) {
@@ -521,27 +540,36 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
           },
           false);
     }
-    std::optional<std::size_t> k = choose_hazard_penalty(p.risk_candidates, max_hazard);
-    p.risk_bound_met = k.has_value();
-    if (!k) {
-      // None meets the bound: the safest, and the policy file and train's output say so.
-      k = 0;
-      for (std::size_t j = 1; j < p.risk_candidates.size(); ++j) {
-        if (p.risk_candidates[j].hazard_hi < p.risk_candidates[*k].hazard_hi) k = j;
-      }
-    }
-    p.hazard_penalty = p.risk_candidates[*k].hazard_penalty;
-    p.risk_method = p.risk_candidates[*k].method;
-    p.hazard_margin = p.risk_candidates[*k].margin;
-    *best = std::move(trained[*k]);
+    const double min_success = scenario.risk_healthy_success * neutral_risk.success;
+    const RiskChoice choice = choose_hazard_penalty(p.risk_candidates, max_hazard, min_success);
+    p.risk_bound_met = choice.outcome != RiskOutcome::not_met;
+    p.risk_outcome = risk_outcome_name(choice.outcome);
+    const RiskCandidate& c = p.risk_candidates[choice.index];
+    p.hazard_penalty = c.hazard_penalty;
+    p.risk_method = c.method;
+    p.hazard_margin = c.margin;
+    *best = std::move(trained[choice.index]);
     if (options.status) {
-      options.status(p.risk_bound_met ? fmt::format("risk: hazard penalty {:g} ({}, hazard margin {:g}) chosen (the fastest whose bound is ≤ {:.2f} %)",
-                                                    p.hazard_penalty, p.risk_method, p.hazard_margin, 100.0 * max_hazard)
-                                      : fmt::format("risk: no hazard penalty tried meets the bound {:.2f} %; kept the safest ({:g}); "
-                                                    "try larger hazard_penalties or more samples",
-                                                    100.0 * max_hazard, p.hazard_penalty));
-      const RiskCandidate& c = p.risk_candidates[*k];
-      if (c.success < 0.9) {
+      switch (choice.outcome) {
+        case RiskOutcome::met:
+          options.status(fmt::format("risk: hazard penalty {:g} ({}, hazard margin {:g}) chosen (the fastest that arrives and whose bound is ≤ "
+                                     "{:.2f} % on validation and confirmation)",
+                                     p.hazard_penalty, p.risk_method, p.hazard_margin, 100.0 * max_hazard));
+          break;
+        case RiskOutcome::met_not_arriving:
+          options.status(fmt::format("risk: only candidates that no longer arrive keep the bound {:.2f} %: the one kept (hazard penalty {:g}, "
+                                     "{}) reaches the goal in {:.1f} % of its validation runs, the risk-neutral policy in {:.1f} % (with {:.2f} % "
+                                     "hazard). The bound costs the goal here: loosen it, give more time (horizon), or move the goal",
+                                     100.0 * max_hazard, p.hazard_penalty, p.risk_method, 100.0 * c.success, 100.0 * neutral_risk.success,
+                                     100.0 * neutral_risk.hazard));
+          break;
+        case RiskOutcome::not_met:
+          options.status(fmt::format("risk: no hazard penalty tried meets the bound {:.2f} % (on validation and confirmation); kept the safest "
+                                     "({:g}); try larger hazard_penalties or more samples",
+                                     100.0 * max_hazard, p.hazard_penalty));
+          break;
+      }
+      if (choice.outcome != RiskOutcome::met_not_arriving && c.success < 0.9) {
         options.status(fmt::format("warning: the policy kept reaches the goal in only {:.1f} % of its validation runs (λ = {:g}: {:.1f} %); "
                                    "the bound costs more than these candidates can pay",
                                    100.0 * c.success, p.risk_candidates.front().hazard_penalty, 100.0 * p.risk_candidates.front().success));

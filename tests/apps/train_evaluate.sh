@@ -82,6 +82,10 @@ grep -q "(chosen)" "$dir/lspi.md"
   --time-calibration 3 --calibration-runs 4 > /dev/null 2> "$dir/lspi.log"
 [[ $(wc -l < "$dir/lspi.csv") == 21 ]] && head -1 "$dir/lspi.csv" | grep -q "^run,event,time_s,hops$"
 grep -q "time map against rollouts from 3 facets" "$dir/lspi.log"
+# One kernel spec at one ridge (--kernel-features, since 0.11: results.py's sweep of a kernel winner).
+"$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:flat" --quiet --validation-runs 20 --learners kernel \
+  --kernel-features "geodesic-kernel:64" --ridge 0.3 --out "$dir/kernel.h5" > "$dir/kernel.md" 2>/dev/null
+[[ $(grep -c "^| geodesic-kernel:64 (chosen) | kernel | 0.3 |" "$dir/kernel.md") == 1 && $(grep -c "^| geodesic-kernel" "$dir/kernel.md") == 1 ]]
 # Risk and localization (issue 20): a bound on P(hazard) searches the penalties by both methods and
 # records them; evaluate reports the hazard bound and CVaR, acts on noisy fixes, and QMDP on a belief.
 "$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:hazard" --quiet --validation-runs 40 --max-hazard 0.02 \
@@ -93,6 +97,8 @@ grep -q "time map against rollouts from 3 facets" "$dir/lspi.log"
 # it — or one fails to arrive, after which only (at most 2) bisection points between grid values
 # follow; a validation stopped early holds a hazard count whose bound at 200 runs exceeds 2 %. (At
 # 2 % and 200 runs one hazard is too many: the neutral policy's one makes every sequence run.)
+# "Meets" is on both streams: a candidate whose validation bound meets it is flown again on the
+# confirmation stream (and only then), and the outcome names what was kept.
 "$python" - "$dir/risk.h5" <<'PY'
 import math, sys, h5py
 with h5py.File(sys.argv[1], "r") as f:
@@ -102,6 +108,13 @@ with h5py.File(sys.argv[1], "r") as f:
     margins = list(f["/risk"].attrs["margins"])
     method = f.attrs["risk_method"]
     chosen = (float(f.attrs["hazard_penalty"]), method.decode() if isinstance(method, bytes) else method, float(f.attrs["hazard_margin"]))
+    conf = f["/risk/confirmation_runs_hazard_hi_success"][()]
+    outcome = f.attrs["risk_outcome"]
+    outcome = outcome.decode() if isinstance(outcome, bytes) else outcome
+assert len(conf) == len(r), conf
+for x, c in zip(r, conf):
+    assert (c[0] > 0) == (x[3] <= 0.02), ("confirmed exactly where validation met the bound", x, c)
+    assert c[0] == 0 or c[0] == 200 or c[2] > 0.02, ("a confirmation stops early only on a broken bound", c)
 grid = [1, 2, 4, 8, 16, 32]
 assert len(methods) == len(r) == len(margins), (methods, margins)
 assert (r[0, 0], methods[0], margins[0], r[0, 1]) == (1, "retrain", 0.0, 200), r[0]
@@ -111,8 +124,18 @@ def wilson_hi(k, n, z=1.959963984540054):
     p = k / n
     return (p + z * z / (2 * n) + z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))) / (1 + z * z / n)
 seqs = {}
-for row, m, g in zip(r[1:], methods[1:], margins[1:]):
-    seqs.setdefault((m, g), []).append(row)
+for row, c, m, g in zip(r[1:], conf[1:], methods[1:], margins[1:]):
+    seqs.setdefault((m, g), []).append(list(row) + [c[2] if c[0] > 0 else 1.0])
+meets_both = [x[3] <= 0.02 and c[0] > 0 and c[2] <= 0.02 for x, c in zip(r, conf)]
+k = [(x[0], m, g) for x, m, g in zip(r, methods, margins)].index(chosen)
+arriving = [x[4] >= 0.9 * neutral and x[4] > 0 for x in r]
+if any(a and b for a, b in zip(arriving, meets_both)):
+    assert outcome == "met" and meets_both[k] and arriving[k], (outcome, k)
+    assert r[k, 5] == min(x[5] for x, a, b in zip(r, arriving, meets_both) if a and b), ("not the fastest", k)
+elif any(meets_both):
+    assert outcome == "met by no arriving candidate" and meets_both[k], (outcome, k)
+else:
+    assert outcome == "not met", outcome
 assert set(seqs) <= {("retrain", 0.0), ("critic", 0.0), ("retrain", 0.5)} and ("retrain", 0.5) in seqs, seqs.keys()
 if r[0, 3] > 0.02:  # the neutral policy misses the bound: both methods search
     assert ("retrain", 0.0) in seqs and ("critic", 0.0) in seqs, seqs.keys()
@@ -120,15 +143,16 @@ for key, rows in seqs.items():
     on_grid = [x for x in rows if x[0] in grid]
     assert [x[0] for x in on_grid] == sorted(x[0] for x in on_grid), (key, rows)
     for i, x in enumerate(rows):
-        arrives, meets = x[4] >= 0.9 * neutral, x[3] <= 0.02
+        arrives, meets = x[4] >= 0.9 * neutral, x[3] <= 0.02 and x[6] <= 0.02
         if arrives and meets:
             assert i == len(rows) - 1, ("rows after a feasible candidate", key, rows)
         if not arrives:
             assert len(rows) - 1 - i <= 2 and all(y[0] not in grid for y in rows[i + 1:]), ("after a collapse", key, rows)
     # A sequence that ends on a candidate that arrives without meeting the bound went to the top.
     last = rows[-1]
-    if last[4] >= 0.9 * neutral and last[3] > 0.02 and last[0] in grid:
+    if last[4] >= 0.9 * neutral and not (last[3] <= 0.02 and last[6] <= 0.02) and last[0] in grid:
         assert last[0] == grid[-1], ("stopped early", key, rows)
+    for x in rows:
         if x[1] < 200:
             assert wilson_hi(round(x[2] * x[1]), 200) > 0.02, ("stopped early without cause", key, x)
 PY

@@ -71,7 +71,7 @@ def test_trained_policy_file(generated, trained, tmp_path):
     assert p.scenario == "flat" and p.theta.shape[1] == p.grid["headings"] * p.grid["speeds"]
     assert len(p.candidates) == 1 and p.candidates[0]["validation_runs"] == 40
     assert len(p.table["best_action"]) == len(generated["body"].faces)
-    assert p.max_hazard == 0 and p.risk_candidates == [] and p.hazard_margin == 0 and p.risk_bound_met
+    assert p.max_hazard == 0 and p.risk_candidates == [] and p.hazard_margin == 0 and p.risk_bound_met and p.risk_outcome == "met"
     other = hopnav.Scenario(f"{generated['demo'] / 'scenarios.toml'}:uphill")
     with pytest.raises(hopnav.InputError, match="differ"):
         hopnav.open_policy(generated["body"], other, str(trained["policy"]))

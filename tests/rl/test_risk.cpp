@@ -64,16 +64,74 @@ TEST(Risk, AnEscapeIsNeverCheaperThanAHazardUnderAPenalty) {
   }
 }
 
-TEST(Risk, TheFastestCandidateWithinTheBoundIsChosen) {
+namespace {
+
+// A candidate as train records it: validated, and (given confirm_hi) confirmed on as many runs.
+RiskCandidate candidate(double lambda, int runs, double hazard, double hi, double success, double time_h, double confirm_hi = -1.0) {
+  RiskCandidate c{lambda, "retrain", runs, hazard, hi, success, time_h};
+  if (confirm_hi >= 0.0) {
+    c.confirm_runs = runs;
+    c.confirm_hazard = hazard;
+    c.confirm_hazard_hi = confirm_hi;
+    c.confirm_success = success;
+  }
+  return c;
+}
+
+}  // namespace
+
+TEST(Risk, TheFastestArrivingCandidateWithinTheBoundOnBothStreamsIsChosen) {
   std::vector<RiskCandidate> c = {
-      {1.0, "retrain", 2000, 0.06, 0.072, 0.94, 1.5},   // fastest, over the bound
-      {4.0, "retrain", 2000, 0.004, 0.0085, 0.99, 2.1}, // within
-      {8.0, "critic", 2000, 0.001, 0.0035, 0.99, 1.9},  // within and faster: this one
-      {16.0, "retrain", 0, 0.0, 0.0, 1.0, 0.1},         // never validated: ignored
+      candidate(1.0, 2000, 0.06, 0.072, 0.94, 1.5),             // fastest, over the bound
+      candidate(4.0, 2000, 0.004, 0.0085, 0.99, 2.1, 0.0080),   // within on both
+      candidate(8.0, 2000, 0.001, 0.0035, 0.99, 1.9, 0.0040),   // within on both and faster: this one
+      candidate(16.0, 2000, 0.004, 0.0085, 0.99, 1.7, 0.0125),  // faster still, but its confirmation breaks the bound
+      candidate(32.0, 0, 0.0, 0.0, 1.0, 0.1),                   // never validated: ignored
   };
-  EXPECT_EQ(choose_hazard_penalty(c, 0.01), std::optional<std::size_t>(2));
-  EXPECT_EQ(choose_hazard_penalty(c, 0.1), std::optional<std::size_t>(0));
-  EXPECT_EQ(choose_hazard_penalty(c, 0.001), std::nullopt);
+  EXPECT_FALSE(meets_hazard_bound(c[0], 0.01));
+  EXPECT_TRUE(meets_hazard_bound(c[1], 0.01));
+  EXPECT_FALSE(meets_hazard_bound(c[3], 0.01));
+  EXPECT_FALSE(meets_hazard_bound(c[4], 0.01));
+  EXPECT_FALSE(meets_hazard_bound(candidate(4.0, 2000, 0.004, 0.0085, 0.99, 2.1), 0.01));  // validated only: not kept for the bound
+  RiskChoice k = choose_hazard_penalty(c, 0.01, 0.9 * 0.94);
+  EXPECT_EQ(k.index, 2u);
+  EXPECT_EQ(k.outcome, RiskOutcome::met);
+  // A bound no candidate keeps: the one with the lowest validation bound, and said so.
+  k = choose_hazard_penalty(c, 0.001, 0.0);
+  EXPECT_EQ(k.outcome, RiskOutcome::not_met);
+  EXPECT_EQ(k.index, 2u);  // (the never-flown one's bound of 0 is no figure)
+  EXPECT_STREQ(risk_outcome_name(RiskOutcome::met), "met");
+  EXPECT_STREQ(risk_outcome_name(RiskOutcome::not_met), "not met");
+}
+
+TEST(Risk, APolicyThatNoLongerArrivesIsKeptOnlyWhenNoArrivingOneKeepsTheBound) {
+  // λ = 16 keeps the bound by never arriving (a ring of hazards round the goal): it is faster
+  // than nothing only in the "failures at the horizon" sense, and an arriving candidate that
+  // keeps the bound wins even when slower.
+  std::vector<RiskCandidate> c = {
+      candidate(1.0, 2000, 0.39, 0.41, 0.60, 10.0),
+      candidate(16.0, 2000, 0.0, 0.0019, 0.0, 24.0, 0.0019),
+  };
+  RiskChoice k = choose_hazard_penalty(c, 0.01, 0.9 * 0.60);
+  EXPECT_EQ(k.index, 1u);
+  EXPECT_EQ(k.outcome, RiskOutcome::met_not_arriving);
+  EXPECT_STREQ(risk_outcome_name(k.outcome), "met by no arriving candidate");
+  c.push_back(candidate(4.0, 2000, 0.003, 0.0065, 0.58, 23.5, 0.0070));
+  k = choose_hazard_penalty(c, 0.01, 0.9 * 0.60);
+  EXPECT_EQ(k.index, 2u);
+  EXPECT_EQ(k.outcome, RiskOutcome::met);
+  c[2].mean_time_h = 24.5;  // arriving but slower than the one that does not arrive: still preferred
+  EXPECT_EQ(choose_hazard_penalty(c, 0.01, 0.9 * 0.60).index, 2u);
+  // A risk-neutral policy that never arrives makes min_success 0: a policy of 0 % success still does not arrive.
+  EXPECT_EQ(choose_hazard_penalty({c[1]}, 0.01, 0.0).outcome, RiskOutcome::met_not_arriving);
+  // No candidate keeps the bound: the worse of each one's bounds decides — λ = 4's validation bound
+  // is the lowest, but its confirmation broke it.
+  std::vector<RiskCandidate> none = {candidate(1.0, 2000, 0.02, 0.03, 0.95, 5.0), candidate(4.0, 2000, 0.004, 0.0085, 0.95, 6.0, 0.04),
+                                     candidate(8.0, 2000, 0.01, 0.015, 0.95, 7.0)};
+  k = choose_hazard_penalty(none, 0.01, 0.5);
+  EXPECT_EQ(k.outcome, RiskOutcome::not_met);
+  EXPECT_EQ(k.index, 2u);
+  EXPECT_THROW(choose_hazard_penalty({}, 0.01, 0.0), InternalError);
 }
 
 // A small MDP whose constrained optimum is known. From S, a shortcut reaches the goal in one hop
@@ -150,11 +208,12 @@ TEST(Risk, LagrangianSearchFindsTheConstrainedOptimumOfASmallMdp) {
     action_at_s.push_back(a);
     // The policy's exact figures (as if validated with infinitely many runs).
     const double hazard = a == shortcut ? 0.1 : 0.0;
-    candidates.push_back({lambda, "retrain", 1000000, hazard, hazard, 1.0 - hazard, a == shortcut ? 0.9 * 1.0 + 0.1 * 2.0 : 2.0});
+    candidates.push_back(candidate(lambda, 1000000, hazard, hazard, 1.0 - hazard, a == shortcut ? 0.9 * 1.0 + 0.1 * 2.0 : 2.0, hazard));
   }
   EXPECT_EQ(action_at_s, (std::vector<int>{shortcut, detour, detour, detour}));
-  const auto tight = choose_hazard_penalty(candidates, 0.05), loose = choose_hazard_penalty(candidates, 0.2);
-  ASSERT_TRUE(tight && loose);
-  EXPECT_EQ(candidates[*tight].hazard_penalty, 2.0);  // the smallest λ that meets it: the detour
-  EXPECT_EQ(candidates[*loose].hazard_penalty, 1.0);  // the unconstrained policy already meets it
+  const RiskChoice tight = choose_hazard_penalty(candidates, 0.05, 0.85), loose = choose_hazard_penalty(candidates, 0.2, 0.85);
+  ASSERT_EQ(tight.outcome, RiskOutcome::met);
+  ASSERT_EQ(loose.outcome, RiskOutcome::met);
+  EXPECT_EQ(candidates[tight.index].hazard_penalty, 2.0);  // the smallest λ that meets it: the detour
+  EXPECT_EQ(candidates[loose.index].hazard_penalty, 1.0);  // the unconstrained policy already meets it
 }

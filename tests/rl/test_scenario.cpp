@@ -6,6 +6,7 @@
 #include "hopnav/core/error.hpp"
 #include "hopnav/rl/evaluate.hpp"
 #include "hopnav/rl/scenario.hpp"
+#include "hopnav/rl/site_rules.hpp"
 #include "hopnav/rl/transitions.hpp"
 #include "test_support.hpp"
 
@@ -114,6 +115,50 @@ TEST(Scenario, DefaultsAndOverrides) {
   EXPECT_DOUBLE_EQ(b.sites()[1].radius_m, 1.0);
   EXPECT_THROW(check_scenario_body(b, "/x/other.obj"), InputError);
   EXPECT_NO_THROW(check_scenario_body(b, "/x/body.obj"));
+}
+
+TEST(Scenario, AWrittenFileReadsBackWithItsRiskSettings) {
+  // scenarios_toml (the demo's scenarios.toml) writes the risk search's settings too, so that a
+  // user can follow train's advice in that file.
+  Scenario a;
+  a.name = "a";
+  a.start = Eigen::Vector3d(1, 2, 3);
+  a.goals = {{Eigen::Vector3d(10, 0, 0), 5.0}};
+  a.hazards = {{Eigen::Vector3d(5, 0, 0), 1.5}};
+  a.max_hazard = 0.02;
+  a.hazard_penalty = 1.5;
+  a.hazard_penalties = {1.0, 3.0, 9.0};
+  a.hazard_margins = {0.0, 0.25};
+  a.risk_validation_runs = 500;
+  a.risk_healthy_success = 0.8;
+  a.risk_bisections = 3;
+  a.kernel_features = {"geodesic-kernel:64"};
+  a.selection_transitions = 5000;
+  // A second scenario with risk settings of its own: written as its overrides.
+  Scenario c = a;
+  c.name = "c";
+  c.max_hazard = 0.0;
+  c.hazard_penalties = {2.0, 4.0};
+  c.risk_validation_runs = 800;
+  const hopnav::test::TempDir dir;
+  const auto file = write(dir, "written.toml", scenarios_toml({a, c}, "body.obj", "a test")).string();
+  const Scenario b = load_scenario(file + ":a");
+  EXPECT_EQ(b.start, a.start);
+  EXPECT_DOUBLE_EQ(b.max_hazard, 0.02);
+  EXPECT_DOUBLE_EQ(b.hazard_penalty, 1.5);
+  EXPECT_EQ(b.hazard_penalties, a.hazard_penalties);
+  EXPECT_EQ(b.hazard_margins, a.hazard_margins);
+  EXPECT_EQ(b.risk_validation_runs, 500);
+  EXPECT_DOUBLE_EQ(b.risk_healthy_success, 0.8);
+  EXPECT_EQ(b.risk_bisections, 3);
+  EXPECT_EQ(b.kernel_features, a.kernel_features);
+  EXPECT_EQ(b.selection_transitions, 5000);
+  const Scenario d = load_scenario(file + ":c");
+  EXPECT_DOUBLE_EQ(d.max_hazard, 0.0);
+  EXPECT_EQ(d.hazard_penalties, c.hazard_penalties);
+  EXPECT_EQ(d.risk_validation_runs, 800);
+  EXPECT_EQ(d.hazard_margins, a.hazard_margins);  // as the defaults
+  EXPECT_EQ(d.risk_bisections, 3);
 }
 
 TEST(Scenario, BadFilesNameTheFileAndTheProblem) {

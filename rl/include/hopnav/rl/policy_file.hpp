@@ -69,6 +69,9 @@ struct PolicyFile {
   std::string risk_method = "retrain";  ///< how the chosen λ's policy was made (RiskCandidate::method)
   double hazard_margin = 0.0;  ///< the chosen candidate's hazard growth (RiskCandidate::margin)
   bool risk_bound_met = true;
+  /// risk_outcome_name of the choice (RiskOutcome): "met", "met by no arriving candidate" (the bound
+  /// holds, but only for policies that no longer reach the goal) or "not met".
+  std::string risk_outcome = "met";
   std::vector<RiskCandidate> risk_candidates;
   FacetTable table;                          ///< per facet of the body mesh
 };

@@ -44,10 +44,38 @@ struct RiskCandidate {
   /// The hazard radii of the labels it was trained on grew by this fraction (Scenario::hazard_margins;
   /// 0: the hazards as they are). Validation always flies the scenario's own hazards.
   double margin = 0.0;
+  /// The confirmation (since 0.11): a candidate whose validation bound meets max_hazard is flown
+  /// again from the start on a second stream, independent of the first and of evaluate's, so that
+  /// the bound it is kept for is not the luck of the runs it was chosen on (the winner's curse of
+  /// choosing among several λ on one stream). confirm_runs = 0: not flown.
+  int confirm_runs = 0;
+  double confirm_hazard = 0.0, confirm_hazard_hi = 0.0;  ///< its hazard rate and upper 95 % bound (fractions of runs)
+  double confirm_success = 0.0;                          ///< fraction of its runs that reached the goal
 };
 
-/// The Lagrangian's choice: the fastest candidate (lowest mean_time_h; ties to the lower λ)
-/// whose hazard_hi ≤ max_hazard; nullopt when none meets the bound.
-std::optional<std::size_t> choose_hazard_penalty(const std::vector<RiskCandidate>& candidates, double max_hazard);
+/// Whether candidate c keeps P(hazard) ≤ max_hazard: the upper 95 % bound of its hazard rate is
+/// ≤ max_hazard on its validation runs and on its confirmation runs.
+bool meets_hazard_bound(const RiskCandidate& c, double max_hazard);
+
+/// How a risk bound came out (PolicyFile::risk_outcome).
+enum class RiskOutcome {
+  met,               ///< a candidate that still arrives keeps the bound
+  met_not_arriving,  ///< only candidates that no longer arrive keep it: the bound costs the goal
+  not_met,           ///< no candidate tried keeps it
+};
+const char* risk_outcome_name(RiskOutcome o);  ///< "met", "met by no arriving candidate", "not met"
+
+/// The candidate kept for a risk bound, and how the bound came out.
+struct RiskChoice {
+  std::size_t index = 0;  ///< into the candidates chosen among
+  RiskOutcome outcome = RiskOutcome::not_met;
+};
+
+/// The Lagrangian's choice among `candidates` (not empty): the fastest (lowest mean_time_h; ties to
+/// the lower λ) of those that keep the bound (meets_hazard_bound) and arrive — validation success
+/// ≥ min_success (an absolute fraction in [0, 1]; train passes risk_healthy_success × the
+/// risk-neutral policy's) and > 0; else the fastest that keeps the bound (met_not_arriving); else
+/// the one flown whose worse bound (validation's, or confirmation's where flown) is lowest (not_met).
+RiskChoice choose_hazard_penalty(const std::vector<RiskCandidate>& candidates, double max_hazard, double min_success);
 
 }  // namespace hopnav::rl

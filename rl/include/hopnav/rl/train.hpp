@@ -24,6 +24,8 @@ using TrainProgress = std::function<void(const std::string& spec, const FqiItera
 struct TrainOptions {
   /// Candidate feature specs (empty: the scenario's feature_candidates, or its features).
   std::vector<std::string> feature_specs;
+  /// The kernel averager's feature specs (empty: the scenario's kernel_features).
+  std::vector<std::string> kernel_specs;
   /// Candidate ridge values (empty: the scenario's ridge_candidates, or its fqi.ridge).
   std::vector<double> ridges;
   /// Validation rollouts per candidate: half from the scenario start, half from random starts
