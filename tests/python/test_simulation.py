@@ -116,6 +116,11 @@ def test_train_options_of_the_cli(generated, trained, tmp_path):
                  learners=["robust"], validation_runs=0, max_iterations=3, plain_fqi=True)
     c = hopnav.PolicyFile(str(out)).candidates
     assert len(c) == 1 and c[0]["iterations"] <= 3
+    # The averager on one kernel spec of the caller's (train --kernel-features)
+    hopnav.train(generated["body"], str(trained["samples"]), trained["scenario"], str(out), learners=["kernel"],
+                 kernel_features=["geodesic-kernel:32"], ridges=[0.3], validation_runs=0, max_iterations=3)
+    p = hopnav.PolicyFile(str(out))
+    assert [x["spec"] for x in p.candidates] == ["geodesic-kernel:32"] and p.features == "geodesic-kernel:32"
 
 
 def test_sample_info_and_time_calibration_equal_the_cli(generated, trained, tmp_path):
