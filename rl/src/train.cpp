@@ -432,6 +432,23 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     std::vector<Trained> trained;
     // (The risk-neutral policy is flown in full: every other candidate's success is measured
     // against its own.)
+    // The confirmation of candidate k (RiskCandidate::confirm_runs).
+    auto confirm = [&](std::size_t k) {
+      RiskCandidate& c = p.risk_candidates[k];
+      const RiskCandidate again = validate_risk(f, trained[k].fqi.theta, grid, *sim, scenario, options, c.hazard_penalty, max_hazard, kRiskConfirmation);
+      c.confirm_runs = again.runs;
+      c.confirm_hazard = again.hazard;
+      c.confirm_hazard_hi = again.hazard_hi;
+      c.confirm_success = again.success;
+    };
+    // Whether a candidate still arrives: its validation success against the risk-neutral policy's
+    // (the first candidate) on the same runs; one that never reaches the goal never arrives.
+    auto arrives = [&](const RiskCandidate& c) {
+      return c.success > 0.0 && c.success >= scenario.risk_healthy_success * p.risk_candidates.front().success;
+    };
+    // Confirmed during the search: a candidate that meets the bound on validation and arrives (the
+    // search stops at one that keeps the bound and arrives). One that does not arrive is confirmed
+    // only if no arriving one keeps the bound (below): its runs to the horizon are the dearest.
     auto tried = [&](Trained x, double penalty, const char* method, double margin) {
       trained.push_back(std::move(x));
       const double stop_above = trained.size() == 1 ? std::numeric_limits<double>::infinity() : max_hazard;
@@ -439,14 +456,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
       RiskCandidate& c = p.risk_candidates.back();
       c.method = method;
       c.margin = margin;
-      if (c.hazard_hi <= max_hazard) {
-        const RiskCandidate again =
-            validate_risk(f, trained.back().fqi.theta, grid, *sim, scenario, options, penalty, max_hazard, kRiskConfirmation);
-        c.confirm_runs = again.runs;
-        c.confirm_hazard = again.hazard;
-        c.confirm_hazard_hi = again.hazard_hi;
-        c.confirm_success = again.success;
-      }
+      if (c.hazard_hi <= max_hazard && arrives(c)) confirm(p.risk_candidates.size() - 1);
       if (options.status) {
         options.status(fmt::format("risk: hazard penalty {:g} ({}{}): hazard {:.2f} % (upper 95 % bound {:.2f} %), success {:.1f} %, mean time to "
                                    "goal {:.2f} h (failures at the horizon), {} validation runs from the start{}{}",
@@ -468,7 +478,6 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     // How well a candidate arrives: its success against the risk-neutral policy's on the same runs.
     // The risk-neutral policy first: the reference every other candidate is measured against.
     const RiskCandidate neutral_risk = tried(neutral, scenario.hazard_penalty, "retrain", 0.0);
-    auto arrives = [&](const RiskCandidate& c) { return c.success >= scenario.risk_healthy_success * neutral_risk.success; };
     auto meets = [&](const RiskCandidate& c) { return meets_hazard_bound(c, max_hazard); };
     // skip_neutral: the sequence's λ = hazard_penalty is the risk-neutral policy itself (flown
     // already), the first λ that arrives.
@@ -541,6 +550,28 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
           false);
     }
     const double min_success = scenario.risk_healthy_success * neutral_risk.success;
+    if (std::none_of(p.risk_candidates.begin(), p.risk_candidates.end(), [&](const RiskCandidate& c) { return meets(c) && arrives(c); })) {
+      // No arriving candidate keeps the bound: the ones that met it on validation without arriving
+      // are confirmed, fastest first, until one keeps it.
+      std::vector<std::size_t> order;
+      for (std::size_t k = 0; k < p.risk_candidates.size(); ++k) {
+        if (p.risk_candidates[k].hazard_hi <= max_hazard && p.risk_candidates[k].confirm_runs == 0) order.push_back(k);
+      }
+      std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+        const RiskCandidate &x = p.risk_candidates[a], &y = p.risk_candidates[b];
+        return x.mean_time_h < y.mean_time_h || (x.mean_time_h == y.mean_time_h && x.hazard_penalty < y.hazard_penalty);
+      });
+      for (const std::size_t k : order) {
+        confirm(k);
+        const RiskCandidate& c = p.risk_candidates[k];
+        if (options.status) {
+          options.status(fmt::format("risk: hazard penalty {:g} ({}, hazard margin {:g}), which does not arrive: confirmation hazard {:.2f} % (upper "
+                                     "95 % bound {:.2f} %), {} runs",
+                                     c.hazard_penalty, c.method, c.margin, 100.0 * c.confirm_hazard, 100.0 * c.confirm_hazard_hi, c.confirm_runs));
+        }
+        if (meets(c)) break;
+      }
+    }
     const RiskChoice choice = choose_hazard_penalty(p.risk_candidates, max_hazard, min_success);
     p.risk_bound_met = choice.outcome != RiskOutcome::not_met;
     p.risk_outcome = risk_outcome_name(choice.outcome);

@@ -97,8 +97,9 @@ grep -q "time map against rollouts from 3 facets" "$dir/lspi.log"
 # it — or one fails to arrive, after which only (at most 2) bisection points between grid values
 # follow; a validation stopped early holds a hazard count whose bound at 200 runs exceeds 2 %. (At
 # 2 % and 200 runs one hazard is too many: the neutral policy's one makes every sequence run.)
-# "Meets" is on both streams: a candidate whose validation bound meets it is flown again on the
-# confirmation stream (and only then), and the outcome names what was kept.
+# "Meets" is on both streams: an arriving candidate whose validation bound meets it is flown again
+# on the confirmation stream; one that does not arrive only when no arriving one keeps the bound
+# (fastest first, until one does); the outcome names what was kept.
 "$python" - "$dir/risk.h5" <<'PY'
 import math, sys, h5py
 with h5py.File(sys.argv[1], "r") as f:
@@ -112,8 +113,14 @@ with h5py.File(sys.argv[1], "r") as f:
     outcome = f.attrs["risk_outcome"]
     outcome = outcome.decode() if isinstance(outcome, bytes) else outcome
 assert len(conf) == len(r), conf
-for x, c in zip(r, conf):
-    assert (c[0] > 0) == (x[3] <= 0.02), ("confirmed exactly where validation met the bound", x, c)
+meets_both = [x[3] <= 0.02 and c[0] > 0 and c[2] <= 0.02 for x, c in zip(r, conf)]
+arriving = [x[4] >= 0.9 * r[0, 4] and x[4] > 0 for x in r]
+for x, c, arr in zip(r, conf, arriving):
+    assert c[0] == 0 or x[3] <= 0.02, ("confirmed only where validation met the bound", x, c)
+    assert not (x[3] <= 0.02 and arr) or c[0] > 0, ("an arriving candidate that met it on validation is confirmed", x, c)
+    # one that does not arrive only when no arriving one keeps the bound, fastest first until one does
+    if x[3] <= 0.02 and not arr and c[0] == 0:
+        assert any(a and b for a, b in zip(arriving, meets_both)) or any(b and y[5] <= x[5] for y, b in zip(r, meets_both)), (x, c)
     assert c[0] == 0 or c[0] == 200 or c[2] > 0.02, ("a confirmation stops early only on a broken bound", c)
 grid = [1, 2, 4, 8, 16, 32]
 assert len(methods) == len(r) == len(margins), (methods, margins)
@@ -126,9 +133,7 @@ def wilson_hi(k, n, z=1.959963984540054):
 seqs = {}
 for row, c, m, g in zip(r[1:], conf[1:], methods[1:], margins[1:]):
     seqs.setdefault((m, g), []).append(list(row) + [c[2] if c[0] > 0 else 1.0])
-meets_both = [x[3] <= 0.02 and c[0] > 0 and c[2] <= 0.02 for x, c in zip(r, conf)]
 k = [(x[0], m, g) for x, m, g in zip(r, methods, margins)].index(chosen)
-arriving = [x[4] >= 0.9 * neutral and x[4] > 0 for x in r]
 if any(a and b for a, b in zip(arriving, meets_both)):
     assert outcome == "met" and meets_both[k] and arriving[k], (outcome, k)
     assert r[k, 5] == min(x[5] for x, a, b in zip(r, arriving, meets_both) if a and b), ("not the fastest", k)
@@ -143,14 +148,14 @@ for key, rows in seqs.items():
     on_grid = [x for x in rows if x[0] in grid]
     assert [x[0] for x in on_grid] == sorted(x[0] for x in on_grid), (key, rows)
     for i, x in enumerate(rows):
-        arrives, meets = x[4] >= 0.9 * neutral, x[3] <= 0.02 and x[6] <= 0.02
+        arrives, meets = x[4] >= 0.9 * neutral and x[4] > 0, x[3] <= 0.02 and x[6] <= 0.02
         if arrives and meets:
             assert i == len(rows) - 1, ("rows after a feasible candidate", key, rows)
         if not arrives:
             assert len(rows) - 1 - i <= 2 and all(y[0] not in grid for y in rows[i + 1:]), ("after a collapse", key, rows)
     # A sequence that ends on a candidate that arrives without meeting the bound went to the top.
     last = rows[-1]
-    if last[4] >= 0.9 * neutral and not (last[3] <= 0.02 and last[6] <= 0.02) and last[0] in grid:
+    if last[4] >= 0.9 * neutral and last[4] > 0 and not (last[3] <= 0.02 and last[6] <= 0.02) and last[0] in grid:
         assert last[0] == grid[-1], ("stopped early", key, rows)
     for x in rows:
         if x[1] < 200:
