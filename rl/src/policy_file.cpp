@@ -229,7 +229,8 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
   p.risk_method = text("risk_method");
   // Since 0.11; before, a bound was met or not.
   p.risk_outcome = f.string_attribute("/", "risk_outcome").value_or(p.risk_bound_met ? "met" : "not met");
-  if (p.risk_outcome != "met" && p.risk_outcome != "met by no arriving candidate" && p.risk_outcome != "not met") {
+  if (p.risk_outcome != risk_outcome_name(RiskOutcome::met) && p.risk_outcome != risk_outcome_name(RiskOutcome::met_not_arriving) &&
+      p.risk_outcome != risk_outcome_name(RiskOutcome::not_met)) {
     throw InputError(name, "unknown risk_outcome '" + p.risk_outcome + "'");
   }
   if ((p.risk_outcome != "not met") != p.risk_bound_met) throw InputError(name, "risk_outcome contradicts risk_bound_met");

@@ -44,6 +44,10 @@ RiskSummary summarize_risk(const Episodes& episodes, const EvaluationSummary& su
   return r;
 }
 
+bool faster(const RiskCandidate& a, const RiskCandidate& b) {
+  return a.mean_time_h < b.mean_time_h || (a.mean_time_h == b.mean_time_h && a.hazard_penalty < b.hazard_penalty);
+}
+
 bool meets_hazard_bound(const RiskCandidate& c, double max_hazard) {
   return c.runs > 0 && c.hazard_hi <= max_hazard && c.confirm_runs > 0 && c.confirm_hazard_hi <= max_hazard;
 }
@@ -67,8 +71,7 @@ RiskChoice choose_hazard_penalty(const std::vector<RiskCandidate>& candidates, d
     for (std::size_t k = 0; k < candidates.size(); ++k) {
       const RiskCandidate& c = candidates[k];
       if (!eligible(c)) continue;
-      const RiskCandidate* b = best ? &candidates[*best] : nullptr;
-      if (!b || c.mean_time_h < b->mean_time_h || (c.mean_time_h == b->mean_time_h && c.hazard_penalty < b->hazard_penalty)) best = k;
+      if (!best || faster(c, candidates[*best])) best = k;
     }
     return best;
   };

@@ -557,10 +557,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
       for (std::size_t k = 0; k < p.risk_candidates.size(); ++k) {
         if (p.risk_candidates[k].hazard_hi <= max_hazard && p.risk_candidates[k].confirm_runs == 0) order.push_back(k);
       }
-      std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-        const RiskCandidate &x = p.risk_candidates[a], &y = p.risk_candidates[b];
-        return x.mean_time_h < y.mean_time_h || (x.mean_time_h == y.mean_time_h && x.hazard_penalty < y.hazard_penalty);
-      });
+      std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return faster(p.risk_candidates[a], p.risk_candidates[b]); });
       for (const std::size_t k : order) {
         confirm(k);
         const RiskCandidate& c = p.risk_candidates[k];

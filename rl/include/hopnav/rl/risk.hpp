@@ -53,6 +53,9 @@ struct RiskCandidate {
   double confirm_success = 0.0;                          ///< fraction of its runs that reached the goal
 };
 
+/// The chooser's order: a before b when its mean time to goal is lower, ties to the lower λ.
+bool faster(const RiskCandidate& a, const RiskCandidate& b);
+
 /// Whether candidate c keeps P(hazard) ≤ max_hazard: the upper 95 % bound of its hazard rate is
 /// ≤ max_hazard on its validation runs and on its confirmation runs.
 bool meets_hazard_bound(const RiskCandidate& c, double max_hazard);
