@@ -198,6 +198,8 @@ def main():
     p.add_argument("--test-seed", type=int, default=4242)
     p.add_argument("--calibration-facets", type=int, default=40)
     p.add_argument("--focus-share", type=float, default=0.125)
+    p.add_argument("--focus-sites", default="starts+goals", choices=["starts", "starts+goals"],
+                   help="where the focus balls lie (hopnav sample --focus-sites; 0.11's docs/results.md: starts)")
     p.add_argument("--skip-ablation", action="store_true", help="leave the learner ablation out (12 more trains)")
     p.add_argument("--work", default="results_work")
     p.add_argument("--out", default="docs/results.md")
@@ -208,7 +210,7 @@ def main():
     h.update(version.encode())
     h.update(open(a.scenarios, "rb").read())
     st = os.stat(a.shape)
-    h.update(f"{os.path.abspath(a.shape)}:{st.st_size}:{a.units}:{a.density}:{a.period_hours}:{a.samples}:{a.runs}:{a.test_seed}:{a.focus_share}".encode())
+    h.update(f"{os.path.abspath(a.shape)}:{st.st_size}:{a.units}:{a.density}:{a.period_hours}:{a.samples}:{a.runs}:{a.test_seed}:{a.focus_share}:{a.focus_sites}".encode())
     work = os.path.join(a.work, h.hexdigest()[:12])
     os.makedirs(work, exist_ok=True)
     W = lambda name: os.path.join(work, name)
@@ -229,9 +231,9 @@ def main():
     results = {s: {"surface": {}, "xyz": {}} for s in SCENARIOS}
     attrs = {s: {"surface": {}, "xyz": {}} for s in SCENARIOS}
     for seed in seeds:
-        # Focused as the demo's (docs/learning.md "Focused data"): 1/8 of the hops start near each scenario start.
+        # Focused as the demo's (docs/learning.md "Focused data"): 1/8 of the hops start near each scenario start and goal.
         samples = once(W(f"samples_{seed}.h5"), [a.hopnav, "sample", body, "--n", str(a.samples), "--seed", str(seed), "--quiet",
-                                                 "--focus", a.scenarios, "--focus-share", str(a.focus_share),
+                                                 "--focus", a.scenarios, "--focus-share", str(a.focus_share), "--focus-sites", a.focus_sites,
                                                  "--out", W(f"samples_{seed}.h5")])
         for s in SCENARIOS:
             for kind, extra in (("surface", []), ("xyz", ["--features", REFERENCE, "--learners", LINEAR])):
@@ -300,8 +302,8 @@ def main():
          f"- surface = the shipped candidates; xyz = the reference work's features `{REFERENCE}` selected by the same procedure "
          f"(the same ridges and linear learners, `--learners {LINEAR}`). The heuristic is the in-project \"hop toward the goal\" at its best (escape-speed cap), "
          "flown once per scenario (it needs no data).",
-         f"- Datasets focused as the demo's: `hopnav sample --focus {a.scenarios} --focus-share {a.focus_share:g}` "
-         "(that share of the hops starts within 3 goal radii of each distinct scenario start, the rest area-uniform).",
+         f"- Datasets focused as the demo's: `hopnav sample --focus {a.scenarios} --focus-share {a.focus_share:g} --focus-sites {a.focus_sites}` "
+         f"(that share of the hops starts within 3 goal radii of each distinct scenario {'start and goal' if a.focus_sites == 'starts+goals' else 'start'}, the rest area-uniform).",
          "- Configurations (features × learner × regularization) tried by selection, per train: " +
          ", ".join(f"{s} surface {attrs[s]['surface'][seeds[0]]['candidates']}, xyz {attrs[s]['xyz'][seeds[0]]['candidates']}" for s in SCENARIOS) +
          f" (xyz: the linear learners `--learners {LINEAR}`; the kernel averager learns on its own features). Design choices made "

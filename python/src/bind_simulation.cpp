@@ -419,7 +419,8 @@ void bind_simulation(py::module_& m) {
   m.def(
       "sample",
       [](const BodyHandle& b, const std::string& out, std::int64_t n, std::uint64_t seed, std::int64_t chunk, double flat_bias_deg, int headings,
-         int speeds, const py::object& physics, bool resume, const std::vector<std::shared_ptr<rl::Scenario>>& focus, double focus_share) {
+         int speeds, const py::object& physics, bool resume, const std::vector<std::shared_ptr<rl::Scenario>>& focus, double focus_share,
+         const std::string& focus_sites) {
         const dynamics::HopOptions o = hop_options_of(physics, false);
         std::vector<rl::Scenario> scenarios;
         for (const auto& s : focus) {
@@ -427,6 +428,7 @@ void bind_simulation(py::module_& m) {
           scenarios.push_back(*s);
         }
         if (n < 1 || chunk < 1) throw InputError("sample", "n and chunk must be positive");
+        const rl::FocusSites sites = rl::parse_focus_sites(focus_sites);
         py::gil_scoped_release release;
         const auto sim = b.body->simulator(o);
         const rl::ActionGrid grid = rl::default_action_grid(b.body->data(), headings, speeds);
@@ -435,16 +437,17 @@ void bind_simulation(py::module_& m) {
         so.seed = seed;
         so.chunk = chunk;
         so.flat_bias_deg = flat_bias_deg;
-        so.regions = rl::focus_regions(b.body->mesh(), scenarios, focus_share);
+        so.regions = rl::focus_regions(b.body->mesh(), scenarios, focus_share, sites);
         rl::run_sampling(*sim, b.body->data(), grid, so, out, resume, rl::sample_attributes(*b.body, b.body->path().string(), *sim));
       },
       py::arg("body"), py::arg("out"), py::arg("n"), py::arg("seed") = 1, py::arg("chunk") = 4096, py::arg("flat_bias_deg") = 0.0,
       py::arg("headings") = 8, py::arg("speeds") = 10, py::arg("physics") = py::none(), py::arg("resume") = false,
       py::arg("focus") = std::vector<std::shared_ptr<rl::Scenario>>(), py::arg("focus_share") = 0.125,
+      py::arg("focus_sites") = "starts+goals",
       "`hopnav sample`: n hops from area-uniform starts and uniform grid actions into a sample file (chunks saved as they\n"
       "finish; resume=True keeps those of an interrupted run). Sample i is a pure function of (seed, i). focus: Scenarios\n"
-      "(checked against the body); focus_share of the hops start within 3 goal radii of each one's start, the rest\n"
-      "area-uniform (`hopnav sample --focus`, rl::focus_regions).");
+      "(checked against the body); focus_share of the hops start within 3 goal radii of each one's start and goal\n"
+      "(focus_sites \"starts+goals\"; \"starts\": 0.11's rule), the rest area-uniform (`hopnav sample --focus`, rl::focus_regions).");
 
   m.def(
       "train",

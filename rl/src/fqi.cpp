@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <numeric>
 #include <tbb/parallel_for.h>
 
@@ -40,6 +41,7 @@ FqiData grouped(const FqiData& in, const Groups& g) {
   d.terminal = gather_rows(in.terminal, g.order);
   if (in.initial_value.size() > 0) d.initial_value = gather_rows(in.initial_value, g.order);
   if (in.next_action.size() > 0) d.next_action = gather_rows(in.next_action, g.order);
+  d.scale_group = in.scale_group;
   d.actions = in.actions;
   d.gamma = in.gamma;
   d.value_min = in.value_min;
@@ -85,6 +87,23 @@ Scaling standardize(FqiData& d, Eigen::Index train_rows, bool on) {
       }
     } else {
       s.scale(j) = sd;
+    }
+  }
+  if (d.scale_group.size() == f) {
+    // One scale per group: the root mean of its non-constant columns' variances.
+    std::map<int, std::pair<double, int>> sum;
+    for (Eigen::Index j = 0; j < f; ++j) {
+      if (d.scale_group(j) >= 0 && !constant[static_cast<std::size_t>(j)]) {
+        auto& [ss, count] = sum[d.scale_group(j)];
+        ss += s.scale(j) * s.scale(j);
+        ++count;
+      }
+    }
+    for (Eigen::Index j = 0; j < f; ++j) {
+      if (d.scale_group(j) >= 0 && !constant[static_cast<std::size_t>(j)]) {
+        const auto& [ss, count] = sum[d.scale_group(j)];
+        s.scale(j) = std::sqrt(ss / count);
+      }
     }
   }
   for (Eigen::Index j = 0; j < f; ++j) {
@@ -437,6 +456,7 @@ void validate_fqi(const FqiData& d, const FqiOptions& o) {
       (d.initial_value.size() != 0 && d.initial_value.size() != n)) {
     throw InputError("fqi", "features, actions, rewards and terminal flags differ in length");
   }
+  if (d.scale_group.size() != 0 && d.scale_group.size() != d.phi.cols()) throw InputError("fqi", "scale groups differ in length from the features");
   if (d.actions < 1 || d.action.minCoeff() < 0 || d.action.maxCoeff() >= d.actions) throw InputError("fqi", "action index out of range");
   const bool evaluation = d.next_action.size() > 0;
   if (evaluation && (d.next_action.size() != n || d.next_action.minCoeff() < 0 || d.next_action.maxCoeff() >= d.actions)) {

@@ -201,7 +201,7 @@ std::vector<RegionWeight> focus_regions(const mesh::TriMesh& mesh, const std::ve
   return balls;
 }
 
-std::vector<RegionWeight> focus_regions(const mesh::TriMesh& mesh, const std::vector<Scenario>& scenarios, double share) {
+std::vector<RegionWeight> focus_regions(const mesh::TriMesh& mesh, const std::vector<Scenario>& scenarios, double share, FocusSites sites) {
   std::vector<Eigen::Vector3d> centres;
   std::vector<double> radii;
   for (const Scenario& s : scenarios) {
@@ -209,7 +209,24 @@ std::vector<RegionWeight> focus_regions(const mesh::TriMesh& mesh, const std::ve
     centres.push_back(s.start);
     radii.push_back(3.0 * s.goals.front().radius_m);
   }
+  if (sites == FocusSites::starts_and_goals) {
+    // After every start, so that 0.11's start balls come first (a goal on a start ball is focused by it).
+    for (const Scenario& s : scenarios) {
+      for (const surface_features::Site& g : s.goals) {
+        centres.push_back(g.centre);
+        radii.push_back(3.0 * s.goals.front().radius_m);
+      }
+    }
+  }
   return focus_regions(mesh, centres, radii, share);
+}
+
+const char* focus_sites_name(FocusSites sites) { return sites == FocusSites::starts ? "starts" : "starts+goals"; }
+
+FocusSites parse_focus_sites(const std::string& text) {
+  if (text == "starts") return FocusSites::starts;
+  if (text == "starts+goals") return FocusSites::starts_and_goals;
+  throw InputError("focus sites", "'" + text + "': expected starts or starts+goals");
 }
 
 void HopSamples::resize(Eigen::Index samples, Eigen::Index contact_rows) {

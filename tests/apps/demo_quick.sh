@@ -32,14 +32,16 @@ assert r["risk"]["risk"]["bound_met"] == (r["risk"]["risk"]["hazard_upper_95"] <
 with h5py.File(f"{d}/policy_risk.h5", "r") as f:
     assert f.attrs["max_hazard"] == 0.01
 # The dataset is focused on the two distinct starts (flat, hazard and risk share one; uphill's
-# its own): a ball of 3 goal radii around each, weighted up (rl::focus_regions).
+# its own) and the two distinct goals: a ball of 3 goal radii around each, weighted up
+# (rl::focus_regions, since 0.12 at the goals too).
 with h5py.File(f"{d}/samples.h5", "r") as f:
     balls = list(f.attrs["regions_xyz_radius_weight"])
-assert len(balls) == 10 and all(w > 1.0 for w in balls[4::5]), balls
+assert len(balls) == 20 and all(w > 1.0 for w in balls[4::5]), balls
 for name in ("flat", "uphill"):
     s = scen["scenarios"][name]
-    assert any(abs(balls[5 * k + 3] - 3 * s["goals"][0]["radius_m"]) < 1e-9 and
-               sum((balls[5 * k + i] - s["start_m"][i]) ** 2 for i in range(3)) < 1e-6 for k in range(2)), name
+    for site in (s["start_m"], s["goals"][0]["centre_m"]):
+        assert any(abs(balls[5 * k + 3] - 3 * s["goals"][0]["radius_m"]) < 1e-9 and
+                   sum((balls[5 * k + i] - site[i]) ** 2 for i in range(3)) < 1e-6 for k in range(4)), (name, site)
 for name in ("body", "samples", "policy_flat", "policy_hazard", "policy_uphill", "policy_risk"):
     with h5py.File(f"{d}/{name}.h5", "r") as f:
         assert "format" in f.attrs, name

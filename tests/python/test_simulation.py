@@ -153,5 +153,16 @@ def test_focused_sampling_equals_the_cli(generated, tmp_path):
     s = scenarios[0]
     near = np.linalg.norm(start - np.asarray(s.start), axis=1) <= 3.0 * s.goals[0][1]
     assert 23 < near.sum() < 77, near.sum()  # Binomial(400, 1/8) within 4 standard deviations
+    # focus_sites="starts" (0.11's rule) leaves the goal balls out, as --focus-sites starts does.
+    hopnav.sample(generated["body"], str(tmp_path / "py_starts.h5"), 50, seed=5, focus=scenarios, focus_sites="starts")
+    rc, _, err = run("sample", generated["demo"] / "body.h5", "--n", 50, "--seed", 5, "--focus", toml, "--focus-sites", "starts", "--quiet",
+                     "--out", tmp_path / "cli_starts.h5")
+    assert rc == 0, err
+    with h5py.File(tmp_path / "py_starts.h5", "r") as a, h5py.File(tmp_path / "cli_starts.h5", "r") as b, h5py.File(tmp_path / "py.h5", "r") as c:
+        assert np.array_equal(a["samples/start"][:], b["samples/start"][:])
+        starts_only, both = len(a.attrs["regions_xyz_radius_weight"]), len(c.attrs["regions_xyz_radius_weight"])
+    assert 0 < starts_only < both, (starts_only, both)
+    with pytest.raises(hopnav.InputError, match="starts or starts\\+goals"):
+        hopnav.sample(generated["body"], str(tmp_path / "bad.h5"), 10, focus=scenarios, focus_sites="goals")
     rc, _, err = run("sample", generated["demo"] / "body.h5", "--n", 10, "--focus", tmp_path / "none.toml", "--out", tmp_path / "x.h5")
     assert rc != 0 and "none.toml" in err

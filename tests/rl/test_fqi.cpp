@@ -288,6 +288,45 @@ TEST(Fqi, StandardizedFitIgnoresFeatureUnits) {
   EXPECT_GT((base.phi * c.theta - scaled.phi * e.theta).cwiseAbs().maxCoeff(), 1e-3);
 }
 
+TEST(Fqi, AScaleGroupSharesOneScale) {
+  // Columns in one scale group are standardized together: Q is invariant to a scale common to
+  // the group (and to offsets), not to each column's own, as it is without the group.
+  FqiData d = grid_data();
+  const Eigen::Index m = d.phi.rows();
+  FqiData base = d;
+  base.phi.conservativeResize(m, Grid::states + 1);
+  base.phi_next.conservativeResize(m, Grid::states + 1);
+  base.phi.rightCols(Grid::states) = d.phi;
+  base.phi_next.rightCols(Grid::states) = d.phi_next;
+  base.phi.col(0).setOnes();
+  base.phi_next.col(0).setOnes();
+  base.scale_group = Eigen::VectorXi::Zero(Grid::states + 1);
+  base.scale_group(0) = -1;
+  FqiData common = base, own = base;
+  for (Eigen::Index j = 1; j <= Grid::states; ++j) {
+    const double c = 0.01 * static_cast<double>(j), off = 0.1 * static_cast<double>(j % 3);
+    common.phi.col(j) = (0.37 * base.phi.col(j)).array() + off;
+    common.phi_next.col(j) = (0.37 * base.phi_next.col(j)).array() + off;
+    own.phi.col(j) = (c * base.phi.col(j)).array() + off;
+    own.phi_next.col(j) = (c * base.phi_next.col(j)).array() + off;
+  }
+  FqiOptions o;
+  o.ridge = 1e-2;
+  o.holdout_fraction = 0.0;
+  o.max_iterations = 30;
+  o.goal_radial_init = false;
+  o.cross_fit = false;
+  const FqiResult a = fitted_q_iteration(base, o), b = fitted_q_iteration(common, o), c = fitted_q_iteration(own, o);
+  EXPECT_LT((base.phi * a.theta - common.phi * b.theta).cwiseAbs().maxCoeff(), 1e-8);
+  EXPECT_GT((base.phi * a.theta - own.phi * c.theta).cwiseAbs().maxCoeff(), 1e-3);
+  own.scale_group.resize(0);
+  base.scale_group.resize(0);
+  const FqiResult e = fitted_q_iteration(base, o), g = fitted_q_iteration(own, o);
+  EXPECT_LT((base.phi * e.theta - own.phi * g.theta).cwiseAbs().maxCoeff(), 1e-8);
+  base.scale_group = Eigen::VectorXi::Zero(3);
+  EXPECT_THROW((void)fitted_q_iteration(base, o), InputError);
+}
+
 TEST(Fqi, StrongShrinkageGivesEveryActionThePooledShape) {
   // With a huge ridge and pooled shrinkage, actions differ only in their (unpenalized)
   // intercepts; without pooling the slopes shrink to 0 instead.

@@ -8,6 +8,7 @@
 #include "hopnav/core/error.hpp"
 #include "hopnav/core/hdf5_file.hpp"
 #include "hopnav/rl/policy_file.hpp"
+#include "hopnav/rl/scenario.hpp"
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/rl/hop_dataset.hpp"
 #include "hopnav/surface_features/body.hpp"
@@ -203,6 +204,35 @@ TEST(HopDataset, FocusRegionsGiveEachStartItsShareOfTheStarts) {
     EXPECT_GT(count, 23) << k;
     EXPECT_LT(count, 77) << k;
   }
+}
+
+TEST(HopDataset, ScenarioFocusBallsLieAtTheStartsAndAtTheGoals) {
+  const Q8Body* s = q8();
+  if (!s) GTEST_SKIP() << "shape data not found";
+  const Eigen::Vector3d east(s->mesh.vertices.col(0).maxCoeff(), 0.0, 0.0), west(s->mesh.vertices.col(0).minCoeff(), 0.0, 0.0);
+  Scenario a;
+  a.start = east;
+  a.goals.push_back({west, 30.0});
+  Scenario b = a;  // the same start and goal: focused once
+  Scenario none;   // no goal: skipped
+  none.start = west;
+  const std::vector<RegionWeight> both = focus_regions(s->mesh, std::vector<Scenario>{a, b, none}, 0.125);
+  ASSERT_EQ(both.size(), 2u);
+  EXPECT_EQ(both[0].centre, east);
+  EXPECT_EQ(both[1].centre, west);
+  for (const RegionWeight& r : both) {
+    EXPECT_DOUBLE_EQ(r.radius_m, 90.0);  // 3 goal radii
+    EXPECT_GT(r.weight, 1.0);
+  }
+  const std::vector<RegionWeight> starts = focus_regions(s->mesh, std::vector<Scenario>{a, b}, 0.125, FocusSites::starts);
+  ASSERT_EQ(starts.size(), 1u);
+  EXPECT_EQ(starts[0].centre, east);
+  // A goal on its start's ball is focused by it.
+  a.goals.front().centre = east + Eigen::Vector3d(0.0, 0.0, 10.0);
+  EXPECT_EQ(focus_regions(s->mesh, std::vector<Scenario>{a}, 0.125).size(), 1u);
+  EXPECT_EQ(parse_focus_sites(focus_sites_name(FocusSites::starts)), FocusSites::starts);
+  EXPECT_EQ(parse_focus_sites(focus_sites_name(FocusSites::starts_and_goals)), FocusSites::starts_and_goals);
+  EXPECT_THROW((void)parse_focus_sites("goals"), InputError);
 }
 
 TEST(HopDataset, RegionWeightsAndFlatBiasShapeTheStartStates) {

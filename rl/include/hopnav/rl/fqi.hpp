@@ -82,6 +82,12 @@ struct FqiData {
   /// gamma may be 1 (an undiscounted cost such as time, bounded by value_max) and cross_fit is
   /// not needed (no maximization, no maximization bias). Empty: FQI (the max).
   Eigen::VectorXi next_action;
+  /// F, optional: columns with the same group ≥ 0 are standardized with one shared scale (the
+  /// root mean of their variances) instead of each its own, so that a partition of unity
+  /// (geodesic-kernel, surface_features::FeatureMap::scale_groups) keeps its shape and the ridge
+  /// weighs all of its columns alike — scaled alone, a kernel column that few samples reach is
+  /// blown up to unit variance and its weight escapes the ridge. < 0, or empty: each column alone.
+  Eigen::VectorXi scale_group;
 };
 
 /// What one iteration did.

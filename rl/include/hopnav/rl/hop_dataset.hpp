@@ -58,10 +58,23 @@ std::vector<RegionWeight> focus_regions(const mesh::TriMesh& mesh, const std::ve
                                         const std::vector<double>& radii_m, double share);
 
 struct Scenario;
-/// focus_regions at the scenarios' starts, each ball of 3 times the scenario's first goal radius
-/// (the validation rollouts' "near the start", TrainOptions::validation_runs); scenarios without
-/// a goal are skipped.
-std::vector<RegionWeight> focus_regions(const mesh::TriMesh& mesh, const std::vector<Scenario>& scenarios, double share);
+/// Where the scenario overload of focus_regions puts its balls.
+enum class FocusSites {
+  starts,           ///< at each scenario's start only (0.11's rule)
+  starts_and_goals  ///< at each start and at each goal (since 0.12): a policy is judged on how it finishes too
+};
+/// focus_regions at the scenarios' starts (the validation rollouts' "near the start",
+/// TrainOptions::validation_runs) and, with FocusSites::starts_and_goals, at each of their goals:
+/// each ball of 3 times the scenario's first goal radius; scenarios without a goal are skipped.
+/// Goal balls: measured on a generated body (docs/learning.md "Focused data at the goals") the
+/// area just past a goal, which a uniform dataset samples thinly, was where a policy that had
+/// overshot the goal hopped back and forth until the horizon.
+std::vector<RegionWeight> focus_regions(const mesh::TriMesh& mesh, const std::vector<Scenario>& scenarios, double share,
+                                        FocusSites sites = FocusSites::starts_and_goals);
+/// "starts" or "starts+goals" (the CLI's and the Python module's spelling).
+[[nodiscard]] const char* focus_sites_name(FocusSites sites);
+/// The inverse of focus_sites_name; InputError (source "focus sites") for any other text.
+[[nodiscard]] FocusSites parse_focus_sites(const std::string& text);
 
 struct SampleOptions {
   std::int64_t count = 0;

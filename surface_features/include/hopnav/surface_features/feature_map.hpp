@@ -72,6 +72,10 @@ class FeatureMap {
   [[nodiscard]] Eigen::MatrixXd at_vertices() const;
   [[nodiscard]] Eigen::Index size() const;
   [[nodiscard]] const std::vector<std::string>& names() const;
+  /// Per column (size()): the group of columns meant to be scaled together — each partition of
+  /// unity (a geodesic-kernel term) is one group, numbered from 0 — or −1 for a column scaled
+  /// alone (rl::FqiData::scale_group).
+  [[nodiscard]] std::vector<int> scale_groups() const;
   [[nodiscard]] const std::string& spec() const;
 
  private:
