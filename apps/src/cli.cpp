@@ -40,6 +40,11 @@ mesh::LoadOptions UnitsOption::load_options() const {
   return options;
 }
 
+CLI::Option* FocusSitesOption::add_to(CLI::App& app, const std::string& help) {
+  const std::vector<std::string> names = {rl::focus_sites_name(rl::FocusSites::starts_and_goals), rl::focus_sites_name(rl::FocusSites::starts)};
+  return app.add_option("--focus-sites", text, help)->check(CLI::IsMember(names))->default_val(text);
+}
+
 CLI::Validator finite_number() {
   return CLI::Validator(
       [](std::string& text) {

@@ -10,6 +10,7 @@
 
 #include "hopnav/dynamics/hop.hpp"
 #include "hopnav/mesh/load.hpp"
+#include "hopnav/rl/hop_dataset.hpp"
 
 namespace hopnav::app {
 
@@ -58,6 +59,13 @@ struct UnitsOption {
   std::string text = "auto";
   void add_to(CLI::App& app);
   [[nodiscard]] mesh::LoadOptions load_options() const;
+};
+
+/// --focus-sites starts+goals|starts (rl::FocusSites), shared by sample and demo.
+struct FocusSitesOption {
+  std::string text = rl::focus_sites_name(rl::FocusSites::starts_and_goals);
+  CLI::Option* add_to(CLI::App& app, const std::string& help);
+  [[nodiscard]] rl::FocusSites sites() const { return rl::parse_focus_sites(text); }
 };
 
 /// A CLI11 check that a value is a finite number: CLI11's own numeric checks let "nan" through.

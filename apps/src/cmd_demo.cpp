@@ -37,7 +37,7 @@ struct DemoArgs {
   std::uint64_t seed = 1;
   bool quick = false;
   double focus_share = 0.125;
-  std::string focus_sites = "starts+goals";
+  FocusSitesOption focus_sites;
 };
 
 /// Sends std::cout to a log file while the stages run (their tables would bury the demo's own).
@@ -105,11 +105,9 @@ Command add_demo(CLI::App& root) {
   app->add_option("--focus-share", a->focus_share,
                   "Share of the hops started within 3 goal radii of each scenario start and goal (rl::focus_regions; 0: area-uniform "
                   "starts, as the reference work drew them)")
-      ->check(CLI::Range(0.0, 0.24))
+      ->check(CLI::Range(0.0, 0.24))  // the placed scenarios have 2 starts and 2 goals: 4 balls, each < 1/4
       ->default_val(0.125);
-  app->add_option("--focus-sites", a->focus_sites, "Where the focus balls lie: starts+goals, or starts (0.11's rule)")
-      ->check(CLI::IsMember({"starts", "starts+goals"}))
-      ->default_val("starts+goals");
+  a->focus_sites.add_to(*app, "Where the focus balls lie: starts+goals, or starts (0.11's rule)");
   app->add_flag("--quick", a->quick, "A smoke run in about a minute: small body, dataset and evaluation");
   a->units.add_to(*app);
   a->threads.add_to(*app);
@@ -136,7 +134,7 @@ Command add_demo(CLI::App& root) {
             }
             const std::string stamp = fmt::format("hopnav {} demo: shape {} units {} density {} period {} h samples {} runs {} faces {} seed {} quick {} focus {} at {}\n",
                                                   hopnav::kVersion, shape_id, a->units.text, a->density, a->period_hours, samples, runs, faces,
-                                                  a->seed, a->quick, a->focus_share, a->focus_sites);
+                                                  a->seed, a->quick, a->focus_share, a->focus_sites.text);
             const fs::path stamp_file = dir / "demo_options.txt";
             const bool resume = fs::exists(stamp_file) && core::read_file(stamp_file) == stamp;
             if (resume) {
@@ -199,7 +197,7 @@ Command add_demo(CLI::App& root) {
             std::vector<std::string> sample = {"sample", path("body.h5"), "--n", std::to_string(samples), "--seed", std::to_string(a->seed),
                                                "--threads", threads, "--quiet"};
             if (a->focus_share > 0.0) sample.insert(sample.end(), {"--focus", path("scenarios.toml"), "--focus-share", fmt::format("{}", a->focus_share),
-                                                                     "--focus-sites", a->focus_sites});
+                                                                     "--focus-sites", a->focus_sites.text});
             sample.insert(sample.end(), {"--out", path("samples.h5")});
             stage(sample, path("samples.h5"));
             // 3b. Is each scenario feasible at all? (the fastest chain of observed hops; train prints it too)

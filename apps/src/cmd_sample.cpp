@@ -35,7 +35,7 @@ struct SampleArgs {
   std::vector<std::string> regions;
   std::string focus;
   double focus_share = 0.125;
-  std::string focus_sites = "starts+goals";
+  FocusSitesOption focus_sites;
 };
 
 /// MPI for the length of a command, only when a launcher (mpirun, srun) started this process: a
@@ -92,10 +92,7 @@ Command add_sample(CLI::App& root) {
   app->add_option("--focus", a->focus,
                   "Scenario file (FILE.toml, or FILE.toml:NAME for one): start --focus-share of the hops within 3 goal radii of each "
                   "scenario start and goal (--focus-sites; rl::focus_regions)");
-  app->add_option("--focus-sites", a->focus_sites, "Where the --focus balls lie: starts+goals, or starts (0.11's rule)")
-      ->check(CLI::IsMember({"starts", "starts+goals"}))
-      ->default_val("starts+goals")
-      ->needs("--focus");
+  a->focus_sites.add_to(*app, "Where the --focus balls lie: starts+goals, or starts (0.11's rule)")->needs("--focus");
   // Assumption, not a published figure: one eighth per start was the one value tried
   // (docs/learning.md "Focused data").
   app->add_option("--focus-share", a->focus_share, "Share of the starts in each --focus ball")->check(CLI::Range(0.0, 0.45))->default_val(0.125)->needs("--focus");
@@ -134,7 +131,7 @@ Command add_sample(CLI::App& root) {
                 scenarios.push_back(rl::load_scenario(a->focus));
               }
               for (const rl::Scenario& s : scenarios) rl::check_scenario_body(s, opened->parameters().source_file);
-              for (const rl::RegionWeight& r : rl::focus_regions(body.data.mesh, scenarios, a->focus_share, rl::parse_focus_sites(a->focus_sites))) {
+              for (const rl::RegionWeight& r : rl::focus_regions(body.data.mesh, scenarios, a->focus_share, a->focus_sites.sites())) {
                 const std::string ball = fmt::format("{:.1f} m of ({:.1f}, {:.1f}, {:.1f}) m", r.radius_m, r.centre(0), r.centre(1), r.centre(2));
                 // (A ball that already holds more than its share is left at weight 1.)
                 status(r.weight > 1.0 ? fmt::format("focus: {:g} % of the starts within {} (density x {:.2f})", 100.0 * a->focus_share, ball, r.weight)

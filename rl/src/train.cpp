@@ -61,8 +61,7 @@ Featured featurize(const std::shared_ptr<const surface_features::FeatureMap>& ma
   d.action = t.action;
   d.reward = t.reward;
   d.terminal = (t.event.array() != 0).cast<std::uint8_t>();
-  const std::vector<int> groups = f.map->scale_groups();
-  d.scale_group = Eigen::Map<const Eigen::VectorXi>(groups.data(), static_cast<Eigen::Index>(groups.size()));
+  d.scale_group = f.map->scale_groups();
   d.actions = actions;
   d.gamma = scenario.gamma;
   // The lowest return an episode can earn: a hazard or escape after the whole horizon of hops.

@@ -601,12 +601,14 @@ Eigen::Index FeatureMap::size() const { return static_cast<Eigen::Index>(impl_->
 const std::vector<std::string>& FeatureMap::names() const { return impl_->names; }
 const std::string& FeatureMap::spec() const { return impl_->spec; }
 
-std::vector<int> FeatureMap::scale_groups() const {
-  std::vector<int> out(1, -1);  // the constant feature
+Eigen::VectorXi FeatureMap::scale_groups() const {
+  Eigen::VectorXi out(size());
+  out(0) = -1;  // the constant feature
+  Eigen::Index c = 1;
   int group = 0;
   for (const Term& t : impl_->terms) {
-    const int g = t.unit ? group++ : -1;
-    out.insert(out.end(), static_cast<std::size_t>(t.cols()), g);
+    out.segment(c, t.cols()).setConstant(t.unit ? group++ : -1);
+    c += t.cols();
   }
   return out;
 }

@@ -102,6 +102,28 @@ FqiOptions exact_options() {
   return o;
 }
 
+/// grid_data's one-hot features behind a constant column (the intercept standardization needs).
+FqiData with_intercept(const FqiData& d) {
+  FqiData out = d;
+  const Eigen::Index m = d.phi.rows();
+  out.phi.resize(m, d.phi.cols() + 1);
+  out.phi_next.resize(m, d.phi.cols() + 1);
+  out.phi << Eigen::VectorXd::Ones(m), d.phi;
+  out.phi_next << Eigen::VectorXd::Ones(m), d.phi_next;
+  return out;
+}
+
+/// The robust learner with one fit per action (no cross-fitting), so that comparisons are exact.
+FqiOptions standardized_options() {
+  FqiOptions o;
+  o.ridge = 1e-2;
+  o.holdout_fraction = 0.0;
+  o.max_iterations = 30;
+  o.goal_radial_init = false;
+  o.cross_fit = false;
+  return o;
+}
+
 }  // namespace
 
 TEST(Fqi, GridWorldConvergesToValueIteration) {
@@ -258,28 +280,14 @@ TEST(Fqi, StandardizedFitIgnoresFeatureUnits) {
   // With a constant feature, the standardized learner's Q is invariant to each feature's scale
   // and offset (the ridge acts on unit-variance features, the intercept is free); the plain one's
   // is not.
-  FqiData d = grid_data();
-  const Eigen::Index m = d.phi.rows();
-  FqiData base;
-  base = d;
-  base.phi.conservativeResize(m, Grid::states + 1);
-  base.phi_next.conservativeResize(m, Grid::states + 1);
-  base.phi.rightCols(Grid::states) = d.phi;
-  base.phi_next.rightCols(Grid::states) = d.phi_next;
-  base.phi.col(0).setOnes();
-  base.phi_next.col(0).setOnes();
+  const FqiData base = with_intercept(grid_data());
   FqiData scaled = base;
   for (Eigen::Index j = 1; j <= Grid::states; ++j) {
     const double c = 0.01 * static_cast<double>(j), off = 0.1 * static_cast<double>(j % 3);
     scaled.phi.col(j) = (c * base.phi.col(j)).array() + off;
     scaled.phi_next.col(j) = (c * base.phi_next.col(j)).array() + off;
   }
-  FqiOptions o;
-  o.ridge = 1e-2;
-  o.holdout_fraction = 0.0;
-  o.max_iterations = 30;
-  o.goal_radial_init = false;
-  o.cross_fit = false;  // one fit per action, so the comparison is exact
+  FqiOptions o = standardized_options();
   const FqiResult a = fitted_q_iteration(base, o), b = fitted_q_iteration(scaled, o);
   const Eigen::MatrixXd qa = base.phi * a.theta, qb = scaled.phi * b.theta;
   EXPECT_LT((qa - qb).cwiseAbs().maxCoeff(), 1e-8);
@@ -291,15 +299,7 @@ TEST(Fqi, StandardizedFitIgnoresFeatureUnits) {
 TEST(Fqi, AScaleGroupSharesOneScale) {
   // Columns in one scale group are standardized together: Q is invariant to a scale common to
   // the group (and to offsets), not to each column's own, as it is without the group.
-  FqiData d = grid_data();
-  const Eigen::Index m = d.phi.rows();
-  FqiData base = d;
-  base.phi.conservativeResize(m, Grid::states + 1);
-  base.phi_next.conservativeResize(m, Grid::states + 1);
-  base.phi.rightCols(Grid::states) = d.phi;
-  base.phi_next.rightCols(Grid::states) = d.phi_next;
-  base.phi.col(0).setOnes();
-  base.phi_next.col(0).setOnes();
+  FqiData base = with_intercept(grid_data());
   base.scale_group = Eigen::VectorXi::Zero(Grid::states + 1);
   base.scale_group(0) = -1;
   FqiData common = base, own = base;
@@ -310,12 +310,7 @@ TEST(Fqi, AScaleGroupSharesOneScale) {
     own.phi.col(j) = (c * base.phi.col(j)).array() + off;
     own.phi_next.col(j) = (c * base.phi_next.col(j)).array() + off;
   }
-  FqiOptions o;
-  o.ridge = 1e-2;
-  o.holdout_fraction = 0.0;
-  o.max_iterations = 30;
-  o.goal_radial_init = false;
-  o.cross_fit = false;
+  const FqiOptions o = standardized_options();
   const FqiResult a = fitted_q_iteration(base, o), b = fitted_q_iteration(common, o), c = fitted_q_iteration(own, o);
   EXPECT_LT((base.phi * a.theta - common.phi * b.theta).cwiseAbs().maxCoeff(), 1e-8);
   EXPECT_GT((base.phi * a.theta - own.phi * c.theta).cwiseAbs().maxCoeff(), 1e-3);

@@ -196,13 +196,11 @@ TEST(FeatureMap, GeodesicKernelIsAPartitionOfUnity) {
   EXPECT_THROW(FeatureMap("geodesic-kernel:100000", b->data, *b->scene), InputError);
   // Each partition of unity is one scale group (rl::FqiData::scale_group); other columns stand alone.
   const FeatureMap mixed("slope+geodesic-kernel:8+geopotential+geodesic-kernel:4", b->data, *b->scene, sites);
-  std::vector<int> expected = {-1, -1};
-  expected.insert(expected.end(), 8, 0);
-  expected.push_back(-1);
-  expected.insert(expected.end(), 4, 1);
+  Eigen::VectorXi expected(15);
+  expected << -1, -1, 0, 0, 0, 0, 0, 0, 0, 0, -1, 1, 1, 1, 1;
   EXPECT_EQ(mixed.scale_groups(), expected);
-  std::vector<int> one(41, 0);
-  one[0] = -1;
+  Eigen::VectorXi one = Eigen::VectorXi::Zero(41);
+  one(0) = -1;
   EXPECT_EQ(map.scale_groups(), one);
 }
 

@@ -75,7 +75,7 @@ class FeatureMap {
   /// Per column (size()): the group of columns meant to be scaled together — each partition of
   /// unity (a geodesic-kernel term) is one group, numbered from 0 — or −1 for a column scaled
   /// alone (rl::FqiData::scale_group).
-  [[nodiscard]] std::vector<int> scale_groups() const;
+  [[nodiscard]] Eigen::VectorXi scale_groups() const;
   [[nodiscard]] const std::string& spec() const;
 
  private:
