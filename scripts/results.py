@@ -310,7 +310,11 @@ def main():
          "before this run were made on validation figures, never on a test seed: 0.4's ridge grid, plain candidate and value floor "
          "on Eros and Castalia; the kernel averager as a candidate (0.7) and both kernels (0.9) on generated bodies and Castalia; the "
          "512:4 kernel (0.8) on validation runs of Itokawa's `risk` scenario (not one of these three); the focus share (0.10) on a "
-         "generated body. This script has no setting of its own to tune.",
+         "generated body; the goal balls (0.12) on a generated body. One choice followed a test-seed figure of this protocol: the "
+         "plateau check (0.13: a leading candidate is retrained at its ridge ÷ and × 10^0.5 and competes with the worst of the three "
+         "validation bounds) was added because 0.11's sweep below found uphill's selected ridge at a cliff's edge; its factor is "
+         "the sweep's own, no value was tried, but this sweep is no independent evidence for it. The configuration counts include "
+         "the plateau retrains. This script has no setting of its own to tune.",
          "", "## Success and time (mean ± sd over dataset seeds)", "",
          "| scenario | policy | success (horizon) | success within t_max | mean time of successes (h) | hazard | success / heuristic | time / heuristic |",
          "|---|---|---|---|---|---|---|---|"]

@@ -1,9 +1,9 @@
 // hopnav train BODY SAMPLES --scenario FILE[:NAME]: fitted Q-iteration on a hop dataset.
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <iostream>
-#include <cmath>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -106,15 +106,19 @@ Command add_train(CLI::App& root) {
             const rl::PolicyFile p = rl::train_policy(body, std::filesystem::path(a->samples), scenario, options, progress);
             rl::save_policy_file(a->out, p);
             std::cout << "| features | learner | ridge | transitions | count | iterations | held-out residual | V(start) | validation runs | success | "
-                         "lower bound | mean time (h) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+                         "lower bound | mean time (h) | plateau |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
             for (const rl::FeatureCandidate& c : p.candidates) {
               // (A screening round's subsample is never the one kept.)
               const bool all_rows = c.transitions == 0 || c.transitions == p.transitions;
-              const bool chosen = all_rows && c.spec == p.features && c.ridge == p.fqi.ridge && c.learner == rl::learner_name(p.fqi);
-              std::cout << fmt::format("| {}{} | {} | {:g} | {} | {} | {} | {:.4f} | {:.3f} | {} | {:.1f} % | {:.1f} % | {:.2f} |\n", c.spec,
+              const bool chosen = all_rows && c.neighbour_of < 0 && c.spec == p.features && c.ridge == p.fqi.ridge && c.learner == rl::learner_name(p.fqi);
+              // The plateau column: the lowest bound a checked candidate competed with, or whose retrain this row is.
+              const std::string plateau = c.neighbour_of >= 0 ? fmt::format("retrain of ridge {:g}", p.candidates[static_cast<std::size_t>(c.neighbour_of)].ridge)
+                                          : std::isnan(c.plateau_lo) ? std::string()
+                                                                     : fmt::format("{:.1f} %", 100.0 * c.plateau_lo);
+              std::cout << fmt::format("| {}{} | {} | {:g} | {} | {} | {} | {:.4f} | {:.3f} | {} | {:.1f} % | {:.1f} % | {:.2f} | {} |\n", c.spec,
                                        chosen ? " (chosen)" : "", c.learner, c.ridge, c.transitions, c.features, c.iterations, c.holdout_residual,
                                        c.start_value, c.validation_runs, 100.0 * c.validation_success, 100.0 * c.validation_success_lo,
-                                       c.validation_mean_time_h);
+                                       c.validation_mean_time_h, plateau);
             }
             if (!p.risk_candidates.empty()) {
               std::cout << "\n| hazard penalty | method | hazard margin | validation runs | hazard | upper 95 % bound | success | mean time to goal (h, "

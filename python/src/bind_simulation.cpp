@@ -284,6 +284,8 @@ void bind_simulation(py::module_& m) {
           d["validation_mean_time_h"] = c.validation_mean_time_h;
           d["start_value"] = c.start_value;
           d["transitions"] = c.transitions;  // a screening round's subsample, or all (0 in files before 0.10)
+          d["plateau_lo"] = c.plateau_lo;      // NaN: not plateau-checked
+          d["neighbour_of"] = c.neighbour_of;  // >= 0: a plateau retrain of that candidate
           l.append(d);
         }
         return l;

@@ -1,6 +1,7 @@
 #include "hopnav/rl/policy_file.hpp"
 
 #include <cmath>
+#include <optional>
 #include <sstream>
 
 #include "hopnav/core/error.hpp"
@@ -17,7 +18,8 @@ namespace {
 // Version 4 (hopnav 0.5): the time model (/time_theta, time_model, start_time_s, /table/time_s).
 // Version 5 (hopnav 0.6): its surface-local correction (/time_correction); the risk bound
 // (max_hazard, hazard_penalty, risk_bound_met, /risk/candidates). Optional since 0.11: risk_outcome,
-// /risk/confirmation_runs_hazard_hi_success.
+// /risk/confirmation_runs_hazard_hi_success. Optional since 0.10: /selection transitions; since
+// 0.13: /selection plateau_lo and neighbour_of (the selection's plateau check).
 const core::FileFormat kFormat{"hopnav-policy", 5, "policy file", " (re-run hopnav train)"};
 
 std::string join(const std::vector<std::string>& items) {
@@ -159,6 +161,15 @@ void save_policy_file(const std::filesystem::path& path, const PolicyFile& p) {
     std::vector<double> rows;
     for (const FeatureCandidate& c : p.candidates) rows.push_back(static_cast<double>(c.transitions));
     if (!rows.empty()) f.set_attribute("/selection", "transitions", rows);
+    std::vector<double> plateau, neighbour;
+    for (const FeatureCandidate& c : p.candidates) {
+      plateau.push_back(c.plateau_lo);
+      neighbour.push_back(static_cast<double>(c.neighbour_of));
+    }
+    if (!plateau.empty()) {
+      f.set_attribute("/selection", "plateau_lo", plateau);
+      f.set_attribute("/selection", "neighbour_of", neighbour);
+    }
     f.write("/selection/features_iterations_train_holdout", cand.data(), {p.candidates.size(), 4});
     f.write("/selection/ridge_runs_success_lo_time_h_start_value", val.data(), {p.candidates.size(), 6});
     f.write("/table/best_action", p.table.best_action.data(), {static_cast<std::uint64_t>(p.table.best_action.size())});
@@ -342,6 +353,14 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
   // (Since 0.10; absent before: every candidate saw all the transitions.)
   const std::vector<double> rows = f.doubles_attribute("/selection", "transitions").value_or(std::vector<double>(specs.size(), 0.0));
   if (rows.size() != specs.size()) throw InputError(name, "/selection transitions does not match its specs");
+  // (Since 0.13, both or neither; absent before: no candidate was plateau-checked.)
+  const std::optional<std::vector<double>> plateau_read = f.doubles_attribute("/selection", "plateau_lo"),
+                                           neighbour_read = f.doubles_attribute("/selection", "neighbour_of");
+  if (plateau_read.has_value() != neighbour_read.has_value()) throw InputError(name, "/selection has one of plateau_lo and neighbour_of without the other");
+  const std::vector<double> plateau = plateau_read.value_or(std::vector<double>(specs.size(), std::numeric_limits<double>::quiet_NaN()));
+  const std::vector<double> neighbour = neighbour_read.value_or(std::vector<double>(specs.size(), -1.0));
+  if (plateau.size() != specs.size()) throw InputError(name, "/selection plateau_lo does not match its specs");
+  if (neighbour.size() != specs.size()) throw InputError(name, "/selection neighbour_of does not match its specs");
   for (std::size_t i = 0; i < specs.size(); ++i) {
     const double count = cand[4 * i], iterations = cand[4 * i + 1], runs = val[6 * i + 1];
     if (!(rows[i] >= 0.0 && rows[i] <= 1e12)) throw InputError(name, "/selection holds a bad transition count");
@@ -358,6 +377,14 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
     c.validation_mean_time_h = val[6 * i + 4];
     c.start_value = val[6 * i + 5];
     c.transitions = static_cast<std::int64_t>(rows[i]);
+    if (!(std::isnan(plateau[i]) || (plateau[i] >= 0.0 && plateau[i] <= 1.0))) throw InputError(name, "/selection holds a bad plateau_lo");
+    if (!(neighbour[i] == -1.0 || (neighbour[i] >= 0.0 && neighbour[i] < static_cast<double>(i) && neighbour[i] == std::floor(neighbour[i]) &&
+                                   neighbour[static_cast<std::size_t>(neighbour[i])] == -1.0))) {
+      throw InputError(name, "/selection holds a bad neighbour_of (not an earlier candidate of the selection)");
+    }
+    if (neighbour[i] >= 0.0 && !std::isnan(plateau[i])) throw InputError(name, "/selection gives a plateau retrain a plateau_lo of its own");
+    c.plateau_lo = plateau[i];
+    c.neighbour_of = static_cast<int>(neighbour[i]);
     p.candidates.push_back(c);
   }
   const std::vector<std::int32_t> best = f.read_int32("/table/best_action");

@@ -180,6 +180,11 @@ class Reader {
       } else if (key == "selection_transitions") {
         s.selection_transitions = integer(v, key, 0, 2000000000);
         if (s.selection_transitions > 0 && s.selection_transitions < 1000) fail(key, "must be 0 (never screen) or at least 1000");
+      } else if (key == "selection_plateau") {
+        s.selection_plateau = number(v, key);
+        if (!(s.selection_plateau == 0.0 || (s.selection_plateau > 1.0 && s.selection_plateau <= 100.0))) {
+          fail(key, "must be 0 (no plateau check) or a factor in (1, 100]");
+        }
       } else if (key == "lspi_iterations") {
         s.lspi_iterations = integer(v, key, 1, 1000);
       } else if (key == "lspi_tolerance") {

@@ -224,7 +224,7 @@ std::string scenarios_toml(const std::vector<Scenario>& scenarios, const std::st
   o << "]\ntime_correction_shrinkages = [";
   for (std::size_t k = 0; k < d.time_correction_shrinkages.size(); ++k) o << (k ? ", " : "") << d.time_correction_shrinkages[k];
   o << "]\n";
-  o << fmt::format("selection_transitions = {}\n", d.selection_transitions);
+  o << fmt::format("selection_transitions = {}\nselection_plateau = {}\n", d.selection_transitions, d.selection_plateau);
   o << fmt::format("lspi_candidate = {}\nlspi_ridge = {}\nlspi_iterations = {}\nlspi_tolerance = {}\n", d.lspi_candidate, d.lspi_ridge,
                    d.lspi_iterations, d.lspi_tolerance);
   o << fmt::format("kernel_candidate = {}\nkernel_features = [", d.kernel_candidate);

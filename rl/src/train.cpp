@@ -193,7 +193,9 @@ bool better(const FeatureCandidate& a, const FeatureCandidate& b) {
     return score(a) < score(b);
   }
   constexpr double kTie = 0.01;  // lower bounds this close are a tie, decided by time
-  if (std::abs(a.validation_success_lo - b.validation_success_lo) > kTie) return a.validation_success_lo > b.validation_success_lo;
+  // A plateau-checked candidate competes with its plateau's lowest bound (Scenario::selection_plateau).
+  auto lo = [](const FeatureCandidate& c) { return std::isnan(c.plateau_lo) ? c.validation_success_lo : c.plateau_lo; };
+  if (std::abs(lo(a) - lo(b)) > kTie) return lo(a) > lo(b);
   const double ta = std::isnan(a.validation_mean_time_h) ? std::numeric_limits<double>::infinity() : a.validation_mean_time_h;
   const double tb = std::isnan(b.validation_mean_time_h) ? std::numeric_limits<double>::infinity() : b.validation_mean_time_h;
   return ta < tb;
@@ -322,15 +324,17 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
       throw InputError(scenario.file, "scenario '" + scenario.name + "': features '" + spec + "': " + e.problem());
     }
   };
-  // Trains, validates and reports one candidate on `f`; it joins the list with the rows it saw.
-  auto try_candidate = [&](const Featured& f, const FqiOptions& fqi) {
+  // Trains, validates and reports one candidate on `f`; it joins the list with the rows it saw
+  // (neighbour_of ≥ 0: as a plateau retrain of that candidate).
+  auto try_candidate = [&](const Featured& f, const FqiOptions& fqi, int neighbour_of = -1) {
     Trained r = train_one(f, fqi, progress);
     r.candidate.transitions = f.data.phi.rows();
+    r.candidate.neighbour_of = neighbour_of;
     if (sim) validate(r.candidate, f, r.fqi.theta, grid, *sim, scenario, options);
     if (options.status) {
-      options.status(fmt::format("candidate {} {} ridge {:g}{}: {} iterations{}, V(start) {:.3f}, validation success {:.1f} % (lower bound {:.1f} %), "
+      options.status(fmt::format("{} {} {} ridge {:g}{}: {} iterations{}, V(start) {:.3f}, validation success {:.1f} % (lower bound {:.1f} %), "
                                  "mean time {:.2f} h",
-                                 f.map->spec(), r.candidate.learner, fqi.ridge,
+                                 neighbour_of < 0 ? "candidate" : "plateau check:", f.map->spec(), r.candidate.learner, fqi.ridge,
                                  r.candidate.transitions < t.rows() ? fmt::format(" on {} of {} transitions", r.candidate.transitions, t.rows()) : "",
                                  r.candidate.iterations, r.fqi.converged ? "" : " (not converged)", r.candidate.start_value,
                                  100.0 * r.candidate.validation_success, 100.0 * r.candidate.validation_success_lo, r.candidate.validation_mean_time_h));
@@ -343,6 +347,8 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
   for (const std::string& spec : candidates) {
     for (const FqiOptions& o : learners) linear.emplace_back(spec, o);
   }
+  // How many candidates the selection compares (before any screening: the plateau check's rule).
+  const std::size_t compared = linear.size() + (kernel_learners.empty() ? 0 : kernel_specs.size() * kernel_learners.size());
   // Above selection_transitions they are screened by successive halving (Jamieson & Talwalkar
   // 2016): all on a random 1/2^R of the rows, the better half by validation on twice as many, …,
   // the last one on all of them (R = ⌈log2 candidates⌉): about R + 1 full fits instead of one per
@@ -394,12 +400,37 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
   if (!kernel_learners.empty()) {
     for (const std::string& spec : kernel_specs) plan.emplace_back(spec, kernel_learners);
   }
+  // The plateau check (Scenario::selection_plateau): a candidate about to lead is retrained at
+  // ridge ÷ and × the factor on the same rows and validated on the same streams, and competes
+  // with the lowest of the three lower bounds. Its plateau bound is at most its own, so one that
+  // does not lead on its own bound needs no check: the result is the candidate with the best
+  // plateau bound, with no more checks than candidates that came to lead. With one candidate
+  // there is nothing to choose, so nothing is checked (train --learners L --ridge R: the sweeps).
+  // A screened selection compared all of its candidates, though one linear survivor is left.
+  const bool check_plateau = sim && scenario.selection_plateau > 1.0 && compared > 1;
+  auto plateau = [&](Trained& r, const Featured& f) {
+    const std::size_t index = p.candidates.size() - 1;  // r's entry
+    double lo = r.candidate.validation_success_lo;
+    // A ridge of 0 (given with --ridges) has no ratio neighbourhood: it competes on its own bound.
+    if (!(r.fqi_options.ridge > 0.0)) return;
+    for (const double factor : {1.0 / scenario.selection_plateau, scenario.selection_plateau}) {
+      FqiOptions o = r.fqi_options;
+      o.ridge *= factor;
+      lo = std::min(lo, try_candidate(f, o, static_cast<int>(index)).candidate.validation_success_lo);
+    }
+    r.candidate.plateau_lo = p.candidates[index].plateau_lo = lo;
+    if (options.status) {
+      options.status(fmt::format("plateau of {} {} ridge {:g} (x {:.3g}^±1): lowest validation lower bound {:.1f} %", f.map->spec(),
+                                 r.candidate.learner, r.fqi_options.ridge, scenario.selection_plateau, 100.0 * lo));
+    }
+  };
   for (std::size_t k = 0; k < plan.size(); ++k) {
     const auto map = map_of(plan[k].first, k >= linear_specs);
     if (!map) continue;
     const auto featured = std::make_shared<const Featured>(featurize(map, body->data(), t, scenario, grid.size()));
     for (const FqiOptions& fqi : plan[k].second) {
       Trained r = try_candidate(*featured, fqi);
+      if (check_plateau && (!best || better(r.candidate, best->candidate))) plateau(r, *featured);
       if (!best || better(r.candidate, best->candidate)) {
         best = std::move(r);
         best_features = featured;

@@ -31,9 +31,44 @@ TOML
 "$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:flat" --quiet --validation-runs 100 \
   --features "geodesic-sites;geodesic-sites+geodesic-bearing+slope" --ridges "0.01;0.1" --out "$dir/selected.h5" > "$dir/train.md" 2> "$dir/train.log"
 [[ $(grep -c "(chosen)" "$dir/train.md") == 1 ]]
-[[ $(grep -c "^| geodesic-sites" "$dir/train.md") == 4 ]]
+[[ $(grep "^| geodesic-sites" "$dir/train.md" | grep -vc "retrain of ridge") == 4 ]]
+# The plateau check (selection_plateau, since 0.13), from what the file records: replaying the
+# selection in order, every candidate that came to lead on its own bound was retrained at ridge /
+# and x sqrt(10) and then competed with the lowest of the three bounds; no other was; the replayed
+# winner is the chosen one.
+"$python" - "$dir/selected.h5" <<'PY'
+import math, sys, h5py
+with h5py.File(sys.argv[1], "r") as f:
+    text = lambda x: x.decode() if isinstance(x, bytes) else str(x)
+    sel = f["selection"]
+    specs, learners = text(sel.attrs["specs"]).split("\n"), text(sel.attrs["learners"]).split("\n")
+    val = sel["ridge_runs_success_lo_time_h_start_value"][()]
+    plateau, of = list(sel.attrs["plateau_lo"]), [int(x) for x in sel.attrs["neighbour_of"]]
+    ridge, lo, hours = val[:, 0], val[:, 3], val[:, 4]
+    checked = lambda i: not math.isnan(plateau[i])
+    def better(a_lo, a_h, b_lo, b_h):  # rl::train's rule: bounds within 0.01 tie, the faster wins
+        if abs(a_lo - b_lo) > 0.01:
+            return a_lo > b_lo
+        inf = lambda h: math.inf if math.isnan(h) else h
+        return inf(a_h) < inf(b_h)
+    best = None
+    for i in (i for i in range(len(specs)) if of[i] < 0):
+        leads = best is None or better(lo[i], hours[i], plateau[best], hours[best])
+        assert leads == checked(i), (i, leads, plateau[i])
+        if not leads:
+            continue
+        kids = [k for k in range(len(specs)) if of[k] == i]
+        assert len(kids) == 2 and all(specs[k] == specs[i] and learners[k] == learners[i] for k in kids), (i, kids)
+        assert all(abs(a - b) < 1e-9 for a, b in zip(sorted(ridge[k] / ridge[i] for k in kids), [10 ** -0.5, 10 ** 0.5])), ridge
+        assert plateau[i] == min([lo[i]] + [lo[k] for k in kids]), (plateau[i], lo[i])
+        if best is None or better(plateau[i], hours[i], plateau[best], hours[best]):
+            best = i
+    assert best is not None and specs[best] == text(f.attrs["features"]) and learners[best] == text(f.attrs["learner"]) and \
+        abs(ridge[best] - float(f.attrs["fqi_ridge"])) < 1e-12, (best, specs)
+print("plateau check: ok")
+PY
 # The averager at its own ridge on each kernel_features spec (kernel_candidate, since 0.7; two specs since 0.9).
-[[ $(grep -c "^| geodesic-kernel:256 .*| kernel |" "$dir/train.md") == 1 && $(grep -c "^| geodesic-kernel:512:4 .*| kernel |" "$dir/train.md") == 1 ]]
+[[ $(grep "^| geodesic-kernel:256 .*| kernel |" "$dir/train.md" | grep -vc "retrain of") == 1 && $(grep "^| geodesic-kernel:512:4 .*| kernel |" "$dir/train.md" | grep -vc "retrain of") == 1 ]]
 grep -q "^feasibility: the fastest chain of observed hops reaches the goal" "$dir/train.log"
 # Screening by successive halving (selection_transitions below the dataset's): 4 linear candidates
 # on 1/4 of the rows, the better 2 on 1/2, the last on all of them (nested subsamples); the kernel
@@ -46,16 +81,19 @@ sed 's/^features = "geodesic-sites"$/features = "geodesic-sites"\nselection_tran
 import sys, h5py
 with h5py.File(sys.argv[1], "r") as f, h5py.File(sys.argv[2], "r") as g:
     n = int(f.attrs["transitions"])
-    rows = [int(x) for x in f["selection"].attrs["transitions"]]
+    # (the plateau check's retrains left out: they are the candidates' own, on the same rows)
+    keep = [i for i, x in enumerate(f["selection"].attrs["neighbour_of"]) if x < 0]
+    rows = [int(f["selection"].attrs["transitions"][i]) for i in keep]
     text = lambda x: x.decode() if isinstance(x, bytes) else str(x)
-    learners = text(f["selection"].attrs["learners"]).split("\n")
-    specs = text(f["selection"].attrs["specs"]).split("\n")
+    learners = [text(f["selection"].attrs["learners"]).split("\n")[i] for i in keep]
+    specs = [text(f["selection"].attrs["specs"]).split("\n")[i] for i in keep]
+    val = f["selection/ridge_runs_success_lo_time_h_start_value"][()][keep]
     assert rows == [n >> 2] * 4 + [n >> 1] * 2 + [n] * 3, rows
     assert learners[-2:] == ["kernel", "kernel"] and "kernel" not in learners[:-2], learners
     # the round of 2 holds 2 of the 4 first, the last linear one of those 2
-    first = list(zip(specs[:4], f["selection/ridge_runs_success_lo_time_h_start_value"][:4, 0]))
-    second = list(zip(specs[4:6], f["selection/ridge_runs_success_lo_time_h_start_value"][4:6, 0]))
-    assert set(second) <= set(first) and len(set(second)) == 2 and tuple(list(zip(specs[6:7], f["selection/ridge_runs_success_lo_time_h_start_value"][6:7, 0]))[0]) in second
+    first = list(zip(specs[:4], val[:4, 0]))
+    second = list(zip(specs[4:6], val[4:6, 0]))
+    assert set(second) <= set(first) and len(set(second)) == 2 and tuple(list(zip(specs[6:7], val[6:7, 0]))[0]) in second
     # without screening every candidate saw all the rows
     assert all(int(x) == int(g.attrs["transitions"]) for x in g["selection"].attrs["transitions"])
 print("screening by successive halving: ok")
@@ -77,12 +115,13 @@ cmp "$dir/flat.json" "$dir/flat1.json"
 "$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:flat" --quiet --validation-runs 40 --learners lspi,kernel \
   --out "$dir/lspi.h5" > "$dir/lspi.md" 2>/dev/null
 grep -q "(chosen)" "$dir/lspi.md"
-[[ $(grep -c "^| geodesic-kernel:.*| kernel |" "$dir/lspi.md") == 2 && $(grep -c "| lspi |" "$dir/lspi.md") == 1 ]]
+[[ $(grep "^| geodesic-kernel:.*| kernel |" "$dir/lspi.md" | grep -vc "retrain of") == 2 && $(grep "| lspi |" "$dir/lspi.md" | grep -vc "retrain of") == 1 ]]
 "$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:flat" --policy "$dir/lspi.h5" --runs 20 --seed 5 --episodes "$dir/lspi.csv" \
   --time-calibration 3 --calibration-runs 4 > /dev/null 2> "$dir/lspi.log"
 [[ $(wc -l < "$dir/lspi.csv") == 21 ]] && head -1 "$dir/lspi.csv" | grep -q "^run,event,time_s,hops$"
 grep -q "time map against rollouts from 3 facets" "$dir/lspi.log"
-# One kernel spec at one ridge (--kernel-features, since 0.11: results.py's sweep of a kernel winner).
+# One kernel spec at one ridge (--kernel-features, since 0.11: results.py's sweep of a kernel winner);
+# a single candidate is not plateau-checked (there is nothing to choose).
 "$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:flat" --quiet --validation-runs 20 --learners kernel \
   --kernel-features "geodesic-kernel:64" --ridge 0.3 --out "$dir/kernel.h5" > "$dir/kernel.md" 2>/dev/null
 [[ $(grep -c "^| geodesic-kernel:64 (chosen) | kernel | 0.3 |" "$dir/kernel.md") == 1 && $(grep -c "^| geodesic-kernel" "$dir/kernel.md") == 1 ]]
@@ -248,16 +287,18 @@ with h5py.File(f"{d}/flat.h5", "r") as f:
     its = list(f["training/snapshot_iterations"][:])
     assert its[0] == 0 and its == sorted(its) and f["training/theta_snapshots"].shape == (len(its),) + f["theta"].shape
 with h5py.File(f"{d}/selected.h5", "r") as f:
-    # Two feature sets x two ridges, and the kernel averager at its ridge on both kernel specs.
-    assert f["selection/features_iterations_train_holdout"].shape == (6, 4)
+    # Two feature sets x two ridges, and the kernel averager at its ridge on both kernel specs
+    # (the plateau check's retrains, recorded after them, left out).
+    keep = [i for i, x in enumerate(f["selection"].attrs["neighbour_of"]) if x < 0]
+    assert f["selection/features_iterations_train_holdout"].shape[0] == len(f["selection"].attrs["neighbour_of"])
     val = f["selection/ridge_runs_success_lo_time_h_start_value"][:]
-    assert val.shape == (6, 6) and (val[:, 1] == 100).all(), val
-    specs = text(f["selection"].attrs["specs"]).split("\n")
+    assert len(keep) == 6 and (val[:, 1] == 100).all(), val
+    specs = [text(f["selection"].attrs["specs"]).split("\n")[i] for i in keep]
     assert specs[4:] == ["geodesic-kernel:256", "geodesic-kernel:512:4"], specs
-    chosen = [i for i in range(6) if specs[i] == text(f.attrs["features"]) and val[i, 0] == f.attrs["fqi_ridge"]]
+    chosen = [i for i in keep if text(f["selection"].attrs["specs"]).split("\n")[i] == text(f.attrs["features"]) and val[i, 0] == f.attrs["fqi_ridge"]]
     assert len(chosen) == 1, (specs, val)
-    # The highest Wilson lower bound of validation success wins (ties within 0.01 go to the faster).
-    assert val[chosen[0], 3] >= val[:, 3].max() - 0.01, val
+    # (the rule itself: the plateau check's replay above)
+    assert f["selection"].attrs["plateau_lo"][chosen[0]] == f["selection"].attrs["plateau_lo"][chosen[0]], "the chosen one was not checked"
 learned, random = r["flat"]["success"], r["random"]["success"]
 print("success: learned %.3f heuristic %.3f random %.3f" % (learned, r["heuristic"]["success"], random))
 assert learned >= 0.8 and learned > random + 0.3, "the learned policy must beat the random floor by far"

@@ -134,6 +134,7 @@ TEST(Scenario, AWrittenFileReadsBackWithItsRiskSettings) {
   a.risk_bisections = 3;
   a.kernel_features = {"geodesic-kernel:64"};
   a.selection_transitions = 5000;
+  a.selection_plateau = 2.0;
   // A second scenario with risk settings of its own: written as its overrides.
   Scenario c = a;
   c.name = "c";
@@ -153,6 +154,7 @@ TEST(Scenario, AWrittenFileReadsBackWithItsRiskSettings) {
   EXPECT_EQ(b.risk_bisections, 3);
   EXPECT_EQ(b.kernel_features, a.kernel_features);
   EXPECT_EQ(b.selection_transitions, 5000);
+  EXPECT_DOUBLE_EQ(b.selection_plateau, 2.0);
   const Scenario d = load_scenario(file + ":c");
   EXPECT_DOUBLE_EQ(d.max_hazard, 0.0);
   EXPECT_EQ(d.hazard_penalties, c.hazard_penalties);
@@ -194,6 +196,8 @@ TEST(Scenario, BadFilesNameTheFileAndTheProblem) {
   EXPECT_NE(message(ok + "plain_candidate = 3\n", "").find("true or false"), std::string::npos);
   EXPECT_NE(message(ok + "time_ridge = -1\n", "").find("time_ridge"), std::string::npos);
   EXPECT_NE(message(ok + "lspi_tolerance = 2\n", "").find("lspi_tolerance"), std::string::npos);
+  EXPECT_NE(message(ok + "selection_plateau = 0.5\n", "").find("selection_plateau"), std::string::npos);
+  EXPECT_EQ(load_scenario(write(dir, "plateau.toml", ok + "selection_plateau = 0\n").string()).selection_plateau, 0.0);
   EXPECT_NE(message(ok + "hazard_margins = [0, 11]\n", "").find("hazard_margins"), std::string::npos);
   EXPECT_NE(message(ok + "hazard_margins = [-0.5]\n", "").find("hazard_margins"), std::string::npos);
   EXPECT_EQ(load_scenario(write(dir, "margins.toml", ok + "hazard_margins = [0, 0.25]\n").string()).hazard_margins, (std::vector<double>{0.0, 0.25}));

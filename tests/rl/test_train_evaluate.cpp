@@ -2,9 +2,11 @@
 #include <oneapi/tbb/global_control.h>
 
 #include <fstream>
+#include <limits>
 
 #include "hopnav/dynamics/polyhedral_gravity.hpp"
 #include "hopnav/core/error.hpp"
+#include "hopnav/core/hdf5_file.hpp"
 #include "hopnav/mesh/load.hpp"
 #include "hopnav/raycast/scene.hpp"
 #include "hopnav/rl/evaluate.hpp"
@@ -144,6 +146,8 @@ TEST(PolicyFile, RoundTripAndCorruption) {
   p.snapshots = {Eigen::MatrixXd::Zero(3, 4), Eigen::MatrixXd::Random(3, 4)};
   p.candidates = {{"geodesic-sites", 3, 2, 0.19, 0.24}, {"slope", 2, 5, 0.3, 0.35}};
   p.candidates[1].transitions = 1234;
+  p.candidates[0].plateau_lo = 0.75;
+  p.candidates[1].neighbour_of = 0;  // a plateau retrain of the first
   p.table.best_action = Eigen::VectorXi::LinSpaced(5, 0, 3);
   p.table.value = Eigen::VectorXd::LinSpaced(5, 0.0, 1.0);
   p.table.time_s = Eigen::VectorXd::LinSpaced(5, 10.0, 50.0);
@@ -189,8 +193,34 @@ TEST(PolicyFile, RoundTripAndCorruption) {
   EXPECT_EQ(q.candidates[1].spec, "slope");
   EXPECT_EQ(q.candidates[0].transitions, 0);
   EXPECT_EQ(q.candidates[1].transitions, 1234);
+  EXPECT_EQ(q.candidates[0].plateau_lo, 0.75);
+  EXPECT_TRUE(std::isnan(q.candidates[1].plateau_lo));
+  EXPECT_EQ(q.candidates[0].neighbour_of, -1);
+  EXPECT_EQ(q.candidates[1].neighbour_of, 0);
   EXPECT_EQ(q.table.best_action, p.table.best_action);
   EXPECT_EQ(q.sites[0].centre, p.sites[0].centre);
+  // The plateau check's attributes, corrupted one way at a time: InputErrors naming the file.
+  auto corrupt = [&](const char* what, const std::vector<double>& plateau, const std::vector<double>& neighbour) {
+    const auto bad = dir.path() / (std::string(what) + ".h5");
+    std::filesystem::copy_file(file, bad);
+    {
+      core::H5File h(bad, core::H5File::Mode::readwrite);
+      h.set_attribute("/selection", "plateau_lo", plateau);
+      h.set_attribute("/selection", "neighbour_of", neighbour);
+    }
+    try {
+      (void)load_policy_file(bad);
+      ADD_FAILURE() << what << ": read without an error";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(bad.string()), std::string::npos) << e.what();
+    }
+  };
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  corrupt("plateau_above_1", {2.0, nan}, {-1, 0});
+  corrupt("neighbour_ahead", {0.5, nan}, {-1, 5});
+  corrupt("neighbour_of_itself", {0.5, nan}, {-1, 1});
+  corrupt("short", {0.5}, {-1, 0});
+  corrupt("retrain_with_a_plateau", {0.5, 0.5}, {-1, 0});
   // Not a policy file, a truncated one, a missing one: InputErrors naming the file.
   std::ofstream(dir.path() / "junk.h5") << "not hdf5";
   EXPECT_THROW(load_policy_file(dir.path() / "junk.h5"), InputError);
