@@ -87,11 +87,13 @@ def policy_attrs(path):
         listed = lambda k: (lambda v: v.decode() if isinstance(v, bytes) else str(v))(f["/selection"].attrs[k]).split("\n")
         specs, learners = listed("specs"), listed("learners")
         ridges = [float(r) for r in f["/selection/ridge_runs_success_lo_time_h_start_value"][:, 0]]
+        # The plateau check's retrains (since 0.13) are counted apart: they test a candidate, they compete with none.
+        of = [int(x) for x in f["/selection"].attrs["neighbour_of"]] if "neighbour_of" in f["/selection"].attrs else [-1] * len(specs)
         # A configuration is (features, learner, ridge): a screening round (successive halving on
         # a subsample) tries one again on more rows, it is no other configuration.
-        configurations = len(set(zip(specs, learners, ridges)))
+        configurations = len(set((s, l, r) for s, l, r, o in zip(specs, learners, ridges, of) if o < 0))
         return {"features": text("features"), "ridge": float(f.attrs["fqi_ridge"]), "learner": text("learner"),
-                "candidates": configurations, "time_model": text("time_model")}
+                "candidates": configurations, "retrains": sum(1 for o in of if o >= 0), "time_model": text("time_model")}
 
 
 def short(sel):
@@ -104,6 +106,29 @@ def retrain_args(sel, ridge):
     """train's options that fit the selected learner and features alone at `ridge`."""
     features = ["--kernel-features", sel["features"]] if sel["learner"] == "kernel" else ["--features", sel["features"]]
     return features + ["--learners", sel["learner"], "--ridge", f"{ridge:.6g}"]
+
+
+def unchecked_winner(path):
+    """The candidate the selection would have kept without the plateau check (0.12's rule), replayed
+    from the policy file: the candidates of the selection trained on all rows, in the order tried,
+    by the Wilson lower bound of validation success, bounds within 0.01 tied and going to the faster."""
+    import h5py
+    with h5py.File(path, "r") as f:
+        text = lambda v: v.decode() if isinstance(v, bytes) else str(v)
+        sel = f["/selection"]
+        specs, learners = text(sel.attrs["specs"]).split("\n"), text(sel.attrs["learners"]).split("\n")
+        val = sel["ridge_runs_success_lo_time_h_start_value"][()]
+        of = [int(x) for x in sel.attrs["neighbour_of"]]
+        n = int(f.attrs["transitions"])
+        rows = [int(x) for x in sel.attrs["transitions"]]
+    hours = lambda i: math.inf if math.isnan(val[i, 4]) else val[i, 4]
+    best = None
+    for i in range(len(specs)):
+        if of[i] >= 0 or rows[i] not in (0, n):
+            continue
+        if best is None or (val[i, 3] > val[best, 3] if abs(val[i, 3] - val[best, 3]) > 0.01 else hours(i) < hours(best)):
+            best = i
+    return {"features": specs[best], "learner": learners[best], "ridge": float(val[best, 0])}
 
 
 def goal_by_time_svg(curves, horizon_h, t_max_h, path):
@@ -244,6 +269,22 @@ def main():
     first = W(f"samples_{seeds[0]}.h5")
     heuristic = {s: evaluate(s, "heuristic", f"heuristic_{s}", first) for s in SCENARIOS}
 
+    # The plateau check's ablation: the policy 0.12's rule (no check) would have kept, retrained
+    # alone and flown on the same test episodes where it differs from the one kept.
+    unchecked = {s: {"surface": {}, "xyz": {}} for s in SCENARIOS}
+    for seed in seeds:
+        for s in SCENARIOS:
+            for kind in ("surface", "xyz"):
+                sel, w = attrs[s][kind][seed], unchecked_winner(W(f"policy_{kind}_{s}_{seed}.h5"))
+                if (w["features"], w["learner"], w["ridge"]) == (sel["features"], sel["learner"], sel["ridge"]):
+                    unchecked[s][kind][seed] = (w, results[s][kind][seed], False)
+                    continue
+                name = f"unchecked_{kind}_{s}_{seed}"
+                samples = W(f"samples_{seed}.h5")
+                pol = once(W(f"policy_{name}.h5"), [a.hopnav, "train", body, samples, "--scenario", ref(s), "--quiet", "--out",
+                                                    W(f"policy_{name}.h5")] + retrain_args(w, w["ridge"]))
+                unchecked[s][kind][seed] = (w, evaluate(s, pol, name, samples), True)
+
     # The regularization sweep: the selected learner and features of the first dataset seed at a
     # decade around its ridge.
     sweep = {}
@@ -306,15 +347,17 @@ def main():
          f"(that share of the hops starts within 3 goal radii of each distinct scenario {'start and goal' if a.focus_sites == 'starts+goals' else 'start'}, the rest area-uniform).",
          "- Configurations (features × learner × regularization) tried by selection, per train: " +
          ", ".join(f"{s} surface {attrs[s]['surface'][seeds[0]]['candidates']}, xyz {attrs[s]['xyz'][seeds[0]]['candidates']}" for s in SCENARIOS) +
+         " on dataset seed " + str(seeds[0]) + "; plateau retrains (two per candidate that came to lead) over all " + str(len(seeds)) +
+         " seeds: " + ", ".join(f"{s} surface {sum(attrs[s]['surface'][k]['retrains'] for k in seeds)}, xyz "
+                                f"{sum(attrs[s]['xyz'][k]['retrains'] for k in seeds)}" for s in SCENARIOS) +
          f" (xyz: the linear learners `--learners {LINEAR}`; the kernel averager learns on its own features). Design choices made "
-         "before this run were made on validation figures, never on a test seed: 0.4's ridge grid, plain candidate and value floor "
+         "before this run were made on validation figures and, but for one, never on a test seed: 0.4's ridge grid, plain candidate and value floor "
          "on Eros and Castalia; the kernel averager as a candidate (0.7) and both kernels (0.9) on generated bodies and Castalia; the "
          "512:4 kernel (0.8) on validation runs of Itokawa's `risk` scenario (not one of these three); the focus share (0.10) on a "
-         "generated body; the goal balls (0.12) on a generated body. One choice followed a test-seed figure of this protocol: the "
-         "plateau check (0.13: a leading candidate is retrained at its ridge ÷ and × 10^0.5 and competes with the worst of the three "
-         "validation bounds) was added because 0.11's sweep below found uphill's selected ridge at a cliff's edge; its factor is "
-         "the sweep's own, no value was tried, but this sweep is no independent evidence for it. The configuration counts include "
-         "the plateau retrains. This script has no setting of its own to tune.",
+         "generated body; the goal balls (0.12) on a generated body. The one that followed a test-seed figure of this protocol: the "
+         "plateau check (0.13: a leading candidate is retrained at its ridge ÷ and × 10^0.5 and competes with the three fits' "
+         "pooled validation bound) was added because 0.11's sweep below found uphill's selected ridge at a cliff's edge; its factor is "
+         "the sweep's own, no value was tried, but this sweep is no independent evidence for it. This script has no setting of its own to tune.",
          "", "## Success and time (mean ± sd over dataset seeds)", "",
          "| scenario | policy | success (horizon) | success within t_max | mean time of successes (h) | hazard | success / heuristic | time / heuristic |",
          "|---|---|---|---|---|---|---|---|"]
@@ -359,6 +402,20 @@ def main():
         spread = max(x for _, x in sweep[s]) - min(x for _, x in sweep[s])
         L.append(f"| {s} | {sel['learner']}, `{sel['features']}` | " +
                  ", ".join(f"{r:.3g}: {100 * x:.1f} %" for r, x in sweep[s]) + f" | {100 * spread:.1f} | {'yes' if spread <= 0.10 else 'no'} |")
+    L += ["", "## The plateau check (since 0.13)", "",
+          "What the selection's plateau check (docs/learning.md \"The plateau check\") changed: per train, the candidate 0.12's rule "
+          "(the best own validation bound, no check) would have kept, replayed from the policy file's candidates; where it differs from the "
+          "one kept it was retrained alone (`--learners L --ridge R`) and flown on the same test episodes. Success within the horizon, "
+          "mean ± sd over the dataset seeds; \"changed\": trains whose choice the check changed.", "",
+          "| scenario | features | with the check | without (0.12's rule) | changed | per seed, with / without |", "|---|---|---|---|---|---|"]
+    for s in SCENARIOS:
+        for kind in ("surface", "xyz"):
+            w = [stats(results[s][kind][k], t_max_s)["success"] for k in seeds]
+            wo = [stats(unchecked[s][kind][k][1], t_max_s)["success"] for k in seeds]
+            changed = sum(1 for k in seeds if unchecked[s][kind][k][2])
+            mw, mwo = mean_sd(w), mean_sd(wo)
+            L.append(f"| {s} | {kind} | {100 * mw[0]:.1f} ± {100 * mw[1]:.1f} % | {100 * mwo[0]:.1f} ± {100 * mwo[1]:.1f} % | {changed} of {len(seeds)} | " +
+                     ", ".join(f"{100 * x:.1f} / {100 * y:.1f}" for x, y in zip(w, wo)) + " |")
     L += ["", "## Learner ablation", "",
           f"Dataset seed {seeds[0]}: each learner alone over the same feature candidates, selected by the same validation rollouts "
           "(`hopnav train --learners L`), then the same test episodes. \"selection\" is the shipped default (robust at each ridge, "

@@ -402,7 +402,8 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
   }
   // The plateau check (Scenario::selection_plateau): a candidate about to lead is retrained at
   // ridge ÷ and × the factor on the same rows and validated on the same streams, and competes
-  // with the lowest of the three lower bounds. Its plateau bound is at most its own, so one that
+  // with its plateau bound: the Wilson lower bound of the three fits' validation runs pooled,
+  // or its own where that is lower. Its plateau bound is at most its own, so one that
   // does not lead on its own bound needs no check: the result is the candidate with the best
   // plateau bound, with no more checks than candidates that came to lead. With one candidate
   // there is nothing to choose, so nothing is checked (train --learners L --ridge R: the sweeps).
@@ -410,18 +411,26 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
   const bool check_plateau = sim && scenario.selection_plateau > 1.0 && compared > 1;
   auto plateau = [&](Trained& r, const Featured& f) {
     const std::size_t index = p.candidates.size() - 1;  // r's entry
-    double lo = r.candidate.validation_success_lo;
     // A ridge of 0 (given with --ridges) has no ratio neighbourhood: it competes on its own bound.
     if (!(r.fqi_options.ridge > 0.0)) return;
+    auto successes = [](const FeatureCandidate& c) { return static_cast<Eigen::Index>(std::llround(c.validation_success * c.validation_runs)); };
+    Eigen::Index k = successes(r.candidate), n = r.candidate.validation_runs;
     for (const double factor : {1.0 / scenario.selection_plateau, scenario.selection_plateau}) {
       FqiOptions o = r.fqi_options;
       o.ridge *= factor;
-      lo = std::min(lo, try_candidate(f, o, static_cast<int>(index)).candidate.validation_success_lo);
+      const FeatureCandidate& c = try_candidate(f, o, static_cast<int>(index)).candidate;
+      k += successes(c);
+      n += c.validation_runs;
     }
+    // The pooled bound of the three, never above the candidate's own (so that a candidate not
+    // leading on its own bound needs no check): a cliff beside it costs in proportion to its
+    // depth, the noise of 200 runs per fit averages out (the lowest of the three bounds, tried
+    // first, let a neighbour at 99 % against 100 % decide for a slower candidate).
+    const double lo = std::min(r.candidate.validation_success_lo, wilson_interval(k, n).lo);
     r.candidate.plateau_lo = p.candidates[index].plateau_lo = lo;
     if (options.status) {
-      options.status(fmt::format("plateau of {} {} ridge {:g} (x {:.3g}^±1): lowest validation lower bound {:.1f} %", f.map->spec(),
-                                 r.candidate.learner, r.fqi_options.ridge, scenario.selection_plateau, 100.0 * lo));
+      options.status(fmt::format("plateau of {} {} ridge {:g} (x {:.3g}^±1): {} of {} validation runs succeed, plateau bound {:.1f} %", f.map->spec(),
+                                 r.candidate.learner, r.fqi_options.ridge, scenario.selection_plateau, k, n, 100.0 * lo));
     }
   };
   for (std::size_t k = 0; k < plan.size(); ++k) {

@@ -34,8 +34,8 @@ TOML
 [[ $(grep "^| geodesic-sites" "$dir/train.md" | grep -vc "retrain of ridge") == 4 ]]
 # The plateau check (selection_plateau, since 0.13), from what the file records: replaying the
 # selection in order, every candidate that came to lead on its own bound was retrained at ridge /
-# and x sqrt(10) and then competed with the lowest of the three bounds; no other was; the replayed
-# winner is the chosen one.
+# and x sqrt(10) and then competed with the Wilson bound of the three fits' runs pooled (its own
+# where lower); no other was; the replayed winner is the chosen one.
 "$python" - "$dir/selected.h5" <<'PY'
 import math, sys, h5py
 with h5py.File(sys.argv[1], "r") as f:
@@ -60,7 +60,11 @@ with h5py.File(sys.argv[1], "r") as f:
         kids = [k for k in range(len(specs)) if of[k] == i]
         assert len(kids) == 2 and all(specs[k] == specs[i] and learners[k] == learners[i] for k in kids), (i, kids)
         assert all(abs(a - b) < 1e-9 for a, b in zip(sorted(ridge[k] / ridge[i] for k in kids), [10 ** -0.5, 10 ** 0.5])), ridge
-        assert plateau[i] == min([lo[i]] + [lo[k] for k in kids]), (plateau[i], lo[i])
+        k = sum(round(val[j, 2] * val[j, 1]) for j in [i] + kids)
+        n = sum(val[j, 1] for j in [i] + kids)
+        z, p = 1.959963984540054, k / n
+        wilson_lo = max(0.0, ((p + z * z / (2 * n)) - z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))) / (1 + z * z / n))
+        assert abs(plateau[i] - min(lo[i], wilson_lo)) < 1e-12, (plateau[i], lo[i], wilson_lo)
         if best is None or better(plateau[i], hours[i], plateau[best], hours[best]):
             best = i
     assert best is not None and specs[best] == text(f.attrs["features"]) and learners[best] == text(f.attrs["learner"]) and \

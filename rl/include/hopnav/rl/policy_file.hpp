@@ -32,9 +32,10 @@ struct FeatureCandidate {
   /// The transitions it was trained on: all of them, or a screening round's subsample
   /// (Scenario::selection_transitions); 0 in files written before 0.10 (all).
   std::int64_t transitions = 0;
-  /// The plateau check (Scenario::selection_plateau; since 0.13): the lowest validation lower
-  /// bound over this candidate and its retrains at ridge ÷ and × the factor, which is what it
-  /// competed with; NaN: not checked (it never came to lead the selection, or files before 0.13).
+  /// The plateau check (Scenario::selection_plateau; since 0.13): the Wilson lower bound of the
+  /// validation runs of this candidate and its retrains at ridge ÷ and × the factor pooled (its
+  /// own where lower), which is what it competed with; NaN: not checked (it never came to lead
+  /// the selection, or files before 0.13).
   double plateau_lo = std::numeric_limits<double>::quiet_NaN();
   /// ≥ 0: this candidate is a plateau retrain of candidate number `neighbour_of` of the list (it
   /// never competes itself); −1: a candidate of the selection.

@@ -65,8 +65,9 @@ struct Scenario {
   int selection_transitions = 250000;
   /// The selection's plateau check (since 0.13; issue 19's "no cliffs"): a candidate that would
   /// win is retrained at its ridge ÷ and × this factor (10^0.5: a decade around it) on the same
-  /// rows and validated on the same streams, and it competes with the lowest Wilson lower bound
-  /// of the three; 0: off. A value at a cliff's edge then loses to one on a plateau.
+  /// rows and validated on the same streams, and it competes with the Wilson lower bound of the
+  /// three fits' validation runs pooled (or its own, where lower); 0: off. A value at a cliff's
+  /// edge then loses to one on a plateau.
   double selection_plateau = 3.1622776601683795;
   /// Also try the plain learner (the reference work's FQI: min–max features, one ridge on every
   /// parameter, no pooling, no cross-fitting) at plain_ridge, once per feature set: selection by
