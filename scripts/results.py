@@ -69,6 +69,10 @@ def stats(episodes, t_max_s):
         "success_tmax": sum(1 for t in goal if t <= t_max_s) / n,
         "hazard": sum(1 for e, _ in episodes if e == "hazard") / n,
         "mean_time_h": (sum(goal) / len(goal) / 3600.0) if goal else float("nan"),
+        # The MDP's own objective, undiscounted: +1 at the goal, -1 in a hazard or off the body,
+        # -t/t_max for the time flown (every hop's cost summed), so a safe but slow policy and a
+        # fast one that sometimes fails are weighed as the training weighs them.
+        "return": sum((1.0 if e == "goal" else -1.0 if e in ("hazard", "escape") else 0.0) - t / t_max_s for e, t in episodes) / n,
     }
 
 
@@ -359,8 +363,11 @@ def main():
          "pooled validation bound) was added because 0.11's sweep below found uphill's selected ridge at a cliff's edge; its factor is "
          "the sweep's own, no value was tried, but this sweep is no independent evidence for it. This script has no setting of its own to tune.",
          "", "## Success and time (mean ± sd over dataset seeds)", "",
-         "| scenario | policy | success (horizon) | success within t_max | mean time of successes (h) | hazard | success / heuristic | time / heuristic |",
-         "|---|---|---|---|---|---|---|---|"]
+         "Mean return: the MDP's objective per episode, undiscounted (+1 at the goal, −1 in a hazard or off the body, −t/t_max "
+         "for the time flown, to the horizon for a timeout): what training maximizes (discounted), so a faster policy that "
+         "sometimes fails and a slower safe one are weighed as the training weighs them.", "",
+         "| scenario | policy | success (horizon) | success within t_max | mean time of successes (h) | hazard | mean return | success / heuristic | time / heuristic |",
+         "|---|---|---|---|---|---|---|---|---|"]
     verdict = []
     for s in SCENARIOS:
         hs = stats(heuristic[s], t_max_s)
@@ -373,9 +380,9 @@ def main():
             ratio_t = m["mean_time_h"][0] / hs["mean_time_h"] if hs["mean_time_h"] == hs["mean_time_h"] else float("nan")
             L.append(f"| {s} | {kind} | {100 * m['success'][0]:.1f} ± {100 * m['success'][1]:.1f} % | {100 * m['success_tmax'][0]:.1f} ± "
                      f"{100 * m['success_tmax'][1]:.1f} % | {m['mean_time_h'][0]:.2f} ± {m['mean_time_h'][1]:.2f} | {100 * m['hazard'][0]:.1f} % | "
-                     f"{ratio_s:.2f} | {ratio_t:.2f} |")
+                     f"{m['return'][0]:.3f} ± {m['return'][1]:.3f} | {ratio_s:.2f} | {ratio_t:.2f} |")
         L.append(f"| {s} | heuristic | {100 * hs['success']:.1f} % | {100 * hs['success_tmax']:.1f} % | {hs['mean_time_h']:.2f} | "
-                 f"{100 * hs['hazard']:.1f} % | 1 | 1 |")
+                 f"{100 * hs['hazard']:.1f} % | {hs['return']:.3f} | 1 | 1 |")
         surface_ok = all(x["success"] >= 0.97 for x in per["surface"])
         order_ok = mean_sd([x["success"] for x in per["surface"]])[0] >= mean_sd([x["success"] for x in per["xyz"]])[0] >= hs["success"]
         verdict.append((s, surface_ok, order_ok, min(x["success"] for x in per["surface"])))
