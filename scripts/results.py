@@ -96,8 +96,21 @@ def policy_attrs(path):
         # A configuration is (features, learner, ridge): a screening round (successive halving on
         # a subsample) tries one again on more rows, it is no other configuration.
         configurations = len(set((s, l, r) for s, l, r, o in zip(specs, learners, ridges, of) if o < 0))
+        val = f["/selection/ridge_runs_success_lo_time_h_start_value"][()]
+        n, rows = int(f.attrs["transitions"]), [int(x) for x in f["/selection"].attrs["transitions"]]
+        # The candidate 0.12's rule (no plateau check) would have kept, replayed: the candidates of the
+        # selection trained on all rows, in the order tried, by the Wilson lower bound of validation
+        # success, bounds within 0.01 tied and going to the faster.
+        hours = lambda i: math.inf if math.isnan(val[i, 4]) else val[i, 4]
+        best = None
+        for i in range(len(specs)):
+            if of[i] >= 0 or rows[i] not in (0, n):
+                continue
+            if best is None or (val[i, 3] > val[best, 3] if abs(val[i, 3] - val[best, 3]) > 0.01 else hours(i) < hours(best)):
+                best = i
         return {"features": text("features"), "ridge": float(f.attrs["fqi_ridge"]), "learner": text("learner"),
-                "candidates": configurations, "retrains": sum(1 for o in of if o >= 0), "time_model": text("time_model")}
+                "candidates": configurations, "retrains": sum(1 for o in of if o >= 0), "time_model": text("time_model"),
+                "unchecked": {"features": specs[best], "learner": learners[best], "ridge": float(val[best, 0])}}
 
 
 def short(sel):
@@ -110,29 +123,6 @@ def retrain_args(sel, ridge):
     """train's options that fit the selected learner and features alone at `ridge`."""
     features = ["--kernel-features", sel["features"]] if sel["learner"] == "kernel" else ["--features", sel["features"]]
     return features + ["--learners", sel["learner"], "--ridge", f"{ridge:.6g}"]
-
-
-def unchecked_winner(path):
-    """The candidate the selection would have kept without the plateau check (0.12's rule), replayed
-    from the policy file: the candidates of the selection trained on all rows, in the order tried,
-    by the Wilson lower bound of validation success, bounds within 0.01 tied and going to the faster."""
-    import h5py
-    with h5py.File(path, "r") as f:
-        text = lambda v: v.decode() if isinstance(v, bytes) else str(v)
-        sel = f["/selection"]
-        specs, learners = text(sel.attrs["specs"]).split("\n"), text(sel.attrs["learners"]).split("\n")
-        val = sel["ridge_runs_success_lo_time_h_start_value"][()]
-        of = [int(x) for x in sel.attrs["neighbour_of"]]
-        n = int(f.attrs["transitions"])
-        rows = [int(x) for x in sel.attrs["transitions"]]
-    hours = lambda i: math.inf if math.isnan(val[i, 4]) else val[i, 4]
-    best = None
-    for i in range(len(specs)):
-        if of[i] >= 0 or rows[i] not in (0, n):
-            continue
-        if best is None or (val[i, 3] > val[best, 3] if abs(val[i, 3] - val[best, 3]) > 0.01 else hours(i) < hours(best)):
-            best = i
-    return {"features": specs[best], "learner": learners[best], "ridge": float(val[best, 0])}
 
 
 def goal_by_time_svg(curves, horizon_h, t_max_h, path):
@@ -279,7 +269,8 @@ def main():
     for seed in seeds:
         for s in SCENARIOS:
             for kind in ("surface", "xyz"):
-                sel, w = attrs[s][kind][seed], unchecked_winner(W(f"policy_{kind}_{s}_{seed}.h5"))
+                sel = attrs[s][kind][seed]
+                w = sel["unchecked"]
                 if (w["features"], w["learner"], w["ridge"]) == (sel["features"], sel["learner"], sel["ridge"]):
                     unchecked[s][kind][seed] = (w, results[s][kind][seed], False)
                     continue

@@ -111,7 +111,7 @@ Command add_train(CLI::App& root) {
               // (A screening round's subsample is never the one kept.)
               const bool all_rows = c.transitions == 0 || c.transitions == p.transitions;
               const bool chosen = all_rows && c.neighbour_of < 0 && c.spec == p.features && c.ridge == p.fqi.ridge && c.learner == rl::learner_name(p.fqi);
-              // The plateau column: the lowest bound a checked candidate competed with, or whose retrain this row is.
+              // The plateau column: the plateau bound a checked candidate competed with, or whose retrain this row is.
               const std::string plateau = c.neighbour_of >= 0 ? fmt::format("retrain of ridge {:g}", p.candidates[static_cast<std::size_t>(c.neighbour_of)].ridge)
                                           : std::isnan(c.plateau_lo) ? std::string()
                                                                      : fmt::format("{:.1f} %", 100.0 * c.plateau_lo);

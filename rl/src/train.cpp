@@ -193,7 +193,7 @@ bool better(const FeatureCandidate& a, const FeatureCandidate& b) {
     return score(a) < score(b);
   }
   constexpr double kTie = 0.01;  // lower bounds this close are a tie, decided by time
-  // A plateau-checked candidate competes with its plateau's lowest bound (Scenario::selection_plateau).
+  // A plateau-checked candidate competes with its plateau bound (Scenario::selection_plateau).
   auto lo = [](const FeatureCandidate& c) { return std::isnan(c.plateau_lo) ? c.validation_success_lo : c.plateau_lo; };
   if (std::abs(lo(a) - lo(b)) > kTie) return lo(a) > lo(b);
   const double ta = std::isnan(a.validation_mean_time_h) ? std::numeric_limits<double>::infinity() : a.validation_mean_time_h;

@@ -265,7 +265,7 @@ expect_error "was trained on a body with density 1900" "$hopnav" evaluate "$dir/
   --policy "$dir/flat.h5" --runs 5 --json "$dir/none.json"
 [[ ! -e $dir/none.h5 && ! -e $dir/none.json ]]
 "$python" - "$dir" <<'PY'
-import json, sys
+import json, math, sys
 d = sys.argv[1]
 r = {n: json.load(open(f"{d}/{n}.json")) for n in ("flat", "heuristic", "random")}
 for name, x in r.items():
@@ -302,7 +302,7 @@ with h5py.File(f"{d}/selected.h5", "r") as f:
     chosen = [i for i in keep if text(f["selection"].attrs["specs"]).split("\n")[i] == text(f.attrs["features"]) and val[i, 0] == f.attrs["fqi_ridge"]]
     assert len(chosen) == 1, (specs, val)
     # (the rule itself: the plateau check's replay above)
-    assert f["selection"].attrs["plateau_lo"][chosen[0]] == f["selection"].attrs["plateau_lo"][chosen[0]], "the chosen one was not checked"
+    assert not math.isnan(f["selection"].attrs["plateau_lo"][chosen[0]]), "the chosen one was not plateau-checked"
 learned, random = r["flat"]["success"], r["random"]["success"]
 print("success: learned %.3f heuristic %.3f random %.3f" % (learned, r["heuristic"]["success"], random))
 assert learned >= 0.8 and learned > random + 0.3, "the learned policy must beat the random floor by far"
