@@ -418,7 +418,25 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     for (const double factor : {1.0 / scenario.selection_plateau, scenario.selection_plateau}) {
       FqiOptions o = r.fqi_options;
       o.ridge *= factor;
-      const FeatureCandidate& c = try_candidate(f, o, static_cast<int>(index)).candidate;
+      // A fit already made (another leader's retrain: 0.01·√10 is 0.1/√10 to rounding) is the
+      // same fit on the same rows, validated on the same streams: its record is reused.
+      const auto same = std::find_if(p.candidates.begin(), p.candidates.end(), [&](const FeatureCandidate& c) {
+        return c.spec == r.candidate.spec && c.learner == r.candidate.learner && c.transitions == r.candidate.transitions &&
+               std::abs(c.ridge - o.ridge) <= 1e-9 * o.ridge;
+      });
+      if (same != p.candidates.end()) {
+        FeatureCandidate c = *same;
+        c.neighbour_of = static_cast<int>(index);
+        c.plateau_lo = std::numeric_limits<double>::quiet_NaN();
+        if (options.status) {
+          options.status(fmt::format("plateau check: {} {} ridge {:g}: the fit of candidate {} again (not retrained)", c.spec, c.learner,
+                                     c.ridge, same - p.candidates.begin()));
+        }
+        p.candidates.push_back(c);
+      } else {
+        try_candidate(f, o, static_cast<int>(index));
+      }
+      const FeatureCandidate& c = p.candidates.back();
       k += successes(c);
       n += c.validation_runs;
     }
