@@ -112,6 +112,24 @@ def sigma_svg(curves, sigmas, path):
     svg_write(path, parts)
 
 
+def paired_diff_ci(a_csv, b_csv):
+    """Difference of success (a − b) over the same runs (episode r of both flown from the same
+    start and fix streams), with a normal 95 % interval of the per-run differences' mean."""
+    def goals(path):
+        with open(path) as f:
+            next(f)
+            return {int(row.split(",")[0]): row.split(",")[1] == "goal" for row in f if row.strip()}
+    a, b = goals(a_csv), goals(b_csv)
+    if a.keys() != b.keys():
+        sys.exit(f"uncertainty: {a_csv} and {b_csv} hold different runs")
+    d = [float(a[r]) - float(b[r]) for r in sorted(a)]
+    n = len(d)
+    mean = sum(d) / n
+    sd = math.sqrt(sum((x - mean) ** 2 for x in d) / (n - 1)) if n > 1 else 0.0
+    half = Z * sd / math.sqrt(n)
+    return mean, mean - half, mean + half
+
+
 def diff_ci(p1, p2, n):
     """Difference p1 - p2 of two success rates over n runs each, with a normal 95 % interval
     (variances added as if independent: the shared seed makes the true interval narrower)."""
@@ -211,13 +229,15 @@ def main():
                 res = {}
                 for name, who, extra in (("learned", pol, []), ("qmdp", pol, ["--belief", "qmdp"] if sigma > 0 else []), ("heuristic", "heuristic", [])):
                     out = W(f"loc_{sc}_{name}_{s:g}.json")
-                    res[name] = load(base_eval(sc, who, a.runs, out, ["--localization-sigma-m", f"{sigma:g}", *extra]))
+                    episodes = ["--episodes", W(f"loc_{sc}_{name}_{s:g}.csv")] if name != "heuristic" else []
+                    res[name] = load(base_eval(sc, who, a.runs, out, ["--localization-sigma-m", f"{sigma:g}", *extra, *episodes]))
                     per[name].append(res[name]["success"])
                 d, lo, hi = diff_ci(res["qmdp"]["success"], res["learned"]["success"], a.runs)
+                _, plo, phi = paired_diff_ci(W(f"loc_{sc}_qmdp_{s:g}.csv"), W(f"loc_{sc}_learned_{s:g}.csv"))
                 fmt_t = lambda r: "—" if r["mean_time_h"] is None else f"{r['mean_time_h']:.2f}"
                 table.append(f"| {sc} | {s:g} ({sigma:g} m) | {100 * res['learned']['success']:.1f} % / {fmt_t(res['learned'])} | "
                              f"{100 * res['qmdp']['success']:.1f} % / {fmt_t(res['qmdp'])} | {100 * res['heuristic']['success']:.1f} % / "
-                             f"{fmt_t(res['heuristic'])} | {100 * d:+.1f} [{100 * lo:+.1f}, {100 * hi:+.1f}] |")
+                             f"{fmt_t(res['heuristic'])} | {100 * d:+.1f} [{100 * plo:+.1f}, {100 * phi:+.1f}] | [{100 * lo:+.1f}, {100 * hi:+.1f}] |")
             curves[sc] = per
         sigma_svg(curves, SIGMAS, os.path.join(a.figures, "itokawa_localization.svg"))
         lines += ["## Localization: success against the fix's σ", "",
@@ -225,9 +245,11 @@ def main():
                   "from the true rest point: the learned policy on the latest fix, QMDP on a 32-particle belief (predicted through "
                   "each hop by the simulator, weighted by each fix), the heuristic on the latest fix. "
                   f"{a.runs} runs per cell, the same seed for every policy. Difference: QMDP − learned success with a normal 95 % "
-                  "interval (variances added as if independent).", "",
-                  "| scenario | σ (goal radii) | learned: success / mean time (h) | QMDP | heuristic | QMDP − learned (points) |",
-                  "|---|---|---|---|---|---|", *table, "",
+                  "interval of the per-run differences (paired: run r of both policies draws from the same streams of (seed, r); "
+                  "pairs independent across r), and, as before 0.13.1, the interval with the two variances added as if independent "
+                  "(wider: it ignores the pairing).", "",
+                  "| scenario | σ (goal radii) | learned: success / mean time (h) | QMDP | heuristic | QMDP − learned (points), paired 95 % | unpaired 95 % |",
+                  "|---|---|---|---|---|---|---|", *table, "",
                   "![success against sigma](images/itokawa_localization.svg)", ""]
     tmp = a.out + ".tmp"
     with open(tmp, "w") as f:

@@ -1,0 +1,84 @@
+#!/usr/bin/env python3
+"""The regularization sweep of docs/results_bodies.md from finished `hopnav demo --shape` folders.
+
+Usage: scripts/bodies_sweep.py [--hopnav build/bin/hopnav] [--work DIR] [--out FILE] NAME=DEMO_DIR [...]
+
+For each demo folder and each of flat, hazard and uphill: the learner and features the demo's
+selection kept (policy_SCENARIO.h5) are trained alone on the demo's own samples at a decade
+around the kept ridge (÷ and × 10^0.5, as scripts/results.py sweeps Itokawa) and flown on the
+demo's evaluation seed and run count (its evaluation JSON); the kept ridge's success is the
+demo's own figure. The spread (highest − lowest success of the three) is issue 19's "no cliffs"
+figure: ≤ 10 points. Stages are kept in --work (written atomically by hopnav) and reused.
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+SCENARIOS = ["flat", "hazard", "uphill"]
+SWEEP = [10 ** -0.5, 10 ** 0.5]
+
+
+def once(path, cmd):
+    if not os.path.exists(path):
+        print("+", " ".join(cmd), file=sys.stderr, flush=True)
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return path
+
+
+def selected(path):
+    import h5py
+    with h5py.File(path, "r") as f:
+        text = lambda k: f.attrs[k].decode() if isinstance(f.attrs[k], bytes) else str(f.attrs[k])
+        return {"features": text("features"), "learner": text("learner"), "ridge": float(f.attrs["fqi_ridge"])}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("dirs", nargs="+", metavar="NAME=DEMO_DIR")
+    ap.add_argument("--hopnav", default="build/bin/hopnav")
+    ap.add_argument("--work", default="bodies_sweep_work")
+    ap.add_argument("--out", help="write the table here (default: stdout)")
+    a = ap.parse_args()
+    lines = ["| body | scenario | kept | success at ridge ÷ √10 | at the kept ridge | at ridge × √10 | spread (points) |",
+             "|---|---|---|---|---|---|---|"]
+    for item in a.dirs:
+        name, _, d = item.partition("=")
+        if not d:
+            sys.exit(f"bodies_sweep: {item}: expected NAME=DEMO_DIR")
+        work = os.path.join(a.work, name)
+        os.makedirs(work, exist_ok=True)
+        body, samples, scenarios = (os.path.join(d, f) for f in ("body.h5", "samples.h5", "scenarios.toml"))
+        for s in SCENARIOS:
+            try:
+                sel = selected(os.path.join(d, f"policy_{s}.h5"))
+                kept = json.load(open(os.path.join(d, f"evaluation_{s}_learned.json")))
+            except OSError as e:
+                sys.exit(f"bodies_sweep: {d}: {e.strerror} ({e.filename})")
+            features = ["--kernel-features" if sel["learner"] == "kernel" else "--features", sel["features"]]
+            success = {}
+            for factor in SWEEP:
+                r = sel["ridge"] * factor
+                pol = os.path.join(work, f"policy_{s}_{r:.3g}.h5")
+                once(pol, [a.hopnav, "train", body, samples, "--scenario", f"{scenarios}:{s}", "--quiet", *features, "--learners",
+                           sel["learner"], "--ridge", f"{r:.6g}", "--out", pol])
+                out = os.path.join(work, f"evaluation_{s}_{r:.3g}.json")
+                once(out, [a.hopnav, "evaluate", body, "--scenario", f"{scenarios}:{s}", "--policy", pol, "--samples", samples, "--runs",
+                           str(kept["runs"]), "--seed", str(kept["seed"]), "--json", out])
+                success[factor] = json.load(open(out))["success"]
+            values = [success[SWEEP[0]], kept["success"], success[SWEEP[1]]]
+            short = sel["features"].split("+")[2] if sel["features"].count("+") >= 2 else sel["features"]
+            lines.append(f"| {name} | {s} | {sel['learner']} {sel['ridge']:g} {short} | " +
+                         " | ".join(f"{100 * v:.1f} %" for v in values) + f" | {100 * (max(values) - min(values)):.1f} |")
+    text = "\n".join(lines) + "\n"
+    if a.out:
+        tmp = a.out + ".tmp"
+        open(tmp, "w").write(text)
+        os.replace(tmp, a.out)
+    else:
+        sys.stdout.write(text)
+
+
+if __name__ == "__main__":
+    main()
