@@ -195,8 +195,9 @@ def main():
                 chosen = f"λ = {lam:g} ({method}{f', hazards grown by {margin:g}' if margin > 0 else ''}){'' if outcome == 'met' else ', bound ' + outcome + ' on validation'}"
             else:
                 chosen = "selection only"
+        success_time = "—" if r["mean_time_h"] is None else f"{r['mean_time_h']:.2f}"  # none: no run arrived
         rows.append(f"| {label} | {chosen} | {r['runs']} | {100 * r['success']:.1f} % | {100 * r['hazard']:.2f} % | "
-                    f"{100 * r['hazard_upper_95']:.2f} % | {r['mean_time_h']:.2f} | {r['time_to_goal_mean_h']:.2f} | {r['time_to_goal_cvar_h']:.2f} |")
+                    f"{100 * r['hazard_upper_95']:.2f} % | {success_time} | {r['time_to_goal_mean_h']:.2f} | {r['time_to_goal_cvar_h']:.2f} |")
         points.append((label, r["time_to_goal_mean_h"], r["hazard"], colours.get(label, "#7570b3")))
     sweep_rows = [f"| {lam:g} | {m} | {g:g} | {int(runs)} | {100 * hz:.2f} % | {100 * hi:.2f} % | {100 * su:.1f} % | {t:.2f} |"
                   for m, g, lam, runs, hz, hi, su, t in sweep]
