@@ -13,25 +13,11 @@ figure: ≤ 10 points. Stages are kept in --work (written atomically by hopnav) 
 import argparse
 import json
 import os
-import subprocess
 import sys
 
-SCENARIOS = ["flat", "hazard", "uphill"]
-SWEEP = [10 ** -0.5, 10 ** 0.5]
-
-
-def once(path, cmd):
-    if not os.path.exists(path):
-        print("+", " ".join(cmd), file=sys.stderr, flush=True)
-        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    return path
-
-
-def selected(path):
-    import h5py
-    with h5py.File(path, "r") as f:
-        text = lambda k: f.attrs[k].decode() if isinstance(f.attrs[k], bytes) else str(f.attrs[k])
-        return {"features": text("features"), "learner": text("learner"), "ridge": float(f.attrs["fqi_ridge"])}
+# The protocol's own pieces, so that this sweep is the one results.py runs on Itokawa: the
+# decade, the stage cache, the policy file's selection and the retrain's options.
+from results import SCENARIOS, SWEEP, once, policy_attrs, retrain_args, short
 
 
 def main():
@@ -52,24 +38,21 @@ def main():
         body, samples, scenarios = (os.path.join(d, f) for f in ("body.h5", "samples.h5", "scenarios.toml"))
         for s in SCENARIOS:
             try:
-                sel = selected(os.path.join(d, f"policy_{s}.h5"))
+                sel = policy_attrs(os.path.join(d, f"policy_{s}.h5"))
                 kept = json.load(open(os.path.join(d, f"evaluation_{s}_learned.json")))
             except OSError as e:
                 sys.exit(f"bodies_sweep: {d}: {e.strerror} ({e.filename})")
-            features = ["--kernel-features" if sel["learner"] == "kernel" else "--features", sel["features"]]
             success = {}
             for factor in SWEEP:
                 r = sel["ridge"] * factor
                 pol = os.path.join(work, f"policy_{s}_{r:.3g}.h5")
-                once(pol, [a.hopnav, "train", body, samples, "--scenario", f"{scenarios}:{s}", "--quiet", *features, "--learners",
-                           sel["learner"], "--ridge", f"{r:.6g}", "--out", pol])
+                once(pol, [a.hopnav, "train", body, samples, "--scenario", f"{scenarios}:{s}", "--quiet", "--out", pol] + retrain_args(sel, r))
                 out = os.path.join(work, f"evaluation_{s}_{r:.3g}.json")
                 once(out, [a.hopnav, "evaluate", body, "--scenario", f"{scenarios}:{s}", "--policy", pol, "--samples", samples, "--runs",
                            str(kept["runs"]), "--seed", str(kept["seed"]), "--json", out])
                 success[factor] = json.load(open(out))["success"]
             values = [success[SWEEP[0]], kept["success"], success[SWEEP[1]]]
-            short = sel["features"].split("+")[2] if sel["features"].count("+") >= 2 else sel["features"]
-            lines.append(f"| {name} | {s} | {sel['learner']} {sel['ridge']:g} {short} | " +
+            lines.append(f"| {name} | {s} | {short(sel)} | " +
                          " | ".join(f"{100 * v:.1f} %" for v in values) + f" | {100 * (max(values) - min(values)):.1f} |")
     text = "\n".join(lines) + "\n"
     if a.out:

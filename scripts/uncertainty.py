@@ -16,6 +16,7 @@ sigma = 0, 1/4, 1/2, 1, 2 goal radii, --runs episodes each, the same runs and se
 Work files are cached in --work (stages write atomically), so a rerun resumes.
 """
 import argparse
+import csv
 import json
 import math
 import os
@@ -113,12 +114,11 @@ def sigma_svg(curves, sigmas, path):
 
 
 def paired_diff_ci(a_csv, b_csv):
-    """Difference of success (a − b) over the same runs (episode r of both flown from the same
-    start and fix streams), with a normal 95 % interval of the per-run differences' mean."""
+    """Difference of success (a − b) over the same runs (episode r of both draws from the streams
+    of (seed, r)), with a normal 95 % interval of the per-run differences' mean."""
     def goals(path):
         with open(path) as f:
-            next(f)
-            return {int(row.split(",")[0]): row.split(",")[1] == "goal" for row in f if row.strip()}
+            return {int(row["run"]): row["event"] == "goal" for row in csv.DictReader(f)}
     a, b = goals(a_csv), goals(b_csv)
     if a.keys() != b.keys():
         sys.exit(f"uncertainty: {a_csv} and {b_csv} hold different runs")
