@@ -11,6 +11,7 @@ demo's own figure. The spread (highest − lowest success of the three) is issue
 figure: ≤ 10 points. Stages are kept in --work (written atomically by hopnav) and reused.
 """
 import argparse
+import hashlib
 import json
 import os
 import sys
@@ -26,6 +27,7 @@ def main():
     ap.add_argument("--hopnav", default="build/bin/hopnav")
     ap.add_argument("--work", default="bodies_sweep_work")
     ap.add_argument("--out", help="write the table here (default: stdout)")
+    ap.add_argument("--scenarios", default=",".join(SCENARIOS), help="which of them to sweep (default: all)")
     a = ap.parse_args()
     lines = ["| body | scenario | kept | success at ridge ÷ √10 | at the kept ridge | at ridge × √10 | spread (points) |",
              "|---|---|---|---|---|---|---|"]
@@ -36,7 +38,9 @@ def main():
         work = os.path.join(a.work, name)
         os.makedirs(work, exist_ok=True)
         body, samples, scenarios = (os.path.join(d, f) for f in ("body.h5", "samples.h5", "scenarios.toml"))
-        for s in SCENARIOS:
+        for s in a.scenarios.split(","):
+            if s not in SCENARIOS:
+                sys.exit(f"bodies_sweep: --scenarios: {s}: expected some of {','.join(SCENARIOS)}")
             try:
                 sel = policy_attrs(os.path.join(d, f"policy_{s}.h5"))
                 kept = json.load(open(os.path.join(d, f"evaluation_{s}_learned.json")))
@@ -45,9 +49,11 @@ def main():
             success = {}
             for factor in SWEEP:
                 r = sel["ridge"] * factor
-                pol = os.path.join(work, f"policy_{s}_{r:.3g}.h5")
+                # (named after the learner and features too: another selection's retrain at the same ridge is another fit)
+                fit = hashlib.sha256(f"{sel['learner']}\n{sel['features']}".encode()).hexdigest()[:8]
+                pol = os.path.join(work, f"policy_{s}_{fit}_{r:.3g}.h5")
                 once(pol, [a.hopnav, "train", body, samples, "--scenario", f"{scenarios}:{s}", "--quiet", "--out", pol] + retrain_args(sel, r))
-                out = os.path.join(work, f"evaluation_{s}_{r:.3g}.json")
+                out = os.path.join(work, f"evaluation_{s}_{fit}_{r:.3g}.json")
                 once(out, [a.hopnav, "evaluate", body, "--scenario", f"{scenarios}:{s}", "--policy", pol, "--samples", samples, "--runs",
                            str(kept["runs"]), "--seed", str(kept["seed"]), "--json", out])
                 success[factor] = json.load(open(out))["success"]

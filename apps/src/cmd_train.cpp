@@ -107,7 +107,8 @@ Command add_train(CLI::App& root) {
             rl::save_policy_file(a->out, p);
             std::cout << "| features | learner | ridge | transitions | count | iterations | held-out residual | V(start) | validation runs | success | "
                          "lower bound | mean time (h) | plateau |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-            for (const rl::FeatureCandidate& c : p.candidates) {
+            for (std::size_t i = 0; i < p.candidates.size(); ++i) {
+              const rl::FeatureCandidate& c = p.candidates[i];
               // (A screening round's subsample is never the one kept.)
               const bool all_rows = c.transitions == 0 || c.transitions == p.transitions;
               const bool chosen = all_rows && c.neighbour_of < 0 && c.spec == p.features && c.ridge == p.fqi.ridge && c.learner == rl::learner_name(p.fqi);
@@ -115,10 +116,14 @@ Command add_train(CLI::App& root) {
               const std::string plateau = c.neighbour_of >= 0 ? fmt::format("retrain of ridge {:g}", p.candidates[static_cast<std::size_t>(c.neighbour_of)].ridge)
                                           : std::isnan(c.plateau_lo) ? std::string()
                                                                      : fmt::format("{:.1f} %", 100.0 * c.plateau_lo);
+              // A candidate that is an earlier retrain's fit again was promoted from it (the walk into a plateau).
+              const bool promoted = c.neighbour_of < 0 && std::any_of(p.candidates.begin(), p.candidates.begin() + static_cast<std::ptrdiff_t>(i), [&](const rl::FeatureCandidate& e) {
+                                      return e.neighbour_of >= 0 && e.spec == c.spec && e.learner == c.learner && e.transitions == c.transitions && e.ridge == c.ridge;
+                                    });
               std::cout << fmt::format("| {}{} | {} | {:g} | {} | {} | {} | {:.4f} | {:.3f} | {} | {:.1f} % | {:.1f} % | {:.2f} | {} |\n", c.spec,
                                        chosen ? " (chosen)" : "", c.learner, c.ridge, c.transitions, c.features, c.iterations, c.holdout_residual,
                                        c.start_value, c.validation_runs, 100.0 * c.validation_success, 100.0 * c.validation_success_lo,
-                                       c.validation_mean_time_h, plateau);
+                                       c.validation_mean_time_h, promoted ? plateau + " (promoted retrain)" : plateau);
             }
             if (!p.risk_candidates.empty()) {
               std::cout << "\n| hazard penalty | method | hazard margin | validation runs | hazard | upper 95 % bound | success | mean time to goal (h, "

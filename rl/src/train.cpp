@@ -39,6 +39,7 @@ struct Trained {
   std::vector<Eigen::MatrixXd> snapshots;
   std::vector<std::string> names;
   FqiOptions fqi_options;
+  std::size_t entry = 0;  // its record's place in PolicyFile::candidates
 };
 
 bool is_plain(const FqiOptions& o) { return std::string(learner_name(o)) == "plain"; }
@@ -186,16 +187,20 @@ RiskCandidate validate_risk(const Featured& f, const Eigen::MatrixXd& theta, con
   return c;
 }
 
+constexpr double kTie = 0.01;  // lower bounds this close are a tie, decided by time
+
+/// The bound a candidate competes with: a plateau-checked one its plateau bound
+/// (Scenario::selection_plateau), any other its own.
+double selection_bound(const FeatureCandidate& c) { return std::isnan(c.plateau_lo) ? c.validation_success_lo : c.plateau_lo; }
+
 /// Whether candidate a is preferred to b (see train_policy).
 bool better(const FeatureCandidate& a, const FeatureCandidate& b) {
   if (a.validation_runs == 0 || b.validation_runs == 0) {
     auto score = [](const FeatureCandidate& c) { return std::isnan(c.holdout_residual) ? c.train_residual : c.holdout_residual; };
     return score(a) < score(b);
   }
-  constexpr double kTie = 0.01;  // lower bounds this close are a tie, decided by time
-  // A plateau-checked candidate competes with its plateau bound (Scenario::selection_plateau).
-  auto lo = [](const FeatureCandidate& c) { return std::isnan(c.plateau_lo) ? c.validation_success_lo : c.plateau_lo; };
-  if (std::abs(lo(a) - lo(b)) > kTie) return lo(a) > lo(b);
+  const double lo_a = selection_bound(a), lo_b = selection_bound(b);
+  if (std::abs(lo_a - lo_b) > kTie) return lo_a > lo_b;
   const double ta = std::isnan(a.validation_mean_time_h) ? std::numeric_limits<double>::infinity() : a.validation_mean_time_h;
   const double tb = std::isnan(b.validation_mean_time_h) ? std::numeric_limits<double>::infinity() : b.validation_mean_time_h;
   return ta < tb;
@@ -339,6 +344,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
                                  r.candidate.iterations, r.fqi.converged ? "" : " (not converged)", r.candidate.start_value,
                                  100.0 * r.candidate.validation_success, 100.0 * r.candidate.validation_success_lo, r.candidate.validation_mean_time_h));
     }
+    r.entry = p.candidates.size();
     p.candidates.push_back(r.candidate);
     return r;
   };
@@ -409,10 +415,12 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
   // there is nothing to choose, so nothing is checked (train --learners L --ridge R: the sweeps).
   // A screened selection compared all of its candidates, though one linear survivor is left.
   const bool check_plateau = sim && scenario.selection_plateau > 1.0 && compared > 1;
-  auto plateau = [&](Trained& r, const Featured& f) {
-    const std::size_t index = p.candidates.size() - 1;  // r's entry
+  // `index`: r's entry in the list. Returns the retrains it fitted anew (a reused record has no θ
+  // here), each with its entry.
+  auto plateau = [&](Trained& r, const Featured& f, std::size_t index) {
+    std::vector<std::pair<Trained, std::size_t>> fitted;
     // A ridge of 0 (given with --ridges) has no ratio neighbourhood: it competes on its own bound.
-    if (!(r.fqi_options.ridge > 0.0)) return;
+    if (!(r.fqi_options.ridge > 0.0)) return fitted;
     auto successes = [](const FeatureCandidate& c) { return static_cast<Eigen::Index>(std::llround(c.validation_success * c.validation_runs)); };
     Eigen::Index k = successes(r.candidate), n = r.candidate.validation_runs;
     for (const double factor : {1.0 / scenario.selection_plateau, scenario.selection_plateau}) {
@@ -434,7 +442,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
         }
         p.candidates.push_back(c);
       } else {
-        try_candidate(f, o, static_cast<int>(index));
+        fitted.emplace_back(try_candidate(f, o, static_cast<int>(index)), p.candidates.size() - 1);
       }
       const FeatureCandidate& c = p.candidates.back();
       k += successes(c);
@@ -450,6 +458,54 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
       options.status(fmt::format("plateau of {} {} ridge {:g} (x {:.3g}^±1): {} of {} validation runs succeed, plateau bound {:.1f} %", f.map->spec(),
                                  r.candidate.learner, r.fqi_options.ridge, scenario.selection_plateau, k, n, 100.0 * lo));
     }
+    return fitted;
+  };
+  // The walk into a plateau (since 0.14): a retrain (a new fit) whose own lower bound is above
+  // the leader's success — the candidate just checked, or the best so far where that is better;
+  // for a checked one the three fits' pooled success — is a candidate too: it beats the plateau it
+  // came from with 95 % confidence (a lower bound above a lower bound would promote on the noise
+  // of 200 runs, the first form tried). It joins the list again (a copy of its record, as a
+  // candidate) and is checked in turn — one new fit, its other neighbour is the candidate it came
+  // from — and replaces that candidate where it is better on its plateau bound. A cliff beside a
+  // good ridge then moves the choice off the edge instead of only marking the edge down. Time alone
+  // promotes nothing (on a plateau the walk would only cost fits), and kMaxPromotions caps the
+  // fits one candidate's walk may add.
+  constexpr int kMaxPromotions = 3;
+  auto pooled_success = [&](std::size_t entry) {
+    const FeatureCandidate& c = p.candidates[entry];
+    if (std::isnan(c.plateau_lo)) return c.validation_success;
+    double k = 0.0, n = 0.0;
+    for (std::size_t j = entry; j < p.candidates.size(); ++j) {
+      const FeatureCandidate& e = p.candidates[j];
+      if (j != entry && e.neighbour_of != static_cast<int>(entry)) continue;
+      k += std::round(e.validation_success * e.validation_runs);
+      n += e.validation_runs;
+    }
+    return n > 0.0 ? k / n : c.validation_success;
+  };
+  auto check = [&](Trained& r, const Featured& f) {
+    auto fitted = plateau(r, f, r.entry);
+    for (int step = 0; step < kMaxPromotions; ++step) {
+      const Trained& leader = best && better(best->candidate, r.candidate) ? *best : r;
+      const double bar = pooled_success(leader.entry);
+      std::optional<std::size_t> pick;
+      for (std::size_t k = 0; k < fitted.size(); ++k) {
+        const FeatureCandidate& c = fitted[k].first.candidate;
+        if (c.validation_runs > 0 && c.validation_success_lo > bar && (!pick || better(c, fitted[*pick].first.candidate))) pick = k;
+      }
+      if (!pick) return;
+      Trained q = std::move(fitted[*pick].first);
+      q.candidate.neighbour_of = -1;
+      q.entry = p.candidates.size();
+      p.candidates.push_back(q.candidate);
+      if (options.status) {
+        options.status(fmt::format("plateau check: {} {} ridge {:g}: its lower bound {:.1f} % is above the leader's success ({:.1f} %): a candidate, "
+                                   "checked in turn",
+                                   q.candidate.spec, q.candidate.learner, q.fqi_options.ridge, 100.0 * q.candidate.validation_success_lo, 100.0 * bar));
+      }
+      fitted = plateau(q, f, q.entry);
+      if (better(q.candidate, r.candidate)) r = std::move(q);
+    }
   };
   for (std::size_t k = 0; k < plan.size(); ++k) {
     const auto map = map_of(plan[k].first, k >= linear_specs);
@@ -457,7 +513,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     const auto featured = std::make_shared<const Featured>(featurize(map, body->data(), t, scenario, grid.size()));
     for (const FqiOptions& fqi : plan[k].second) {
       Trained r = try_candidate(*featured, fqi);
-      if (check_plateau && (!best || better(r.candidate, best->candidate))) plateau(r, *featured);
+      if (check_plateau && (!best || better(r.candidate, best->candidate))) check(r, *featured);
       if (!best || better(r.candidate, best->candidate)) {
         best = std::move(r);
         best_features = featured;

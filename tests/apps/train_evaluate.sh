@@ -31,12 +31,15 @@ TOML
 "$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:flat" --quiet --validation-runs 100 \
   --features "geodesic-sites;geodesic-sites+geodesic-bearing+slope" --ridges "0.01;0.1" --out "$dir/selected.h5" > "$dir/train.md" 2> "$dir/train.log"
 [[ $(grep -c "(chosen)" "$dir/train.md") == 1 ]]
-[[ $(grep "^| geodesic-sites" "$dir/train.md" | grep -vc "retrain of ridge") == 4 ]]
+[[ $(grep "^| geodesic-sites" "$dir/train.md" | grep -vcE "retrain of ridge|promoted retrain") == 4 ]]
 # The plateau check (selection_plateau, since 0.13), from what the file records: replaying the
 # selection in order, every candidate that came to lead on its own bound was retrained at ridge /
 # and x sqrt(10) and then competed with the Wilson bound of the three fits' runs pooled (its own
-# where lower); no other was; the replayed winner is the chosen one.
-"$python" - "$dir/selected.h5" <<'PY'
+# where lower); no other was; the replayed winner is the chosen one. The walk into a plateau
+# (since 0.14): a retrain fitted anew whose own lower bound is above the leader's pooled success
+# comes next as a candidate (the same fit listed again), checked in turn, at most 3 per walk; no
+# other candidate repeats a retrain. (Optional arguments: the fewest promotions expected, the plateau factor.)
+cat > "$dir/replay.py" <<'PY'
 import math, sys, h5py
 with h5py.File(sys.argv[1], "r") as f:
     text = lambda x: x.decode() if isinstance(x, bytes) else str(x)
@@ -44,22 +47,34 @@ with h5py.File(sys.argv[1], "r") as f:
     specs, learners = text(sel.attrs["specs"]).split("\n"), text(sel.attrs["learners"]).split("\n")
     val = sel["ridge_runs_success_lo_time_h_start_value"][()]
     plateau, of = list(sel.attrs["plateau_lo"]), [int(x) for x in sel.attrs["neighbour_of"]]
+    rows = [int(x) for x in sel.attrs["transitions"]]
     ridge, lo, hours = val[:, 0], val[:, 3], val[:, 4]
     checked = lambda i: not math.isnan(plateau[i])
+    same = lambda a, b: specs[a] == specs[b] and learners[a] == learners[b] and rows[a] == rows[b] and abs(ridge[a] - ridge[b]) <= 1e-9 * ridge[b]
+    new_fit = lambda k: not any(same(k, j) for j in range(k))  # (a reused record repeats an earlier fit)
+    promoted = lambda i: of[i] < 0 and any(of[j] >= 0 and same(i, j) for j in range(i))
     def better(a_lo, a_h, b_lo, b_h):  # rl::train's rule: bounds within 0.01 tie, the faster wins
         if abs(a_lo - b_lo) > 0.01:
             return a_lo > b_lo
         inf = lambda h: math.inf if math.isnan(h) else h
         return inf(a_h) < inf(b_h)
-    best = None
+    best, expect, walk, walks, factor = None, None, 0, 0, None
     for i in (i for i in range(len(specs)) if of[i] < 0):
-        leads = best is None or better(lo[i], hours[i], plateau[best], hours[best])
+        if promoted(i):
+            assert expect is not None and same(i, expect), (i, expect)
+            walk, leads = walk + 1, True
+        else:
+            assert expect is None, ("a retrain that beat the leader was not promoted", expect)
+            walk, leads = 0, best is None or better(lo[i], hours[i], plateau[best], hours[best])
+        expect = None
         assert leads == checked(i), (i, leads, plateau[i])
         if not leads:
             continue
         kids = [k for k in range(len(specs)) if of[k] == i]
         assert len(kids) == 2 and all(specs[k] == specs[i] and learners[k] == learners[i] for k in kids), (i, kids)
-        assert all(abs(a - b) < 1e-9 for a, b in zip(sorted(ridge[k] / ridge[i] for k in kids), [10 ** -0.5, 10 ** 0.5])), ridge
+        # (at ridge ÷ and × the one plateau factor: 10^0.5 by default)
+        factor = factor or max(ridge[k] / ridge[i] for k in kids)
+        assert factor > 1 and all(abs(a - b) < 1e-9 * b for a, b in zip(sorted(ridge[k] / ridge[i] for k in kids), [1 / factor, factor])), ridge
         k = sum(round(val[j, 2] * val[j, 1]) for j in [i] + kids)
         n = sum(val[j, 1] for j in [i] + kids)
         z, p = 1.959963984540054, k / n
@@ -67,12 +82,35 @@ with h5py.File(sys.argv[1], "r") as f:
         assert abs(plateau[i] - min(lo[i], wilson_lo)) < 1e-12, (plateau[i], lo[i], wilson_lo)
         if best is None or better(plateau[i], hours[i], plateau[best], hours[best]):
             best = i
+        three = [best] + [j for j in range(len(specs)) if of[j] == best]
+        bar = sum(round(val[j, 2] * val[j, 1]) for j in three) / sum(val[j, 1] for j in three)
+        up = [c for c in kids if new_fit(c) and lo[c] > bar]
+        if up and walk < 3:
+            expect = up[0]
+            for c in up[1:]:
+                if better(lo[c], hours[c], lo[expect], hours[expect]):
+                    expect = c
+            walks += 1
+    assert expect is None, ("a retrain that beat the leader was not promoted", expect)
     assert best is not None and specs[best] == text(f.attrs["features"]) and learners[best] == text(f.attrs["learner"]) and \
         abs(ridge[best] - float(f.attrs["fqi_ridge"])) < 1e-12, (best, specs)
-print("plateau check: ok")
+assert len(sys.argv) < 3 or walks >= int(sys.argv[2]), ("promotions", walks)
+assert len(sys.argv) < 4 or factor is None or abs(factor - float(sys.argv[3])) < 1e-9 * factor, ("plateau factor", factor)
+print("plateau check: ok (%d promotion%s)" % (walks, "" if walks == 1 else "s"))
 PY
+"$python" "$dir/replay.py" "$dir/selected.h5" 0 3.1622776601683795
+# The walk into a plateau, forced: the only two candidates at ridges far too high (100, 300: on
+# hazard about every action's Q shrinks toward its intercept, ~45 % success) and a plateau factor
+# of 100, so that the first candidate's retrain at ridge 1, and that one's at 0.01, validate above
+# the plateau they came from (two promotions on this dataset; the chosen one is promoted).
+sed 's/^features = "geodesic-sites"$/features = "geodesic-sites"\nselection_plateau = 100/' "$dir/q16.toml" > "$dir/walk.toml"
+"$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/walk.toml:hazard" --validation-runs 60 --learners robust \
+  --ridges "100;300" --out "$dir/walk.h5" > "$dir/walk.md" 2> "$dir/walk.log"
+grep -q "is above the leader's success" "$dir/walk.log"
+[[ $(grep -c "(chosen)" "$dir/walk.md") == 1 && $(grep "(chosen)" "$dir/walk.md" | grep -c "promoted retrain") == 1 ]]
+"$python" "$dir/replay.py" "$dir/walk.h5" 1 100
 # The averager at its own ridge on each kernel_features spec (kernel_candidate, since 0.7; two specs since 0.9).
-[[ $(grep "^| geodesic-kernel:256 .*| kernel |" "$dir/train.md" | grep -vc "retrain of") == 1 && $(grep "^| geodesic-kernel:512:4 .*| kernel |" "$dir/train.md" | grep -vc "retrain of") == 1 ]]
+[[ $(grep "^| geodesic-kernel:256 .*| kernel |" "$dir/train.md" | grep -vcE "retrain of|promoted retrain") == 1 && $(grep "^| geodesic-kernel:512:4 .*| kernel |" "$dir/train.md" | grep -vcE "retrain of|promoted retrain") == 1 ]]
 grep -q "^feasibility: the fastest chain of observed hops reaches the goal" "$dir/train.log"
 # Screening by successive halving (selection_transitions below the dataset's): 4 linear candidates
 # on 1/4 of the rows, the better 2 on 1/2, the last on all of them (nested subsamples); the kernel
@@ -83,12 +121,22 @@ sed 's/^features = "geodesic-sites"$/features = "geodesic-sites"\nselection_tran
 [[ $(grep -c "(chosen)" "$dir/screen.md") == 1 ]]
 "$python" - "$dir/screened.h5" "$dir/selected.h5" <<'PY'
 import sys, h5py
+def listed(f):
+    """The candidates the selection was given: neither plateau retrains nor retrains promoted to candidates (since 0.14)."""
+    sel = f["selection"]
+    of, rows = [int(x) for x in sel.attrs["neighbour_of"]], [int(x) for x in sel.attrs["transitions"]]
+    specs = (sel.attrs["specs"].decode() if isinstance(sel.attrs["specs"], bytes) else str(sel.attrs["specs"])).split("\n")
+    learners = (sel.attrs["learners"].decode() if isinstance(sel.attrs["learners"], bytes) else str(sel.attrs["learners"])).split("\n")
+    ridge = sel["ridge_runs_success_lo_time_h_start_value"][:, 0]
+    fit = lambda i: (specs[i], learners[i], rows[i], float(ridge[i]))
+    return [i for i in range(len(of)) if of[i] < 0 and not any(of[j] >= 0 and fit(j) == fit(i) for j in range(i))]
 with h5py.File(sys.argv[1], "r") as f, h5py.File(sys.argv[2], "r") as g:
     n = int(f.attrs["transitions"])
-    # (the plateau check's retrains left out: they are the candidates' own, on the same rows)
-    keep = [i for i, x in enumerate(f["selection"].attrs["neighbour_of"]) if x < 0]
-    rows = [int(f["selection"].attrs["transitions"][i]) for i in keep]
+    # (the plateau check's retrains left out: they are the candidates' own, on the same rows; so
+    # are the retrains the walk into a plateau listed again as candidates)
     text = lambda x: x.decode() if isinstance(x, bytes) else str(x)
+    keep = listed(f)
+    rows = [int(f["selection"].attrs["transitions"][i]) for i in keep]
     learners = [text(f["selection"].attrs["learners"]).split("\n")[i] for i in keep]
     specs = [text(f["selection"].attrs["specs"]).split("\n")[i] for i in keep]
     val = f["selection/ridge_runs_success_lo_time_h_start_value"][()][keep]
@@ -119,7 +167,7 @@ cmp "$dir/flat.json" "$dir/flat1.json"
 "$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16.toml:flat" --quiet --validation-runs 40 --learners lspi,kernel \
   --out "$dir/lspi.h5" > "$dir/lspi.md" 2>/dev/null
 grep -q "(chosen)" "$dir/lspi.md"
-[[ $(grep "^| geodesic-kernel:.*| kernel |" "$dir/lspi.md" | grep -vc "retrain of") == 2 && $(grep "| lspi |" "$dir/lspi.md" | grep -vc "retrain of") == 1 ]]
+[[ $(grep "^| geodesic-kernel:.*| kernel |" "$dir/lspi.md" | grep -vcE "retrain of|promoted retrain") == 2 && $(grep "| lspi |" "$dir/lspi.md" | grep -vcE "retrain of|promoted retrain") == 1 ]]
 "$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:flat" --policy "$dir/lspi.h5" --runs 20 --seed 5 --episodes "$dir/lspi.csv" \
   --time-calibration 3 --calibration-runs 4 > /dev/null 2> "$dir/lspi.log"
 [[ $(wc -l < "$dir/lspi.csv") == 21 ]] && head -1 "$dir/lspi.csv" | grep -q "^run,event,time_s,hops$"
@@ -292,14 +340,19 @@ with h5py.File(f"{d}/flat.h5", "r") as f:
     assert its[0] == 0 and its == sorted(its) and f["training/theta_snapshots"].shape == (len(its),) + f["theta"].shape
 with h5py.File(f"{d}/selected.h5", "r") as f:
     # Two feature sets x two ridges, and the kernel averager at its ridge on both kernel specs
-    # (the plateau check's retrains, recorded after them, left out).
-    keep = [i for i, x in enumerate(f["selection"].attrs["neighbour_of"]) if x < 0]
-    assert f["selection/features_iterations_train_holdout"].shape[0] == len(f["selection"].attrs["neighbour_of"])
+    # (the plateau check's retrains, recorded after them, left out, and the retrains its walk into
+    # a plateau listed again as candidates: the same fit as an earlier retrain).
+    of = [int(x) for x in f["selection"].attrs["neighbour_of"]]
+    assert f["selection/features_iterations_train_holdout"].shape[0] == len(of)
     val = f["selection/ridge_runs_success_lo_time_h_start_value"][:]
+    all_specs = text(f["selection"].attrs["specs"]).split("\n")
+    fit = lambda i: (all_specs[i], text(f["selection"].attrs["learners"]).split("\n")[i], float(val[i, 0]))
+    candidates = [i for i, x in enumerate(of) if x < 0]
+    keep = [i for i in candidates if not any(of[j] >= 0 and fit(j) == fit(i) for j in range(i))]
     assert len(keep) == 6 and (val[:, 1] == 100).all(), val
-    specs = [text(f["selection"].attrs["specs"]).split("\n")[i] for i in keep]
+    specs = [all_specs[i] for i in keep]
     assert specs[4:] == ["geodesic-kernel:256", "geodesic-kernel:512:4"], specs
-    chosen = [i for i in keep if text(f["selection"].attrs["specs"]).split("\n")[i] == text(f.attrs["features"]) and val[i, 0] == f.attrs["fqi_ridge"]]
+    chosen = [i for i in candidates if all_specs[i] == text(f.attrs["features"]) and val[i, 0] == f.attrs["fqi_ridge"]]
     assert len(chosen) == 1, (specs, val)
     # (the rule itself: the plateau check's replay above)
     assert not math.isnan(f["selection"].attrs["plateau_lo"][chosen[0]]), "the chosen one was not plateau-checked"

@@ -38,7 +38,8 @@ struct FeatureCandidate {
   /// the selection, or files before 0.13).
   double plateau_lo = std::numeric_limits<double>::quiet_NaN();
   /// ≥ 0: this candidate is a plateau retrain of candidate number `neighbour_of` of the list (it
-  /// never competes itself); −1: a candidate of the selection.
+  /// never competes itself); −1: a candidate of the selection — since 0.14 also a retrain the
+  /// walk into a plateau promoted, listed again after its retrain record (the same fit).
   int neighbour_of = -1;
 };
 

@@ -66,9 +66,10 @@ struct TrainOptions {
 /// the successful runs. Above Scenario::selection_transitions the linear candidates are first
 /// screened by successive halving on nested subsamples of the rows. A candidate about to lead is
 /// retrained at its ridge ÷ and × Scenario::selection_plateau and competes with the lower bound
-/// of the three fits' validation runs pooled, or its own where lower (the plateau check). The
-/// policy file records every candidate with its figures and the rows it saw, the plateau
-/// retrains too.
+/// of the three fits' validation runs pooled, or its own where lower (the plateau check); a
+/// retrain whose own bound beats the leader's by more than 0.01 becomes a candidate, checked in
+/// turn (the walk into a plateau, at most 3 steps). The policy file records every candidate with
+/// its figures and the rows it saw, the plateau retrains too.
 PolicyFile train_policy(const std::shared_ptr<const surface_features::Body>& body, const std::filesystem::path& samples_file,
                         const Scenario& scenario, const TrainOptions& options = {}, const TrainProgress& progress = {});
 
