@@ -416,9 +416,9 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
   // A screened selection compared all of its candidates, though one linear survivor is left.
   const bool check_plateau = sim && scenario.selection_plateau > 1.0 && compared > 1;
   // `index`: r's entry in the list. Returns the retrains it fitted anew (a reused record has no θ
-  // here), each with its entry.
+  // here).
   auto plateau = [&](Trained& r, const Featured& f, std::size_t index) {
-    std::vector<std::pair<Trained, std::size_t>> fitted;
+    std::vector<Trained> fitted;
     // A ridge of 0 (given with --ridges) has no ratio neighbourhood: it competes on its own bound.
     if (!(r.fqi_options.ridge > 0.0)) return fitted;
     auto successes = [](const FeatureCandidate& c) { return static_cast<Eigen::Index>(std::llround(c.validation_success * c.validation_runs)); };
@@ -442,7 +442,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
         }
         p.candidates.push_back(c);
       } else {
-        fitted.emplace_back(try_candidate(f, o, static_cast<int>(index)), p.candidates.size() - 1);
+        fitted.push_back(try_candidate(f, o, static_cast<int>(index)));
       }
       const FeatureCandidate& c = p.candidates.back();
       k += successes(c);
@@ -490,11 +490,11 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
       const double bar = pooled_success(leader.entry);
       std::optional<std::size_t> pick;
       for (std::size_t k = 0; k < fitted.size(); ++k) {
-        const FeatureCandidate& c = fitted[k].first.candidate;
-        if (c.validation_runs > 0 && c.validation_success_lo > bar && (!pick || better(c, fitted[*pick].first.candidate))) pick = k;
+        const FeatureCandidate& c = fitted[k].candidate;
+        if (c.validation_runs > 0 && c.validation_success_lo > bar && (!pick || better(c, fitted[*pick].candidate))) pick = k;
       }
       if (!pick) return;
-      Trained q = std::move(fitted[*pick].first);
+      Trained q = std::move(fitted[*pick]);
       q.candidate.neighbour_of = -1;
       q.entry = p.candidates.size();
       p.candidates.push_back(q.candidate);
