@@ -360,8 +360,9 @@ def main():
          "plateau check (0.13: a leading candidate is retrained at its ridge ÷ and × 10^0.5 and competes with the three fits' "
          "pooled validation bound) was added because 0.11's sweep below found uphill's selected ridge at a cliff's edge; its factor is "
          "the sweep's own, no value was tried, but this sweep is no independent evidence for it. So is the walk into a plateau (0.14: a "
-         "retrain whose own bound beats the leader's by more than 0.01 becomes a candidate, checked in turn), added because 0.13's decade "
-         "sweeps of the demos (their evaluation seed) found two choices at a cliff whose own retrain had validated better; no variant was tried. "
+         "plateau retrain whose own validation lower bound is above the leader's pooled success becomes a candidate, checked in turn), added "
+         "because 0.13's decade sweeps of the demos (their evaluation seed) found two choices at a cliff whose own retrain had validated "
+         "better; two forms were run on two demo trains (docs/learning.md), none on this protocol before this run. "
          "This script has no setting of its own to tune.",
          "", "## Success and time (mean ± sd over dataset seeds)", "",
          "Mean return: the MDP's objective per episode, undiscounted (+1 at the goal, −1 in a hazard or off the body, −t/t_max "
