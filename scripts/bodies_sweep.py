@@ -47,10 +47,10 @@ def main():
             except OSError as e:
                 sys.exit(f"bodies_sweep: {d}: {e.strerror} ({e.filename})")
             success = {}
+            # (stages named after the learner and features too: another selection's retrain at the same ridge is another fit)
+            fit = hashlib.sha256(f"{sel['learner']}\n{sel['features']}".encode()).hexdigest()[:8]
             for factor in SWEEP:
                 r = sel["ridge"] * factor
-                # (named after the learner and features too: another selection's retrain at the same ridge is another fit)
-                fit = hashlib.sha256(f"{sel['learner']}\n{sel['features']}".encode()).hexdigest()[:8]
                 pol = os.path.join(work, f"policy_{s}_{fit}_{r:.3g}.h5")
                 once(pol, [a.hopnav, "train", body, samples, "--scenario", f"{scenarios}:{s}", "--quiet", "--out", pol] + retrain_args(sel, r))
                 out = os.path.join(work, f"evaluation_{s}_{fit}_{r:.3g}.json")

@@ -353,16 +353,17 @@ def main():
          ", ".join(f"{s} surface {sum(attrs[s]['surface'][k]['promoted'] for k in seeds)}, xyz "
                    f"{sum(attrs[s]['xyz'][k]['promoted'] for k in seeds)}" for s in SCENARIOS) +
          f" (xyz: the linear learners `--learners {LINEAR}`; the kernel averager learns on its own features). Design choices made "
-         "before this run were made on validation figures and, but for one, never on a test seed: 0.4's ridge grid, plain candidate and value floor "
+         "before this run were made on validation figures and, but for two, never on a test seed: 0.4's ridge grid, plain candidate and value floor "
          "on Eros and Castalia; the kernel averager as a candidate (0.7) and both kernels (0.9) on generated bodies and Castalia; the "
          "512:4 kernel (0.8) on validation runs of Itokawa's `risk` scenario (not one of these three); the focus share (0.10) on a "
          "generated body; the goal balls (0.12) on a generated body. The one that followed a test-seed figure of this protocol: the "
          "plateau check (0.13: a leading candidate is retrained at its ridge ÷ and × 10^0.5 and competes with the three fits' "
          "pooled validation bound) was added because 0.11's sweep below found uphill's selected ridge at a cliff's edge; its factor is "
-         "the sweep's own, no value was tried, but this sweep is no independent evidence for it. So is the walk into a plateau (0.14: a "
-         "plateau retrain whose own validation lower bound is above the leader's pooled success becomes a candidate, checked in turn), added "
-         "because 0.13's decade sweeps of the demos (their evaluation seed) found two choices at a cliff whose own retrain had validated "
-         "better; two forms were run on two demo trains (docs/learning.md), none on this protocol before this run. "
+         "the sweep's own, no value was tried, but this sweep is no independent evidence for it. The other followed a test-seed figure of "
+         "the demos: the walk into a plateau (0.14: a plateau retrain whose own validation lower bound is above the leader's pooled success "
+         "becomes a candidate, checked in turn), added because 0.13's decade sweeps of the demos (their evaluation seed) found two choices "
+         "at a cliff whose own retrain had validated better; two forms were run on two demo trains (docs/learning.md), none on this "
+         "protocol, which is independent evidence for it. "
          "This script has no setting of its own to tune.",
          "", "## Success and time (mean ± sd over dataset seeds)", "",
          "Mean return: the MDP's objective per episode, undiscounted (+1 at the goal, −1 in a hazard or off the body, −t/t_max "

@@ -40,6 +40,8 @@ struct Trained {
   std::vector<std::string> names;
   FqiOptions fqi_options;
   std::size_t entry = 0;  // its record's place in PolicyFile::candidates
+  // The plateau check's pooled success of its three fits' validation runs (NaN: not checked).
+  double plateau_success = std::numeric_limits<double>::quiet_NaN();
 };
 
 bool is_plain(const FqiOptions& o) { return std::string(learner_name(o)) == "plain"; }
@@ -454,6 +456,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     // first, let a neighbour at 99 % against 100 % decide for a slower candidate).
     const double lo = std::min(r.candidate.validation_success_lo, wilson_interval(k, n).lo);
     r.candidate.plateau_lo = p.candidates[index].plateau_lo = lo;
+    r.plateau_success = static_cast<double>(k) / static_cast<double>(n);
     if (options.status) {
       options.status(fmt::format("plateau of {} {} ridge {:g} (x {:.3g}^±1): {} of {} validation runs succeed, plateau bound {:.1f} %", f.map->spec(),
                                  r.candidate.learner, r.fqi_options.ridge, scenario.selection_plateau, k, n, 100.0 * lo));
@@ -471,23 +474,11 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
   // promotes nothing (on a plateau the walk would only cost fits), and kMaxPromotions caps the
   // fits one candidate's walk may add.
   constexpr int kMaxPromotions = 3;
-  auto pooled_success = [&](std::size_t entry) {
-    const FeatureCandidate& c = p.candidates[entry];
-    if (std::isnan(c.plateau_lo)) return c.validation_success;
-    double k = 0.0, n = 0.0;
-    for (std::size_t j = entry; j < p.candidates.size(); ++j) {
-      const FeatureCandidate& e = p.candidates[j];
-      if (j != entry && e.neighbour_of != static_cast<int>(entry)) continue;
-      k += std::round(e.validation_success * e.validation_runs);
-      n += e.validation_runs;
-    }
-    return n > 0.0 ? k / n : c.validation_success;
-  };
   auto check = [&](Trained& r, const Featured& f) {
     auto fitted = plateau(r, f, r.entry);
     for (int step = 0; step < kMaxPromotions; ++step) {
       const Trained& leader = best && better(best->candidate, r.candidate) ? *best : r;
-      const double bar = pooled_success(leader.entry);
+      const double bar = std::isnan(leader.plateau_success) ? leader.candidate.validation_success : leader.plateau_success;
       std::optional<std::size_t> pick;
       for (std::size_t k = 0; k < fitted.size(); ++k) {
         const FeatureCandidate& c = fitted[k].candidate;

@@ -39,8 +39,29 @@ TOML
 # (since 0.14): a retrain fitted anew whose own lower bound is above the leader's pooled success
 # comes next as a candidate (the same fit listed again), checked in turn, at most 3 per walk; no
 # other candidate repeats a retrain. (Optional arguments: the fewest promotions expected, the plateau factor.)
+cat > "$dir/selection_fits.py" <<'PY'
+"""A policy file's /selection records as fits (features, learner, rows, ridge). A candidate
+(neighbour_of -1) that repeats an earlier plateau retrain's fit exactly is one the walk into a
+plateau promoted (since 0.14); listed() leaves those and the retrains out: the candidates the
+selection was given."""
+def fits(f):
+    sel = f["selection"]
+    text = lambda x: x.decode() if isinstance(x, bytes) else str(x)
+    specs, learners = text(sel.attrs["specs"]).split("\n"), text(sel.attrs["learners"]).split("\n")
+    rows = [int(x) for x in sel.attrs["transitions"]]
+    ridge = sel["ridge_runs_success_lo_time_h_start_value"][:, 0]
+    return [(specs[i], learners[i], rows[i], float(ridge[i])) for i in range(len(specs))]
+def promoted(f):
+    of, fit = [int(x) for x in f["selection"].attrs["neighbour_of"]], fits(f)
+    return {i for i in range(len(of)) if of[i] < 0 and any(of[j] >= 0 and fit[j] == fit[i] for j in range(i))}
+def listed(f):
+    of, up = [int(x) for x in f["selection"].attrs["neighbour_of"]], promoted(f)
+    return [i for i in range(len(of)) if of[i] < 0 and i not in up]
+PY
 cat > "$dir/replay.py" <<'PY'
-import math, sys, h5py
+import math, os, sys, h5py
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from selection_fits import promoted as promoted_of
 with h5py.File(sys.argv[1], "r") as f:
     text = lambda x: x.decode() if isinstance(x, bytes) else str(x)
     sel = f["selection"]
@@ -52,7 +73,7 @@ with h5py.File(sys.argv[1], "r") as f:
     checked = lambda i: not math.isnan(plateau[i])
     same = lambda a, b: specs[a] == specs[b] and learners[a] == learners[b] and rows[a] == rows[b] and abs(ridge[a] - ridge[b]) <= 1e-9 * ridge[b]
     new_fit = lambda k: not any(same(k, j) for j in range(k))  # (a reused record repeats an earlier fit)
-    promoted = lambda i: of[i] < 0 and any(of[j] >= 0 and same(i, j) for j in range(i))
+    promoted = promoted_of(f).__contains__
     def better(a_lo, a_h, b_lo, b_h):  # rl::train's rule: bounds within 0.01 tie, the faster wins
         if abs(a_lo - b_lo) > 0.01:
             return a_lo > b_lo
@@ -119,17 +140,10 @@ sed 's/^features = "geodesic-sites"$/features = "geodesic-sites"\nselection_tran
 "$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/screen.toml:flat" --quiet --validation-runs 40 \
   --features "geodesic-sites;geodesic-sites+geodesic-bearing+slope" --ridges "0.01;0.1" --out "$dir/screened.h5" > "$dir/screen.md" 2> "$dir/screen.log"
 [[ $(grep -c "(chosen)" "$dir/screen.md") == 1 ]]
-"$python" - "$dir/screened.h5" "$dir/selected.h5" <<'PY'
+"$python" - "$dir/screened.h5" "$dir/selected.h5" "$dir" <<'PY'
 import sys, h5py
-def listed(f):
-    """The candidates the selection was given: neither plateau retrains nor retrains promoted to candidates (since 0.14)."""
-    sel = f["selection"]
-    of, rows = [int(x) for x in sel.attrs["neighbour_of"]], [int(x) for x in sel.attrs["transitions"]]
-    specs = (sel.attrs["specs"].decode() if isinstance(sel.attrs["specs"], bytes) else str(sel.attrs["specs"])).split("\n")
-    learners = (sel.attrs["learners"].decode() if isinstance(sel.attrs["learners"], bytes) else str(sel.attrs["learners"])).split("\n")
-    ridge = sel["ridge_runs_success_lo_time_h_start_value"][:, 0]
-    fit = lambda i: (specs[i], learners[i], rows[i], float(ridge[i]))
-    return [i for i in range(len(of)) if of[i] < 0 and not any(of[j] >= 0 and fit(j) == fit(i) for j in range(i))]
+sys.path.insert(0, sys.argv[3])
+from selection_fits import listed
 with h5py.File(sys.argv[1], "r") as f, h5py.File(sys.argv[2], "r") as g:
     n = int(f.attrs["transitions"])
     # (the plateau check's retrains left out: they are the candidates' own, on the same rows; so
@@ -342,13 +356,14 @@ with h5py.File(f"{d}/selected.h5", "r") as f:
     # Two feature sets x two ridges, and the kernel averager at its ridge on both kernel specs
     # (the plateau check's retrains, recorded after them, left out, and the retrains its walk into
     # a plateau listed again as candidates: the same fit as an earlier retrain).
+    sys.path.insert(0, d)
+    from selection_fits import listed
     of = [int(x) for x in f["selection"].attrs["neighbour_of"]]
     assert f["selection/features_iterations_train_holdout"].shape[0] == len(of)
     val = f["selection/ridge_runs_success_lo_time_h_start_value"][:]
     all_specs = text(f["selection"].attrs["specs"]).split("\n")
-    fit = lambda i: (all_specs[i], text(f["selection"].attrs["learners"]).split("\n")[i], float(val[i, 0]))
     candidates = [i for i, x in enumerate(of) if x < 0]
-    keep = [i for i in candidates if not any(of[j] >= 0 and fit(j) == fit(i) for j in range(i))]
+    keep = listed(f)
     assert len(keep) == 6 and (val[:, 1] == 100).all(), val
     specs = [all_specs[i] for i in keep]
     assert specs[4:] == ["geodesic-kernel:256", "geodesic-kernel:512:4"], specs

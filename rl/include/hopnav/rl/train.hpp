@@ -67,8 +67,8 @@ struct TrainOptions {
 /// screened by successive halving on nested subsamples of the rows. A candidate about to lead is
 /// retrained at its ridge ÷ and × Scenario::selection_plateau and competes with the lower bound
 /// of the three fits' validation runs pooled, or its own where lower (the plateau check); a
-/// retrain whose own bound beats the leader's by more than 0.01 becomes a candidate, checked in
-/// turn (the walk into a plateau, at most 3 steps). The policy file records every candidate with
+/// retrain whose own lower bound is above the leader's (pooled) validation success becomes a
+/// candidate, checked in turn (the walk into a plateau, at most 3 steps). The policy file records every candidate with
 /// its figures and the rows it saw, the plateau retrains too.
 PolicyFile train_policy(const std::shared_ptr<const surface_features::Body>& body, const std::filesystem::path& samples_file,
                         const Scenario& scenario, const TrainOptions& options = {}, const TrainProgress& progress = {});
