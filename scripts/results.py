@@ -21,11 +21,15 @@ import os
 import subprocess
 import sys
 import time
+import tomllib
 
 SCENARIOS = ["flat", "hazard", "uphill"]
 # The reference work's features (Hockman & Pavone 2017): Euclidean site distances and xyz
-# monomials up to degree 5, selected among the same ridges and learners as the surface set.
-REFERENCE = "euclid-sites+xyz-monomials:5"
+# monomials, selected among the same ridges and learners as the surface set and, like its two
+# eigenfunction counts (32, 63), between two basis sizes: degree 5 (56 monomials) and 7 (120).
+# Degree 5 alone until 0.14 (xyz uphill 46.8 % against the heuristic's 73.0 %); 3, 5 and 7 were
+# then run on dataset seed 1's uphill validation rollouts only (3: at most 3.5 %).
+REFERENCE = "euclid-sites+xyz-monomials:5;euclid-sites+xyz-monomials:7"
 # The linear learners of the default selection: xyz cannot use the kernel averager, which learns
 # on its own (geodesic kernel) features.
 LINEAR = "robust,plain"
@@ -76,6 +80,16 @@ def stats(episodes, t_max_s):
     }
 
 
+def not_worse(a, b, t_max_s):
+    """The demo's verdict (issue 19) for episodes a against b, pooled: success at least b's, or the
+    normal 95 % interval of the difference includes 0 and the mean time of successes is no worse."""
+    sa, sb = stats(a, t_max_s), stats(b, t_max_s)
+    if sa["success"] >= sb["success"]:
+        return True
+    half = 1.959963984540054 * math.sqrt(sa["success"] * (1 - sa["success"]) / len(a) + sb["success"] * (1 - sb["success"]) / len(b))
+    return sa["success"] - sb["success"] + half >= 0 and sa["mean_time_h"] <= sb["mean_time_h"]
+
+
 def mean_sd(values):
     v = [x for x in values if not math.isnan(x)]
     if not v:
@@ -120,7 +134,7 @@ def policy_attrs(path):
 def short(sel):
     """The selected candidate in a few words: learner, ridge, and the features' distinguishing part."""
     parts = sel["features"].split("+")
-    return f"{sel['learner']} {sel['ridge']:g} {parts[2] if len(parts) > 2 else sel['features']}"
+    return f"{sel['learner']} {sel['ridge']:g} {parts[2] if len(parts) > 2 else parts[-1]}"
 
 
 def retrain_args(sel, ridge):
@@ -231,7 +245,11 @@ def main():
     version = run([a.hopnav, "--version"]).strip()
     h = hashlib.sha1()
     h.update(version.encode())
-    h.update(open(a.scenarios, "rb").read())
+    # The protocol's own scenarios and defaults, not the whole file (its `risk` scenario is not
+    # flown here), and the reference's candidates.
+    doc = tomllib.load(open(a.scenarios, "rb"))
+    h.update(json.dumps({"defaults": doc["defaults"], "scenarios": {s: doc["scenarios"][s] for s in SCENARIOS},
+                         "reference": [REFERENCE, LINEAR]}, sort_keys=True).encode())
     st = os.stat(a.shape)
     h.update(f"{os.path.abspath(a.shape)}:{st.st_size}:{a.units}:{a.density}:{a.period_hours}:{a.samples}:{a.runs}:{a.test_seed}:{a.focus_share}:{a.focus_sites}".encode())
     work = os.path.join(a.work, h.hexdigest()[:12])
@@ -241,7 +259,6 @@ def main():
     body = once(W("body.h5"), [a.hopnav, "preprocess", a.shape, "--units", a.units, "--density", str(a.density), "--period-hours",
                                str(a.period_hours), "--out", W("body.h5")])
     ref = lambda s: f"{a.scenarios}:{s}"
-    import tomllib
     defaults = tomllib.load(open(a.scenarios, "rb"))["defaults"]
     t_max_s, horizon_s = 3600.0 * defaults["t_max_hours"], 3600.0 * defaults["horizon_hours"]
 
@@ -339,7 +356,7 @@ def main():
          "(docs/learning.md); the test seed below was never used in any choice.",
          f"- Dataset seeds {', '.join(map(str, seeds))}: {a.samples} hops each (`hopnav sample --seed k`); every policy flown "
          f"{a.runs} episodes on test seed {a.test_seed} (`hopnav evaluate --seed {a.test_seed}`). Mean ± sd over the dataset seeds.",
-         f"- surface = the shipped candidates; xyz = the reference work's features `{REFERENCE}` selected by the same procedure "
+         f"- surface = the shipped candidates; xyz = the reference work's features, candidates `{REFERENCE}`, selected by the same procedure "
          f"(the same ridges and linear learners, `--learners {LINEAR}`). The heuristic is the in-project \"hop toward the goal\" at its best (escape-speed cap), "
          "flown once per scenario (it needs no data).",
          f"- Datasets focused as the demo's: `hopnav sample --focus {a.scenarios} --focus-share {a.focus_share:g} --focus-sites {a.focus_sites}` "
@@ -353,7 +370,7 @@ def main():
          ", ".join(f"{s} surface {sum(attrs[s]['surface'][k]['promoted'] for k in seeds)}, xyz "
                    f"{sum(attrs[s]['xyz'][k]['promoted'] for k in seeds)}" for s in SCENARIOS) +
          f" (xyz: the linear learners `--learners {LINEAR}`; the kernel averager learns on its own features). Design choices made "
-         "before this run were made on validation figures and, but for two, never on a test seed: 0.4's ridge grid, plain candidate and value floor "
+         "before this run were made on validation figures and, but for three, never on a test seed: 0.4's ridge grid, plain candidate and value floor "
          "on Eros and Castalia; the kernel averager as a candidate (0.7) and both kernels (0.9) on generated bodies and Castalia; the "
          "512:4 kernel (0.8) on validation runs of Itokawa's `risk` scenario (not one of these three); the focus share (0.10) on a "
          "generated body; the goal balls (0.12) on a generated body. The one that followed a test-seed figure of this protocol: the "
@@ -363,8 +380,11 @@ def main():
          "the demos: the walk into a plateau (0.14: a plateau retrain whose own validation lower bound is above the leader's pooled success "
          "becomes a candidate, checked in turn), added because 0.13's decade sweeps of the demos (their evaluation seed) found two choices "
          "at a cliff whose own retrain had validated better; two forms were run on two demo trains (docs/learning.md), none on this "
-         "protocol, which is independent evidence for it. "
-         "This script has no setting of its own to tune.",
+         "protocol, which is independent evidence for it. The third concerns the baseline: the reference's second basis size (degree 7 "
+         "beside 5, with hopnav 0.14's binary, 2026-12-24) followed this protocol's test-seed figure of xyz on uphill (46.8 ± 20.4 %, "
+         "below the heuristic); degrees 3, 5 and 7 were run on dataset seed 1's uphill validation rollouts alone (3: at most 3.5 %), and "
+         "7 joined 5 as the surface set has two eigenfunction counts, so the xyz rows are not independent evidence about the reference "
+         "features at their best. This script has no setting of its own to tune.",
          "", "## Success and time (mean ± sd over dataset seeds)", "",
          "Mean return: the MDP's objective per episode, undiscounted (+1 at the goal, −1 in a hazard or off the body, −t/t_max "
          "for the time flown, to the horizon for a timeout): what training maximizes (discounted), so a faster policy that "
@@ -388,7 +408,9 @@ def main():
                  f"{100 * hs['hazard']:.1f} % | {hs['return']:.3f} | 1 | 1 |")
         surface_ok = all(x["success"] >= 0.97 for x in per["surface"])
         order_ok = mean_sd([x["success"] for x in per["surface"]])[0] >= mean_sd([x["success"] for x in per["xyz"]])[0] >= hs["success"]
-        verdict.append((s, surface_ok, order_ok, min(x["success"] for x in per["surface"])))
+        pooled = {kind: [e for seed in seeds for e in results[s][kind][seed]] for kind in ("surface", "xyz")}
+        loose = (not_worse(pooled["surface"], pooled["xyz"], t_max_s), not_worse(pooled["xyz"], heuristic[s], t_max_s))
+        verdict.append((s, surface_ok, order_ok, min(x["success"] for x in per["surface"]), loose))
     L += ["", "Per dataset seed (success within the horizon, surface / xyz):", "",
           "| scenario | " + " | ".join(f"seed {k}" for k in seeds) + " |", "|---|" + "---|" * len(seeds)]
     for s in SCENARIOS:
@@ -396,10 +418,13 @@ def main():
                                         f"{100 * stats(results[s]['xyz'][k], t_max_s)['success']:.1f} %" for k in seeds) + " |")
     L += ["", "Selected per seed (surface): " + "; ".join(
         f"{s}: " + ", ".join(short(attrs[s]["surface"][k]) for k in seeds) for s in SCENARIOS) +
-          "; xyz: " + "; ".join(f"{s}: " + ", ".join(short(attrs[s]["xyz"][k]).rsplit(" ", 1)[0] for k in seeds) for s in SCENARIOS), "",
+          "; xyz: " + "; ".join(f"{s}: " + ", ".join(short(attrs[s]["xyz"][k]) for k in seeds) for s in SCENARIOS), "",
           "**Itokawa check** (surface-native ≥ 97 % in every scenario on every dataset seed, and surface ≥ xyz ≥ heuristic in mean success):", ""]
-    for s, ok, order, worst in verdict:
-        L.append(f"- {s}: ≥ 97 % on every seed: {'yes' if ok else 'no'} (lowest {100 * worst:.1f} %); surface ≥ xyz ≥ heuristic: {'yes' if order else 'no'}")
+    for s, ok, order, worst, loose in verdict:
+        L.append(f"- {s}: ≥ 97 % on every seed: {'yes' if ok else 'no'} (lowest {100 * worst:.1f} %); surface ≥ xyz ≥ heuristic: {'yes' if order else 'no'}; "
+                 f"by the demo's rule (pooled over the seeds: success at least the other's, or the 95 % interval of the difference "
+                 f"includes 0 and the mean time is no worse) surface not worse than xyz: {'yes' if loose[0] else 'no'}, xyz not worse "
+                 f"than the heuristic: {'yes' if loose[1] else 'no'}")
     L += ["", "![P(goal by t), pooled over the dataset seeds](images/itokawa_goal_by_time.svg)", "",
           "P(goal by t) per scenario (the Kaplan–Meier estimate; with censoring only at the horizon it is the empirical fraction of "
           "episodes that reached the goal by t), pooled over the dataset seeds; dashed: t_max.", "",

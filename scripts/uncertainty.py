@@ -10,7 +10,7 @@ setting is the shipped one (scenario file, train defaults); the test seed is use
 
 Risk: on the `risk` scenario, the risk-neutral policy and policies trained with --max-hazard at
 several bounds, and the heuristic, each evaluated on --risk-runs episodes: P(hazard) against the
-mean time to goal (a Pareto figure). Localization: on flat, hazard and uphill, the learned policy
+mean time to goal (a Pareto figure). Localization: on flat, hazard, uphill and risk, the learned policy
 acting on the latest fix, the QMDP policy on a particle belief, and the heuristic on the fix, at
 sigma = 0, 1/4, 1/2, 1, 2 goal radii, --runs episodes each, the same runs and seed for every policy.
 Work files are cached in --work (stages write atomically), so a rerun resumes.
@@ -25,7 +25,9 @@ import sys
 
 BOUNDS = [0.01, 0.05]
 SIGMAS = [0.0, 0.25, 0.5, 1.0, 2.0]  # goal radii
-LOCALIZATION_SCENARIOS = ["flat", "hazard", "uphill"]
+# `risk` joined Itokawa's three in 0.14 (after 0.13.1's uphill interval at sigma = 1 included 0,
+# before any localization run on it): its goal is ringed by hazards, where a wrong fix costs most.
+LOCALIZATION_SCENARIOS = ["flat", "hazard", "uphill", "risk"]
 Z = 1.959963984540054
 
 
