@@ -80,14 +80,29 @@ def stats(episodes, t_max_s):
     }
 
 
+def wilson(k, n):
+    """Wilson's 95 % score interval of k successes in n runs."""
+    z = 1.959963984540054
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return centre - half, centre + half
+
+
 def not_worse(a, b, t_max_s):
-    """The demo's verdict (issue 19) for episodes a against b, pooled: success at least b's, or the
-    normal 95 % interval of the difference includes 0 and the mean time of successes is no worse."""
+    """The demo's verdict (issue 19; apps/src/cmd_demo.cpp not_worse) for episodes a against b:
+    success at least b's, or the 95 % interval of the difference (Newcombe's hybrid score interval
+    from the two Wilson intervals) includes 0 and the mean time of successes is no worse. Episodes
+    pooled over dataset seeds count as independent (they share the test seed's streams)."""
     sa, sb = stats(a, t_max_s), stats(b, t_max_s)
     if sa["success"] >= sb["success"]:
         return True
-    half = 1.959963984540054 * math.sqrt(sa["success"] * (1 - sa["success"]) / len(a) + sb["success"] * (1 - sb["success"]) / len(b))
-    return sa["success"] - sb["success"] + half >= 0 and sa["mean_time_h"] <= sb["mean_time_h"]
+    a_hi = wilson(round(sa["success"] * len(a)), len(a))[1]
+    b_lo = wilson(round(sb["success"] * len(b)), len(b))[0]
+    hi = sa["success"] - sb["success"] + math.sqrt((a_hi - sa["success"]) ** 2 + (sb["success"] - b_lo) ** 2)
+    if hi < 0 or math.isnan(sa["mean_time_h"]):
+        return False
+    return math.isnan(sb["mean_time_h"]) or sa["mean_time_h"] <= sb["mean_time_h"]
 
 
 def mean_sd(values):
@@ -245,10 +260,12 @@ def main():
     version = run([a.hopnav, "--version"]).strip()
     h = hashlib.sha1()
     h.update(version.encode())
-    # The protocol's own scenarios and defaults, not the whole file (its `risk` scenario is not
-    # flown here), and the reference's candidates.
+    # The protocol's own scenarios and defaults (its `risk` scenario is not flown here), every
+    # scenario's start and goals (the samples' --focus balls come from all of them), and the
+    # reference's candidates (a change of those alone redoes every stage: conservative).
     doc = tomllib.load(open(a.scenarios, "rb"))
-    h.update(json.dumps({"defaults": doc["defaults"], "scenarios": {s: doc["scenarios"][s] for s in SCENARIOS},
+    focus = {k: [v.get("start_m"), v.get("goals")] for k, v in doc["scenarios"].items()}
+    h.update(json.dumps({"defaults": doc["defaults"], "scenarios": {s: doc["scenarios"][s] for s in SCENARIOS}, "focus": focus,
                          "reference": [REFERENCE, LINEAR]}, sort_keys=True).encode())
     st = os.stat(a.shape)
     h.update(f"{os.path.abspath(a.shape)}:{st.st_size}:{a.units}:{a.density}:{a.period_hours}:{a.samples}:{a.runs}:{a.test_seed}:{a.focus_share}:{a.focus_sites}".encode())
@@ -422,8 +439,8 @@ def main():
           "**Itokawa check** (surface-native ≥ 97 % in every scenario on every dataset seed, and surface ≥ xyz ≥ heuristic in mean success):", ""]
     for s, ok, order, worst, loose in verdict:
         L.append(f"- {s}: ≥ 97 % on every seed: {'yes' if ok else 'no'} (lowest {100 * worst:.1f} %); surface ≥ xyz ≥ heuristic: {'yes' if order else 'no'}; "
-                 f"by the demo's rule (pooled over the seeds: success at least the other's, or the 95 % interval of the difference "
-                 f"includes 0 and the mean time is no worse) surface not worse than xyz: {'yes' if loose[0] else 'no'}, xyz not worse "
+                 f"by the demo's not-worse rule (success at least the other's, or the 95 % interval of the difference — Newcombe's, "
+                 f"the episodes pooled over the seeds — includes 0 and the mean time is no worse) surface not worse than xyz: {'yes' if loose[0] else 'no'}, xyz not worse "
                  f"than the heuristic: {'yes' if loose[1] else 'no'}")
     L += ["", "![P(goal by t), pooled over the dataset seeds](images/itokawa_goal_by_time.svg)", "",
           "P(goal by t) per scenario (the Kaplan–Meier estimate; with censoring only at the horizon it is the empirical fraction of "

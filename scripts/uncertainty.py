@@ -224,7 +224,9 @@ def main():
     if not a.skip_localization:
         curves, table = {}, []
         for sc in LOCALIZATION_SCENARIOS:
-            pol = once(W(f"policy_{sc}.h5"), [hop, "train", a.body, a.samples, "--scenario", f"{a.scenarios}:{sc}", "--quiet", "--out", W(f"policy_{sc}.h5")])
+            # (risk's default train is the risk-neutral policy above, on the same samples)
+            pol = policies["risk-neutral"] if sc == "risk" else once(W(f"policy_{sc}.h5"), [hop, "train", a.body, a.samples, "--scenario",
+                                                                                         f"{a.scenarios}:{sc}", "--quiet", "--out", W(f"policy_{sc}.h5")])
             rg = goal_radius(a.scenarios, sc)
             per = {"learned": [], "qmdp": [], "heuristic": []}
             for s in SIGMAS:
