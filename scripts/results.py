@@ -97,8 +97,8 @@ def not_worse(a, b, t_max_s):
     sa, sb = stats(a, t_max_s), stats(b, t_max_s)
     if sa["success"] >= sb["success"]:
         return True
-    a_hi = wilson(round(sa["success"] * len(a)), len(a))[1]
-    b_lo = wilson(round(sb["success"] * len(b)), len(b))[0]
+    goals = lambda episodes: sum(1 for e, _ in episodes if e == "goal")
+    a_hi, b_lo = wilson(goals(a), len(a))[1], wilson(goals(b), len(b))[0]
     hi = sa["success"] - sb["success"] + math.sqrt((a_hi - sa["success"]) ** 2 + (sb["success"] - b_lo) ** 2)
     if hi < 0 or math.isnan(sa["mean_time_h"]):
         return False
@@ -276,7 +276,7 @@ def main():
     body = once(W("body.h5"), [a.hopnav, "preprocess", a.shape, "--units", a.units, "--density", str(a.density), "--period-hours",
                                str(a.period_hours), "--out", W("body.h5")])
     ref = lambda s: f"{a.scenarios}:{s}"
-    defaults = tomllib.load(open(a.scenarios, "rb"))["defaults"]
+    defaults = doc["defaults"]
     t_max_s, horizon_s = 3600.0 * defaults["t_max_hours"], 3600.0 * defaults["horizon_hours"]
 
     def evaluate(scenario, policy, name, samples):
@@ -353,6 +353,7 @@ def main():
 
     images = os.path.join(os.path.dirname(a.out), "images")
     os.makedirs(images, exist_ok=True)
+    # Each scenario's episodes pooled over the dataset seeds: the figure's curves and the check's not-worse verdict.
     curves = {s: {"surface": [e for seed in seeds for e in results[s]["surface"][seed]],
                   "xyz": [e for seed in seeds for e in results[s]["xyz"][seed]], "heuristic": heuristic[s]} for s in SCENARIOS}
     goal_by_time_svg(curves, horizon_s / 3600.0, t_max_s / 3600.0, os.path.join(images, "itokawa_goal_by_time.svg"))
@@ -425,8 +426,8 @@ def main():
                  f"{100 * hs['hazard']:.1f} % | {hs['return']:.3f} | 1 | 1 |")
         surface_ok = all(x["success"] >= 0.97 for x in per["surface"])
         order_ok = mean_sd([x["success"] for x in per["surface"]])[0] >= mean_sd([x["success"] for x in per["xyz"]])[0] >= hs["success"]
-        pooled = {kind: [e for seed in seeds for e in results[s][kind][seed]] for kind in ("surface", "xyz")}
-        loose = (not_worse(pooled["surface"], pooled["xyz"], t_max_s), not_worse(pooled["xyz"], heuristic[s], t_max_s))
+        pooled = curves[s]
+        loose = (not_worse(pooled["surface"], pooled["xyz"], t_max_s), not_worse(pooled["xyz"], pooled["heuristic"], t_max_s))
         verdict.append((s, surface_ok, order_ok, min(x["success"] for x in per["surface"]), loose))
     L += ["", "Per dataset seed (success within the horizon, surface / xyz):", "",
           "| scenario | " + " | ".join(f"seed {k}" for k in seeds) + " |", "|---|" + "---|" * len(seeds)]
