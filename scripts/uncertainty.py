@@ -153,6 +153,10 @@ def main():
     ap.add_argument("--out", default="docs/results_uncertainty.md")
     ap.add_argument("--figures", default="docs/images")
     ap.add_argument("--skip-localization", action="store_true")
+    ap.add_argument("--skip-risk", action="store_true", help="only the localization table (a confirmation run)")
+    ap.add_argument("--skip-heuristic", action="store_true", help="localization cells of the learned and QMDP policies only")
+    ap.add_argument("--localization-scenarios", default=",".join(LOCALIZATION_SCENARIOS))
+    ap.add_argument("--sigmas", default=",".join(f"{s:g}" for s in SIGMAS), help="goal radii, comma-separated")
     ap.add_argument("--bounds", default=",".join(f"{b:g}" for b in BOUNDS), help="risk bounds to train for, comma-separated")
     a = ap.parse_args()
     os.makedirs(a.work, exist_ok=True)
@@ -167,14 +171,15 @@ def main():
     # Risk.
     policies = {"risk-neutral": once(W("risk_neutral.h5"), [hop, "train", a.body, a.samples, "--scenario", f"{a.scenarios}:risk", "--quiet",
                                                             "--out", W("risk_neutral.h5")])}
-    bounds = [float(b) for b in a.bounds.split(",") if b]
+    bounds = [] if a.skip_risk else [float(b) for b in a.bounds.split(",") if b]
     for b in bounds:
         out = W(f"risk_{b:g}.h5")
         policies[f"max-hazard {b:g}"] = once(out, [hop, "train", a.body, a.samples, "--scenario", f"{a.scenarios}:risk", "--quiet",
                                                    "--max-hazard", str(b), "--out", out])
     rows, points, sweep = [], [], []
+    risk_policies = [] if a.skip_risk else list(policies.items()) + [("heuristic", "heuristic")]
     colours = {"risk-neutral": "#1b9e77", "heuristic": "#d95f02"}
-    for label, pol in list(policies.items()) + [("heuristic", "heuristic")]:
+    for label, pol in risk_policies:
         r = load(base_eval("risk", pol, a.risk_runs, W(f"risk_eval_{label.replace(' ', '_')}.json")))
         chosen = ""
         if pol != "heuristic":
@@ -203,7 +208,7 @@ def main():
         points.append((label, r["time_to_goal_mean_h"], r["hazard"], colours.get(label, "#7570b3")))
     sweep_rows = [f"| {lam:g} | {m} | {g:g} | {int(runs)} | {100 * hz:.2f} % | {100 * hi:.2f} % | {100 * su:.1f} % | {t:.2f} |"
                   for m, g, lam, runs, hz, hi, su, t in sweep]
-    lines += ["## Risk: the `risk` scenario", "",
+    lines += [] if a.skip_risk else ["## Risk: the `risk` scenario", "",
               "Start D, goal B (20 m) behind a half ring of five 20 m hazards on the side facing D (scenarios/itokawa.toml). "
               "`hopnav train --max-hazard P`: the selected candidate is remade at hazard penalties λ of [1, 2, 4, 8, 16, 32] by "
               "two methods (retrained with −λ per hazard, also on labels with the hazards grown by half their radius; a penalized "
@@ -218,21 +223,26 @@ def main():
               "Every candidate the risk search tried (validation runs from the start, never the test seed; grey in the figure):", "",
               "| λ | method | hazard margin | runs | hazard | upper 95 % bound | success | mean time to goal, failures at 24 h (h) |",
               "|---|---|---|---|---|---|---|---|", *sweep_rows, ""]
-    pareto_svg(points, os.path.join(a.figures, "itokawa_risk_pareto.svg"),
-               [(t, hz) for m, g, lam, runs, hz, hi, su, t in sweep])
+    if not a.skip_risk:
+        pareto_svg(points, os.path.join(a.figures, "itokawa_risk_pareto.svg"),
+                   [(t, hz) for m, g, lam, runs, hz, hi, su, t in sweep])
     # Localization.
     if not a.skip_localization:
         curves, table = {}, []
-        for sc in LOCALIZATION_SCENARIOS:
+        sigmas = [float(x) for x in a.sigmas.split(",") if x]
+        who_flies = ["learned", "qmdp"] if a.skip_heuristic else ["learned", "qmdp", "heuristic"]
+        for sc in [x for x in a.localization_scenarios.split(",") if x]:
             # (risk's default train is the risk-neutral policy above, on the same samples)
             pol = policies["risk-neutral"] if sc == "risk" else once(W(f"policy_{sc}.h5"), [hop, "train", a.body, a.samples, "--scenario",
                                                                                          f"{a.scenarios}:{sc}", "--quiet", "--out", W(f"policy_{sc}.h5")])
             rg = goal_radius(a.scenarios, sc)
-            per = {"learned": [], "qmdp": [], "heuristic": []}
-            for s in SIGMAS:
+            per = {name: [] for name in who_flies}
+            for s in sigmas:
                 sigma = s * rg
                 res = {}
                 for name, who, extra in (("learned", pol, []), ("qmdp", pol, ["--belief", "qmdp"] if sigma > 0 else []), ("heuristic", "heuristic", [])):
+                    if name not in who_flies:
+                        continue
                     out = W(f"loc_{sc}_{name}_{s:g}.json")
                     episodes = ["--episodes", W(f"loc_{sc}_{name}_{s:g}.csv")] if name != "heuristic" else []
                     res[name] = load(base_eval(sc, who, a.runs, out, ["--localization-sigma-m", f"{sigma:g}", *extra, *episodes]))
@@ -240,11 +250,12 @@ def main():
                 d, lo, hi = diff_ci(res["qmdp"]["success"], res["learned"]["success"], a.runs)
                 _, plo, phi = paired_diff_ci(W(f"loc_{sc}_qmdp_{s:g}.csv"), W(f"loc_{sc}_learned_{s:g}.csv"))
                 fmt_t = lambda r: "—" if r["mean_time_h"] is None else f"{r['mean_time_h']:.2f}"
+                heur = f"{100 * res['heuristic']['success']:.1f} % / {fmt_t(res['heuristic'])}" if "heuristic" in res else "not flown"
                 table.append(f"| {sc} | {s:g} ({sigma:g} m) | {100 * res['learned']['success']:.1f} % / {fmt_t(res['learned'])} | "
-                             f"{100 * res['qmdp']['success']:.1f} % / {fmt_t(res['qmdp'])} | {100 * res['heuristic']['success']:.1f} % / "
-                             f"{fmt_t(res['heuristic'])} | {100 * d:+.1f} [{100 * plo:+.1f}, {100 * phi:+.1f}] | [{100 * lo:+.1f}, {100 * hi:+.1f}] |")
+                             f"{100 * res['qmdp']['success']:.1f} % / {fmt_t(res['qmdp'])} | {heur} | "
+                             f"{100 * d:+.1f} [{100 * plo:+.1f}, {100 * phi:+.1f}] | [{100 * lo:+.1f}, {100 * hi:+.1f}] |")
             curves[sc] = per
-        sigma_svg(curves, SIGMAS, os.path.join(a.figures, "itokawa_localization.svg"))
+        sigma_svg(curves, sigmas, os.path.join(a.figures, "itokawa_localization.svg"))
         lines += ["## Localization: success against the fix's σ", "",
                   "Each policy acts on a fix off by σ (isotropic on the surface, snapped to the nearest facet) and every hop flies "
                   "from the true rest point: the learned policy on the latest fix, QMDP on a 32-particle belief (predicted through "

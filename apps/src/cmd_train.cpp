@@ -127,16 +127,18 @@ Command add_train(CLI::App& root) {
             }
             if (!p.risk_candidates.empty()) {
               std::cout << "\n| hazard penalty | method | hazard margin | validation runs | hazard | upper 95 % bound | success | mean time to goal (h, "
-                           "failures at the horizon) | confirmation runs | hazard | upper 95 % bound | success |\n"
-                           "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+                           "failures at the horizon) | confirmation runs | hazard | upper 95 % bound | success | made from |\n"
+                           "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
               for (const rl::RiskCandidate& c : p.risk_candidates) {
-                const bool chosen = c.hazard_penalty == p.hazard_penalty && c.method == p.risk_method && c.margin == p.hazard_margin;
+                const bool chosen = c.hazard_penalty == p.hazard_penalty && c.method == p.risk_method && c.margin == p.hazard_margin &&
+                                    (c.base.empty() || c.base == rl::risk_base_name(p.features, rl::learner_name(p.fqi), p.fqi.ridge));
                 std::cout << fmt::format("| {:g}{} | {} | {:g} | {} | {:.2f} % | {:.2f} % | {:.1f} % | {:.2f} | {} |", c.hazard_penalty,
                                          chosen ? " (chosen)" : "", c.method, c.margin, c.runs, 100.0 * c.hazard, 100.0 * c.hazard_hi,
                                          100.0 * c.success, c.mean_time_h, c.confirm_runs);
-                std::cout << (c.confirm_runs == 0 ? std::string(" | | |\n")
-                                                  : fmt::format(" {:.2f} % | {:.2f} % | {:.1f} % |\n", 100.0 * c.confirm_hazard,
-                                                                100.0 * c.confirm_hazard_hi, 100.0 * c.confirm_success));
+                std::cout << (c.confirm_runs == 0 ? std::string(" | | |")
+                                                  : fmt::format(" {:.2f} % | {:.2f} % | {:.1f} % |", 100.0 * c.confirm_hazard,
+                                                                100.0 * c.confirm_hazard_hi, 100.0 * c.confirm_success))
+                          << " " << (c.base.empty() ? std::string("the selected candidate") : c.base) << " |\n";
               }
               if (!p.risk_bound_met) {
                 status(fmt::format("warning: no hazard penalty tried meets --max-hazard {:g} on validation and confirmation; {} holds the safest "

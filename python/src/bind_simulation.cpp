@@ -249,6 +249,7 @@ void bind_simulation(py::module_& m) {
           d["hazard_penalty"] = c.hazard_penalty;
           d["method"] = c.method;
           d["margin"] = c.margin;
+          d["base"] = c.base;
           d["runs"] = c.runs;
           d["hazard"] = c.hazard;
           d["hazard_upper_95"] = c.hazard_hi;

@@ -1,5 +1,6 @@
 #include "hopnav/rl/policy_file.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <sstream>
@@ -94,6 +95,12 @@ void save_policy_file(const std::filesystem::path& path, const PolicyFile& p) {
       std::vector<double> margins;
       for (const RiskCandidate& c : p.risk_candidates) margins.push_back(c.margin);
       if (!margins.empty()) f.set_attribute("/risk", "margins", margins);
+      std::vector<std::string> bases;
+      for (const RiskCandidate& c : p.risk_candidates) bases.push_back(c.base);
+      // (Written where every candidate names one: a list with an empty line would not split back.)
+      if (!bases.empty() && std::none_of(bases.begin(), bases.end(), [](const std::string& b) { return b.empty(); })) {
+        f.set_attribute("/risk", "bases", join(bases));
+      }
       core::write_matrix(f, "/risk/penalty_runs_hazard_hi_success_time_h", risk);
       Eigen::MatrixXd confirmation(static_cast<Eigen::Index>(p.risk_candidates.size()), 4);
       for (std::size_t k = 0; k < p.risk_candidates.size(); ++k) {
@@ -258,6 +265,10 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
     // Since 0.8 (constraint tightening); a 0.7 file's candidates all flew the hazards as they are.
     const std::vector<double> margins = f.doubles_attribute("/risk", "margins").value_or(std::vector<double>(methods.size(), 0.0));
     if (margins.size() != methods.size()) throw InputError(name, "/risk margins do not match its candidates");
+    // Since 0.15 (a second base); absent: every candidate was made from the policy's own.
+    const std::optional<std::string> bases_text = f.string_attribute("/risk", "bases");
+    const std::vector<std::string> bases = bases_text ? split(*bases_text) : std::vector<std::string>(methods.size());
+    if (bases.size() != methods.size()) throw InputError(name, "/risk bases do not match its candidates");
     // Since 0.11 (the confirmation stream); absent: none was flown.
     const Eigen::MatrixXd confirmation = f.exists("/risk/confirmation_runs_hazard_hi_success")
                                              ? core::read_matrix(f, "/risk/confirmation_runs_hazard_hi_success", risk.rows(), 4)
@@ -275,6 +286,7 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
         throw InputError(name, "/risk holds a bad confirmation run count or rate");
       }
       RiskCandidate c{risk(k, 0), m, static_cast<int>(risk(k, 1)), risk(k, 2), risk(k, 3), risk(k, 4), risk(k, 5), margin};
+      c.base = bases[static_cast<std::size_t>(k)];
       c.confirm_runs = static_cast<int>(confirmation(k, 0));
       c.confirm_hazard = confirmation(k, 1);
       c.confirm_hazard_hi = confirmation(k, 2);

@@ -5,6 +5,8 @@
 #include <functional>
 #include <limits>
 
+#include <fmt/format.h>
+
 #include "hopnav/core/error.hpp"
 #include "hopnav/rl/transitions.hpp"
 
@@ -42,6 +44,10 @@ RiskSummary summarize_risk(const Episodes& episodes, const EvaluationSummary& su
   }
   r.cvar_time_h = tail / mass;
   return r;
+}
+
+std::string risk_base_name(const std::string& spec, const std::string& learner, double ridge) {
+  return fmt::format("{} {} ridge {:g}", spec, learner, ridge);
 }
 
 bool faster(const RiskCandidate& a, const RiskCandidate& b) {

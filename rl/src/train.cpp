@@ -498,25 +498,40 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
       if (better(q.candidate, r.candidate)) r = std::move(q);
     }
   };
+  const double max_hazard = options.max_hazard >= 0.0 ? options.max_hazard : scenario.max_hazard;
+  // Under a risk bound, the best candidate of each learner family (0: linear, 1: the averager):
+  // the risk search's second base is the other family's (below).
+  std::optional<Trained> family_best[2];
+  std::shared_ptr<const Featured> family_features[2];
+  int best_family = 0;
   for (std::size_t k = 0; k < plan.size(); ++k) {
     const auto map = map_of(plan[k].first, k >= linear_specs);
     if (!map) continue;
+    const int family = k >= linear_specs ? 1 : 0;
     const auto featured = std::make_shared<const Featured>(featurize(map, body->data(), t, scenario, grid.size()));
     for (const FqiOptions& fqi : plan[k].second) {
       Trained r = try_candidate(*featured, fqi);
       if (check_plateau && (!best || better(r.candidate, best->candidate))) check(r, *featured);
+      if (max_hazard > 0.0 && (!family_best[family] || better(r.candidate, family_best[family]->candidate))) {
+        family_best[family] = r;
+        family_features[family] = featured;
+      }
       if (!best || better(r.candidate, best->candidate)) {
         best = std::move(r);
         best_features = featured;
+        best_family = family;
       }
     }
   }
   maps.clear();  // (the winner's map lives on in best_features)
+  std::optional<Trained> other = std::move(family_best[1 - best_family]);
+  std::shared_ptr<const Featured> other_features = std::move(family_features[1 - best_family]);
+  family_best[best_family].reset();
+  family_features[best_family].reset();
   // A risk bound: a constrained MDP by its Lagrangian. The selected candidate (features, learner,
   // ridge) is retrained with a hazard earning −λ for each λ, and the fastest whose hazard bound
   // holds on validation rollouts is kept (docs/learning.md, "Risk").
   if (!best) throw InputError(scenario.file, "scenario '" + scenario.name + "': no kernel_features spec suits this body (" + skipped + ")");
-  const double max_hazard = options.max_hazard >= 0.0 ? options.max_hazard : scenario.max_hazard;
   p.max_hazard = max_hazard;
   p.hazard_penalty = scenario.hazard_penalty;
   if (max_hazard > 0.0) {
@@ -525,8 +540,6 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     std::vector<double> penalties = scenario.hazard_penalties;
     std::sort(penalties.begin(), penalties.end());
     penalties.erase(std::unique(penalties.begin(), penalties.end()), penalties.end());
-    Featured f = *best_features;  // one copy: only the rewards change with λ
-    const Trained neutral = *best;
     // The penalized critic's P_H: FQE of "ends in a hazard or off the body" under the risk-neutral
     // policy (both cost max(1, λ): hop_reward), so Q_R − (λ − 1) P_H is the Lagrangian's Q.
     Eigen::VectorXd in_hazard(t.rows());
@@ -534,129 +547,160 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
       const auto e = static_cast<HopEvent>(t.event(i));
       in_hazard(i) = e == HopEvent::hazard || e == HopEvent::escape ? 1.0 : 0.0;
     }
-    const Eigen::MatrixXd hazard_theta = fit_hazard_to_end(best_features->data, in_hazard, neutral.fqi.theta, neutral.fqi_options);
     std::vector<Trained> trained;
-    // (The risk-neutral policy is flown in full: every other candidate's success is measured
-    // against its own.)
+    std::vector<std::shared_ptr<const Featured>> made_on;  // each candidate's features (its map flies it)
     // The confirmation of candidate k (RiskCandidate::confirm_runs).
     auto confirm = [&](std::size_t k) {
       RiskCandidate& c = p.risk_candidates[k];
-      const RiskCandidate again = validate_risk(f, trained[k].fqi.theta, grid, *sim, scenario, options, c.hazard_penalty, max_hazard, kRiskConfirmation);
+      const RiskCandidate again = validate_risk(*made_on[k], trained[k].fqi.theta, grid, *sim, scenario, options, c.hazard_penalty, max_hazard, kRiskConfirmation);
       c.confirm_runs = again.runs;
       c.confirm_hazard = again.hazard;
       c.confirm_hazard_hi = again.hazard_hi;
       c.confirm_success = again.success;
     };
     // Whether a candidate still arrives: its validation success against the risk-neutral policy's
-    // (the first candidate) on the same runs; one that never reaches the goal never arrives.
+    // (the first candidate: the selected one, flown in full) on the same runs; one that never
+    // reaches the goal never arrives.
     auto arrives = [&](const RiskCandidate& c) {
       return c.success > 0.0 && c.success >= scenario.risk_healthy_success * p.risk_candidates.front().success;
     };
-    // Confirmed during the search: a candidate that meets the bound on validation and arrives (the
-    // search stops at one that keeps the bound and arrives). One that does not arrive is confirmed
-    // only if no arriving one keeps the bound (below): its runs to the horizon are the dearest.
-    auto tried = [&](Trained x, double penalty, const char* method, double margin) {
-      trained.push_back(std::move(x));
-      const double stop_above = trained.size() == 1 ? std::numeric_limits<double>::infinity() : max_hazard;
-      p.risk_candidates.push_back(validate_risk(f, trained.back().fqi.theta, grid, *sim, scenario, options, penalty, stop_above, kRiskValidation));
-      RiskCandidate& c = p.risk_candidates.back();
-      c.method = method;
-      c.margin = margin;
-      if (c.hazard_hi <= max_hazard && arrives(c)) confirm(p.risk_candidates.size() - 1);
-      if (options.status) {
-        options.status(fmt::format("risk: hazard penalty {:g} ({}{}): hazard {:.2f} % (upper 95 % bound {:.2f} %), success {:.1f} %, mean time to "
-                                   "goal {:.2f} h (failures at the horizon), {} validation runs from the start{}{}",
-                                   penalty, method, margin > 0.0 ? fmt::format(", hazards grown by {:g} of their radius", margin) : "",
-                                   100.0 * c.hazard, 100.0 * c.hazard_hi, 100.0 * c.success, c.mean_time_h, c.runs,
-                                   c.runs < scenario.risk_validation_runs ? " (stopped: the bound cannot be met)" : "",
-                                   c.confirm_runs == 0 ? ""
-                                                       : fmt::format("; confirmation: hazard {:.2f} % (upper 95 % bound {:.2f} %{}), success {:.1f} %, {} runs",
-                                                                     100.0 * c.confirm_hazard, 100.0 * c.confirm_hazard_hi,
-                                                                     c.confirm_hazard_hi <= max_hazard ? "" : ": the bound is not confirmed",
-                                                                     100.0 * c.confirm_success, c.confirm_runs)));
-      }
-      return c;  // a copy: the list grows
-    };
-    // Each method and margin ascends the penalties; a search stops at its first candidate that
-    // meets the bound and still arrives (a larger λ only buys safety with time), and after one
-    // that no longer arrives — a policy that stops approaching a goal beside a hazard — it
-    // bisects (geometrically, risk_bisections times) between that λ and the last that arrived.
-    // How well a candidate arrives: its success against the risk-neutral policy's on the same runs.
-    // The risk-neutral policy first: the reference every other candidate is measured against.
-    const RiskCandidate neutral_risk = tried(neutral, scenario.hazard_penalty, "retrain", 0.0);
     auto meets = [&](const RiskCandidate& c) { return meets_hazard_bound(c, max_hazard); };
-    // skip_neutral: the sequence's λ = hazard_penalty is the risk-neutral policy itself (flown
-    // already), the first λ that arrives.
-    auto search = [&](const std::function<RiskCandidate(double)>& make, bool skip_neutral) {
-      if (skip_neutral && meets(neutral_risk)) return;
-      std::optional<double> last_arrived;
-      if (skip_neutral) last_arrived = scenario.hazard_penalty;
-      std::vector<double> done;  // the λ of this sequence so far
-      if (skip_neutral) done.push_back(scenario.hazard_penalty);
-      for (const double penalty : penalties) {
-        if (skip_neutral && penalty == scenario.hazard_penalty) continue;
-        done.push_back(penalty);
-        const RiskCandidate c = make(penalty);
-        if (arrives(c) && meets(c)) return;
-        if (!arrives(c)) {
-          double lo = last_arrived.value_or(0.0), hi = penalty;
-          for (int b = 0; b < scenario.risk_bisections && last_arrived; ++b) {
-            const double mid = std::sqrt(lo * hi);
-            if (std::find(done.begin(), done.end(), mid) != done.end()) break;
-            done.push_back(mid);
-            const RiskCandidate m = make(mid);
-            if (arrives(m) && meets(m)) return;
-            (arrives(m) ? lo : hi) = mid;
-          }
-          return;
+    auto met_arriving = [&] { return std::any_of(p.risk_candidates.begin(), p.risk_candidates.end(), [&](const RiskCandidate& c) { return meets(c) && arrives(c); }); };
+    // The search from one base candidate (its features, learner and ridge): the selected one, then
+    // (below) the other family's best. until_met: every sequence after the one that found a
+    // candidate keeping the bound while arriving is left out (the second base's search is for a
+    // policy that keeps the bound at all; its cost stays within the training budget).
+    auto search_from = [&](const Trained& neutral, const std::shared_ptr<const Featured>& base, bool until_met) {
+      Featured f = *base;  // one copy: only the rewards change with λ
+      const std::string from = risk_base_name(neutral.candidate.spec, neutral.candidate.learner, neutral.fqi_options.ridge);
+      const Eigen::MatrixXd hazard_theta = fit_hazard_to_end(base->data, in_hazard, neutral.fqi.theta, neutral.fqi_options);
+      // Confirmed during the search: a candidate that meets the bound on validation and arrives (the
+      // search stops at one that keeps the bound and arrives). One that does not arrive is confirmed
+      // only if no arriving one keeps the bound (below): its runs to the horizon are the dearest.
+      auto tried = [&](Trained x, double penalty, const char* method, double margin) {
+        // (The selected risk-neutral policy is flown in full: every other candidate's success is
+        // measured against its own.)
+        const double stop_above = p.risk_candidates.empty() ? std::numeric_limits<double>::infinity() : max_hazard;
+        trained.push_back(std::move(x));
+        made_on.push_back(base);
+        p.risk_candidates.push_back(validate_risk(f, trained.back().fqi.theta, grid, *sim, scenario, options, penalty, stop_above, kRiskValidation));
+        RiskCandidate& c = p.risk_candidates.back();
+        c.method = method;
+        c.margin = margin;
+        c.base = from;
+        if (c.hazard_hi <= max_hazard && arrives(c)) confirm(p.risk_candidates.size() - 1);
+        if (options.status) {
+          options.status(fmt::format("risk: hazard penalty {:g} ({}{}): hazard {:.2f} % (upper 95 % bound {:.2f} %), success {:.1f} %, mean time to "
+                                     "goal {:.2f} h (failures at the horizon), {} validation runs from the start{}{}",
+                                     penalty, method, margin > 0.0 ? fmt::format(", hazards grown by {:g} of their radius", margin) : "",
+                                     100.0 * c.hazard, 100.0 * c.hazard_hi, 100.0 * c.success, c.mean_time_h, c.runs,
+                                     c.runs < scenario.risk_validation_runs ? " (stopped: the bound cannot be met)" : "",
+                                     c.confirm_runs == 0 ? ""
+                                                         : fmt::format("; confirmation: hazard {:.2f} % (upper 95 % bound {:.2f} %{}), success {:.1f} %, {} runs",
+                                                                       100.0 * c.confirm_hazard, 100.0 * c.confirm_hazard_hi,
+                                                                       c.confirm_hazard_hi <= max_hazard ? "" : ": the bound is not confirmed",
+                                                                       100.0 * c.confirm_success, c.confirm_runs)));
         }
-        last_arrived = penalty;
-      }
-    };
-    // The penalty's rewards and value floor on the given events.
-    auto relabel = [&](double penalty, const std::function<HopEvent(Eigen::Index)>& event) {
-      Scenario at = scenario;
-      at.hazard_penalty = penalty;
-      for (Eigen::Index i = 0; i < t.rows(); ++i) f.data.reward(i) = hop_reward(at, event(i), t.time_s(i));
-      f.data.value_min = -(std::max(1.0, penalty) + scenario.horizon_s / scenario.t_max_s);
-    };
-    auto as_labelled = [&](Eigen::Index i) { return static_cast<HopEvent>(t.event(i)); };
-    search(
-        [&](double penalty) {
-          relabel(penalty, as_labelled);
-          return tried(train_one(f, neutral.fqi_options, progress), penalty, "retrain", 0.0);
-        },
-        true);
-    search(
-        [&](double penalty) {
-          Trained critic = neutral;
-          critic.fqi.theta = neutral.fqi.theta - (penalty - scenario.hazard_penalty) * hazard_theta;
-          return tried(std::move(critic), penalty, "critic", 0.0);
-        },
-        true);
-    // Constraint tightening: the same retrains on labels with the hazards grown (the rows and
-    // their features stay; a hop touching a grown ball becomes a terminal hazard). The data see
-    // a 1 % risk per action near the start only through a handful of launches; a grown hazard is
-    // hit often enough to be seen, and a policy that keeps clear of it keeps clear of the real one.
-    for (const double margin : scenario.hazard_margins) {
-      if (!(margin > 0.0)) continue;
-      Scenario grown = scenario;
-      for (surface_features::Site& h : grown.hazards) h.radius_m *= 1.0 + margin;
-      // The grown balls contain the real ones, so an event only ever turns into a hazard.
-      std::vector<HopEvent> events(static_cast<std::size_t>(t.rows()));
-      for (Eigen::Index i = 0; i < t.rows(); ++i) {
-        events[static_cast<std::size_t>(i)] = classify_sample(grown, samples, static_cast<Eigen::Index>(t.sample[static_cast<std::size_t>(i)]));
-      }
-      for (Eigen::Index i = 0; i < t.rows(); ++i) f.data.terminal(i) = events[static_cast<std::size_t>(i)] != HopEvent::none ? 1 : 0;
+        return c;  // a copy: the list grows
+      };
+      // Each method and margin ascends the penalties; a search stops at its first candidate that
+      // meets the bound and still arrives (a larger λ only buys safety with time), and after one
+      // that no longer arrives — a policy that stops approaching a goal beside a hazard — it
+      // bisects (geometrically, risk_bisections times) between that λ and the last that arrived.
+      // The base at λ = hazard_penalty first (for the selected one: the reference every other
+      // candidate is measured against).
+      const RiskCandidate neutral_risk = tried(neutral, scenario.hazard_penalty, "retrain", 0.0);
+      // skip_neutral: the sequence's λ = hazard_penalty is the base itself (flown already), the
+      // first λ that arrives where it arrives.
+      auto search = [&](const std::function<RiskCandidate(double)>& make, bool skip_neutral) {
+        if ((skip_neutral && meets(neutral_risk)) || (until_met && met_arriving())) return;
+        std::optional<double> last_arrived;
+        if (skip_neutral && arrives(neutral_risk)) last_arrived = scenario.hazard_penalty;
+        std::vector<double> done;  // the λ of this sequence so far
+        if (skip_neutral) done.push_back(scenario.hazard_penalty);
+        for (const double penalty : penalties) {
+          if (skip_neutral && penalty == scenario.hazard_penalty) continue;
+          done.push_back(penalty);
+          const RiskCandidate c = make(penalty);
+          if (arrives(c) && meets(c)) return;
+          if (!arrives(c)) {
+            double lo = last_arrived.value_or(0.0), hi = penalty;
+            for (int b = 0; b < scenario.risk_bisections && last_arrived; ++b) {
+              const double mid = std::sqrt(lo * hi);
+              if (std::find(done.begin(), done.end(), mid) != done.end()) break;
+              done.push_back(mid);
+              const RiskCandidate m = make(mid);
+              if (arrives(m) && meets(m)) return;
+              (arrives(m) ? lo : hi) = mid;
+            }
+            return;
+          }
+          last_arrived = penalty;
+        }
+      };
+      // The penalty's rewards and value floor on the given events.
+      auto relabel = [&](double penalty, const std::function<HopEvent(Eigen::Index)>& event) {
+        Scenario at = scenario;
+        at.hazard_penalty = penalty;
+        for (Eigen::Index i = 0; i < t.rows(); ++i) f.data.reward(i) = hop_reward(at, event(i), t.time_s(i));
+        f.data.value_min = -(std::max(1.0, penalty) + scenario.horizon_s / scenario.t_max_s);
+      };
+      auto as_labelled = [&](Eigen::Index i) { return static_cast<HopEvent>(t.event(i)); };
       search(
           [&](double penalty) {
-            relabel(penalty, [&](Eigen::Index i) { return events[static_cast<std::size_t>(i)]; });
-            return tried(train_one(f, neutral.fqi_options, progress), penalty, "retrain", margin);
+            relabel(penalty, as_labelled);
+            return tried(train_one(f, neutral.fqi_options, progress), penalty, "retrain", 0.0);
           },
-          false);
+          true);
+      search(
+          [&](double penalty) {
+            Trained critic = neutral;
+            critic.fqi.theta = neutral.fqi.theta - (penalty - scenario.hazard_penalty) * hazard_theta;
+            return tried(std::move(critic), penalty, "critic", 0.0);
+          },
+          true);
+      // Constraint tightening: the same retrains on labels with the hazards grown (the rows and
+      // their features stay; a hop touching a grown ball becomes a terminal hazard). The data see
+      // a 1 % risk per action near the start only through a handful of launches; a grown hazard is
+      // hit often enough to be seen, and a policy that keeps clear of it keeps clear of the real one.
+      for (const double margin : scenario.hazard_margins) {
+        if (!(margin > 0.0)) continue;
+        Scenario grown = scenario;
+        for (surface_features::Site& h : grown.hazards) h.radius_m *= 1.0 + margin;
+        // The grown balls contain the real ones, so an event only ever turns into a hazard.
+        std::vector<HopEvent> events(static_cast<std::size_t>(t.rows()));
+        for (Eigen::Index i = 0; i < t.rows(); ++i) {
+          events[static_cast<std::size_t>(i)] = classify_sample(grown, samples, static_cast<Eigen::Index>(t.sample[static_cast<std::size_t>(i)]));
+        }
+        for (Eigen::Index i = 0; i < t.rows(); ++i) f.data.terminal(i) = events[static_cast<std::size_t>(i)] != HopEvent::none ? 1 : 0;
+        search(
+            [&](double penalty) {
+              relabel(penalty, [&](Eigen::Index i) { return events[static_cast<std::size_t>(i)]; });
+              return tried(train_one(f, neutral.fqi_options, progress), penalty, "retrain", margin);
+            },
+            false);
+      }
+    };
+    search_from(*best, best_features, false);
+    const RiskCandidate neutral_risk = p.risk_candidates.front();
+    // The second base (since 0.15): where no arriving candidate made from the selected one keeps
+    // the bound, the same search from the other learner family's best (the averager's or the
+    // linear learners'), whose fits fail differently near a hazard — on Itokawa's `risk` (dataset
+    // seed 2) the plain learner's retrains collapsed from λ = 2 while the averager's met the bound
+    // at λ = 4. Arrival is still measured against the selected policy.
+    if (!met_arriving() && other) {
+      if (options.status) {
+        options.status(fmt::format("risk: no arriving candidate made from {} keeps the bound {:.2f} %: the same search from {} (the best of the "
+                                   "other learner family)",
+                                   neutral_risk.base, 100.0 * max_hazard,
+                                   risk_base_name(other->candidate.spec, other->candidate.learner, other->fqi_options.ridge)));
+      }
+      search_from(*other, other_features, true);
     }
+    other.reset();
+    other_features.reset();
     const double min_success = scenario.risk_healthy_success * neutral_risk.success;
-    if (std::none_of(p.risk_candidates.begin(), p.risk_candidates.end(), [&](const RiskCandidate& c) { return meets(c) && arrives(c); })) {
+    if (!met_arriving()) {
       // No arriving candidate keeps the bound: the ones that met it on validation without arriving
       // are confirmed, fastest first, until one keeps it.
       std::vector<std::size_t> order;
@@ -683,6 +727,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     p.risk_method = c.method;
     p.hazard_margin = c.margin;
     *best = std::move(trained[choice.index]);
+    best_features = made_on[choice.index];
     if (options.status) {
       switch (choice.outcome) {
         case RiskOutcome::met:

@@ -204,41 +204,58 @@ grep -q "time map against rollouts from 3 facets" "$dir/lspi.log"
 # 2 % and 200 runs one hazard is too many: the neutral policy's one makes every sequence run.)
 # "Meets" is on both streams: an arriving candidate whose validation bound meets it is flown again
 # on the confirmation stream; one that does not arrive only when no arriving one keeps the bound
-# (fastest first, until one does); the outcome names what was kept.
-"$python" - "$dir/risk.h5" <<'PY'
+# (fastest first, until one does); the outcome names what was kept. Since 0.15 a search that ends
+# with no arriving candidate within the bound is repeated from the other learner family's best
+# candidate (a second base: its own λ = 1 first, the same rules), and only then.
+cat > "$dir/risk_rules.py" <<'PY'
 import math, sys, h5py
+P = float(sys.argv[2])  # the bound trained for
+text = lambda x: x.decode() if isinstance(x, bytes) else str(x)
 with h5py.File(sys.argv[1], "r") as f:
     r = f["/risk/penalty_runs_hazard_hi_success_time_h"][()]
-    methods = f["/risk"].attrs["methods"]
-    methods = (methods.decode() if isinstance(methods, bytes) else methods).split("\n")
+    methods = text(f["/risk"].attrs["methods"]).split("\n")
     margins = list(f["/risk"].attrs["margins"])
+    bases = text(f["/risk"].attrs["bases"]).split("\n")
     method = f.attrs["risk_method"]
-    chosen = (float(f.attrs["hazard_penalty"]), method.decode() if isinstance(method, bytes) else method, float(f.attrs["hazard_margin"]))
+    base = f"{text(f.attrs['features'])} {text(f.attrs['learner'])} ridge {float(f.attrs['fqi_ridge']):g}"
+    chosen = (float(f.attrs["hazard_penalty"]), text(method), float(f.attrs["hazard_margin"]), base)
     conf = f["/risk/confirmation_runs_hazard_hi_success"][()]
-    outcome = f.attrs["risk_outcome"]
-    outcome = outcome.decode() if isinstance(outcome, bytes) else outcome
-assert len(conf) == len(r), conf
-meets_both = [x[3] <= 0.02 and c[0] > 0 and c[2] <= 0.02 for x, c in zip(r, conf)]
+    outcome = text(f.attrs["risk_outcome"])
+assert len(conf) == len(r) == len(bases), (conf, bases)
+meets_both = [x[3] <= P and c[0] > 0 and c[2] <= P for x, c in zip(r, conf)]
 arriving = [x[4] >= 0.9 * r[0, 4] and x[4] > 0 for x in r]
 for x, c, arr in zip(r, conf, arriving):
-    assert c[0] == 0 or x[3] <= 0.02, ("confirmed only where validation met the bound", x, c)
-    assert not (x[3] <= 0.02 and arr) or c[0] > 0, ("an arriving candidate that met it on validation is confirmed", x, c)
+    assert c[0] == 0 or x[3] <= P, ("confirmed only where validation met the bound", x, c)
+    assert not (x[3] <= P and arr) or c[0] > 0, ("an arriving candidate that met it on validation is confirmed", x, c)
     # one that does not arrive only when no arriving one keeps the bound, fastest first until one does
-    if x[3] <= 0.02 and not arr and c[0] == 0:
+    if x[3] <= P and not arr and c[0] == 0:
         assert any(a and b for a, b in zip(arriving, meets_both)) or any(b and y[5] <= x[5] for y, b in zip(r, meets_both)), (x, c)
-    assert c[0] == 0 or c[0] == 200 or c[2] > 0.02, ("a confirmation stops early only on a broken bound", c)
-grid = [1, 2, 4, 8, 16, 32]
+    assert c[0] == 0 or c[0] == 200 or c[2] > P, ("a confirmation stops early only on a broken bound", c)
+grid = [1, 4] if len(sys.argv) > 3 else [1, 2, 4, 8, 16, 32]  # (argv[3]: the two-penalty scenario)
 assert len(methods) == len(r) == len(margins), (methods, margins)
 assert (r[0, 0], methods[0], margins[0], r[0, 1]) == (1, "retrain", 0.0, 200), r[0]
 neutral = r[0, 4]
-assert chosen in [(x[0], m, g) for x, m, g in zip(r, methods, margins)], chosen
+assert chosen in [(x[0], m, g, b) for x, m, g, b in zip(r, methods, margins, bases)], (chosen, bases)
+order = list(dict.fromkeys(bases))  # the bases in the order searched
+assert len(order) <= 2 and [b for b in bases] == sorted(bases, key=order.index), bases
+if len(order) == 2:
+    first = bases.index(order[1])
+    assert not any(a and b for a, b in zip(arriving[:first], meets_both[:first])), "a second base after a feasible first"
+    assert (r[first, 0], methods[first], margins[first]) == (1, "retrain", 0.0), r[first]
+    # ... and stops at its first candidate that keeps the bound and arrives (no sequence after it)
+    second = [i for i, b in enumerate(bases) if b == order[1]]
+    feasible = [i for i in second if arriving[i] and meets_both[i]]
+    assert not feasible or feasible[0] == second[-1], ("the second base's search went on", second, feasible)
+    print("risk: the search went on from a second base:", order[1], file=sys.stderr)
 def wilson_hi(k, n, z=1.959963984540054):
     p = k / n
     return (p + z * z / (2 * n) + z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))) / (1 + z * z / n)
 seqs = {}
-for row, c, m, g in zip(r[1:], conf[1:], methods[1:], margins[1:]):
-    seqs.setdefault((m, g), []).append(list(row) + [c[2] if c[0] > 0 else 1.0])
-k = [(x[0], m, g) for x, m, g in zip(r, methods, margins)].index(chosen)
+for i, (row, c, m, g, b) in enumerate(zip(r, conf, methods, margins, bases)):
+    if bases.index(b) == i:
+        continue  # a base's own λ = 1, flown first
+    seqs.setdefault((b, m, g), []).append(list(row) + [c[2] if c[0] > 0 else 1.0])
+k = [(x[0], m, g, b) for x, m, g, b in zip(r, methods, margins, bases)].index(chosen)
 if any(a and b for a, b in zip(arriving, meets_both)):
     assert outcome == "met" and meets_both[k] and arriving[k], (outcome, k)
     assert r[k, 5] == min(x[5] for x, a, b in zip(r, arriving, meets_both) if a and b), ("not the fastest", k)
@@ -246,26 +263,36 @@ elif any(meets_both):
     assert outcome == "met by no arriving candidate" and meets_both[k], (outcome, k)
 else:
     assert outcome == "not met", outcome
-assert set(seqs) <= {("retrain", 0.0), ("critic", 0.0), ("retrain", 0.5)} and ("retrain", 0.5) in seqs, seqs.keys()
-if r[0, 3] > 0.02:  # the neutral policy misses the bound: both methods search
-    assert ("retrain", 0.0) in seqs and ("critic", 0.0) in seqs, seqs.keys()
+assert {(m, g) for b, m, g in seqs} <= {("retrain", 0.0), ("critic", 0.0), ("retrain", 0.5)} and (order[0], "retrain", 0.5) in seqs, seqs.keys()
+if r[0, 3] > P:  # the neutral policy misses the bound: both methods search
+    assert (order[0], "retrain", 0.0) in seqs and (order[0], "critic", 0.0) in seqs, seqs.keys()
 for key, rows in seqs.items():
     on_grid = [x for x in rows if x[0] in grid]
     assert [x[0] for x in on_grid] == sorted(x[0] for x in on_grid), (key, rows)
     for i, x in enumerate(rows):
-        arrives, meets = x[4] >= 0.9 * neutral and x[4] > 0, x[3] <= 0.02 and x[6] <= 0.02
+        arrives, meets = x[4] >= 0.9 * neutral and x[4] > 0, x[3] <= P and x[6] <= P
         if arrives and meets:
             assert i == len(rows) - 1, ("rows after a feasible candidate", key, rows)
         if not arrives:
             assert len(rows) - 1 - i <= 2 and all(y[0] not in grid for y in rows[i + 1:]), ("after a collapse", key, rows)
     # A sequence that ends on a candidate that arrives without meeting the bound went to the top.
     last = rows[-1]
-    if last[4] >= 0.9 * neutral and last[4] > 0 and not (last[3] <= 0.02 and last[6] <= 0.02) and last[0] in grid:
+    if last[4] >= 0.9 * neutral and last[4] > 0 and not (last[3] <= P and last[6] <= P) and last[0] in grid:
         assert last[0] == grid[-1], ("stopped early", key, rows)
     for x in rows:
         if x[1] < 200:
-            assert wilson_hi(round(x[2] * x[1]), 200) > 0.02, ("stopped early without cause", key, x)
+            assert wilson_hi(round(x[2] * x[1]), 200) > P, ("stopped early without cause", key, x)
 PY
+"$python" "$dir/risk_rules.py" "$dir/risk.h5" 0.02
+# A bound no candidate can keep on 200 runs (0 hazards in 200 still bound at 1.9 %): the search from
+# the selected candidate keeps none, so it goes on from the other learner family's best (since 0.15),
+# by the same rules; the safest is kept, outcome "not met".
+# (Two penalties keep it short.)
+sed 's/^risk_validation_runs = 200$/&\nhazard_penalties = [1, 4]/' "$dir/q16.toml" > "$dir/q16_two.toml"
+"$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16_two.toml:hazard" --quiet --validation-runs 40 --max-hazard 0.0001 \
+  --out "$dir/risk_tiny.h5" > "$dir/risk_tiny.md" 2> "$dir/risk_tiny.log"
+grep -q "the same search from .* (the best of the other learner family)" "$dir/risk_tiny.log"
+"$python" "$dir/risk_rules.py" "$dir/risk_tiny.h5" 0.0001 two 2>&1 | grep -q "the search went on from a second base"
 "$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:hazard" --policy "$dir/risk.h5" --runs 40 --seed 5 --cvar-alpha 0.2 \
   --json "$dir/risk.json" > "$dir/risk_eval.md" 2>/dev/null
 grep -q "^hazard .* (upper 95 % bound .*CVaR 0.2" "$dir/risk_eval.md"

@@ -151,9 +151,28 @@ TEST(PolicyFile, RoundTripAndCorruption) {
   p.table.best_action = Eigen::VectorXi::LinSpaced(5, 0, 3);
   p.table.value = Eigen::VectorXd::LinSpaced(5, 0.0, 1.0);
   p.table.time_s = Eigen::VectorXd::LinSpaced(5, 10.0, 50.0);
+  // Risk candidates from two bases (since 0.15: the search may go on from the other family's best).
+  p.risk_candidates = {{1.0, "retrain", 2000, 0.02, 0.03, 0.97, 5.0, 0.0}, {4.0, "critic", 250, 0.05, 0.08, 0.9, 7.0, 0.0}};
+  p.risk_candidates[0].base = risk_base_name("geodesic-sites", "plain", 0.01);
+  p.risk_candidates[1].base = risk_base_name("geodesic-kernel:64", "kernel", 0.1);
   const auto file = dir.path() / "p.h5";
   save_policy_file(file, p);
   const PolicyFile q = load_policy_file(file);
+  ASSERT_EQ(q.risk_candidates.size(), 2u);
+  EXPECT_EQ(q.risk_candidates[0].base, "geodesic-sites plain ridge 0.01");
+  EXPECT_EQ(q.risk_candidates[1].base, "geodesic-kernel:64 kernel ridge 0.1");
+  EXPECT_EQ(q.risk_candidates[1].method, "critic");
+  EXPECT_EQ(q.risk_candidates[1].runs, 250);
+  {
+    // A file before 0.15 names no base: its candidates were all made from the policy's own.
+    PolicyFile old = p;
+    for (RiskCandidate& c : old.risk_candidates) c.base.clear();
+    const auto older = dir.path() / "older.h5";
+    save_policy_file(older, old);
+    const PolicyFile o = load_policy_file(older);
+    ASSERT_EQ(o.risk_candidates.size(), 2u);
+    EXPECT_TRUE(o.risk_candidates[0].base.empty() && o.risk_candidates[1].base.empty());
+  }
   EXPECT_EQ(q.theta, p.theta);
   EXPECT_EQ(q.time_theta, p.time_theta);
   EXPECT_EQ(q.horizon_s, 500.0);
@@ -221,6 +240,18 @@ TEST(PolicyFile, RoundTripAndCorruption) {
   corrupt("neighbour_of_itself", {0.5, nan}, {-1, 1});
   corrupt("short", {0.5}, {-1, 0});
   corrupt("retrain_with_a_plateau", {0.5, 0.5}, {-1, 0});
+  {
+    // One base for two risk candidates.
+    const auto bad = dir.path() / "bases_short.h5";
+    std::filesystem::copy_file(file, bad);
+    core::H5File(bad, core::H5File::Mode::readwrite).set_attribute("/risk", "bases", std::string("geodesic-sites plain ridge 0.01"));
+    try {
+      (void)load_policy_file(bad);
+      ADD_FAILURE() << "bases_short: read without an error";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("/risk bases"), std::string::npos) << e.what();
+    }
+  }
   // Not a policy file, a truncated one, a missing one: InputErrors naming the file.
   std::ofstream(dir.path() / "junk.h5") << "not hdf5";
   EXPECT_THROW(load_policy_file(dir.path() / "junk.h5"), InputError);

@@ -44,6 +44,10 @@ struct RiskCandidate {
   /// The hazard radii of the labels it was trained on grew by this fraction (Scenario::hazard_margins;
   /// 0: the hazards as they are). Validation always flies the scenario's own hazards.
   double margin = 0.0;
+  /// The candidate it was made from (risk_base_name: features, learner, ridge). Since 0.15 the
+  /// search may start again from the other learner family's best candidate; empty (a file before
+  /// 0.15): the policy's own.
+  std::string base{};
   /// The confirmation (since 0.11): a candidate whose validation bound meets max_hazard is flown
   /// again from the start on a second stream, independent of the first and of evaluate's, so that
   /// the bound it is kept for is not the luck of the runs it was chosen on (the winner's curse of
@@ -52,6 +56,9 @@ struct RiskCandidate {
   double confirm_hazard = 0.0, confirm_hazard_hi = 0.0;  ///< its hazard rate and upper 95 % bound (fractions of runs)
   double confirm_success = 0.0;                          ///< fraction of its runs that reached the goal
 };
+
+/// How a risk candidate names the candidate it was made from: "SPEC LEARNER ridge R".
+std::string risk_base_name(const std::string& spec, const std::string& learner, double ridge);
 
 /// The chooser's order: a before b when its mean time to goal is lower, ties to the lower λ.
 bool faster(const RiskCandidate& a, const RiskCandidate& b);
