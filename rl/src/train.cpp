@@ -615,7 +615,9 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
       auto search = [&](const std::function<RiskCandidate(double)>& make, bool skip_neutral) {
         if ((skip_neutral && meets(neutral_risk)) || (until_met && met_arriving())) return;
         std::optional<double> last_arrived;
-        if (skip_neutral && arrives(neutral_risk)) last_arrived = scenario.hazard_penalty;
+        // (The selected policy is its own reference: as before 0.15, its λ counts as arrived even
+        // where it never reaches the goal. A second base's λ only where it arrives.)
+        if (skip_neutral && (!until_met || arrives(neutral_risk))) last_arrived = scenario.hazard_penalty;
         std::vector<double> done;  // the λ of this sequence so far
         if (skip_neutral) done.push_back(scenario.hazard_penalty);
         for (const double penalty : penalties) {
