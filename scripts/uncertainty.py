@@ -169,8 +169,10 @@ def main():
              f"Made by `scripts/uncertainty.py` (body {os.path.basename(a.body)}, samples {os.path.basename(a.samples)}, "
              f"test seed {a.test_seed}, never used by any choice; shipped settings, nothing tuned on these runs).", ""]
     # Risk.
-    policies = {"risk-neutral": once(W("risk_neutral.h5"), [hop, "train", a.body, a.samples, "--scenario", f"{a.scenarios}:risk", "--quiet",
-                                                            "--out", W("risk_neutral.h5")])}
+    # The risk-neutral policy, trained where it is flown (the risk table, or risk's localization).
+    risk_neutral = lambda: once(W("risk_neutral.h5"), [hop, "train", a.body, a.samples, "--scenario", f"{a.scenarios}:risk", "--quiet",
+                                                       "--out", W("risk_neutral.h5")])
+    policies = {} if a.skip_risk else {"risk-neutral": risk_neutral()}
     bounds = [] if a.skip_risk else [float(b) for b in a.bounds.split(",") if b]
     for b in bounds:
         out = W(f"risk_{b:g}.h5")
@@ -196,8 +198,10 @@ def main():
                     methods = f["/risk"].attrs["methods"]
                     methods = (methods.decode() if isinstance(methods, bytes) else str(methods)).split("\n")
                     margins = list(f["/risk"].attrs.get("margins", [0.0] * len(methods)))
-                    for m, g, row in zip(methods, margins, f["/risk/penalty_runs_hazard_hi_success_time_h"][()]):
-                        sweep.append((m, float(g), *map(float, row)))
+                    bases = f["/risk"].attrs.get("bases", "\n".join(["the selected candidate"] * len(methods)))  # since 0.15
+                    bases = (bases.decode() if isinstance(bases, bytes) else str(bases)).split("\n")
+                    for m, g, base, row in zip(methods, margins, bases, f["/risk/penalty_runs_hazard_hi_success_time_h"][()]):
+                        sweep.append((m, float(g), base, *map(float, row)))
             if label != "risk-neutral":
                 chosen = f"λ = {lam:g} ({method}{f', hazards grown by {margin:g}' if margin > 0 else ''}){'' if outcome == 'met' else ', bound ' + outcome + ' on validation'}"
             else:
@@ -206,8 +210,8 @@ def main():
         rows.append(f"| {label} | {chosen} | {r['runs']} | {100 * r['success']:.1f} % | {100 * r['hazard']:.2f} % | "
                     f"{100 * r['hazard_upper_95']:.2f} % | {success_time} | {r['time_to_goal_mean_h']:.2f} | {r['time_to_goal_cvar_h']:.2f} |")
         points.append((label, r["time_to_goal_mean_h"], r["hazard"], colours.get(label, "#7570b3")))
-    sweep_rows = [f"| {lam:g} | {m} | {g:g} | {int(runs)} | {100 * hz:.2f} % | {100 * hi:.2f} % | {100 * su:.1f} % | {t:.2f} |"
-                  for m, g, lam, runs, hz, hi, su, t in sweep]
+    sweep_rows = [f"| {lam:g} | {m} | {g:g} | {int(runs)} | {100 * hz:.2f} % | {100 * hi:.2f} % | {100 * su:.1f} % | {t:.2f} | {base} |"
+                  for m, g, base, lam, runs, hz, hi, su, t in sweep]
     lines += [] if a.skip_risk else ["## Risk: the `risk` scenario", "",
               "Start D, goal B (20 m) behind a half ring of five 20 m hazards on the side facing D (scenarios/itokawa.toml). "
               "`hopnav train --max-hazard P`: the selected candidate is remade at hazard penalties λ of [1, 2, 4, 8, 16, 32] by "
@@ -215,17 +219,18 @@ def main():
               "critic Q − (λ − 1) P_H one policy-improvement step from the risk-neutral policy), each method and margin ascending λ "
               "until a candidate meets the bound while arriving (bisecting after a collapse), each flown up to 2000 times from the "
               "start on validation streams (stopped once the bound cannot be met), and the fastest whose upper 95 % "
-              "bound meets P is kept (docs/learning.md \"Risk\"). Evaluation: "
+              "bound meets P is kept; where none that still arrives keeps it, the same search runs from the other learner "
+              "family's best candidate (since 0.15; docs/learning.md \"Risk\"). Evaluation: "
               f"{a.risk_runs} runs on the test seed.", "",
               "| policy | chosen | runs | success | hazard | upper 95 % bound | mean time of successes (h) | mean time to goal, failures at 24 h (h) | CVaR 0.1 of it (h) |",
               "|---|---|---|---|---|---|---|---|---|", *rows, "",
               "![P(hazard) against time](images/itokawa_risk_pareto.svg)", "",
               "Every candidate the risk search tried (validation runs from the start, never the test seed; grey in the figure):", "",
-              "| λ | method | hazard margin | runs | hazard | upper 95 % bound | success | mean time to goal, failures at 24 h (h) |",
-              "|---|---|---|---|---|---|---|---|", *sweep_rows, ""]
+              "| λ | method | hazard margin | runs | hazard | upper 95 % bound | success | mean time to goal, failures at 24 h (h) | made from |",
+              "|---|---|---|---|---|---|---|---|---|", *sweep_rows, ""]
     if not a.skip_risk:
         pareto_svg(points, os.path.join(a.figures, "itokawa_risk_pareto.svg"),
-                   [(t, hz) for m, g, lam, runs, hz, hi, su, t in sweep])
+                   [(t, hz) for m, g, base, lam, runs, hz, hi, su, t in sweep])
     # Localization.
     if not a.skip_localization:
         curves, table = {}, []
@@ -233,7 +238,7 @@ def main():
         who_flies = ["learned", "qmdp"] if a.skip_heuristic else ["learned", "qmdp", "heuristic"]
         for sc in [x for x in a.localization_scenarios.split(",") if x]:
             # (risk's default train is the risk-neutral policy above, on the same samples)
-            pol = policies["risk-neutral"] if sc == "risk" else once(W(f"policy_{sc}.h5"), [hop, "train", a.body, a.samples, "--scenario",
+            pol = risk_neutral() if sc == "risk" else once(W(f"policy_{sc}.h5"), [hop, "train", a.body, a.samples, "--scenario",
                                                                                          f"{a.scenarios}:{sc}", "--quiet", "--out", W(f"policy_{sc}.h5")])
             rg = goal_radius(a.scenarios, sc)
             per = {name: [] for name in who_flies}

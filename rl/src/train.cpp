@@ -499,10 +499,11 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     }
   };
   const double max_hazard = options.max_hazard >= 0.0 ? options.max_hazard : scenario.max_hazard;
-  // Under a risk bound, the best candidate of each learner family (0: linear, 1: the averager):
-  // the risk search's second base is the other family's (below).
+  // Under a risk bound, the best candidate of each learner family (0: linear, 1: the averager) and
+  // its feature map: the risk search's second base is the other family's (below). Its features are
+  // made again only if that search runs (they are the largest matrices a train holds).
   std::optional<Trained> family_best[2];
-  std::shared_ptr<const Featured> family_features[2];
+  std::shared_ptr<const surface_features::FeatureMap> family_map[2];
   int best_family = 0;
   for (std::size_t k = 0; k < plan.size(); ++k) {
     const auto map = map_of(plan[k].first, k >= linear_specs);
@@ -514,7 +515,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
       if (check_plateau && (!best || better(r.candidate, best->candidate))) check(r, *featured);
       if (max_hazard > 0.0 && (!family_best[family] || better(r.candidate, family_best[family]->candidate))) {
         family_best[family] = r;
-        family_features[family] = featured;
+        family_map[family] = map;
       }
       if (!best || better(r.candidate, best->candidate)) {
         best = std::move(r);
@@ -523,11 +524,9 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
       }
     }
   }
-  maps.clear();  // (the winner's map lives on in best_features)
-  std::optional<Trained> other = std::move(family_best[1 - best_family]);
-  std::shared_ptr<const Featured> other_features = std::move(family_features[1 - best_family]);
-  family_best[best_family].reset();
-  family_features[best_family].reset();
+  maps.clear();  // (the winner's map lives on in best_features, the other family's in family_map)
+  const std::optional<Trained>& other = family_best[1 - best_family];
+  family_best[best_family].reset();  // (a copy of best)
   // A risk bound: a constrained MDP by its Lagrangian. The selected candidate (features, learner,
   // ridge) is retrained with a hazard earning −λ for each λ, and the fastest whose hazard bound
   // holds on validation rollouts is kept (docs/learning.md, "Risk").
@@ -689,7 +688,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     // the bound, the same search from the other learner family's best (the averager's or the
     // linear learners'), whose fits fail differently near a hazard — on Itokawa's `risk` (dataset
     // seed 2) the plain learner's retrains collapsed from λ = 2 while the averager's met the bound
-    // at λ = 4. Arrival is still measured against the selected policy.
+    // at λ = 16. Arrival is still measured against the selected policy.
     if (!met_arriving() && other) {
       if (options.status) {
         options.status(fmt::format("risk: no arriving candidate made from {} keeps the bound {:.2f} %: the same search from {} (the best of the "
@@ -697,10 +696,8 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
                                    neutral_risk.base, 100.0 * max_hazard,
                                    risk_base_name(other->candidate.spec, other->candidate.learner, other->fqi_options.ridge)));
       }
-      search_from(*other, other_features, true);
+      search_from(*other, std::make_shared<const Featured>(featurize(family_map[1 - best_family], body->data(), t, scenario, grid.size())), true);
     }
-    other.reset();
-    other_features.reset();
     const double min_success = scenario.risk_healthy_success * neutral_risk.success;
     if (!met_arriving()) {
       // No arriving candidate keeps the bound: the ones that met it on validation without arriving

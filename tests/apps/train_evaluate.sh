@@ -210,6 +210,7 @@ grep -q "time map against rollouts from 3 facets" "$dir/lspi.log"
 cat > "$dir/risk_rules.py" <<'PY'
 import math, sys, h5py
 P = float(sys.argv[2])  # the bound trained for
+grid = [float(x) for x in sys.argv[3].split(",")]  # the scenario's hazard_penalties
 text = lambda x: x.decode() if isinstance(x, bytes) else str(x)
 with h5py.File(sys.argv[1], "r") as f:
     r = f["/risk/penalty_runs_hazard_hi_success_time_h"][()]
@@ -231,13 +232,12 @@ for x, c, arr in zip(r, conf, arriving):
     if x[3] <= P and not arr and c[0] == 0:
         assert any(a and b for a, b in zip(arriving, meets_both)) or any(b and y[5] <= x[5] for y, b in zip(r, meets_both)), (x, c)
     assert c[0] == 0 or c[0] == 200 or c[2] > P, ("a confirmation stops early only on a broken bound", c)
-grid = [1, 4] if len(sys.argv) > 3 else [1, 2, 4, 8, 16, 32]  # (argv[3]: the two-penalty scenario)
 assert len(methods) == len(r) == len(margins), (methods, margins)
 assert (r[0, 0], methods[0], margins[0], r[0, 1]) == (1, "retrain", 0.0, 200), r[0]
 neutral = r[0, 4]
 assert chosen in [(x[0], m, g, b) for x, m, g, b in zip(r, methods, margins, bases)], (chosen, bases)
 order = list(dict.fromkeys(bases))  # the bases in the order searched
-assert len(order) <= 2 and [b for b in bases] == sorted(bases, key=order.index), bases
+assert len(order) <= 2 and bases == sorted(bases, key=order.index), bases
 if len(order) == 2:
     first = bases.index(order[1])
     assert not any(a and b for a, b in zip(arriving[:first], meets_both[:first])), "a second base after a feasible first"
@@ -283,7 +283,7 @@ for key, rows in seqs.items():
         if x[1] < 200:
             assert wilson_hi(round(x[2] * x[1]), 200) > P, ("stopped early without cause", key, x)
 PY
-"$python" "$dir/risk_rules.py" "$dir/risk.h5" 0.02
+"$python" "$dir/risk_rules.py" "$dir/risk.h5" 0.02 1,2,4,8,16,32
 # A bound no candidate can keep on 200 runs (0 hazards in 200 still bound at 1.9 %): the search from
 # the selected candidate keeps none, so it goes on from the other learner family's best (since 0.15),
 # by the same rules; the safest is kept, outcome "not met".
@@ -292,7 +292,7 @@ sed 's/^risk_validation_runs = 200$/&\nhazard_penalties = [1, 4]/' "$dir/q16.tom
 "$hopnav" train "$dir/body.h5" "$dir/samples.h5" --scenario "$dir/q16_two.toml:hazard" --quiet --validation-runs 40 --max-hazard 0.0001 \
   --out "$dir/risk_tiny.h5" > "$dir/risk_tiny.md" 2> "$dir/risk_tiny.log"
 grep -q "the same search from .* (the best of the other learner family)" "$dir/risk_tiny.log"
-"$python" "$dir/risk_rules.py" "$dir/risk_tiny.h5" 0.0001 two 2>&1 | grep -q "the search went on from a second base"
+"$python" "$dir/risk_rules.py" "$dir/risk_tiny.h5" 0.0001 1,4 2>&1 | grep -q "the search went on from a second base"
 "$hopnav" evaluate "$dir/body.h5" --scenario "$dir/q16.toml:hazard" --policy "$dir/risk.h5" --runs 40 --seed 5 --cvar-alpha 0.2 \
   --json "$dir/risk.json" > "$dir/risk_eval.md" 2>/dev/null
 grep -q "^hazard .* (upper 95 % bound .*CVaR 0.2" "$dir/risk_eval.md"
