@@ -140,6 +140,11 @@ Command add_train(CLI::App& root) {
                                                                 100.0 * c.confirm_hazard_hi, 100.0 * c.confirm_success))
                           << " " << (c.base.empty() ? std::string("the selected candidate") : c.base) << " |\n";
               }
+              if (p.risk_pooled_max < 1.0) {
+                std::cout << fmt::format("\nA candidate keeps the bound where both streams' upper 95 % bounds are ≤ {:.2f} % and the two pooled "
+                                         "≤ {:.3f} %: room for a test of {} runs (risk_test_runs).\n",
+                                         100.0 * p.max_hazard, 100.0 * p.risk_pooled_max, p.risk_test_runs);
+              }
               if (!p.risk_bound_met) {
                 status(fmt::format("warning: no hazard penalty tried meets --max-hazard {:g} on validation and confirmation; {} holds the safest "
                                    "({:g}); try larger hazard_penalties in the scenario or more samples",

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "hopnav/core/error.hpp"
+#include "hopnav/rl/evaluate.hpp"
 #include "hopnav/rl/transitions.hpp"
 
 namespace hopnav::rl {
@@ -54,8 +55,47 @@ bool faster(const RiskCandidate& a, const RiskCandidate& b) {
   return a.mean_time_h < b.mean_time_h || (a.mean_time_h == b.mean_time_h && a.hazard_penalty < b.hazard_penalty);
 }
 
-bool meets_hazard_bound(const RiskCandidate& c, double max_hazard) {
-  return c.runs > 0 && c.hazard_hi <= max_hazard && c.confirm_runs > 0 && c.confirm_hazard_hi <= max_hazard;
+bool meets_hazard_bound(const RiskCandidate& c, double max_hazard, double pooled_max) {
+  if (!(c.runs > 0 && c.hazard_hi <= max_hazard && c.confirm_runs > 0 && c.confirm_hazard_hi <= max_hazard)) return false;
+  if (!(pooled_max < 1.0)) return true;
+  const Eigen::Index k = hazard_count(c.hazard, c.runs) + hazard_count(c.confirm_hazard, c.confirm_runs);
+  return wilson_interval(k, static_cast<Eigen::Index>(c.runs) + c.confirm_runs).hi <= pooled_max;
+}
+
+Eigen::Index hazard_count(double rate, int runs) { return static_cast<Eigen::Index>(std::llround(rate * runs)); }
+
+Eigen::Index most_hazards(double bound, Eigen::Index runs) {
+  if (runs <= 0) throw InputError("risk", "a run count must be positive");
+  // The Wilson upper end grows with the count: the last count at or under the bound, by bisection.
+  Eigen::Index lo = -1, hi = runs + 1;  // wilson(lo) ≤ bound (lo = −1: vacuously), wilson(hi) > bound
+  while (hi - lo > 1) {
+    const Eigen::Index mid = lo + (hi - lo) / 2;
+    (mid <= runs && wilson_interval(mid, runs).hi <= bound ? lo : hi) = mid;
+  }
+  return lo;
+}
+
+double demonstrable_rate(double max_hazard, int test_runs) {
+  if (test_runs <= 0) throw InputError("risk", "risk_test_runs must be positive here");
+  const Eigen::Index k = most_hazards(max_hazard, test_runs);
+  if (k < 0) return 0.0;
+  const double n = test_runs;
+  // P(X ≤ k) for X ~ Binomial(n, q), summed in logs (no library here has the binomial CDF: Eigen
+  // and the standard library do not, and Boost is not a dependency); it falls as q grows.
+  auto cdf = [&](double q) {
+    double sum = 0.0;
+    for (Eigen::Index j = 0; j <= k; ++j) {
+      const double x = static_cast<double>(j);
+      sum += std::exp(std::lgamma(n + 1.0) - std::lgamma(x + 1.0) - std::lgamma(n - x + 1.0) + x * std::log(q) + (n - x) * std::log1p(-q));
+    }
+    return sum;
+  };
+  double lo = 0.0, hi = 1.0;
+  for (int i = 0; i < 100; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (cdf(mid) >= 0.5 ? lo : hi) = mid;
+  }
+  return lo;
 }
 
 const char* risk_outcome_name(RiskOutcome o) {
@@ -70,7 +110,7 @@ const char* risk_outcome_name(RiskOutcome o) {
   return "not met";
 }
 
-RiskChoice choose_hazard_penalty(const std::vector<RiskCandidate>& candidates, double max_hazard, double min_success) {
+RiskChoice choose_hazard_penalty(const std::vector<RiskCandidate>& candidates, double max_hazard, double min_success, double pooled_max) {
   if (candidates.empty()) throw InternalError("choose_hazard_penalty: no candidate");
   auto fastest = [&](const std::function<bool(const RiskCandidate&)>& eligible) {
     std::optional<std::size_t> best;
@@ -82,10 +122,12 @@ RiskChoice choose_hazard_penalty(const std::vector<RiskCandidate>& candidates, d
     return best;
   };
   // (A policy that never reaches the goal does not arrive, whatever min_success is.)
-  if (const auto k = fastest([&](const RiskCandidate& c) { return meets_hazard_bound(c, max_hazard) && c.success >= min_success && c.success > 0.0; })) {
+  if (const auto k = fastest([&](const RiskCandidate& c) { return meets_hazard_bound(c, max_hazard, pooled_max) && c.success >= min_success && c.success > 0.0; })) {
     return {*k, RiskOutcome::met};
   }
-  if (const auto k = fastest([&](const RiskCandidate& c) { return meets_hazard_bound(c, max_hazard); })) return {*k, RiskOutcome::met_not_arriving};
+  if (const auto k = fastest([&](const RiskCandidate& c) { return meets_hazard_bound(c, max_hazard, pooled_max); })) {
+    return {*k, RiskOutcome::met_not_arriving};
+  }
   // The worse of a candidate's two bounds: one that passed validation and failed confirmation
   // owes its low validation bound partly to luck (a candidate never flown has no bound).
   auto bound = [](const RiskCandidate& c) { return c.confirm_runs > 0 ? std::max(c.hazard_hi, c.confirm_hazard_hi) : c.hazard_hi; };

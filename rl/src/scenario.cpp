@@ -208,6 +208,8 @@ class Reader {
         }
       } else if (key == "risk_validation_runs") {
         s.risk_validation_runs = integer(v, key, 10, 10000000);
+      } else if (key == "risk_test_runs") {
+        s.risk_test_runs = integer(v, key, 0, 10000000);
       } else if (key == "risk_healthy_success") {
         s.risk_healthy_success = number(v, key);
         if (!(s.risk_healthy_success >= 0.0 && s.risk_healthy_success <= 1.0)) fail(key, "must lie in [0, 1] (a fraction of the risk-neutral success)");

@@ -191,6 +191,7 @@ void write_risk_settings(std::ostream& o, const Scenario& s, const Scenario* tha
   list("hazard_penalties", s.hazard_penalties, than ? &than->hazard_penalties : nullptr);
   list("hazard_margins", s.hazard_margins, than ? &than->hazard_margins : nullptr);
   if (!than || s.risk_validation_runs != than->risk_validation_runs) o << fmt::format("risk_validation_runs = {}\n", s.risk_validation_runs);
+  if (!than || s.risk_test_runs != than->risk_test_runs) o << fmt::format("risk_test_runs = {}\n", s.risk_test_runs);
   if (!than || s.risk_healthy_success != than->risk_healthy_success) o << fmt::format("risk_healthy_success = {}\n", s.risk_healthy_success);
   if (!than || s.risk_bisections != than->risk_bisections) o << fmt::format("risk_bisections = {}\n", s.risk_bisections);
 }

@@ -157,25 +157,33 @@ constexpr std::uint64_t kRiskConfirmation = 0x5a4f'e7c1'0000'0002ULL;
 
 /// The candidate's hazard figures from the scenario start (Scenario::risk_validation_runs runs;
 /// every λ on the same streams, so their differences are not noise of the draws). Flown in
-/// chunks, and stopped once the hazards already seen put the bound over max_hazard whatever the
-/// rest would do (the upper end of the interval at the full count): such a candidate is never
-/// kept while another meets the bound, and its figures are those of the runs flown.
+/// chunks, and stopped once the hazards already seen exceed max_hazards (the most whose bound
+/// meets the risk bound at the full count: most_hazards) whatever the rest would do, or (since 0.16) once the
+/// successes so far and every run left could no longer reach min_success of the full count (the
+/// fraction at which a candidate arrives; 0: never): such a candidate is never kept while another
+/// meets the bound and arrives, and its figures are those of the runs flown. Why the second stop:
+/// a candidate that stops approaching the goal flies every run to the horizon, the dearest runs
+/// of the search (Itokawa `risk`, dataset seed 3: five such candidates flown in full made the
+/// train 462 s).
 RiskCandidate validate_risk(const Featured& f, const Eigen::MatrixXd& theta, const ActionGrid& grid, const dynamics::HopSimulator& sim,
-                            const Scenario& scenario, const TrainOptions& options, double penalty, double max_hazard, std::uint64_t stream) {
+                            const Scenario& scenario, const TrainOptions& options, double penalty, Eigen::Index max_hazards,
+                            std::uint64_t stream, double min_success = 0.0) {
   EvaluationOptions e;
   e.validation = true;
   e.seed = core::mix64(options.validation_seed ^ stream);
   const int total = scenario.risk_validation_runs, chunk = std::max(50, (total + 7) / 8);
   const LearnedPolicy policy(f.map, theta, grid);
   Episodes ep;
-  Eigen::Index hazards = 0;
+  Eigen::Index hazards = 0, goals = 0;
   while (ep.rows() < total) {
     e.first_run = static_cast<int>(ep.rows());
     e.runs = std::min(chunk, total - e.first_run);
     const Episodes part = run_episodes(sim, scenario, policy, e);
     append(ep, part);
     hazards += (part.event.array() == static_cast<std::uint8_t>(HopEvent::hazard)).count();
-    if (wilson_interval(hazards, total).hi > max_hazard) break;
+    goals += (part.event.array() == static_cast<std::uint8_t>(HopEvent::goal)).count();
+    if (hazards > max_hazards) break;
+    if (static_cast<double>(goals + (total - ep.rows())) < min_success * total) break;
   }
   const EvaluationSummary s = summarize(ep);
   const RiskSummary r = summarize_risk(ep, s, scenario.horizon_s, 0.1);
@@ -548,10 +556,26 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     }
     std::vector<Trained> trained;
     std::vector<std::shared_ptr<const Featured>> made_on;  // each candidate's features (its map flies it)
+    // Room for a test (Scenario::risk_test_runs): the most hazards a stream may show, and the two
+    // streams pooled (a confirmation flies as many runs as a validation).
+    const int total = scenario.risk_validation_runs;
+    const double pooled_max = scenario.risk_test_runs > 0 ? demonstrable_rate(max_hazard, scenario.risk_test_runs) : 1.0;
+    const Eigen::Index stream_cap = most_hazards(max_hazard, total);
+    const Eigen::Index validation_cap = pooled_max < 1.0 ? std::min(stream_cap, most_hazards(pooled_max, 2 * static_cast<Eigen::Index>(total))) : stream_cap;
+    p.risk_test_runs = scenario.risk_test_runs;
+    p.risk_pooled_max = pooled_max;
+    if (options.status && pooled_max < 1.0) {
+      options.status(fmt::format("risk: room for a test of {} runs: a candidate keeps the bound {:.2f} % where its validation and confirmation "
+                                 "runs pooled bound it by {:.3f} % (at most {} hazards in {} validation runs)",
+                                 scenario.risk_test_runs, 100.0 * max_hazard, 100.0 * pooled_max, validation_cap, total));
+    }
     // The confirmation of candidate k (RiskCandidate::confirm_runs).
     auto confirm = [&](std::size_t k) {
       RiskCandidate& c = p.risk_candidates[k];
-      const RiskCandidate again = validate_risk(*made_on[k], trained[k].fqi.theta, grid, *sim, scenario, options, c.hazard_penalty, max_hazard, kRiskConfirmation);
+      const Eigen::Index pool_left = pooled_max < 1.0 ? most_hazards(pooled_max, static_cast<Eigen::Index>(c.runs) + total) - hazard_count(c.hazard, c.runs)
+                                                      : stream_cap;
+      const RiskCandidate again = validate_risk(*made_on[k], trained[k].fqi.theta, grid, *sim, scenario, options, c.hazard_penalty,
+                                                std::min(stream_cap, pool_left), kRiskConfirmation);
       c.confirm_runs = again.runs;
       c.confirm_hazard = again.hazard;
       c.confirm_hazard_hi = again.hazard_hi;
@@ -560,10 +584,18 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     // Whether a candidate still arrives: its validation success against the risk-neutral policy's
     // (the first candidate: the selected one, flown in full) on the same runs; one that never
     // reaches the goal never arrives.
-    auto arrives = [&](const RiskCandidate& c) {
-      return c.success > 0.0 && c.success >= scenario.risk_healthy_success * p.risk_candidates.front().success;
+    auto arrival_success = [&] { return scenario.risk_healthy_success * p.risk_candidates.front().success; };
+    auto arrives = [&](const RiskCandidate& c) { return c.success > 0.0 && c.success >= arrival_success(); };
+    // Whether a validation's hazards so far could still meet the bound on its full count (one
+    // stopped early for them cannot; one stopped because it could no longer arrive may:
+    // validate_risk), and whether a full one meets it (then it may be confirmed).
+    auto could_meet = [&](const RiskCandidate& c) { return hazard_count(c.hazard, c.runs) <= validation_cap; };
+    auto passes_validation = [&](const RiskCandidate& c) { return c.runs >= total && could_meet(c); };
+    auto stopped_because = [&](const RiskCandidate& c) -> const char* {
+      if (c.runs >= total) return "";
+      return could_meet(c) ? " (stopped: it can no longer arrive)" : " (stopped: the bound cannot be met)";
     };
-    auto meets = [&](const RiskCandidate& c) { return meets_hazard_bound(c, max_hazard); };
+    auto meets = [&](const RiskCandidate& c) { return meets_hazard_bound(c, max_hazard, pooled_max); };
     auto met_arriving = [&] { return std::any_of(p.risk_candidates.begin(), p.risk_candidates.end(), [&](const RiskCandidate& c) { return meets(c) && arrives(c); }); };
     // The search from one base candidate (its features, learner and ridge): the selected one, then
     // (below) the other family's best. until_met: every sequence after the one that found a
@@ -579,25 +611,28 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
       auto tried = [&](Trained x, double penalty, const char* method, double margin) {
         // (The selected risk-neutral policy is flown in full: every other candidate's success is
         // measured against its own.)
-        const double stop_above = p.risk_candidates.empty() ? std::numeric_limits<double>::infinity() : max_hazard;
+        const bool first = p.risk_candidates.empty();
+        const Eigen::Index stop_above = first ? static_cast<Eigen::Index>(total) : validation_cap;
+        const double min_success = first ? 0.0 : arrival_success();
         trained.push_back(std::move(x));
         made_on.push_back(base);
-        p.risk_candidates.push_back(validate_risk(f, trained.back().fqi.theta, grid, *sim, scenario, options, penalty, stop_above, kRiskValidation));
+        p.risk_candidates.push_back(
+            validate_risk(f, trained.back().fqi.theta, grid, *sim, scenario, options, penalty, stop_above, kRiskValidation, min_success));
         RiskCandidate& c = p.risk_candidates.back();
         c.method = method;
         c.margin = margin;
         c.base = from;
-        if (c.hazard_hi <= max_hazard && arrives(c)) confirm(p.risk_candidates.size() - 1);
+        if (passes_validation(c) && arrives(c)) confirm(p.risk_candidates.size() - 1);
         if (options.status) {
           options.status(fmt::format("risk: hazard penalty {:g} ({}{}): hazard {:.2f} % (upper 95 % bound {:.2f} %), success {:.1f} %, mean time to "
                                      "goal {:.2f} h (failures at the horizon), {} validation runs from the start{}{}",
                                      penalty, method, margin > 0.0 ? fmt::format(", hazards grown by {:g} of their radius", margin) : "",
                                      100.0 * c.hazard, 100.0 * c.hazard_hi, 100.0 * c.success, c.mean_time_h, c.runs,
-                                     c.runs < scenario.risk_validation_runs ? " (stopped: the bound cannot be met)" : "",
+                                     stopped_because(c),
                                      c.confirm_runs == 0 ? ""
                                                          : fmt::format("; confirmation: hazard {:.2f} % (upper 95 % bound {:.2f} %{}), success {:.1f} %, {} runs",
                                                                        100.0 * c.confirm_hazard, 100.0 * c.confirm_hazard_hi,
-                                                                       c.confirm_hazard_hi <= max_hazard ? "" : ": the bound is not confirmed",
+                                                                       meets(c) ? "" : ": the bound is not confirmed",
                                                                        100.0 * c.confirm_success, c.confirm_runs)));
         }
         return c;  // a copy: the list grows
@@ -701,10 +736,29 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     const double min_success = scenario.risk_healthy_success * neutral_risk.success;
     if (!met_arriving()) {
       // No arriving candidate keeps the bound: the ones that met it on validation without arriving
-      // are confirmed, fastest first, until one keeps it.
+      // are confirmed, fastest first, until one keeps it. A validation stopped because it could no
+      // longer arrive, whose hazards so far could still meet the bound, is flown in full first (from
+      // its first run again: the same stream, so the same runs and then the rest), so that the order
+      // and the bound are those of full validations.
+      for (std::size_t k = 0; k < p.risk_candidates.size(); ++k) {
+        RiskCandidate& c = p.risk_candidates[k];
+        if (c.runs >= total || !could_meet(c)) continue;
+        RiskCandidate full =
+            validate_risk(*made_on[k], trained[k].fqi.theta, grid, *sim, scenario, options, c.hazard_penalty, validation_cap, kRiskValidation);
+        full.method = c.method;
+        full.margin = c.margin;
+        full.base = c.base;
+        c = full;
+        if (options.status) {
+          options.status(fmt::format("risk: hazard penalty {:g} ({}, hazard margin {:g}), which does not arrive, flown in full: hazard {:.2f} % (upper "
+                                     "95 % bound {:.2f} %), success {:.1f} %, {} validation runs{}",
+                                     c.hazard_penalty, c.method, c.margin, 100.0 * c.hazard, 100.0 * c.hazard_hi, 100.0 * c.success, c.runs,
+                                     stopped_because(c)));
+        }
+      }
       std::vector<std::size_t> order;
       for (std::size_t k = 0; k < p.risk_candidates.size(); ++k) {
-        if (p.risk_candidates[k].hazard_hi <= max_hazard && p.risk_candidates[k].confirm_runs == 0) order.push_back(k);
+        if (passes_validation(p.risk_candidates[k]) && p.risk_candidates[k].confirm_runs == 0) order.push_back(k);
       }
       std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return faster(p.risk_candidates[a], p.risk_candidates[b]); });
       for (const std::size_t k : order) {
@@ -718,7 +772,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
         if (meets(c)) break;
       }
     }
-    const RiskChoice choice = choose_hazard_penalty(p.risk_candidates, max_hazard, min_success);
+    const RiskChoice choice = choose_hazard_penalty(p.risk_candidates, max_hazard, min_success, pooled_max);
     p.risk_bound_met = choice.outcome != RiskOutcome::not_met;
     p.risk_outcome = risk_outcome_name(choice.outcome);
     const RiskCandidate& c = p.risk_candidates[choice.index];
@@ -731,8 +785,9 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
       switch (choice.outcome) {
         case RiskOutcome::met:
           options.status(fmt::format("risk: hazard penalty {:g} ({}, hazard margin {:g}) chosen (the fastest that arrives and whose bound is ≤ "
-                                     "{:.2f} % on validation and confirmation)",
-                                     p.hazard_penalty, p.risk_method, p.hazard_margin, 100.0 * max_hazard));
+                                     "{:.2f} % on validation and confirmation{})",
+                                     p.hazard_penalty, p.risk_method, p.hazard_margin, 100.0 * max_hazard,
+                                     pooled_max < 1.0 ? fmt::format(", ≤ {:.3f} % on the two pooled", 100.0 * pooled_max) : std::string()));
           break;
         case RiskOutcome::met_not_arriving:
           options.status(fmt::format("risk: only candidates that no longer arrive keep the bound {:.2f} %: the one kept (hazard penalty {:g}, "

@@ -200,7 +200,9 @@ grep -q "time map against rollouts from 3 facets" "$dir/lspi.log"
 # no margin) first, flown in full; then per method and margin the penalties ascend from the grid
 # [1 … 32] until one meets the bound while arriving (≥ 0.9 × the neutral success) — nothing after
 # it — or one fails to arrive, after which only (at most 2) bisection points between grid values
-# follow; a validation stopped early holds a hazard count whose bound at 200 runs exceeds 2 %. (At
+# follow; a validation stopped early holds a hazard count whose bound at 200 runs exceeds 2 %, or
+# (since 0.16) a success count that even with every run left could not arrive; where no arriving
+# candidate keeps the bound, such a one that could still meet it is flown in full. (At
 # 2 % and 200 runs one hazard is too many: the neutral policy's one makes every sequence run.)
 # "Meets" is on both streams: an arriving candidate whose validation bound meets it is flown again
 # on the confirmation stream; one that does not arrive only when no arriving one keeps the bound
@@ -222,16 +224,36 @@ with h5py.File(sys.argv[1], "r") as f:
     chosen = (float(f.attrs["hazard_penalty"]), text(method), float(f.attrs["hazard_margin"]), base)
     conf = f["/risk/confirmation_runs_hazard_hi_success"][()]
     outcome = text(f.attrs["risk_outcome"])
+    test_runs, Q = int(f.attrs["risk_test_runs"]), float(f.attrs["risk_pooled_max"])
 assert len(conf) == len(r) == len(bases), (conf, bases)
-meets_both = [x[3] <= P and c[0] > 0 and c[2] <= P for x, c in zip(r, conf)]
+def wilson_hi(k, n, z=1.959963984540054):
+    p = k / n
+    return (p + z * z / (2 * n) + z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))) / (1 + z * z / n)
+# Room for a test (since 0.16): Q is the rate at which a test of test_runs runs shows the bound in
+# half its draws (a binomial median at the most hazards such a test may show); both streams pooled
+# must bound the rate by Q.
+assert test_runs == 2000, test_runs  # the default
+most = max(k for k in range(-1, test_runs + 1) if k < 0 or wilson_hi(k, test_runs) <= P)
+cdf = lambda q: sum(math.comb(test_runs, j) * q ** j * (1 - q) ** (test_runs - j) for j in range(most + 1))
+assert (most < 0 and Q == 0) or abs(cdf(Q) - 0.5) < 1e-6, (most, Q, cdf(Q) if Q > 0 else None)
+count = lambda rate, n: round(rate * n)
+pooled_ok = lambda x, c: c[0] > 0 and wilson_hi(count(x[2], x[1]) + count(c[1], c[0]), x[1] + c[0]) <= Q
+cap = min([k for k in range(-1, 201) if k < 0 or wilson_hi(k, 200) <= P][-1], [k for k in range(-1, 401) if k < 0 or wilson_hi(k, 400) <= Q][-1])
+meets_both = [x[3] <= P and c[0] > 0 and c[2] <= P and pooled_ok(x, c) for x, c in zip(r, conf)]
 arriving = [x[4] >= 0.9 * r[0, 4] and x[4] > 0 for x in r]
+feasible_somewhere = any(a and b for a, b in zip(arriving, meets_both))
 for x, c, arr in zip(r, conf, arriving):
-    assert c[0] == 0 or x[3] <= P, ("confirmed only where validation met the bound", x, c)
-    assert not (x[3] <= P and arr) or c[0] > 0, ("an arriving candidate that met it on validation is confirmed", x, c)
+    passed = x[1] == 200 and count(x[2], x[1]) <= cap  # validation met the bound, with room for the pooled one
+    assert c[0] == 0 or passed, ("confirmed only where validation met the bound", x, c)
+    assert not (passed and arr) or c[0] > 0, ("an arriving candidate that met it on validation is confirmed", x, c)
     # one that does not arrive only when no arriving one keeps the bound, fastest first until one does
-    if x[3] <= P and not arr and c[0] == 0:
-        assert any(a and b for a, b in zip(arriving, meets_both)) or any(b and y[5] <= x[5] for y, b in zip(r, meets_both)), (x, c)
-    assert c[0] == 0 or c[0] == 200 or c[2] > P, ("a confirmation stops early only on a broken bound", c)
+    if passed and not arr and c[0] == 0:
+        assert feasible_somewhere or any(b and y[5] <= x[5] for y, b in zip(r, meets_both)), (x, c)
+    # a validation stopped because it could not arrive is flown in full where nothing arriving keeps
+    # the bound and its hazards so far could still meet it
+    if x[1] < 200 and count(x[2], x[1]) <= cap:
+        assert feasible_somewhere, ("stopped for arrival, never flown in full", x)
+    assert c[0] == 0 or c[0] == 200 or c[2] > P or not pooled_ok(x, c), ("a confirmation stops early only on a broken bound", c)
 assert len(methods) == len(r) == len(margins), (methods, margins)
 assert (r[0, 0], methods[0], margins[0], r[0, 1]) == (1, "retrain", 0.0, 200), r[0]
 neutral = r[0, 4]
@@ -247,9 +269,6 @@ if len(order) == 2:
     feasible = [i for i in second if arriving[i] and meets_both[i]]
     assert not feasible or feasible[0] == second[-1], ("the second base's search went on", second, feasible)
     print("risk: the search went on from a second base:", order[1], file=sys.stderr)
-def wilson_hi(k, n, z=1.959963984540054):
-    p = k / n
-    return (p + z * z / (2 * n) + z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))) / (1 + z * z / n)
 seqs = {}
 for i, (row, c, m, g, b) in enumerate(zip(r, conf, methods, margins, bases)):
     if bases.index(b) == i:
@@ -281,7 +300,10 @@ for key, rows in seqs.items():
         assert last[0] == grid[-1], ("stopped early", key, rows)
     for x in rows:
         if x[1] < 200:
-            assert wilson_hi(round(x[2] * x[1]), 200) > P, ("stopped early without cause", key, x)
+            left = 200 - x[1]
+            assert count(x[2], x[1]) > cap or round(x[4] * x[1]) + left < 0.9 * neutral * 200, ("stopped early without cause", key, x)
+            if count(x[2], x[1]) <= cap:  # stopped because it could not arrive
+                assert not (x[4] >= 0.9 * neutral and x[4] > 0), ("a stopped validation counted as arriving", key, x)
 PY
 "$python" "$dir/risk_rules.py" "$dir/risk.h5" 0.02 1,2,4,8,16,32
 # A bound no candidate can keep on 200 runs (0 hazards in 200 still bound at 1.9 %): the search from

@@ -80,6 +80,43 @@ RiskCandidate candidate(double lambda, int runs, double hazard, double hi, doubl
 
 }  // namespace
 
+// Room for a test (since 0.16): the count a test may show, the rate at which a test shows the bound
+// in half of its draws, and the pooled rule that keeps a candidate only below that rate.
+TEST(Risk, RoomForATestKeepsOnlyCandidatesWhosePooledBoundIsUnderTheRateATestPassesAtHalfTheTime) {
+  EXPECT_EQ(most_hazards(0.01, 2000), 11);  // 11 in 2000: bound 0.99 %; 12: 1.05 %
+  EXPECT_LE(wilson_interval(11, 2000).hi, 0.01);
+  EXPECT_GT(wilson_interval(12, 2000).hi, 0.01);
+  EXPECT_EQ(most_hazards(1e-4, 2000), -1);  // even none bounds it at 0.19 %
+  EXPECT_EQ(most_hazards(1.0, 50), 50);
+  const double q = demonstrable_rate(0.01, 2000);
+  // P(X ≤ 11) for X ~ Binomial(2000, q), by the pmf's recurrence (not the function's log sum).
+  double pmf = std::pow(1.0 - q, 2000.0), cdf = pmf;
+  for (int j = 1; j <= 11; ++j) {
+    pmf *= (2000.0 - j + 1.0) / j * q / (1.0 - q);
+    cdf += pmf;
+  }
+  EXPECT_NEAR(cdf, 0.5, 1e-9);
+  // A binomial's median lies between floor and ceil of its mean: 11 < 2000 q < 12.
+  EXPECT_GT(2000.0 * q, 11.0);
+  EXPECT_LT(2000.0 * q, 12.0);
+  EXPECT_EQ(demonstrable_rate(1e-4, 2000), 0.0);
+  EXPECT_THROW(demonstrable_rate(0.01, 0), InputError);
+  // Seed 3 under 0.15: 10 hazards in each stream's 2000 runs, each bound 0.92 % — kept without room,
+  // not with it (20 in 4000: 0.77 % > q); 7 and 5 (seed 2) are kept either way.
+  const RiskCandidate ten = candidate(1.41, 2000, 0.005, wilson_interval(10, 2000).hi, 0.995, 6.57, wilson_interval(10, 2000).hi);
+  RiskCandidate seven = candidate(16.0, 2000, 0.0035, wilson_interval(7, 2000).hi, 0.997, 6.9);
+  seven.confirm_runs = 2000;
+  seven.confirm_hazard = 0.0025;
+  seven.confirm_hazard_hi = wilson_interval(5, 2000).hi;
+  seven.confirm_success = 0.998;
+  EXPECT_TRUE(meets_hazard_bound(ten, 0.01));
+  EXPECT_FALSE(meets_hazard_bound(ten, 0.01, q));
+  EXPECT_TRUE(meets_hazard_bound(seven, 0.01, q));
+  const std::vector<RiskCandidate> c = {candidate(1.0, 2000, 0.008, 0.013, 0.992, 5.62), ten, seven};
+  EXPECT_EQ(choose_hazard_penalty(c, 0.01, 0.9 * 0.992).index, 1u);
+  EXPECT_EQ(choose_hazard_penalty(c, 0.01, 0.9 * 0.992, q).index, 2u);
+}
+
 TEST(Risk, TheFastestArrivingCandidateWithinTheBoundOnBothStreamsIsChosen) {
   std::vector<RiskCandidate> c = {
       candidate(1.0, 2000, 0.06, 0.072, 0.94, 1.5),             // fastest, over the bound

@@ -130,6 +130,7 @@ TEST(Scenario, AWrittenFileReadsBackWithItsRiskSettings) {
   a.hazard_penalties = {1.0, 3.0, 9.0};
   a.hazard_margins = {0.0, 0.25};
   a.risk_validation_runs = 500;
+  a.risk_test_runs = 700;
   a.risk_healthy_success = 0.8;
   a.risk_bisections = 3;
   a.kernel_features = {"geodesic-kernel:64"};
@@ -141,6 +142,7 @@ TEST(Scenario, AWrittenFileReadsBackWithItsRiskSettings) {
   c.max_hazard = 0.0;
   c.hazard_penalties = {2.0, 4.0};
   c.risk_validation_runs = 800;
+  c.risk_test_runs = 0;
   const hopnav::test::TempDir dir;
   const auto file = write(dir, "written.toml", scenarios_toml({a, c}, "body.obj", "a test")).string();
   const Scenario b = load_scenario(file + ":a");
@@ -150,6 +152,7 @@ TEST(Scenario, AWrittenFileReadsBackWithItsRiskSettings) {
   EXPECT_EQ(b.hazard_penalties, a.hazard_penalties);
   EXPECT_EQ(b.hazard_margins, a.hazard_margins);
   EXPECT_EQ(b.risk_validation_runs, 500);
+  EXPECT_EQ(b.risk_test_runs, 700);
   EXPECT_DOUBLE_EQ(b.risk_healthy_success, 0.8);
   EXPECT_EQ(b.risk_bisections, 3);
   EXPECT_EQ(b.kernel_features, a.kernel_features);
@@ -159,6 +162,7 @@ TEST(Scenario, AWrittenFileReadsBackWithItsRiskSettings) {
   EXPECT_DOUBLE_EQ(d.max_hazard, 0.0);
   EXPECT_EQ(d.hazard_penalties, c.hazard_penalties);
   EXPECT_EQ(d.risk_validation_runs, 800);
+  EXPECT_EQ(d.risk_test_runs, 0);
   EXPECT_EQ(d.hazard_margins, a.hazard_margins);  // as the defaults
   EXPECT_EQ(d.risk_bisections, 3);
 }

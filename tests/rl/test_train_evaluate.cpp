@@ -155,6 +155,8 @@ TEST(PolicyFile, RoundTripAndCorruption) {
   p.risk_candidates = {{1.0, "retrain", 2000, 0.02, 0.03, 0.97, 5.0, 0.0}, {4.0, "critic", 250, 0.05, 0.08, 0.9, 7.0, 0.0}};
   p.risk_candidates[0].base = risk_base_name("geodesic-sites", "plain", 0.01);
   p.risk_candidates[1].base = risk_base_name("geodesic-kernel:64", "kernel", 0.1);
+  p.risk_test_runs = 2000;  // room for a test (since 0.16)
+  p.risk_pooled_max = demonstrable_rate(0.01, 2000);
   const auto file = dir.path() / "p.h5";
   save_policy_file(file, p);
   const PolicyFile q = load_policy_file(file);
@@ -163,6 +165,8 @@ TEST(PolicyFile, RoundTripAndCorruption) {
   EXPECT_EQ(q.risk_candidates[1].base, "geodesic-kernel:64 kernel ridge 0.1");
   EXPECT_EQ(q.risk_candidates[1].method, "critic");
   EXPECT_EQ(q.risk_candidates[1].runs, 250);
+  EXPECT_EQ(q.risk_test_runs, 2000);
+  EXPECT_EQ(q.risk_pooled_max, p.risk_pooled_max);
   {
     // A file before 0.15 names no base: its candidates were all made from the policy's own.
     PolicyFile old = p;
@@ -172,6 +176,18 @@ TEST(PolicyFile, RoundTripAndCorruption) {
     const PolicyFile o = load_policy_file(older);
     ASSERT_EQ(o.risk_candidates.size(), 2u);
     EXPECT_TRUE(o.risk_candidates[0].base.empty() && o.risk_candidates[1].base.empty());
+  }
+  {
+    // A pooled bound above 1 is refused.
+    const auto bad = dir.path() / "pooled_above_1.h5";
+    std::filesystem::copy_file(file, bad);
+    core::H5File(bad, core::H5File::Mode::readwrite).set_attribute("/", "risk_pooled_max", 1.5);
+    try {
+      (void)load_policy_file(bad);
+      ADD_FAILURE() << "pooled_above_1: read without an error";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("risk_pooled_max"), std::string::npos) << e.what();
+    }
   }
   EXPECT_EQ(q.theta, p.theta);
   EXPECT_EQ(q.time_theta, p.time_theta);

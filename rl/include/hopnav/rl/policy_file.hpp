@@ -82,6 +82,10 @@ struct PolicyFile {
   /// risk_outcome_name of the choice (RiskOutcome): "met", "met by no arriving candidate" (the bound
   /// holds, but only for policies that no longer reach the goal) or "not met".
   std::string risk_outcome = "met";
+  /// Room for a test (since 0.16; Scenario::risk_test_runs, 0: none or a file before 0.16) and the
+  /// pooled bound it set (demonstrable_rate; 1: none).
+  int risk_test_runs = 0;
+  double risk_pooled_max = 1.0;
   std::vector<RiskCandidate> risk_candidates;
   FacetTable table;                          ///< per facet of the body mesh
 };

@@ -64,8 +64,26 @@ std::string risk_base_name(const std::string& spec, const std::string& learner, 
 bool faster(const RiskCandidate& a, const RiskCandidate& b);
 
 /// Whether candidate c keeps P(hazard) ≤ max_hazard: the upper 95 % bound of its hazard rate is
-/// ≤ max_hazard on its validation runs and on its confirmation runs.
-bool meets_hazard_bound(const RiskCandidate& c, double max_hazard);
+/// ≤ max_hazard on its validation runs and on its confirmation runs, and (where pooled_max < 1;
+/// since 0.16) on the two pooled ≤ pooled_max (demonstrable_rate: room for a test).
+bool meets_hazard_bound(const RiskCandidate& c, double max_hazard, double pooled_max = 1.0);
+
+/// The hazards among `runs` runs of a stored rate (RiskCandidate::hazard × runs, rounded).
+Eigen::Index hazard_count(double rate, int runs);
+
+/// The most hazards `runs` runs can show with the upper end of their 95 % Wilson interval ≤ bound;
+/// −1 where even none is too many (runs < about 3.84 / bound).
+Eigen::Index most_hazards(double bound, Eigen::Index runs);
+
+/// The hazard rate at which a test of test_runs runs shows an upper 95 % bound ≤ max_hazard in half
+/// of such tests: the rate whose binomial distribution puts probability ½ on most_hazards(max_hazard,
+/// test_runs) hazards or fewer; 0 where no count of test_runs runs meets max_hazard. Why: a policy
+/// whose true rate is max_hazard fails nearly every test of the bound (its upper bound lies above
+/// its rate); one kept where the pooled upper bound of its validation and confirmation runs is ≤
+/// this rate passes such a test at least as often as not, with 95 % confidence (Itokawa `risk`,
+/// dataset seeds 2 and 3 under 0.15: each stream's bound ≤ 1 %, 12 hazards in the 2000 test runs
+/// where at most 11 give a bound ≤ 1 %).
+double demonstrable_rate(double max_hazard, int test_runs);
 
 /// How a risk bound came out (PolicyFile::risk_outcome).
 enum class RiskOutcome {
@@ -82,10 +100,10 @@ struct RiskChoice {
 };
 
 /// The Lagrangian's choice among `candidates` (not empty): the fastest (lowest mean_time_h; ties to
-/// the lower λ) of those that keep the bound (meets_hazard_bound) and arrive — validation success
+/// the lower λ) of those that keep the bound (meets_hazard_bound, with pooled_max) and arrive — validation success
 /// ≥ min_success (an absolute fraction in [0, 1]; train passes risk_healthy_success × the
 /// risk-neutral policy's) and > 0; else the fastest that keeps the bound (met_not_arriving); else
 /// the one flown whose worse bound (validation's, or confirmation's where flown) is lowest (not_met).
-RiskChoice choose_hazard_penalty(const std::vector<RiskCandidate>& candidates, double max_hazard, double min_success);
+RiskChoice choose_hazard_penalty(const std::vector<RiskCandidate>& candidates, double max_hazard, double min_success, double pooled_max = 1.0);
 
 }  // namespace hopnav::rl

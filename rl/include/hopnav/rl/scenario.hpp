@@ -37,6 +37,11 @@ struct Scenario {
   /// estimate errs on the safe side where the data are too thin to see a 1 % risk per action.
   std::vector<double> hazard_margins = {0.0, 0.5};
   int risk_validation_runs = 2000;
+  /// Room for a test (since 0.16): a candidate keeps the bound only where its validation and
+  /// confirmation runs pooled have an upper 95 % bound ≤ demonstrable_rate(max_hazard, this), the
+  /// rate at which a test of this many runs shows the bound in half of such tests; 0: off (each
+  /// stream's bound ≤ max_hazard suffices, as before 0.16).
+  int risk_test_runs = 2000;
   /// The risk search's stops (docs/learning.md, "Risk"): a candidate "arrives" when its
   /// validation success is ≥ risk_healthy_success × the risk-neutral policy's. Each method and
   /// margin ascends hazard_penalties until a candidate meets the bound and arrives; after one that
