@@ -213,7 +213,8 @@ def main():
     sweep_rows = [f"| {lam:g} | {m} | {g:g} | {int(runs)} | {100 * hz:.2f} % | {100 * hi:.2f} % | {100 * su:.1f} % | {t:.2f} | {base} |"
                   for m, g, base, lam, runs, hz, hi, su, t in sweep]
     lines += [] if a.skip_risk else ["## Risk: the `risk` scenario", "",
-              "Start D, goal B (20 m) behind a half ring of five 20 m hazards on the side facing D (scenarios/itokawa.toml). "
+              "Start D, goal B (20 m) behind a ring of six 20 m hazards open at the back (scenarios/itokawa.toml; since 0.16, "
+              "the half ring of 0.9–0.15 is `risk_half_ring`). "
               "`hopnav train --max-hazard P`: the selected candidate is remade at hazard penalties λ of [1, 2, 4, 8, 16, 32] by "
               "two methods (retrained with −λ per hazard, also on labels with the hazards grown by half their radius; a penalized "
               "critic Q − (λ − 1) P_H one policy-improvement step from the risk-neutral policy), each method and margin ascending λ "

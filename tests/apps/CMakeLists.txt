@@ -50,7 +50,8 @@ endif()
 if(hopnav_python)
   add_test(NAME learned_vs_heuristic
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/learned_vs_heuristic.sh $<TARGET_FILE:hopnav> ${PROJECT_SOURCE_DIR} ${hopnav_python})
-  set_tests_properties(learned_vs_heuristic PROPERTIES LABELS apps TIMEOUT 600)
+  # About 4.5 min alone; it timed out at 600 s beside other tests and a training job on 2 cores.
+  set_tests_properties(learned_vs_heuristic PROPERTIES LABELS apps TIMEOUT 900)
 endif()
 
 # The interactive value-map page in headless Chromium (skipped, exit 77, where chromium is absent).

@@ -51,10 +51,10 @@ average_last = 7
 
 }  // namespace
 
-TEST(Scenario, ShippedItokawaFileHasItsFourScenarios) {
+TEST(Scenario, ShippedItokawaFileHasItsFiveScenarios) {
   const std::string file = std::string(HOPNAV_SOURCE_DIR) + "/scenarios/itokawa.toml";
-  EXPECT_EQ(scenario_names(file), (std::vector<std::string>{"flat", "hazard", "risk", "uphill"}));  // sorted by name
-  for (const char* name : {"flat", "hazard", "uphill", "risk"}) {
+  EXPECT_EQ(scenario_names(file), (std::vector<std::string>{"flat", "hazard", "risk", "risk_half_ring", "uphill"}));  // sorted by name
+  for (const char* name : {"flat", "hazard", "uphill", "risk", "risk_half_ring"}) {
     const Scenario s = load_scenario(file + ":" + std::string(name));
     EXPECT_EQ(s.shape, "itokawa_gaskell64q_49152f.ply");
     EXPECT_EQ(s.goals.size(), 1u);
@@ -63,20 +63,26 @@ TEST(Scenario, ShippedItokawaFileHasItsFourScenarios) {
     EXPECT_DOUBLE_EQ(s.gamma, 0.99);
     EXPECT_EQ(s.headings * s.speeds, 80);
     EXPECT_FALSE(s.feature_candidates.empty());
-    EXPECT_EQ(s.hazards.size(), name == std::string("hazard") ? 1u : name == std::string("risk") ? 5u : 0u);
+    const std::string n = name;
+    EXPECT_EQ(s.hazards.size(), n == "hazard" ? 1u : n == "risk" ? 6u : n == "risk_half_ring" ? 5u : 0u);
     EXPECT_EQ(s.max_hazard, 0.0);  // risk-neutral unless train is given --max-hazard
   }
-  // The risk scenario's rule: hazards of the goal's radius whose rims lie about one goal radius
+  // The risk scenarios' rule: hazards of the goal's radius whose rims lie about one goal radius
   // from the goal's (centres 3 goal radii from it in the tangent plane, snapped to the surface),
-  // all on the side facing the start.
-  const Scenario r = load_scenario(file + ":risk");
-  const double rg = r.goals[0].radius_m;
-  for (const auto& h : r.hazards) {
-    EXPECT_EQ(h.radius_m, rg);
-    const double d = (h.centre - r.goals[0].centre).norm();
-    EXPECT_GE(d, 2.9 * rg);
-    EXPECT_LE(d, 3.4 * rg);
-    EXPECT_GE((h.centre - r.goals[0].centre).dot(r.start - r.goals[0].centre), -0.1 * rg * (r.start - r.goals[0].centre).norm());
+  // 45° apart about the direction to the start: the half ring within ±90° of it, risk's six
+  // within ±112.5° (cos 112.5° = −0.38), so that the way round opens behind the goal.
+  for (const char* name : {"risk", "risk_half_ring"}) {
+    const Scenario r = load_scenario(file + ":" + std::string(name));
+    const double rg = r.goals[0].radius_m;
+    const Eigen::Vector3d to_start = (r.start - r.goals[0].centre).normalized();
+    const double widest = std::string(name) == "risk" ? -0.45 : -0.1;
+    for (const auto& h : r.hazards) {
+      EXPECT_EQ(h.radius_m, rg);
+      const double d = (h.centre - r.goals[0].centre).norm();
+      EXPECT_GE(d, 2.9 * rg);
+      EXPECT_LE(d, 3.4 * rg);
+      EXPECT_GE((h.centre - r.goals[0].centre).normalized().dot(to_start), widest) << name;
+    }
   }
 }
 

@@ -18,7 +18,9 @@ struct SiteRuleOptions {
   double hazard_radius_fraction = 0.17;  ///< hazard radius / R (Itokawa: 30 m)
   double traverse_fraction = 0.8;   ///< start-to-goal distance of the flat traverse / R (Itokawa: 133 m)
   /// Hazards on the risk scenario's half ring (0: no risk scenario). Issue 20's rule, the one
-  /// scenarios/itokawa.toml's R1–R5 were placed by: five, at −90°, −45°, 0°, 45°, 90°.
+  /// scenarios/itokawa.toml's R1–R5 were placed by: five, at −90°, −45°, 0°, 45°, 90° (its
+  /// `risk_half_ring` since 0.16; its `risk` has six, 45° apart within ±112.5°, measured on
+  /// Itokawa alone so far, so the demo keeps the half ring: docs/learning.md "Risk").
   int risk_hazards = 5;
   /// The risk scenario's bound on P(hazard) from the start (`max_hazard`; train's --max-hazard).
   double risk_max_hazard = 0.01;
