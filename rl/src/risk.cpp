@@ -80,13 +80,19 @@ double demonstrable_rate(double max_hazard, int test_runs) {
   const Eigen::Index k = most_hazards(max_hazard, test_runs);
   if (k < 0) return 0.0;
   const double n = test_runs;
+  // log C(n, j) for j ≤ k, once: the bisection below evaluates the CDF a hundred times.
+  std::vector<double> log_choose(static_cast<std::size_t>(k) + 1);
+  for (Eigen::Index j = 0; j <= k; ++j) {
+    const double x = static_cast<double>(j);
+    log_choose[static_cast<std::size_t>(j)] = std::lgamma(n + 1.0) - std::lgamma(x + 1.0) - std::lgamma(n - x + 1.0);
+  }
   // P(X ≤ k) for X ~ Binomial(n, q), summed in logs (no library here has the binomial CDF: Eigen
   // and the standard library do not, and Boost is not a dependency); it falls as q grows.
   auto cdf = [&](double q) {
     double sum = 0.0;
     for (Eigen::Index j = 0; j <= k; ++j) {
       const double x = static_cast<double>(j);
-      sum += std::exp(std::lgamma(n + 1.0) - std::lgamma(x + 1.0) - std::lgamma(n - x + 1.0) + x * std::log(q) + (n - x) * std::log1p(-q));
+      sum += std::exp(log_choose[static_cast<std::size_t>(j)] + x * std::log(q) + (n - x) * std::log1p(-q));
     }
     return sum;
   };

@@ -612,12 +612,12 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
         // (The selected risk-neutral policy is flown in full: every other candidate's success is
         // measured against its own.)
         const bool first = p.risk_candidates.empty();
-        const Eigen::Index stop_above = first ? static_cast<Eigen::Index>(total) : validation_cap;
+        const Eigen::Index max_hazards = first ? static_cast<Eigen::Index>(total) : validation_cap;
         const double min_success = first ? 0.0 : arrival_success();
         trained.push_back(std::move(x));
         made_on.push_back(base);
         p.risk_candidates.push_back(
-            validate_risk(f, trained.back().fqi.theta, grid, *sim, scenario, options, penalty, stop_above, kRiskValidation, min_success));
+            validate_risk(f, trained.back().fqi.theta, grid, *sim, scenario, options, penalty, max_hazards, kRiskValidation, min_success));
         RiskCandidate& c = p.risk_candidates.back();
         c.method = method;
         c.margin = margin;

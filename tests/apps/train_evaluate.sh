@@ -233,12 +233,13 @@ def wilson_hi(k, n, z=1.959963984540054):
 # half its draws (a binomial median at the most hazards such a test may show); both streams pooled
 # must bound the rate by Q.
 assert test_runs == 2000, test_runs  # the default
-most = max(k for k in range(-1, test_runs + 1) if k < 0 or wilson_hi(k, test_runs) <= P)
+most_of = lambda bound, n: max(k for k in range(-1, n + 1) if k < 0 or wilson_hi(k, n) <= bound)  # −1: not even none
+most = most_of(P, test_runs)
 cdf = lambda q: sum(math.comb(test_runs, j) * q ** j * (1 - q) ** (test_runs - j) for j in range(most + 1))
 assert (most < 0 and Q == 0) or abs(cdf(Q) - 0.5) < 1e-6, (most, Q, cdf(Q) if Q > 0 else None)
 count = lambda rate, n: round(rate * n)
 pooled_ok = lambda x, c: c[0] > 0 and wilson_hi(count(x[2], x[1]) + count(c[1], c[0]), x[1] + c[0]) <= Q
-cap = min([k for k in range(-1, 201) if k < 0 or wilson_hi(k, 200) <= P][-1], [k for k in range(-1, 401) if k < 0 or wilson_hi(k, 400) <= Q][-1])
+cap = min(most_of(P, 200), most_of(Q, 400))
 meets_both = [x[3] <= P and c[0] > 0 and c[2] <= P and pooled_ok(x, c) for x, c in zip(r, conf)]
 arriving = [x[4] >= 0.9 * r[0, 4] and x[4] > 0 for x in r]
 feasible_somewhere = any(a and b for a, b in zip(arriving, meets_both))
