@@ -1,6 +1,6 @@
 cmake_minimum_required(VERSION 3.22)  # gtest_discover_tests(TEST_FILTER)
 # C is enabled because VTK (pulled in by PCL) needs MPI::MPI_C.
-project(hopnav VERSION 0.16.0 LANGUAGES C CXX
+project(hopnav VERSION 0.17.0 LANGUAGES C CXX
   DESCRIPTION "Planning for hopping rovers on small bodies")
 
 set(CMAKE_CXX_STANDARD 20)

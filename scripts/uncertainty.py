@@ -62,28 +62,36 @@ def svg_write(path, parts):
 
 def pareto_svg(points, path, grey=()):
     """P(hazard) against the mean time to goal with failures at the horizon; points: (label, time_h,
-    hazard, colour) on the test seed; grey: (time_h, hazard) of the risk search's validation candidates."""
-    w, h, pad = 420, 300, 50
+    hazard, colour) on the test seed; grey: (time_h, hazard) of the risk search's validation
+    candidates. P on a log axis (the heuristic's tens of per cent would squeeze the bound's
+    region into a few pixels); a rate of 0 is drawn at the axis' floor."""
+    import math
+    w, h, pad, top = 520, 340, 56, 20
+    floor, ceil = 1e-4, 1.0
     tmax = max([p[1] for p in points] + [g[0] for g in grey]) * 1.15
-    hmax = max(max([p[2] for p in points] + [g[1] for g in grey]) * 1.15, 0.02)
     sx = lambda t: pad + (w - pad - 20) * t / tmax
-    sy = lambda p: 20 + (h - pad - 20) * (1 - p / hmax)
+    sy = lambda p: top + (h - pad - top) * (math.log10(ceil) - math.log10(max(p, floor))) / (math.log10(ceil) - math.log10(floor))
     parts = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="11">',
              '<rect width="100%" height="100%" fill="white"/>',
-             f'<rect x="{pad}" y="20" width="{w - pad - 20}" height="{h - pad - 20}" fill="none" stroke="#888"/>',
-             f'<line x1="{pad}" y1="{sy(0.01):.1f}" x2="{w - 20}" y2="{sy(0.01):.1f}" stroke="#bbb" stroke-dasharray="3,3"/>',
-             f'<text x="{w - 80}" y="{sy(0.01) - 4:.1f}">1 % bound</text>',
-             f'<text x="{pad}" y="{h - 12}">mean time to goal, failures at the horizon [h] (0 to {tmax:.1f})</text>',
-             f'<text x="4" y="14">P(hazard) (0 to {100 * hmax:.1f} %)</text>']
+             f'<rect x="{pad}" y="{top}" width="{w - pad - 20}" height="{h - pad - top}" fill="none" stroke="#888"/>']
+    for tick in (1e-4, 1e-3, 1e-2, 1e-1, 1.0):
+        parts.append(f'<text x="{pad - 4}" y="{sy(tick) + 4:.1f}" text-anchor="end">{100 * tick:g} %</text>')
+    parts += [f'<line x1="{pad}" y1="{sy(0.01):.1f}" x2="{w - 20}" y2="{sy(0.01):.1f}" stroke="#bbb" stroke-dasharray="3,3"/>',
+              f'<text x="{w - 80}" y="{sy(0.01) - 4:.1f}">1 % bound</text>',
+              f'<text x="{pad}" y="{h - 14}">mean time to goal, failures at the horizon [h] (0 to {tmax:.1f}); P = 0 drawn at {100 * floor:g} %</text>',
+              f'<text x="4" y="12">P(hazard), log scale</text>']
     for t, p in grey:
         parts.append(f'<circle cx="{sx(t):.1f}" cy="{sy(p):.1f}" r="2.5" fill="#bbb"/>')
-    seen = {}
+    placed = []  # label boxes so far: (x, y)
     for label, t, p, colour in points:
-        key = (round(sx(t)), round(sy(p)))
-        shift = 12 * seen.get(key, 0)  # policies at the same point: labels stacked, not overprinted
-        seen[key] = seen.get(key, 0) + 1
-        parts.append(f'<circle cx="{sx(t):.1f}" cy="{sy(p):.1f}" r="4" fill="{colour}"/>')
-        parts.append(f'<text x="{sx(t) + 6:.1f}" y="{sy(p) - 4 + shift:.1f}">{label}</text>')
+        x, y = sx(t), sy(p)
+        parts.append(f'<circle cx="{x:.1f}" cy="{y:.1f}" r="4" fill="{colour}"/>')
+        ly = y - 4
+        # Labels that would overprint one placed before move down a line at a time.
+        while any(abs(ly - py) < 12 and abs(x - px) < 7 * max(len(label), 8) for px, py in placed):
+            ly += 12
+        placed.append((x, ly))
+        parts.append(f'<text x="{x + 6:.1f}" y="{ly:.1f}">{label}</text>')
     parts.append("</svg>")
     svg_write(path, parts)
 

@@ -243,6 +243,8 @@ void bind_simulation(py::module_& m) {
       .def_readonly("risk_bound_met", &rl::PolicyFile::risk_bound_met)
       .def_readonly("risk_outcome", &rl::PolicyFile::risk_outcome, "'met', 'met by no arriving candidate' or 'not met'")
       .def_readonly("risk_test_runs", &rl::PolicyFile::risk_test_runs, "the test size the bound was kept with room for (0: none)")
+      .def_readonly("risk_retrain_iterations", &rl::PolicyFile::risk_retrain_iterations,
+                    "the risk search's retrains: warm-started, at most this many iterations (0: from scratch)")
       .def_readonly("risk_pooled_max", &rl::PolicyFile::risk_pooled_max,
                     "the upper 95 % bound the validation and confirmation runs pooled had to meet (1: none)")
       .def_property_readonly("risk_candidates", [](const rl::PolicyFile& p) {

@@ -5,6 +5,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -41,6 +42,7 @@ FqiData grouped(const FqiData& in, const Groups& g) {
   d.terminal = gather_rows(in.terminal, g.order);
   if (in.initial_value.size() > 0) d.initial_value = gather_rows(in.initial_value, g.order);
   if (in.next_action.size() > 0) d.next_action = gather_rows(in.next_action, g.order);
+  d.start_theta = in.start_theta;
   d.scale_group = in.scale_group;
   d.actions = in.actions;
   d.gamma = in.gamma;
@@ -62,6 +64,12 @@ struct Scaling {
     Eigen::MatrixXd theta = w.array().colwise() / scale.array();
     if (intercept >= 0) theta.row(intercept) -= (mean.array() / scale.array()).matrix().transpose() * w / intercept_value;
     return theta;
+  }
+  /// The fit's parameters from θ in the caller's units (to_caller's inverse).
+  [[nodiscard]] Eigen::MatrixXd from_caller(const Eigen::MatrixXd& theta) const {
+    Eigen::MatrixXd w = theta.array().colwise() * scale.array();
+    if (intercept >= 0) w.row(intercept) += mean.transpose() * theta / intercept_value;
+    return w;
   }
 };
 
@@ -128,11 +136,39 @@ Eigen::MatrixXd gram_of(const Eigen::Ref<const Eigen::MatrixXd>& rows) {
 }
 
 /// The bootstrapped value of every row (detail::bootstrapped_value; 0 for terminal rows). w holds
-/// the folds' fits side by side (F × folds·A).
+/// the folds' fits side by side (F × folds·A). A cross-fitted training row needs all A values of
+/// its own fold's fit (for a*) but one of the other's: the block product takes only the own
+/// fold's columns and the other value is one dot product. The product is the iteration's cost
+/// (N·F·folds·A multiply-adds), so this halves it (since 0.17; bench_fqi).
 void bootstrap(const FqiData& d, const Groups& g, const Eigen::MatrixXd& w, Eigen::VectorXd& value) {
   const Eigen::Index n = d.phi_next.rows();
-  tbb::parallel_for(Eigen::Index{0}, (n + kBlock - 1) / kBlock, [&](Eigen::Index b) {
-    const Eigen::Index r0 = b * kBlock, len = std::min(kBlock, n - r0);
+  const int a_count = g.actions;
+  const bool split = g.folds == 2 && d.next_action.size() == 0;
+  // The row ranges alike in what they need: each training fold's rows, then the held-out rows.
+  const Eigen::Index train_rows = g.train_rows(), fold1 = split ? g.first(g.train(1, 0)) : train_rows;
+  const std::array<Eigen::Index, 4> edge{0, fold1, train_rows, n};
+  std::vector<std::pair<Eigen::Index, int>> blocks;  // (first row, range)
+  for (int s = 0; s < 3; ++s) {
+    for (Eigen::Index r0 = edge[s]; r0 < edge[s + 1]; r0 += kBlock) blocks.emplace_back(r0, s);
+  }
+  tbb::parallel_for(std::size_t{0}, blocks.size(), [&](std::size_t b) {
+    const auto [r0, s] = blocks[b];
+    const Eigen::Index len = std::min(kBlock, edge[s + 1] - r0);
+    if (split && s < 2) {
+      const int own = s, other = 1 - s;
+      const Eigen::MatrixXd q = d.phi_next.middleRows(r0, len) * w.middleCols(own * a_count, a_count);
+      for (Eigen::Index i = 0; i < len; ++i) {
+        const Eigen::Index r = r0 + i;
+        if (d.terminal(r)) {
+          value(r) = 0.0;
+          continue;
+        }
+        Eigen::Index a = 0;
+        q.row(i).maxCoeff(&a);
+        value(r) = std::clamp(d.phi_next.row(r).dot(w.col(other * a_count + a)), d.value_min, d.value_max);
+      }
+      return;
+    }
     const Eigen::MatrixXd q = d.phi_next.middleRows(r0, len) * w;
     for (Eigen::Index i = 0; i < len; ++i) {
       const Eigen::Index r = r0 + i;
@@ -159,6 +195,7 @@ FqiResult least_squares_policy_iteration(const FqiData& data, const FqiOptions& 
   o.cross_fit = false;  // one fit: the folds are FQI's
   detail::validate_fqi(data, o);
   if (data.next_action.size() > 0) throw InputError("fqi", "LSPI learns a policy: next actions are not an input");
+  if (data.start_theta.size() > 0) throw InputError("fqi", "LSPI starts from a policy: a start θ is not an input");
   const auto t0 = std::chrono::steady_clock::now();
   const Groups g = detail::group_order(data, o);
   FqiData d = grouped(data, g);
@@ -268,6 +305,7 @@ Eigen::MatrixXd fit_time_to_end(FqiData d, const Eigen::VectorXd& hop_time_s, co
   d.value_min = 0.0;
   d.value_max = horizon_s / t_max_s;
   d.initial_value.resize(0);
+  d.start_theta.resize(0, 0);
   o.cross_fit = false;
   o.goal_radial_init = false;
   return fitted_q_iteration(std::move(d), o).theta * t_max_s;
@@ -283,6 +321,7 @@ Eigen::MatrixXd fit_hazard_to_end(FqiData d, const Eigen::VectorXd& hazard, cons
   d.value_min = 0.0;
   d.value_max = 1.0;
   d.initial_value.resize(0);
+  d.start_theta.resize(0, 0);
   o.cross_fit = false;
   o.goal_radial_init = false;
   return fitted_q_iteration(std::move(d), o).theta;
@@ -347,7 +386,9 @@ FqiResult fitted_q_iteration(const FqiData& data, const FqiOptions& o, const Fqi
 
   // w: the folds' fits side by side (F × folds·A), in the fit's coordinates.
   Eigen::MatrixXd w = Eigen::MatrixXd::Zero(f, fits);
-  if (o.goal_radial_init && d.initial_value.size() == n) {
+  if (d.start_theta.size() > 0) {
+    w = sc.from_caller(d.start_theta).replicate(1, folds);
+  } else if (o.goal_radial_init && d.initial_value.size() == n) {
     // Least-squares fit of the initial value over every training row.
     all.diagonal() += o.ridge * static_cast<double>(train_rows) * P;
     const Eigen::VectorXd rhs = d.phi.topRows(train_rows).transpose() * d.initial_value.head(train_rows);
@@ -457,6 +498,9 @@ void validate_fqi(const FqiData& d, const FqiOptions& o) {
     throw InputError("fqi", "features, actions, rewards and terminal flags differ in length");
   }
   if (d.scale_group.size() != 0 && d.scale_group.size() != d.phi.cols()) throw InputError("fqi", "scale groups differ in length from the features");
+  if (d.start_theta.size() != 0 && (d.start_theta.rows() != d.phi.cols() || d.start_theta.cols() != d.actions || !d.start_theta.allFinite())) {
+    throw InputError("fqi", "the start θ is not a finite features × actions matrix");
+  }
   if (d.actions < 1 || d.action.minCoeff() < 0 || d.action.maxCoeff() >= d.actions) throw InputError("fqi", "action index out of range");
   const bool evaluation = d.next_action.size() > 0;
   if (evaluation && (d.next_action.size() != n || d.next_action.minCoeff() < 0 || d.next_action.maxCoeff() >= d.actions)) {

@@ -147,7 +147,9 @@ FqiResult kernel_averager_iteration(const FqiData& d, const FqiOptions& o, const
   using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   // w: the folds' fits side by side (F × folds·A).
   Eigen::MatrixXd w = Eigen::MatrixXd::Zero(f, fits);
-  if (o.goal_radial_init && d.initial_value.size() == n) {
+  if (d.start_theta.size() > 0) {
+    w = (d.start_theta.array().colwise() * is_weight.array()).matrix().replicate(1, folds);
+  } else if (o.goal_radial_init && d.initial_value.size() == n) {
     // The weighted mean of the initial value at every centre (over all training rows).
     Eigen::MatrixXd rhs;
     weighted_sums(gather(d.initial_value, g.order), rhs);

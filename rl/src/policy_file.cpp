@@ -21,7 +21,7 @@ namespace {
 // (max_hazard, hazard_penalty, risk_bound_met, /risk/candidates). Optional since 0.11: risk_outcome,
 // /risk/confirmation_runs_hazard_hi_success. Optional since 0.10: /selection transitions; since
 // 0.13: /selection plateau_lo and neighbour_of (the selection's plateau check); since 0.16:
-// risk_test_runs and risk_pooled_max (room for a test).
+// risk_test_runs and risk_pooled_max (room for a test); since 0.17: risk_retrain_iterations.
 const core::FileFormat kFormat{"hopnav-policy", 5, "policy file", " (re-run hopnav train)"};
 
 std::string join(const std::vector<std::string>& items) {
@@ -85,6 +85,7 @@ void save_policy_file(const std::filesystem::path& path, const PolicyFile& p) {
     f.set_attribute("/", "hazard_margin", p.hazard_margin);
     f.set_attribute("/", "risk_test_runs", static_cast<std::int64_t>(p.risk_test_runs));
     f.set_attribute("/", "risk_pooled_max", p.risk_pooled_max);
+    f.set_attribute("/", "risk_retrain_iterations", static_cast<std::int64_t>(p.risk_retrain_iterations));
     {
       Eigen::MatrixXd risk(static_cast<Eigen::Index>(p.risk_candidates.size()), 6);
       for (std::size_t k = 0; k < p.risk_candidates.size(); ++k) {
@@ -260,6 +261,9 @@ PolicyFile load_policy_file(const std::filesystem::path& path) {
   p.risk_test_runs = static_cast<int>(f.int_attribute("/", "risk_test_runs").value_or(0));
   p.risk_pooled_max = f.double_attribute("/", "risk_pooled_max").value_or(1.0);
   if (p.risk_test_runs < 0 || !(p.risk_pooled_max >= 0.0 && p.risk_pooled_max <= 1.0)) throw InputError(name, "bad risk_test_runs or risk_pooled_max");
+  // Since 0.17 (warm-started retrains); absent: from scratch.
+  p.risk_retrain_iterations = static_cast<int>(f.int_attribute("/", "risk_retrain_iterations").value_or(0));
+  if (p.risk_retrain_iterations < 0) throw InputError(name, "bad risk_retrain_iterations");
   if (!(p.hazard_margin >= 0.0 && p.hazard_margin <= 10.0)) throw InputError(name, "bad hazard_margin");
   if (p.risk_method != "retrain" && p.risk_method != "critic") throw InputError(name, "unknown risk_method '" + p.risk_method + "'");
   if (!(p.max_hazard >= 0.0 && p.max_hazard < 1.0) || !(p.hazard_penalty > 0.0) || !std::isfinite(p.hazard_penalty)) {

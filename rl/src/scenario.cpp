@@ -215,6 +215,8 @@ class Reader {
         if (!(s.risk_healthy_success >= 0.0 && s.risk_healthy_success <= 1.0)) fail(key, "must lie in [0, 1] (a fraction of the risk-neutral success)");
       } else if (key == "risk_bisections") {
         s.risk_bisections = integer(v, key, 0, 20);
+      } else if (key == "risk_retrain_iterations") {
+        s.risk_retrain_iterations = integer(v, key, 0, 100000);
       } else if (key == "time_ridge") {
         s.time_ridge = non_negative(v, key);
       } else if (key == "time_model") {

@@ -194,6 +194,9 @@ void write_risk_settings(std::ostream& o, const Scenario& s, const Scenario* tha
   if (!than || s.risk_test_runs != than->risk_test_runs) o << fmt::format("risk_test_runs = {}\n", s.risk_test_runs);
   if (!than || s.risk_healthy_success != than->risk_healthy_success) o << fmt::format("risk_healthy_success = {}\n", s.risk_healthy_success);
   if (!than || s.risk_bisections != than->risk_bisections) o << fmt::format("risk_bisections = {}\n", s.risk_bisections);
+  if (!than || s.risk_retrain_iterations != than->risk_retrain_iterations) {
+    o << fmt::format("risk_retrain_iterations = {}\n", s.risk_retrain_iterations);
+  }
 }
 
 }  // namespace

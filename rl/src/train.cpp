@@ -164,17 +164,21 @@ constexpr std::uint64_t kRiskConfirmation = 0x5a4f'e7c1'0000'0002ULL;
 /// meets the bound and arrives, and its figures are those of the runs flown. Why the second stop:
 /// a candidate that stops approaching the goal flies every run to the horizon, the dearest runs
 /// of the search (Itokawa `risk`, dataset seed 3: five such candidates flown in full made the
-/// train 462 s).
+/// train 462 s). `flown`, if given, holds the runs of this stream already flown (a validation
+/// stopped before, resumed: the same runs, so the same figures as one flight) and receives all
+/// that are flown.
 RiskCandidate validate_risk(const Featured& f, const Eigen::MatrixXd& theta, const ActionGrid& grid, const dynamics::HopSimulator& sim,
                             const Scenario& scenario, const TrainOptions& options, double penalty, Eigen::Index max_hazards,
-                            std::uint64_t stream, double min_success = 0.0) {
+                            std::uint64_t stream, double min_success = 0.0, Episodes* flown = nullptr) {
   EvaluationOptions e;
   e.validation = true;
   e.seed = core::mix64(options.validation_seed ^ stream);
   const int total = scenario.risk_validation_runs, chunk = std::max(50, (total + 7) / 8);
   const LearnedPolicy policy(f.map, theta, grid);
   Episodes ep;
-  Eigen::Index hazards = 0, goals = 0;
+  if (flown) ep = *flown;
+  Eigen::Index hazards = (ep.event.array() == static_cast<std::uint8_t>(HopEvent::hazard)).count();
+  Eigen::Index goals = (ep.event.array() == static_cast<std::uint8_t>(HopEvent::goal)).count();
   while (ep.rows() < total) {
     e.first_run = static_cast<int>(ep.rows());
     e.runs = std::min(chunk, total - e.first_run);
@@ -185,6 +189,7 @@ RiskCandidate validate_risk(const Featured& f, const Eigen::MatrixXd& theta, con
     if (hazards > max_hazards) break;
     if (static_cast<double>(goals + (total - ep.rows())) < min_success * total) break;
   }
+  if (flown) *flown = ep;
   const EvaluationSummary s = summarize(ep);
   const RiskSummary r = summarize_risk(ep, s, scenario.horizon_s, 0.1);
   RiskCandidate c;
@@ -556,6 +561,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     }
     std::vector<Trained> trained;
     std::vector<std::shared_ptr<const Featured>> made_on;  // each candidate's features (its map flies it)
+    std::vector<Episodes> flown;  // each candidate's validation runs (their ends), to resume a stopped one
     // Room for a test (Scenario::risk_test_runs): the most hazards a stream may show, and the two
     // streams pooled (a confirmation flies as many runs as a validation).
     const int total = scenario.risk_validation_runs;
@@ -564,6 +570,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     const Eigen::Index validation_cap = pooled_max < 1.0 ? std::min(stream_cap, most_hazards(pooled_max, 2 * static_cast<Eigen::Index>(total))) : stream_cap;
     p.risk_test_runs = scenario.risk_test_runs;
     p.risk_pooled_max = pooled_max;
+    p.risk_retrain_iterations = scenario.risk_retrain_iterations;
     if (options.status && pooled_max < 1.0) {
       options.status(fmt::format("risk: room for a test of {} runs: a candidate keeps the bound {:.2f} % where its validation and confirmation "
                                  "runs pooled bound it by {:.3f} % (at most {} hazards in {} validation runs)",
@@ -603,6 +610,20 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     // policy that keeps the bound at all; its cost stays within the training budget).
     auto search_from = [&](const Trained& neutral, const std::shared_ptr<const Featured>& base, bool until_met) {
       Featured f = *base;  // one copy: only the rewards change with λ
+      // The retrains' learner (Scenario::risk_retrain_iterations): from the base's θ, with at most
+      // that many iterations; LSPI, which starts from a policy, from scratch.
+      FqiOptions retrain = neutral.fqi_options;
+      if (scenario.risk_retrain_iterations > 0 && retrain.method != FqiOptions::Method::lspi) {
+        f.data.start_theta = neutral.fqi.theta;
+        retrain.max_iterations = std::min(retrain.max_iterations, scenario.risk_retrain_iterations);
+      }
+      // (The policy records the base's learner options, and the time model fits with them; the
+      // warm start is the file's risk_retrain_iterations.)
+      auto retrained = [&] {
+        Trained x = train_one(f, retrain, progress);
+        x.fqi_options = neutral.fqi_options;
+        return x;
+      };
       const std::string from = risk_base_name(neutral.candidate.spec, neutral.candidate.learner, neutral.fqi_options.ridge);
       const Eigen::MatrixXd hazard_theta = fit_hazard_to_end(base->data, in_hazard, neutral.fqi.theta, neutral.fqi_options);
       // Confirmed during the search: a candidate that meets the bound on validation and arrives (the
@@ -616,8 +637,9 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
         const double min_success = first ? 0.0 : arrival_success();
         trained.push_back(std::move(x));
         made_on.push_back(base);
-        p.risk_candidates.push_back(
-            validate_risk(f, trained.back().fqi.theta, grid, *sim, scenario, options, penalty, max_hazards, kRiskValidation, min_success));
+        flown.emplace_back();
+        p.risk_candidates.push_back(validate_risk(f, trained.back().fqi.theta, grid, *sim, scenario, options, penalty, max_hazards,
+                                                  kRiskValidation, min_success, &flown.back()));
         RiskCandidate& c = p.risk_candidates.back();
         c.method = method;
         c.margin = margin;
@@ -685,7 +707,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
       search(
           [&](double penalty) {
             relabel(penalty, as_labelled);
-            return tried(train_one(f, neutral.fqi_options, progress), penalty, "retrain", 0.0);
+            return tried(retrained(), penalty, "retrain", 0.0);
           },
           true);
       search(
@@ -712,7 +734,7 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
         search(
             [&](double penalty) {
               relabel(penalty, [&](Eigen::Index i) { return events[static_cast<std::size_t>(i)]; });
-              return tried(train_one(f, neutral.fqi_options, progress), penalty, "retrain", margin);
+              return tried(retrained(), penalty, "retrain", margin);
             },
             false);
       }
@@ -737,14 +759,14 @@ PolicyFile train_checked(const std::shared_ptr<const surface_features::Body>& bo
     if (!met_arriving()) {
       // No arriving candidate keeps the bound: the ones that met it on validation without arriving
       // are confirmed, fastest first, until one keeps it. A validation stopped because it could no
-      // longer arrive, whose hazards so far could still meet the bound, is flown in full first (from
-      // its first run again: the same stream, so the same runs and then the rest), so that the order
-      // and the bound are those of full validations.
+      // longer arrive, whose hazards so far could still meet the bound, is flown in full first (its
+      // runs so far kept, the rest of the same stream flown: since 0.17; before, again from its
+      // first run), so that the order and the bound are those of full validations.
       for (std::size_t k = 0; k < p.risk_candidates.size(); ++k) {
         RiskCandidate& c = p.risk_candidates[k];
         if (c.runs >= total || !could_meet(c)) continue;
-        RiskCandidate full =
-            validate_risk(*made_on[k], trained[k].fqi.theta, grid, *sim, scenario, options, c.hazard_penalty, validation_cap, kRiskValidation);
+        RiskCandidate full = validate_risk(*made_on[k], trained[k].fqi.theta, grid, *sim, scenario, options, c.hazard_penalty, validation_cap,
+                                           kRiskValidation, 0.0, &flown[k]);
         full.method = c.method;
         full.margin = c.margin;
         full.base = c.base;

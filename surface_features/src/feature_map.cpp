@@ -137,19 +137,40 @@ struct FeatureMap::Impl {
 Eigen::MatrixXd FeatureMap::Term::raw(const Locations& l, const mesh::TriMesh& m) const {
   const Eigen::Index n = l.points.rows();
   Eigen::MatrixXd out(n, cols());
+  // Barycentric interpolation of per-vertex (or per-corner) rows. Why row-major copies and row
+  // blocks (since 0.17): a row of a column-major matrix is one cache line per column, so a wide
+  // term (geodesic-kernel:512, 513 columns) cost four cache misses per column and row — about
+  // 30 s of a 500k-hop Itokawa train for two kernel specs. The sums are the same, in the same
+  // order, as before. A few points (a policy's decision) read the rows where they are: the copy
+  // pays only for batches of more points than a quarter of the rows.
+  auto interpolate = [&](auto&& corner_row) {
+    using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+    if (4 * n < vertex_values.rows()) {
+      for (Eigen::Index i = 0; i < n; ++i) {
+        out.row(i) = l.bary(i, 0) * vertex_values.row(corner_row(i, 0)) + l.bary(i, 1) * vertex_values.row(corner_row(i, 1)) +
+                     l.bary(i, 2) * vertex_values.row(corner_row(i, 2));
+      }
+      return;
+    }
+    const RowMajor values = vertex_values;
+    constexpr Eigen::Index kRows = 64;
+    tbb::parallel_for(Eigen::Index{0}, (n + kRows - 1) / kRows, [&](Eigen::Index b) {
+      const Eigen::Index r0 = b * kRows, len = std::min(kRows, n - r0);
+      RowMajor block(len, cols());
+      for (Eigen::Index i = 0; i < len; ++i) {
+        const Eigen::Index q = r0 + i;
+        block.row(i) = l.bary(q, 0) * values.row(corner_row(q, 0)) + l.bary(q, 1) * values.row(corner_row(q, 1)) +
+                       l.bary(q, 2) * values.row(corner_row(q, 2));
+      }
+      out.middleRows(r0, len) = block;
+    });
+  };
   switch (kind) {
     case Kind::vertex:
-      tbb::parallel_for(Eigen::Index{0}, n, [&](Eigen::Index i) {
-        const auto f = l.faces(i);
-        out.row(i) = l.bary(i, 0) * vertex_values.row(m.faces(f, 0)) + l.bary(i, 1) * vertex_values.row(m.faces(f, 1)) +
-                     l.bary(i, 2) * vertex_values.row(m.faces(f, 2));
-      });
+      interpolate([&](Eigen::Index i, int k) { return static_cast<Eigen::Index>(m.faces(l.faces(i), k)); });
       break;
     case Kind::corner:
-      tbb::parallel_for(Eigen::Index{0}, n, [&](Eigen::Index i) {
-        const Eigen::Index r = 3 * static_cast<Eigen::Index>(l.faces(i));
-        out.row(i) = l.bary(i, 0) * vertex_values.row(r) + l.bary(i, 1) * vertex_values.row(r + 1) + l.bary(i, 2) * vertex_values.row(r + 2);
-      });
+      interpolate([&](Eigen::Index i, int k) { return 3 * static_cast<Eigen::Index>(l.faces(i)) + k; });
       break;
     case Kind::xyz:
       tbb::parallel_for(Eigen::Index{0}, n, [&](Eigen::Index i) {

@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <oneapi/tbb/global_control.h>
 
@@ -601,4 +602,174 @@ TEST(Fqi, KernelAveragerOnSparseRowsMatchesTheDenseReference) {
       EXPECT_EQ(one.theta.row(0).cwiseAbs().maxCoeff(), 0.0);  // the intercept is no weight
     }
   }
+}
+
+namespace {
+
+/// Least-squares FQI written densely, row by row (unstandardized, no pooled shrinkage, ridge
+/// toward 0, from zero, last iterate): the reference for fitted_q_iteration's blocked bootstrap,
+/// which (since 0.17) forms only the own fold's Q for a cross-fitted training row.
+Eigen::MatrixXd dense_fqi(const FqiData& d, const FqiOptions& o) {
+  const Eigen::Index n = d.phi.rows(), f = d.phi.cols();
+  const int a_count = d.actions, folds = o.cross_fit ? 2 : 1;
+  std::vector<int> fold(static_cast<std::size_t>(n), -1);  // -1: held out
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (held_out(o, i)) continue;
+    fold[static_cast<std::size_t>(i)] = folds == 2 ? static_cast<int>(core::mix64(core::mix64(o.holdout_seed ^ 0xf01dULL) ^ static_cast<std::uint64_t>(i)) & 1U) : 0;
+  }
+  std::vector<Eigen::MatrixXd> w(static_cast<std::size_t>(folds), Eigen::MatrixXd::Zero(f, a_count));
+  for (int it = 0; it < o.max_iterations; ++it) {
+    Eigen::VectorXd y(n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      double v = 0.0;
+      if (!d.terminal(i)) {
+        std::vector<Eigen::RowVectorXd> q;
+        for (const auto& wk : w) q.emplace_back(d.phi_next.row(i) * wk);
+        const int k = fold[static_cast<std::size_t>(i)];
+        if (k >= 0) {
+          Eigen::Index a = 0;
+          q[static_cast<std::size_t>(k)].maxCoeff(&a);
+          v = q[static_cast<std::size_t>(folds == 2 ? 1 - k : k)](a);
+        } else {
+          Eigen::RowVectorXd mean = Eigen::RowVectorXd::Zero(a_count);
+          for (const auto& qk : q) mean += qk / folds;
+          v = mean.maxCoeff();
+        }
+      }
+      y(i) = d.reward(i) + d.gamma * std::clamp(v, d.value_min, d.value_max);
+    }
+    for (int k = 0; k < folds; ++k) {
+      for (int a = 0; a < a_count; ++a) {
+        Eigen::MatrixXd G = Eigen::MatrixXd::Zero(f, f);
+        Eigen::VectorXd b = Eigen::VectorXd::Zero(f);
+        double rows = 0.0;
+        for (Eigen::Index i = 0; i < n; ++i) {
+          if (fold[static_cast<std::size_t>(i)] != k || d.action(i) != a) continue;
+          G += d.phi.row(i).transpose() * d.phi.row(i);
+          b += d.phi.row(i).transpose() * y(i);
+          rows += 1.0;
+        }
+        G.diagonal().array() += o.ridge * std::max(rows, 1.0);
+        w[static_cast<std::size_t>(k)].col(a) = G.ldlt().solve(b);
+      }
+    }
+  }
+  Eigen::MatrixXd theta = Eigen::MatrixXd::Zero(f, a_count);
+  for (const auto& wk : w) theta += wk / folds;
+  return theta;
+}
+
+}  // namespace
+
+// The blocked bootstrap (row blocks split at the folds' edges; the own fold's Q by one product,
+// the other fold's value at a* by one dot product) equals the row-by-row reference, with one or
+// two folds and a hold-out over several 4096-row blocks, whatever the thread count.
+TEST(Fqi, CrossFittedBootstrapMatchesTheDenseReference) {
+  std::mt19937 rng(9);
+  constexpr Eigen::Index n = 9000;
+  FqiData d;
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  d.phi = Eigen::MatrixXd::NullaryExpr(n, 6, [&] { return u(rng); });
+  d.phi.col(0).setOnes();
+  d.phi_next = Eigen::MatrixXd::NullaryExpr(n, 6, [&] { return u(rng); });
+  d.phi_next.col(0).setOnes();
+  d.actions = 4;
+  d.action.resize(n);
+  d.reward.resize(n);
+  d.terminal.resize(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    d.action(i) = static_cast<int>(rng() % 4);
+    const double x = u(rng);
+    d.terminal(i) = x < 0.05 ? 1 : 0;
+    d.reward(i) = -0.1 * u(rng) + (x < 0.03 ? 1.0 : x < 0.05 ? -1.0 : 0.0);
+  }
+  d.gamma = 0.9;
+  d.value_min = -2.0;
+  FqiOptions o;
+  o.standardize = o.pooled_shrinkage = o.goal_radial_init = false;
+  o.ridge = 0.05;
+  o.max_iterations = 8;
+  o.tolerance = 1e-300;
+  o.average_last = 1;
+  for (const bool cross : {false, true}) {
+    o.cross_fit = cross;
+    const Eigen::MatrixXd reference = dense_fqi(d, o);
+    FqiResult one, two;
+    {
+      const tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+      one = fitted_q_iteration(d, o);
+    }
+    {
+      const tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
+      two = fitted_q_iteration(d, o);
+    }
+    ASSERT_EQ(one.history.size(), 8U);
+    EXPECT_LT((one.theta - reference).cwiseAbs().maxCoeff(), 1e-9 * std::max(1.0, reference.cwiseAbs().maxCoeff())) << "cross " << cross;
+    EXPECT_TRUE(one.theta == two.theta) << "cross " << cross;
+  }
+}
+
+// A warm start (FqiData::start_theta, since 0.17; the risk search's retrains) from a fixed point
+// stays there: the robust learner with standardization and an intercept (start θ taken back into
+// the fit's coordinates) and the averager both converge at their first iteration to the same θ.
+// From a θ that is not one, the fit still reaches it; LSPI and a start of the wrong shape are
+// refused.
+TEST(Fqi, WarmStartFromAFixedPointStaysThere) {
+  // One-hot states behind an intercept, and a column of each state's x (without it the balanced
+  // one-hot columns' means would cancel in the intercept's shift, and its inverse go untested).
+  FqiData base = with_intercept(grid_data());
+  auto with_x = [](Eigen::MatrixXd& m) {
+    Eigen::VectorXd x(m.rows());
+    for (Eigen::Index i = 0; i < m.rows(); ++i) {
+      Eigen::Index s = 0;
+      m.row(i).tail(Grid::states).maxCoeff(&s);
+      x(i) = static_cast<double>(s % Grid::n) / 4.0;
+    }
+    m.conservativeResize(Eigen::NoChange, m.cols() + 1);
+    m.col(m.cols() - 1) = x;
+  };
+  with_x(base.phi);
+  with_x(base.phi_next);
+  FqiOptions o = standardized_options();
+  o.max_iterations = 2000;
+  o.tolerance = 1e-10;
+  const FqiResult cold = fitted_q_iteration(base, o);
+  ASSERT_TRUE(cold.converged);
+  FqiData warm = base;
+  warm.start_theta = cold.theta;
+  const FqiResult again = fitted_q_iteration(warm, o);
+  EXPECT_TRUE(again.converged);
+  EXPECT_EQ(again.history.size(), 1U);
+  EXPECT_LT((again.initial_theta - cold.theta).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((again.theta - cold.theta).cwiseAbs().maxCoeff(), 1e-7);
+  // From a perturbed start: more iterations, the same fixed point.
+  warm.start_theta = cold.theta + Eigen::MatrixXd::Constant(cold.theta.rows(), cold.theta.cols(), 0.2);
+  const FqiResult moved = fitted_q_iteration(warm, o);
+  EXPECT_TRUE(moved.converged);
+  EXPECT_GT(moved.history.size(), 1U);
+  EXPECT_LT((moved.theta - cold.theta).cwiseAbs().maxCoeff(), 1e-6);
+
+  // The averager on one-hot weights (grid_data's features are a partition of unity).
+  FqiOptions a;
+  a.method = FqiOptions::Method::averager;
+  a.standardize = a.pooled_shrinkage = a.cross_fit = false;
+  a.ridge = 0.1;
+  a.holdout_fraction = 0.0;
+  a.goal_radial_init = false;
+  a.max_iterations = 2000;
+  a.tolerance = 1e-10;
+  const FqiData grid = grid_data();
+  const FqiResult averaged = fitted_q_iteration(grid, a);
+  ASSERT_TRUE(averaged.converged);
+  FqiData warm_grid = grid;
+  warm_grid.start_theta = averaged.theta;
+  const FqiResult averaged_again = fitted_q_iteration(warm_grid, a);
+  EXPECT_EQ(averaged_again.history.size(), 1U);
+  EXPECT_LT((averaged_again.theta - averaged.theta).cwiseAbs().maxCoeff(), 1e-8);
+
+  FqiOptions lspi = o;
+  lspi.method = FqiOptions::Method::lspi;
+  EXPECT_THROW(least_squares_policy_iteration(warm, lspi), InputError);
+  warm.start_theta = Eigen::MatrixXd::Zero(3, 4);
+  EXPECT_THROW(fitted_q_iteration(warm, o), InputError);
 }

@@ -139,6 +139,7 @@ TEST(Scenario, AWrittenFileReadsBackWithItsRiskSettings) {
   a.risk_test_runs = 700;
   a.risk_healthy_success = 0.8;
   a.risk_bisections = 3;
+  a.risk_retrain_iterations = 7;
   a.kernel_features = {"geodesic-kernel:64"};
   a.selection_transitions = 5000;
   a.selection_plateau = 2.0;
@@ -149,6 +150,7 @@ TEST(Scenario, AWrittenFileReadsBackWithItsRiskSettings) {
   c.hazard_penalties = {2.0, 4.0};
   c.risk_validation_runs = 800;
   c.risk_test_runs = 0;
+  c.risk_retrain_iterations = 0;
   const hopnav::test::TempDir dir;
   const auto file = write(dir, "written.toml", scenarios_toml({a, c}, "body.obj", "a test")).string();
   const Scenario b = load_scenario(file + ":a");
@@ -161,6 +163,7 @@ TEST(Scenario, AWrittenFileReadsBackWithItsRiskSettings) {
   EXPECT_EQ(b.risk_test_runs, 700);
   EXPECT_DOUBLE_EQ(b.risk_healthy_success, 0.8);
   EXPECT_EQ(b.risk_bisections, 3);
+  EXPECT_EQ(b.risk_retrain_iterations, 7);
   EXPECT_EQ(b.kernel_features, a.kernel_features);
   EXPECT_EQ(b.selection_transitions, 5000);
   EXPECT_DOUBLE_EQ(b.selection_plateau, 2.0);
@@ -171,6 +174,7 @@ TEST(Scenario, AWrittenFileReadsBackWithItsRiskSettings) {
   EXPECT_EQ(d.risk_test_runs, 0);
   EXPECT_EQ(d.hazard_margins, a.hazard_margins);  // as the defaults
   EXPECT_EQ(d.risk_bisections, 3);
+  EXPECT_EQ(d.risk_retrain_iterations, 0);
 }
 
 TEST(Scenario, BadFilesNameTheFileAndTheProblem) {
@@ -213,6 +217,7 @@ TEST(Scenario, BadFilesNameTheFileAndTheProblem) {
   EXPECT_EQ(load_scenario(write(dir, "margins.toml", ok + "hazard_margins = [0, 0.25]\n").string()).hazard_margins, (std::vector<double>{0.0, 0.25}));
   EXPECT_NE(message(ok + "risk_healthy_success = 1.5\n", "").find("risk_healthy_success"), std::string::npos);
   EXPECT_NE(message(ok + "risk_bisections = -1\n", "").find("risk_bisections"), std::string::npos);
+  EXPECT_NE(message(ok + "risk_retrain_iterations = -2\n", "").find("risk_retrain_iterations"), std::string::npos);
   const Scenario search = load_scenario(write(dir, "search.toml", ok + "risk_healthy_success = 0.5\nrisk_bisections = 0\n").string());
   EXPECT_EQ(search.risk_healthy_success, 0.5);
   EXPECT_EQ(search.risk_bisections, 0);

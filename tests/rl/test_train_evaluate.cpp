@@ -157,6 +157,7 @@ TEST(PolicyFile, RoundTripAndCorruption) {
   p.risk_candidates[1].base = risk_base_name("geodesic-kernel:64", "kernel", 0.1);
   p.risk_test_runs = 2000;  // room for a test (since 0.16)
   p.risk_pooled_max = demonstrable_rate(0.01, 2000);
+  p.risk_retrain_iterations = 25;  // warm-started retrains (since 0.17)
   const auto file = dir.path() / "p.h5";
   save_policy_file(file, p);
   const PolicyFile q = load_policy_file(file);
@@ -167,6 +168,7 @@ TEST(PolicyFile, RoundTripAndCorruption) {
   EXPECT_EQ(q.risk_candidates[1].runs, 250);
   EXPECT_EQ(q.risk_test_runs, 2000);
   EXPECT_EQ(q.risk_pooled_max, p.risk_pooled_max);
+  EXPECT_EQ(q.risk_retrain_iterations, 25);
   {
     // A file before 0.15 names no base: its candidates were all made from the policy's own.
     PolicyFile old = p;
@@ -187,6 +189,18 @@ TEST(PolicyFile, RoundTripAndCorruption) {
       ADD_FAILURE() << "pooled_above_1: read without an error";
     } catch (const InputError& e) {
       EXPECT_NE(std::string(e.what()).find("risk_pooled_max"), std::string::npos) << e.what();
+    }
+  }
+  {
+    // A negative retrain cap is refused (since 0.17).
+    const auto bad = dir.path() / "negative_retrain_cap.h5";
+    std::filesystem::copy_file(file, bad);
+    core::H5File(bad, core::H5File::Mode::readwrite).set_attribute("/", "risk_retrain_iterations", std::int64_t{-1});
+    try {
+      (void)load_policy_file(bad);
+      ADD_FAILURE() << "negative_retrain_cap: read without an error";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("risk_retrain_iterations"), std::string::npos) << e.what();
     }
   }
   EXPECT_EQ(q.theta, p.theta);

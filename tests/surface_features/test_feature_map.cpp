@@ -184,6 +184,13 @@ TEST(FeatureMap, GeodesicKernelIsAPartitionOfUnity) {
   const Eigen::MatrixXd f = map.evaluate(states);
   EXPECT_GE(f.minCoeff(), 0.0);
   EXPECT_LT((f.rightCols(40).rowwise().sum().array() - 1.0).abs().maxCoeff(), 1e-9);
+  // A batch (interpolated in row blocks from a row-major copy, since 0.17) and its points one at
+  // a time (read in place) give the same bits, for vertex terms and corner terms (uv).
+  const FeatureMap wide("slope+geodesic-kernel:40+uv-monomials:2", b->data, *b->scene, sites);
+  const Eigen::MatrixXd batch = wide.evaluate(states);
+  for (const Eigen::Index i : {Eigen::Index{0}, Eigen::Index{4097}, states.rows() - 1}) {
+    EXPECT_TRUE(wide.evaluate(states.row(i)) == batch.row(i)) << "point " << i;
+  }
   // Near the site, the site's centre (the first) carries the most weight.
   Points3 at_site(1, 3);
   at_site.row(0) = b->scene->closest_point(sites[0].centre)->point.transpose();

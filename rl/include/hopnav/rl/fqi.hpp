@@ -66,6 +66,11 @@ struct FqiData {
   /// N, optional: the value to start from (fitted by least squares over all actions' samples)
   /// when goal_radial_init is set; empty: start from zero.
   Eigen::VectorXd initial_value;
+  /// F × A, optional: the θ to start from (caller's feature units), in place of initial_value's
+  /// fit or zero — a warm start, e.g. the risk search's retrains from the risk-neutral fit
+  /// (Scenario::risk_retrain_iterations). FQI and the averager; LSPI, which starts from a policy,
+  /// rejects it.
+  Eigen::MatrixXd start_theta;
   int actions = 0;
   double gamma = 0.99;
   /// Bootstrapped values are clamped to [value_min, value_max]. value_max: the largest value a

@@ -86,6 +86,9 @@ struct PolicyFile {
   /// pooled bound it set (demonstrable_rate; 1: none).
   int risk_test_runs = 0;
   double risk_pooled_max = 1.0;
+  /// The risk search's retrains: warm-started, at most this many iterations (since 0.17;
+  /// Scenario::risk_retrain_iterations; 0: from scratch, as every file before 0.17).
+  int risk_retrain_iterations = 0;
   std::vector<RiskCandidate> risk_candidates;
   FacetTable table;                          ///< per facet of the body mesh
 };

@@ -48,6 +48,12 @@ struct Scenario {
   /// does not arrive it bisects risk_bisections times (geometric means of λ) toward the last that did.
   double risk_healthy_success = 0.9;
   int risk_bisections = 2;
+  /// The risk search's retrains (since 0.17) start from the base candidate's θ and run at most
+  /// this many iterations (its own cap if lower): λ changes the reward of hops into a hazard only,
+  /// and a few dozen backups carry that change along episodes of a few hops, so a retrain need
+  /// not start again from the goal-radial value and its full cap (a robust retrain from scratch
+  /// cost ~33 s of Itokawa's 500k-hop trains). 0: retrain from scratch, as before 0.17.
+  int risk_retrain_iterations = 25;
   double horizon_s = 24.0 * 3600.0;  ///< evaluation horizon
   double gamma = 0.99;
   int headings = 8, speeds = 10;     ///< the action grid (speeds from the body, see default_action_grid)
