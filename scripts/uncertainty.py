@@ -88,9 +88,9 @@ def pareto_svg(points, path, grey=()):
         parts.append(f'<circle cx="{x:.1f}" cy="{y:.1f}" r="4" fill="{colour}"/>')
         ly = y - 4
         # Labels that would overprint one placed before move down a line at a time.
-        while any(abs(ly - py) < 12 and abs(x - px) < 7 * max(len(label), 8) for px, py in placed):
+        while any(abs(ly - py) < 12 and abs(x - px) < 7 * max(len(label), len(other), 8) for px, py, other in placed):
             ly += 12
-        placed.append((x, ly))
+        placed.append((x, ly, label))
         parts.append(f'<text x="{x + 6:.1f}" y="{ly:.1f}">{label}</text>')
     parts.append("</svg>")
     svg_write(path, parts)

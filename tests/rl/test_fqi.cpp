@@ -666,7 +666,7 @@ Eigen::MatrixXd dense_fqi(const FqiData& d, const FqiOptions& o) {
 // two folds and a hold-out over several 4096-row blocks, whatever the thread count.
 TEST(Fqi, CrossFittedBootstrapMatchesTheDenseReference) {
   std::mt19937 rng(9);
-  constexpr Eigen::Index n = 9000;
+  constexpr Eigen::Index n = 20000;  // several 4096-row blocks within each fold, a partial one at each edge
   FqiData d;
   std::uniform_real_distribution<double> u(0.0, 1.0);
   d.phi = Eigen::MatrixXd::NullaryExpr(n, 6, [&] { return u(rng); });
