@@ -108,6 +108,8 @@ struct FeatureMap::Term {
 
   [[nodiscard]] Eigen::Index cols() const { return static_cast<Eigen::Index>(names.size()); }
   [[nodiscard]] Eigen::MatrixXd raw(const Locations& l, const mesh::TriMesh& m) const;
+  /// raw() written into `out` (points × cols()), e.g. the term's columns of the feature matrix.
+  void raw_into(const Locations& l, const mesh::TriMesh& m, Eigen::Ref<Eigen::MatrixXd> out) const;
 };
 
 struct FeatureMap::Impl {
@@ -126,8 +128,12 @@ struct FeatureMap::Impl {
     out.col(0).setOnes();
     Eigen::Index c = 1;
     for (const Term& t : terms) {
-      const Eigen::MatrixXd raw = t.raw(l, data->mesh);
-      out.middleCols(c, t.cols()) = ((raw.rowwise() - t.lo).array().rowwise() / t.span.array()).cwiseMax(0.0).cwiseMin(1.0).matrix();
+      // In place (since 0.17): a temporary of a wide term's size cost its allocation's page
+      // faults and one more pass over it (perf, geodesic-kernel:512:4 on Itokawa: ~30 % of the
+      // featurization in the kernel's page handling).
+      auto term = out.middleCols(c, t.cols());
+      t.raw_into(l, data->mesh, term);
+      term = ((term.rowwise() - t.lo).array().rowwise() / t.span.array()).cwiseMax(0.0).cwiseMin(1.0).matrix();
       c += t.cols();
     }
     return out;
@@ -135,13 +141,17 @@ struct FeatureMap::Impl {
 };
 
 Eigen::MatrixXd FeatureMap::Term::raw(const Locations& l, const mesh::TriMesh& m) const {
+  Eigen::MatrixXd out(l.points.rows(), cols());
+  raw_into(l, m, out);
+  return out;
+}
+
+void FeatureMap::Term::raw_into(const Locations& l, const mesh::TriMesh& m, Eigen::Ref<Eigen::MatrixXd> out) const {
   const Eigen::Index n = l.points.rows();
-  Eigen::MatrixXd out(n, cols());
   // Barycentric interpolation of per-vertex (or per-corner) rows. Why row-major copies and row
   // blocks (since 0.17): a row of a column-major matrix is one cache line per column, so a wide
-  // term (geodesic-kernel:512, 513 columns) cost four cache misses per column and row — about
-  // 30 s of a 500k-hop Itokawa train for two kernel specs. The sums are the same, in the same
-  // order, as before. A few points (a policy's decision) read the rows where they are: the copy
+  // term (geodesic-kernel:512, 513 columns) cost four cache misses per column and row (measured:
+  // ~5 s of a 500k-hop Itokawa train). The sums are the same, in the same order, as before. A few points (a policy's decision) read the rows where they are: the copy
   // pays only for batches of more points than a quarter of the rows.
   auto interpolate = [&](auto&& corner_row) {
     using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -208,7 +218,6 @@ Eigen::MatrixXd FeatureMap::Term::raw(const Locations& l, const mesh::TriMesh& m
       break;
     }
   }
-  return out;
 }
 
 namespace {
