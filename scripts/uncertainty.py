@@ -65,7 +65,6 @@ def pareto_svg(points, path, grey=()):
     hazard, colour) on the test seed; grey: (time_h, hazard) of the risk search's validation
     candidates. P on a log axis (the heuristic's tens of per cent would squeeze the bound's
     region into a few pixels); a rate of 0 is drawn at the axis' floor."""
-    import math
     w, h, pad, top = 520, 340, 56, 20
     floor, ceil = 1e-4, 1.0
     tmax = max([p[1] for p in points] + [g[0] for g in grey]) * 1.15

@@ -151,15 +151,16 @@ void FeatureMap::Term::raw_into(const Locations& l, const mesh::TriMesh& m, Eige
   // Barycentric interpolation of per-vertex (or per-corner) rows. Why row-major copies and row
   // blocks (since 0.17): a row of a column-major matrix is one cache line per column, so a wide
   // term (geodesic-kernel:512, 513 columns) cost four cache misses per column and row (measured:
-  // ~5 s of a 500k-hop Itokawa train). The sums are the same, in the same order, as before. A few points (a policy's decision) read the rows where they are: the copy
-  // pays only for batches of more points than a quarter of the rows.
+  // ~5 s of a 500k-hop Itokawa train). The sums are the same, in the same order, as before. A
+  // few points (a policy's decision) read the rows where they are: the copy pays only for
+  // batches of more points than a quarter of the rows.
   auto interpolate = [&](auto&& corner_row) {
     using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
     if (4 * n < vertex_values.rows()) {
-      for (Eigen::Index i = 0; i < n; ++i) {
+      tbb::parallel_for(Eigen::Index{0}, n, [&](Eigen::Index i) {
         out.row(i) = l.bary(i, 0) * vertex_values.row(corner_row(i, 0)) + l.bary(i, 1) * vertex_values.row(corner_row(i, 1)) +
                      l.bary(i, 2) * vertex_values.row(corner_row(i, 2));
-      }
+      });
       return;
     }
     const RowMajor values = vertex_values;

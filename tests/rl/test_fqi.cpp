@@ -468,16 +468,66 @@ Eigen::MatrixXd sparse_weights(Eigen::Index n, int centres, std::mt19937& rng) {
   return m;
 }
 
+/// Each row's fold as FqiOptions documents it (hold-out hash, then fold hash); -1: held out.
+std::vector<int> reference_folds(Eigen::Index n, const FqiOptions& o) {
+  std::vector<int> fold(static_cast<std::size_t>(n), -1);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (held_out(o, i)) continue;
+    fold[static_cast<std::size_t>(i)] = o.cross_fit ? static_cast<int>(core::mix64(core::mix64(o.holdout_seed ^ 0xf01dULL) ^ static_cast<std::uint64_t>(i)) & 1U) : 0;
+  }
+  return fold;
+}
+
+/// The targets r + γ clamp(v) of every row, row by row, from the folds' fits w (one F × A each):
+/// v is the fixed next action's mean value (FQE), a training row's a* from its own fold valued
+/// by the other's, a held-out row's greedy value of the mean fit — as FqiOptions documents them.
+Eigen::VectorXd reference_targets(const FqiData& d, const std::vector<Eigen::MatrixXd>& w, const std::vector<int>& fold) {
+  const Eigen::Index n = d.phi.rows();
+  const auto folds = static_cast<int>(w.size());
+  Eigen::VectorXd y(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    double v = 0.0;
+    if (!d.terminal(i)) {
+      std::vector<Eigen::RowVectorXd> q;
+      for (const auto& wk : w) q.emplace_back(d.phi_next.row(i) * wk);
+      const int k = fold[static_cast<std::size_t>(i)];
+      if (d.next_action.size() > 0) {
+        for (const auto& qk : q) v += qk(d.next_action(i)) / folds;
+      } else if (k >= 0) {
+        Eigen::Index a = 0;
+        q[static_cast<std::size_t>(k)].maxCoeff(&a);
+        v = q[static_cast<std::size_t>(folds == 2 ? 1 - k : k)](a);
+      } else {
+        Eigen::RowVectorXd mean = Eigen::RowVectorXd::Zero(d.actions);
+        for (const auto& qk : q) mean += qk / folds;
+        v = mean.maxCoeff();
+      }
+    }
+    y(i) = d.reward(i) + d.gamma * std::clamp(v, d.value_min, d.value_max);
+  }
+  return y;
+}
+
+/// The fit on one thread and on two (for the checks that the result does not depend on them).
+std::pair<FqiResult, FqiResult> on_one_and_two_threads(const FqiData& d, const FqiOptions& o) {
+  std::pair<FqiResult, FqiResult> r;
+  {
+    const tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+    r.first = fitted_q_iteration(d, o);
+  }
+  {
+    const tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
+    r.second = fitted_q_iteration(d, o);
+  }
+  return r;
+}
+
 /// The averager written densely, as fqi.cpp had it until 0.8: the reference the sparse rows must
 /// reproduce (fold hash and hold-out as FqiOptions documents them).
 Eigen::MatrixXd dense_averager(const FqiData& d, const FqiOptions& o) {
   const Eigen::Index n = d.phi.rows(), f = d.phi.cols();
   const int a_count = d.actions, folds = o.cross_fit ? 2 : 1;
-  std::vector<int> fold(static_cast<std::size_t>(n), -1);  // -1: held out
-  for (Eigen::Index i = 0; i < n; ++i) {
-    if (held_out(o, i)) continue;
-    fold[static_cast<std::size_t>(i)] = folds == 2 ? static_cast<int>(core::mix64(core::mix64(o.holdout_seed ^ 0xf01dULL) ^ static_cast<std::uint64_t>(i)) & 1U) : 0;
-  }
+  const std::vector<int> fold = reference_folds(n, o);
   Eigen::VectorXd lo = Eigen::VectorXd::Constant(f, 1e300), hi = Eigen::VectorXd::Constant(f, -1e300);
   for (Eigen::Index i = 0; i < n; ++i) {
     if (fold[static_cast<std::size_t>(i)] < 0) continue;
@@ -502,27 +552,7 @@ Eigen::MatrixXd dense_averager(const FqiData& d, const FqiOptions& o) {
     for (auto& wk : w) wk.colwise() = (total.array() > 0.0).select(init.array() / total.array(), 0.0).matrix();
   }
   for (int it = 0; it < o.max_iterations; ++it) {
-    Eigen::VectorXd y(n);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      double v = 0.0;
-      if (!d.terminal(i)) {
-        std::vector<Eigen::RowVectorXd> q;
-        for (const auto& wk : w) q.emplace_back(d.phi_next.row(i) * wk);
-        const int k = fold[static_cast<std::size_t>(i)];
-        if (d.next_action.size() > 0) {
-          for (const auto& qk : q) v += qk(d.next_action(i)) / folds;
-        } else if (k >= 0) {
-          Eigen::Index a = 0;
-          q[static_cast<std::size_t>(k)].maxCoeff(&a);
-          v = q[static_cast<std::size_t>(folds == 2 ? 1 - k : k)](a);
-        } else {
-          Eigen::RowVectorXd mean = Eigen::RowVectorXd::Zero(a_count);
-          for (const auto& qk : q) mean += qk / folds;
-          v = mean.maxCoeff();
-        }
-      }
-      y(i) = d.reward(i) + d.gamma * std::clamp(v, d.value_min, d.value_max);
-    }
+    const Eigen::VectorXd y = reference_targets(d, w, fold);
     Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(f, folds * a_count);
     for (Eigen::Index i = 0; i < n; ++i) {
       const int k = fold[static_cast<std::size_t>(i)];
@@ -588,15 +618,7 @@ TEST(Fqi, KernelAveragerOnSparseRowsMatchesTheDenseReference) {
         e.next_action = Eigen::VectorXi::NullaryExpr(n, [](Eigen::Index i) { return static_cast<int>((i * 7) % 5); });
       }
       const Eigen::MatrixXd reference = dense_averager(e, o);
-      FqiResult one, two;
-      {
-        const tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
-        one = fitted_q_iteration(e, o);
-      }
-      {
-        const tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
-        two = fitted_q_iteration(e, o);
-      }
+      const auto [one, two] = on_one_and_two_threads(e, o);
       EXPECT_LT((one.theta - reference).cwiseAbs().maxCoeff(), 1e-10) << "cross " << cross << " evaluation " << evaluation;
       EXPECT_TRUE(one.theta == two.theta) << "cross " << cross << " evaluation " << evaluation;
       EXPECT_EQ(one.theta.row(0).cwiseAbs().maxCoeff(), 0.0);  // the intercept is no weight
@@ -612,32 +634,10 @@ namespace {
 Eigen::MatrixXd dense_fqi(const FqiData& d, const FqiOptions& o) {
   const Eigen::Index n = d.phi.rows(), f = d.phi.cols();
   const int a_count = d.actions, folds = o.cross_fit ? 2 : 1;
-  std::vector<int> fold(static_cast<std::size_t>(n), -1);  // -1: held out
-  for (Eigen::Index i = 0; i < n; ++i) {
-    if (held_out(o, i)) continue;
-    fold[static_cast<std::size_t>(i)] = folds == 2 ? static_cast<int>(core::mix64(core::mix64(o.holdout_seed ^ 0xf01dULL) ^ static_cast<std::uint64_t>(i)) & 1U) : 0;
-  }
+  const std::vector<int> fold = reference_folds(n, o);
   std::vector<Eigen::MatrixXd> w(static_cast<std::size_t>(folds), Eigen::MatrixXd::Zero(f, a_count));
   for (int it = 0; it < o.max_iterations; ++it) {
-    Eigen::VectorXd y(n);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      double v = 0.0;
-      if (!d.terminal(i)) {
-        std::vector<Eigen::RowVectorXd> q;
-        for (const auto& wk : w) q.emplace_back(d.phi_next.row(i) * wk);
-        const int k = fold[static_cast<std::size_t>(i)];
-        if (k >= 0) {
-          Eigen::Index a = 0;
-          q[static_cast<std::size_t>(k)].maxCoeff(&a);
-          v = q[static_cast<std::size_t>(folds == 2 ? 1 - k : k)](a);
-        } else {
-          Eigen::RowVectorXd mean = Eigen::RowVectorXd::Zero(a_count);
-          for (const auto& qk : q) mean += qk / folds;
-          v = mean.maxCoeff();
-        }
-      }
-      y(i) = d.reward(i) + d.gamma * std::clamp(v, d.value_min, d.value_max);
-    }
+    const Eigen::VectorXd y = reference_targets(d, w, fold);
     for (int k = 0; k < folds; ++k) {
       for (int a = 0; a < a_count; ++a) {
         Eigen::MatrixXd G = Eigen::MatrixXd::Zero(f, f);
@@ -694,15 +694,7 @@ TEST(Fqi, CrossFittedBootstrapMatchesTheDenseReference) {
   for (const bool cross : {false, true}) {
     o.cross_fit = cross;
     const Eigen::MatrixXd reference = dense_fqi(d, o);
-    FqiResult one, two;
-    {
-      const tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
-      one = fitted_q_iteration(d, o);
-    }
-    {
-      const tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
-      two = fitted_q_iteration(d, o);
-    }
+    const auto [one, two] = on_one_and_two_threads(d, o);
     ASSERT_EQ(one.history.size(), 8U);
     EXPECT_LT((one.theta - reference).cwiseAbs().maxCoeff(), 1e-9 * std::max(1.0, reference.cwiseAbs().maxCoeff())) << "cross " << cross;
     EXPECT_TRUE(one.theta == two.theta) << "cross " << cross;
